@@ -1,0 +1,51 @@
+# Reproduce the paper's figures:   make figures      (first run creates .venv)
+# Run the tests:                   make test
+# One figure, with overrides:      make fig03 ARGS="params.sigma0=1e7 figure.axes.kp.num=600"
+SHELL := /bin/bash
+VENV  ?= .venv
+PY    := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+ARGS  ?=
+
+FIGURES := fig03
+SOURCES := $(shell find src pipeline -name '*.py' 2>/dev/null)
+CONF    := conf/config.yaml conf/params/default.yaml $(wildcard conf/cluster/*.yaml)
+
+.PHONY: all figures test bench clean distclean venv $(FIGURES)
+
+all: figures
+
+venv: $(STAMP)
+$(STAMP): pyproject.toml requirements.lock
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip==26.3
+	$(PY) -m pip install --quiet -r requirements.lock
+	$(PY) -m pip install --quiet --no-deps -e .
+	touch $@
+
+figures: $(FIGURES)
+
+# Without ARGS a figure is a file target: up to date means no Python starts at all.
+# With ARGS the stages run (the compute stage reuses a matching cached store).
+ifeq ($(strip $(ARGS)),)
+$(FIGURES): fig%: outputs/figures/fig%.png
+outputs/figures/fig%.png: conf/figure/fig%.yaml $(CONF) $(SOURCES) | $(STAMP)
+	$(PY) -m pipeline.compute figure=fig$*
+	$(PY) -m pipeline.plot figure=fig$*
+else
+$(FIGURES): | $(STAMP)
+	$(PY) -m pipeline.compute figure=$@ $(ARGS)
+	$(PY) -m pipeline.plot figure=$@ $(ARGS)
+endif
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	$(PY) -m pipeline.bench
+
+clean:
+	rm -rf outputs/data outputs/figures outputs/bench outputs/hydra outputs/report
+
+distclean: clean
+	rm -rf $(VENV)

@@ -1,0 +1,36 @@
+"""Where the sweep runs: a dask LocalCluster on this machine, or an existing scheduler."""
+
+from __future__ import annotations
+
+import logging
+from contextlib import contextmanager
+
+from omegaconf import DictConfig
+
+
+@contextmanager
+def client(cfg: DictConfig):
+    """A ``distributed.Client``: joins ``cfg.address`` if given, else starts a LocalCluster."""
+    from distributed import Client, LocalCluster
+
+    for name in ("distributed", "bokeh", "tornado"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+    if cfg.address:
+        c = Client(cfg.address, timeout="20s")
+        print(f"dask: joined scheduler {cfg.address} ({len(c.scheduler_info()['workers'])} workers); "
+              f"dashboard: {c.dashboard_link}", flush=True)
+        try:
+            yield c
+        finally:
+            c.close()
+        return
+    cluster = LocalCluster(n_workers=cfg.n_workers, threads_per_worker=cfg.threads_per_worker,
+                           processes=cfg.processes, dashboard_address=":0", silence_logs=logging.ERROR)
+    c = Client(cluster)
+    print(f"dask: LocalCluster with {cfg.n_workers} worker(s) × {cfg.threads_per_worker} thread(s); "
+          f"dashboard: {c.dashboard_link}", flush=True)
+    try:
+        yield c
+    finally:
+        c.close()
+        cluster.close()

@@ -1,0 +1,43 @@
+"""Plot stage: draw a figure from its stored dataset — never computes.
+
+    python -m pipeline.plot figure=fig03 [overrides…]
+
+The overrides select the same store the compute stage wrote.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig
+
+from . import cli, plots
+from .config import figure_path, register, store_path
+from .store import StoreError, open_complete
+
+
+def plot(cfg: DictConfig, overrides: list[str]) -> Path:
+    path = store_path(cfg, overrides)
+    try:
+        ds = open_complete(path)
+    except StoreError as exc:
+        cli.fail(str(exc))
+    out = figure_path(cfg, overrides)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig = plots.draw(cfg.figure.plot, ds)
+    plots.save(fig, out)
+    print(f"{cfg.figure.name}: wrote {out} and {out.with_suffix('.pdf')}", flush=True)
+    return out
+
+
+register()
+
+
+@hydra.main(config_path="../conf", config_name="config", version_base=None)
+def main(cfg: DictConfig) -> None:
+    plot(cfg, cli.task_overrides())
+
+
+if __name__ == "__main__":
+    cli.run(main)
