@@ -19,7 +19,6 @@ from typing import Any, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-import fistage
 from fistage import friction, params as params_module, stability, systems
 from fistage.params import Params
 
@@ -50,7 +49,9 @@ class FigureConfig:
     analysis: str = "linear"
     plot: str = "region"
     systems: list[str] = field(default_factory=lambda: ["alpha", "beta"])
-    axes: dict[str, AxisConfig] = field(default_factory=dict)
+    #: name → AxisConfig. Untyped here so that ``+figure.axes.vr={…}`` can add an axis from the
+    #: command line; each entry is checked against AxisConfig by :func:`validate`.
+    axes: dict[str, Any] = field(default_factory=dict)
     #: Parameters fixed away from their defaults for this figure, e.g. {ki: 0} (PD).
     fixed: dict[str, float] = field(default_factory=dict)
     #: Also evaluate the friction-isolated limit ρ_f → 0 (Eq. 36).
@@ -118,9 +119,10 @@ def validate(cfg: DictConfig) -> None:
         _check(s in SYSTEMS, "figure.systems", f"unknown system {s!r}; known: {', '.join(SYSTEMS)}")
     _check(len(set(fig.systems)) == len(fig.systems), "figure.systems", "a system is listed twice")
     _check(len(fig.axes) > 0, "figure.axes", "needs at least one axis")
-    for name, ax in fig.axes.items():
+    for name, raw in fig.axes.items():
         key = f"figure.axes.{name}"
         _check(name in AXIS_NAMES, key, f"unknown parameter {name!r}; axes are parameters: {', '.join(AXIS_NAMES)}")
+        ax = axis_config(raw, key)
         if ax.points is not None:
             _check(len(ax.points) > 0, f"{key}.points", "must not be empty")
             _check(all(math.isfinite(v) for v in ax.points), f"{key}.points", "must be finite")
@@ -148,9 +150,24 @@ def validate(cfg: DictConfig) -> None:
                f"must look like tcp://HOST:PORT (got {cl.address!r})")
 
 
+def axis_config(raw, key: str = "figure.axes") -> AxisConfig:
+    """An axis entry checked against the :class:`AxisConfig` schema (keys and types)."""
+    from omegaconf.errors import OmegaConfBaseException
+
+    if not isinstance(raw, (dict, DictConfig)):
+        raise ConfigError(key, f"must be a mapping with scale/start/stop/num or points (got {raw!r})")
+    try:
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(AxisConfig), raw))
+    except OmegaConfBaseException as exc:
+        sub = f"{key}.{exc.key}" if getattr(exc, "key", None) else key
+        raise ConfigError(sub, str(exc.msg).splitlines()[0]) from None
+
+
 def axis_values(ax: AxisConfig):
     import numpy as np
 
+    if not isinstance(ax, AxisConfig):
+        ax = axis_config(ax)
     if ax.points is not None:
         return np.asarray(list(ax.points), dtype=float)
     if ax.scale == "log":
@@ -213,4 +230,4 @@ def figure_path(cfg: DictConfig, overrides: list[str]) -> Path:
 
 
 __all__ = ["Config", "FigureConfig", "AxisConfig", "ClusterConfig", "ConfigError", "validate",
-           "config_hash", "store_path", "figure_path", "params_of", "axis_values", "register", "fistage"]
+           "config_hash", "store_path", "figure_path", "params_of", "axis_values", "register"]

@@ -41,8 +41,12 @@ def h(v, fS, fC, vs, sigma0):
 
 
 def rho_f(v, fS, fC, vs):
-    """ρ_f(v) = 2 − 2f_C / (f_C + (f_S − f_C)·e^{−(v/v_s)²}), in (0, 2(f_S − f_C)/f_S] (Eq. 25)."""
-    return 2.0 - 2.0 * fC / stribeck(v, fS, fC, vs)
+    """ρ_f(v) = 2 − 2f_C / (f_C + (f_S − f_C)·e^{−(v/v_s)²}), in (0, 2(f_S − f_C)/f_S] (Eq. 25).
+
+    Evaluated as the equal 2(f_S − f_C)·e^{−(v/v_s)²} / f_k(v), which keeps its
+    relative accuracy where ρ_f → 0 (|v| ≫ v_s) instead of cancelling to zero.
+    """
+    return 2.0 * (fS - fC) * np.exp(-((v / vs) ** 2)) / stribeck(v, fS, fC, vs)
 
 
 def z_rate(v, z, fS, fC, vs, sigma0):

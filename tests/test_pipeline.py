@@ -1,0 +1,173 @@
+"""The pipeline end to end: Hydra config → dask → zarr → figure, caching and bad input."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import zarr
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+
+from fistage import stability, systems
+from fistage.params import Params
+from pipeline import cli
+from pipeline.compute import compute
+from pipeline.config import config_hash, register, store_path
+from pipeline.store import StoreError, open_complete
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ["figure.axes.kp.num=9", "figure.axes.kd.num=7", "figure.chunk_points=20"]
+
+
+def run(*args, check=True):
+    proc = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "PYTHONWARNINGS": "ignore"})
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{args} exited {proc.returncode}\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def config(overrides):
+    register()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=cli.CONF_DIR, version_base=None):
+        return compose(config_name="config", overrides=overrides)
+
+
+def direct_stability(ds, system):
+    p = Params(kp=ds.kp.values[:, None], kd=ds.kd.values[None, :], ki=0.0)
+    return stability.is_stable(systems.get(system), p), stability.margin(systems.get(system), p)
+
+
+def test_fig03_end_to_end_on_a_local_cluster_matches_a_direct_computation(tmp_path):
+    out = f"paths.outputs={tmp_path}"
+    first = run("-m", "pipeline.compute", "figure=fig03", out, *TINY)
+    assert "dashboard: http" in first.stdout
+    run("-m", "pipeline.plot", "figure=fig03", out, *TINY)
+    stores = list((tmp_path / "data").glob("fig03-*.zarr"))
+    assert len(stores) == 1
+    ds = xr.open_zarr(stores[0])
+    assert ds.attrs["complete"] == 1 and ds["completed"].values.all()
+    assert ds.stable.dims == ("system", "kp", "kd") and ds.stable.shape == (2, 9, 7)
+    assert float(ds.ki) == 0.0 and ds.ki.attrs["units"] == "N/(m·s)"       # fixed away from default
+    assert ds.margin.attrs["units"] == "1/s" and ds.kp.attrs["units"] == "N/m"
+    assert "vr" not in ds.coords                                            # left at its default
+    for name in ("alpha", "beta"):
+        stable, margin = direct_stability(ds, name)
+        np.testing.assert_array_equal(ds.stable.sel(system=name).values, stable)
+        np.testing.assert_allclose(ds.margin.sel(system=name).values, margin, rtol=1e-10)
+    # the paper's Fig. 3 claim holds even on this coarse grid
+    assert ds.stable.sel(system="beta").sum() < ds.stable.sel(system="alpha").sum()
+    png = next((tmp_path / "figures").glob("fig03-*.png"))
+    assert png.stat().st_size > 20_000 and png.with_suffix(".pdf").exists()
+
+    before = {p: p.stat().st_mtime_ns for p in stores[0].rglob("*") if p.is_file()}
+    second = run("-m", "pipeline.compute", "figure=fig03", out, *TINY)
+    assert "cached" in second.stdout and "dashboard" not in second.stdout
+    assert before == {p: p.stat().st_mtime_ns for p in stores[0].rglob("*") if p.is_file()}
+
+
+def test_the_default_config_gets_the_plain_store_name_and_an_override_a_hashed_one(tmp_path):
+    cfg = config([f"paths.outputs={tmp_path}"])
+    assert store_path(cfg, []).name == "fig03.zarr"
+    assert store_path(cfg, ["cluster.n_workers=1", f"paths.outputs={tmp_path}"]).name == "fig03.zarr"
+    other = config([f"paths.outputs={tmp_path}", "params.sigma0=1e7"])
+    assert store_path(other, ["params.sigma0=1e7"]).name == f"fig03-{config_hash(other)}.zarr"
+    assert config_hash(other) != config_hash(cfg)
+
+
+def test_multirun_gives_each_run_its_own_store(tmp_path):
+    run("-m", "pipeline.compute", "-m", "figure=fig03", f"paths.outputs={tmp_path}", "cluster=threads",
+        "params.vr=0.005,0.02", *TINY)
+    stores = sorted((tmp_path / "data").glob("fig03-*.zarr"))
+    assert len(stores) == 2
+    vrs = sorted(float(xr.open_zarr(s).vr) for s in stores)
+    assert vrs == [0.005, 0.02]
+
+
+def test_a_store_from_another_config_is_recomputed_not_reused(tmp_path, capsys):
+    overrides = [f"paths.outputs={tmp_path}", "cluster=threads", *TINY]
+    cfg = config(overrides)
+    path = compute(cfg, overrides)
+    group = zarr.open_group(str(path), mode="r+")
+    group.attrs["config_hash"] = "something-else"
+    group["stable"][0, 0, 0] = not group["stable"][0, 0, 0]
+    compute(cfg, overrides)
+    assert "another config" in capsys.readouterr().out
+    ds = open_complete(path)
+    assert ds.attrs["config_hash"] == config_hash(cfg)
+    np.testing.assert_array_equal(ds.stable.sel(system="alpha").values, direct_stability(ds, "alpha")[0])
+
+
+def test_an_interrupted_store_resumes_only_the_missing_blocks(tmp_path, capsys):
+    overrides = [f"paths.outputs={tmp_path}", "cluster=threads", *TINY]
+    cfg = config(overrides)
+    path = compute(cfg, overrides)
+    whole = open_complete(path).load()
+    group = zarr.open_group(str(path), mode="r+")
+    group["completed"][1, 1:] = 0           # as if killed: these blocks never landed
+    group["margin"][1, 2:] = np.nan        # 20 points per block = 2 rows of 7
+    group.attrs["complete"] = 0
+    with pytest.raises(StoreError, match="incomplete"):
+        open_complete(path)
+    capsys.readouterr()
+    compute(cfg, overrides)
+    out = capsys.readouterr().out
+    n_blocks = group["completed"].size
+    assert f"{n_blocks // 2 + 1} of {n_blocks} blocks already stored" in out
+    xr.testing.assert_identical(open_complete(path).load().drop_attrs(), whole.drop_attrs())
+
+
+BAD_INPUTS = [
+    (["figure=fig99"], "figure"),
+    (["params.foo=1"], "foo"),
+    (["params.mt=heavy"], "params.mt"),
+    (["params.mt=-1"], "params.mt"),
+    (["params.mb=0"], "params.mb"),
+    (["params.kfi=-4e4"], "params.kfi"),
+    (["params.sigma0=0"], "params.sigma0"),
+    (["params.kp=-5"], "params.kp"),
+    (["params.vr=0"], "params.vr"),
+    (["params.fS=1.0"], "params.fS"),
+    (["figure.axes.kp.num=0"], "figure.axes.kp.num"),
+    (["figure.axes.kp.num=-3"], "figure.axes.kp.num"),
+    (["figure.axes.kp.num=2.5"], "figure.axes.kp.num"),
+    (["figure.axes.kp.start=-1"], "figure.axes.kp"),
+    (["figure.axes.kp.scale=cubic"], "figure.axes.kp.scale"),
+    (["+figure.axes.mass={start: 1, stop: 2, num: 3}"], "figure.axes.mass"),
+    (["+figure.axes.vr={start: 1, stop: 2, num: many}"], "figure.axes.vr.num"),
+    (["+figure.axes.vr={start: 1, stop: 2, nun: 3}"], "figure.axes.vr.nun"),
+    (["figure.systems=[alpha,gamma]"], "figure.systems"),
+    (["figure.analysis=quantum"], "figure.analysis"),
+    (["figure.chunk_points=0"], "figure.chunk_points"),
+    (["cluster.n_workers=0"], "cluster.n_workers"),
+    (["cluster.address=localhost:8786"], "cluster.address"),
+    (["-m", "params.vr=0.01,-0.0,0.02"], "params.vr"),
+]
+
+
+@pytest.mark.parametrize("argv, key", BAD_INPUTS, ids=[" ".join(a) for a, _ in BAD_INPUTS])
+def test_bad_input_is_one_line_naming_the_key_with_exit_2(argv, key, capsys, tmp_path):
+    with pytest.raises(SystemExit) as exit_:
+        cli.preflight([f"paths.outputs={tmp_path}", *argv])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("error: ") and key in err, err
+    assert not any(tmp_path.iterdir())
+
+
+def test_bad_input_from_the_command_line_exits_2_and_writes_nothing(tmp_path):
+    proc = run("-m", "pipeline.compute", "figure=fig03", f"paths.outputs={tmp_path}", "params.mt=-1", check=False)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == ["error: params.mt: must be > 0 kg (got -1.0)"]
+    assert not (tmp_path / "data").exists()
+
+
+def test_plotting_a_missing_store_fails_clearly(tmp_path):
+    proc = run("-m", "pipeline.plot", "figure=fig03", f"paths.outputs={tmp_path}", check=False)
+    assert proc.returncode == 2 and "run the compute stage first" in proc.stderr
