@@ -2,13 +2,19 @@
 
 One config group per axis of choice: ``params`` (the physics, schema
 :class:`fistage.params.Params`), ``figure`` (the sweep), ``cluster`` (where it
-runs) and ``solver`` (the simulation integrator). A wrong key or type fails at
-start-up naming the key; :func:`validate` then checks values (signs, sizes,
-names) before any work starts.
+runs). A wrong key or type fails at start-up naming the key; :func:`validate`
+then checks values (signs, sizes, names) before any work starts.
+
+A figure is one or more *panels*, each a grid of parameter axes. A panel's
+axes are its own ``axes`` followed by the figure-wide ``figure.axes``; the last
+two are the plane of a map, any before them are a family (one boundary line
+per value). A figure without ``panels`` has one panel, ``main``, on
+``figure.axes`` alone.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import inspect
 import math
@@ -16,17 +22,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
+import numpy as np
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from fistage import friction, params as params_module, stability, systems
 from fistage.params import Params
 
 #: Bumped when the layout of a stored dataset changes; part of every store's hash.
-DATASET_VERSION = 1
-ANALYSES = ("linear",)
+DATASET_VERSION = 2
+ANALYSES = ("linear", "locus")
 SYSTEMS = tuple(systems.SYSTEMS)
-AXIS_NAMES = params_module.names()
+PARAM_NAMES = params_module.names()
+MAIN = "main"
 
 
 @dataclass
@@ -42,6 +51,21 @@ class AxisConfig:
 
 
 @dataclass
+class PanelConfig:
+    title: str = ""
+    #: name → AxisConfig, before the figure-wide axes.
+    axes: dict[str, Any] = field(default_factory=dict)
+    #: Parameters fixed in this panel (over the figure's ``fixed``).
+    fixed: dict[str, float] = field(default_factory=dict)
+    #: Parameters tied to others, e.g. {vr: vs} or {fS: "fC * 6.5 / 5.1"} (Fig. 7).
+    derived: dict[str, str] = field(default_factory=dict)
+    #: Systems of this panel; null: the figure's.
+    systems: Optional[list[str]] = None
+    #: Family values to highlight, colour → value (e.g. {black: 0.0118}); the default value is red.
+    marks: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
 class FigureConfig:
     name: str = MISSING
     title: str = ""
@@ -49,13 +73,17 @@ class FigureConfig:
     analysis: str = "linear"
     plot: str = "region"
     systems: list[str] = field(default_factory=lambda: ["alpha", "beta"])
-    #: name → AxisConfig. Untyped here so that ``+figure.axes.vr={…}`` can add an axis from the
-    #: command line; each entry is checked against AxisConfig by :func:`validate`.
+    #: name → AxisConfig, shared by every panel. Untyped so that ``+figure.axes.vr={…}`` can add
+    #: an axis from the command line; each entry is checked against AxisConfig by :func:`validate`.
     axes: dict[str, Any] = field(default_factory=dict)
-    #: Parameters fixed away from their defaults for this figure, e.g. {ki: 0} (PD).
+    #: Parameters fixed away from their defaults for the whole figure, e.g. {ki: 0} (PD).
     fixed: dict[str, float] = field(default_factory=dict)
+    #: name → PanelConfig; empty: one panel ``main`` on ``axes``.
+    panels: dict[str, Any] = field(default_factory=dict)
     #: Also evaluate the friction-isolated limit ρ_f → 0 (Eq. 36).
     isolated: bool = False
+    #: Locate boundaries (margin = 0) between grid points to this relative tolerance.
+    boundary_rtol: float = 1.0e-6
     #: Grid points per dask task (a task is a block of rows of the first axis).
     chunk_points: int = 20000
 
@@ -84,12 +112,19 @@ class Config:
     paths: PathsConfig = field(default_factory=PathsConfig)
 
 
+def _div(a, b):
+    return float(a) / float(b)
+
+
 def register() -> None:
     cs = ConfigStore.instance()
     cs.store(name="config_schema", node=Config)
     cs.store(group="params", name="params_schema", node=Params)
     cs.store(group="figure", name="figure_schema", node=FigureConfig)
     cs.store(group="cluster", name="cluster_schema", node=ClusterConfig)
+    for name, fn in {"div": _div, "mul": lambda a, b: float(a) * float(b), "sqrt": lambda a: math.sqrt(float(a))}.items():
+        if not OmegaConf.has_resolver(name):
+            OmegaConf.register_new_resolver(name, fn)
 
 
 class ConfigError(ValueError):
@@ -105,24 +140,145 @@ def _check(condition: bool, key: str, message: str) -> None:
         raise ConfigError(key, message)
 
 
+def _typed(schema, raw, key: str):
+    """An untyped config entry checked against a dataclass schema (keys and types)."""
+    if not isinstance(raw, (dict, DictConfig)):
+        raise ConfigError(key, f"must be a mapping (got {raw!r})")
+    try:
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), raw))
+    except OmegaConfBaseException as exc:
+        sub = f"{key}.{exc.key}" if getattr(exc, "key", None) else key
+        raise ConfigError(sub, str(exc.msg).splitlines()[0]) from None
+
+
+def axis_config(raw, key: str = "figure.axes") -> AxisConfig:
+    return raw if isinstance(raw, AxisConfig) else _typed(AxisConfig, raw, key)
+
+
+def axis_values(ax) -> np.ndarray:
+    ax = axis_config(ax)
+    if ax.points is not None:
+        return np.asarray(list(ax.points), dtype=float)
+    if ax.scale == "log":
+        return np.logspace(math.log10(ax.start), math.log10(ax.stop), ax.num)
+    return np.linspace(ax.start, ax.stop, ax.num)
+
+
+# -- panels ------------------------------------------------------------------------------
+
+@dataclass
+class Panel:
+    """A panel resolved from the config: what :class:`pipeline.grid.Grid` is built from."""
+
+    name: str
+    title: str
+    systems: list[str]
+    axes: dict[str, AxisConfig]          # in grid order: panel axes, then figure axes
+    fixed: dict[str, float]
+    derived: dict[str, str]
+    marks: dict[str, float]
+
+    @property
+    def key(self) -> str:
+        return f"figure.axes" if self.name == MAIN else f"figure.panels.{self.name}"
+
+
+def panels(fig: DictConfig) -> list[Panel]:
+    figure_axes = {n: axis_config(a, f"figure.axes.{n}") for n, a in fig.axes.items()}
+    figure_fixed = OmegaConf.to_container(fig.fixed, resolve=True)
+    if not fig.panels:
+        return [Panel(MAIN, str(fig.title), list(fig.systems), figure_axes, figure_fixed, {}, {})]
+    out = []
+    for name, raw in fig.panels.items():
+        key = f"figure.panels.{name}"
+        pc = _typed(PanelConfig, raw, key)
+        own = {n: axis_config(a, f"{key}.axes.{n}") for n, a in pc.axes.items()}
+        axes = {**own, **{n: a for n, a in figure_axes.items() if n not in own}}
+        out.append(Panel(str(name), pc.title, list(pc.systems or fig.systems), axes,
+                         {**figure_fixed, **pc.fixed}, dict(pc.derived), dict(pc.marks)))
+    return out
+
+
+# -- tied parameters -----------------------------------------------------------------------
+
+_ALLOWED = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Name, ast.Load, ast.Constant, ast.Add, ast.Sub,
+            ast.Mult, ast.Div, ast.Pow, ast.USub, ast.UAdd)
+
+
+def parse_expression(text: str, key: str) -> ast.Expression:
+    """Arithmetic on parameter names and numbers only, e.g. ``fC * 6.5 / 5.1``."""
+    try:
+        tree = ast.parse(str(text), mode="eval")
+    except SyntaxError:
+        raise ConfigError(key, f"not an arithmetic expression: {text!r}") from None
+    for node in ast.walk(tree):
+        if not isinstance(node, _ALLOWED):
+            raise ConfigError(key, f"only + - * / ** on parameter names and numbers are allowed: {text!r}")
+        if isinstance(node, ast.Name) and node.id not in PARAM_NAMES:
+            raise ConfigError(key, f"unknown parameter {node.id!r} in {text!r}")
+    return tree
+
+
+def evaluate(text: str, values: dict):
+    tree = parse_expression(text, "derived")
+    return eval(compile(tree, "<derived>", "eval"), {"__builtins__": {}}, dict(values))  # noqa: S307 (checked AST)
+
+
+# -- validation ----------------------------------------------------------------------------
+
+def params_of(cfg: DictConfig, overrides: dict[str, Any]) -> Params:
+    base = OmegaConf.to_container(cfg.params, resolve=True)
+    base.update(overrides)
+    return Params(**base)
+
+
+def _check_params(cfg, changes: dict, key: str) -> None:
+    try:
+        params_of(cfg, changes).check()
+    except ValueError as exc:
+        raise ConfigError(key, str(exc)) from None
+
+
 def validate(cfg: DictConfig) -> None:
     """Check every value before any work starts; raise :class:`ConfigError` naming the key."""
     try:
         params_of(cfg, {}).check()
     except ValueError as exc:
-        key, _, msg = str(exc).partition(": ")
-        raise ConfigError(f"params.{key}", msg) from None
+        name, _, msg = str(exc).partition(": ")
+        raise ConfigError(f"params.{name}", msg) from None
     fig = cfg.figure
     _check(fig.analysis in ANALYSES, "figure.analysis", f"unknown analysis {fig.analysis!r}; known: {', '.join(ANALYSES)}")
-    _check(len(fig.systems) > 0, "figure.systems", "needs at least one system")
-    for s in fig.systems:
-        _check(s in SYSTEMS, "figure.systems", f"unknown system {s!r}; known: {', '.join(SYSTEMS)}")
-    _check(len(set(fig.systems)) == len(fig.systems), "figure.systems", "a system is listed twice")
-    _check(len(fig.axes) > 0, "figure.axes", "needs at least one axis")
-    for name, raw in fig.axes.items():
-        key = f"figure.axes.{name}"
-        _check(name in AXIS_NAMES, key, f"unknown parameter {name!r}; axes are parameters: {', '.join(AXIS_NAMES)}")
-        ax = axis_config(raw, key)
+    for name in fig.fixed:
+        _check(name in PARAM_NAMES, f"figure.fixed.{name}", f"unknown parameter {name!r}")
+    _check(fig.chunk_points >= 1, "figure.chunk_points", f"must be ≥ 1 (got {fig.chunk_points})")
+    _check(0 < fig.boundary_rtol < 0.1, "figure.boundary_rtol", f"must be in (0, 0.1) (got {fig.boundary_rtol})")
+    for panel in panels(fig):
+        _validate_panel(cfg, panel)
+    cl = cfg.cluster
+    _check(cl.n_workers >= 1, "cluster.n_workers", f"must be ≥ 1 (got {cl.n_workers})")
+    _check(cl.threads_per_worker >= 1, "cluster.threads_per_worker", f"must be ≥ 1 (got {cl.threads_per_worker})")
+    if cl.address is not None:
+        _check(str(cl.address).startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")), "cluster.address",
+               f"must look like tcp://HOST:PORT (got {cl.address!r})")
+
+
+def _axis_key(panel: Panel, name: str, own: bool) -> str:
+    return f"figure.panels.{panel.name}.axes.{name}" if own else f"figure.axes.{name}"
+
+
+def _validate_panel(cfg, panel: Panel) -> None:
+    pkey = "figure" if panel.name == MAIN else f"figure.panels.{panel.name}"
+    own = set(cfg.figure.panels[panel.name].get("axes", {})) if panel.name != MAIN else set()
+    _check(len(panel.systems) > 0, f"{pkey}.systems", "needs at least one system")
+    for s in panel.systems:
+        _check(s in SYSTEMS, f"{pkey}.systems", f"unknown system {s!r}; known: {', '.join(SYSTEMS)}")
+    _check(len(set(panel.systems)) == len(panel.systems), f"{pkey}.systems", "a system is listed twice")
+    _check(len(panel.axes) > 0, f"{pkey}.axes", "needs at least one axis")
+    if cfg.figure.analysis == "locus":
+        _check(len(panel.axes) == 1, f"{pkey}.axes", "a root locus runs along exactly one axis")
+    for name, ax in panel.axes.items():
+        key = _axis_key(panel, name, name in own)
+        _check(name in PARAM_NAMES, key, f"unknown parameter {name!r}; axes are parameters: {', '.join(PARAM_NAMES)}")
         if ax.points is not None:
             _check(len(ax.points) > 0, f"{key}.points", "must not be empty")
             _check(all(math.isfinite(v) for v in ax.points), f"{key}.points", "must be finite")
@@ -133,54 +289,18 @@ def validate(cfg: DictConfig) -> None:
             _check(ax.scale in ("lin", "log"), f"{key}.scale", f"must be 'lin' or 'log' (got {ax.scale!r})")
             if ax.scale == "log":
                 _check(ax.start > 0 and ax.stop > 0, key, "a log axis needs start, stop > 0")
-        vals = axis_values(ax)
-        try:
-            params_of(cfg, {name: vals}).check()
-        except ValueError as exc:
-            raise ConfigError(key, str(exc)) from None
-    for name in fig.fixed:
-        _check(name in AXIS_NAMES, f"figure.fixed.{name}", f"unknown parameter {name!r}")
-        _check(name not in fig.axes, f"figure.fixed.{name}", "is also an axis")
-    _check(fig.chunk_points >= 1, "figure.chunk_points", f"must be ≥ 1 (got {fig.chunk_points})")
-    cl = cfg.cluster
-    _check(cl.n_workers >= 1, "cluster.n_workers", f"must be ≥ 1 (got {cl.n_workers})")
-    _check(cl.threads_per_worker >= 1, "cluster.threads_per_worker", f"must be ≥ 1 (got {cl.threads_per_worker})")
-    if cl.address is not None:
-        _check(str(cl.address).startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")), "cluster.address",
-               f"must look like tcp://HOST:PORT (got {cl.address!r})")
-
-
-def axis_config(raw, key: str = "figure.axes") -> AxisConfig:
-    """An axis entry checked against the :class:`AxisConfig` schema (keys and types)."""
-    from omegaconf.errors import OmegaConfBaseException
-
-    if not isinstance(raw, (dict, DictConfig)):
-        raise ConfigError(key, f"must be a mapping with scale/start/stop/num or points (got {raw!r})")
-    try:
-        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(AxisConfig), raw))
-    except OmegaConfBaseException as exc:
-        sub = f"{key}.{exc.key}" if getattr(exc, "key", None) else key
-        raise ConfigError(sub, str(exc.msg).splitlines()[0]) from None
-
-
-def axis_values(ax: AxisConfig):
-    import numpy as np
-
-    if not isinstance(ax, AxisConfig):
-        ax = axis_config(ax)
-    if ax.points is not None:
-        return np.asarray(list(ax.points), dtype=float)
-    if ax.scale == "log":
-        return np.logspace(math.log10(ax.start), math.log10(ax.stop), ax.num)
-    return np.linspace(ax.start, ax.stop, ax.num)
-
-
-def params_of(cfg: DictConfig, overrides: dict[str, Any]) -> Params:
-    """The figure's parameter set: ``params`` group, then ``figure.fixed``, then ``overrides``."""
-    base = OmegaConf.to_container(cfg.params, resolve=True)
-    base.update(OmegaConf.to_container(cfg.figure.fixed, resolve=True))
-    base.update(overrides)
-    return Params(**base)
+        _check_params(cfg, {name: axis_values(ax)}, key)
+    for name in panel.fixed:
+        _check(name in PARAM_NAMES, f"{pkey}.fixed.{name}", f"unknown parameter {name!r}")
+        _check(name not in panel.axes, f"{pkey}.fixed.{name}", "is also an axis")
+    _check_params(cfg, panel.fixed, f"{pkey}.fixed")
+    for name, text in panel.derived.items():
+        key = f"{pkey}.derived.{name}"
+        _check(name in PARAM_NAMES, key, f"unknown parameter {name!r}")
+        _check(name not in panel.axes, key, "is also an axis")
+        parse_expression(text, key)
+    for colour, value in panel.marks.items():
+        _check(math.isfinite(value), f"{pkey}.marks.{colour}", "must be finite")
 
 
 # -- identity of a computation -------------------------------------------------------
@@ -218,7 +338,7 @@ NEUTRAL_PREFIXES = ("cluster", "paths", "hydra")
 def store_path(cfg: DictConfig, overrides: list[str]) -> Path:
     """``outputs/data/<fig>.zarr`` for the figure's own config, ``<fig>-<hash>.zarr`` for an overridden one."""
     relevant = [o for o in overrides
-                if not o.lstrip("+~").split("=")[0].split(".")[0] in NEUTRAL_PREFIXES
+                if o.lstrip("+~").split("=")[0].split(".")[0] not in NEUTRAL_PREFIXES
                 and not o.lstrip("+~").startswith("figure=")]
     name = cfg.figure.name if not relevant else f"{cfg.figure.name}-{config_hash(cfg)}"
     return Path(cfg.paths.outputs) / "data" / f"{name}.zarr"
@@ -227,7 +347,3 @@ def store_path(cfg: DictConfig, overrides: list[str]) -> Path:
 def figure_path(cfg: DictConfig, overrides: list[str]) -> Path:
     stem = store_path(cfg, overrides).stem
     return Path(cfg.paths.outputs) / "figures" / f"{stem}.png"
-
-
-__all__ = ["Config", "FigureConfig", "AxisConfig", "ClusterConfig", "ConfigError", "validate",
-           "config_hash", "store_path", "figure_path", "params_of", "axis_values", "register"]

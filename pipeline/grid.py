@@ -1,8 +1,8 @@
-"""A figure's sweep as a labelled grid, cut into blocks for the workers.
+"""A panel's sweep as a labelled grid, cut into blocks for the workers.
 
-The grid's dimensions are ``system`` followed by the figure's axes, in config
-order. A block is one system and a run of consecutive indices along the first
-axis; it is the unit of work for a dask task and of writing to the store.
+The grid's dimensions are ``system`` followed by the panel's axes. A block is
+one system and a run of consecutive indices along the first axis; it is the
+unit of work of a dask task and of writing to the store.
 """
 
 from __future__ import annotations
@@ -14,38 +14,40 @@ from omegaconf import DictConfig, OmegaConf
 
 from fistage.params import Params
 
-from .config import axis_values
+from .config import Panel, axis_values, evaluate
 
 
 @dataclass(frozen=True)
 class Block:
+    panel: str
     system: int      # index into Grid.systems
     start: int       # first index along the first axis
     stop: int        # one past the last
 
-    @property
-    def key(self) -> tuple[int, int]:
-        return (self.system, self.start)
-
 
 @dataclass
 class Grid:
+    panel: str
     systems: list[str]
     axes: dict[str, np.ndarray]
-    base: dict[str, float]   # every parameter not on an axis
-    rows: int                # first-axis indices per block
+    base: dict[str, float]      # every parameter not on an axis
+    derived: dict[str, str]     # parameters tied to others by an expression
+    rows: int                   # first-axis indices per block
+    configured: dict[str, float]  # every parameter as configured, before the axes replace some
+    scales: dict[str, str]        # 'lin' or 'log' per axis (how it is spaced and drawn)
 
     @classmethod
-    def from_config(cls, cfg: DictConfig) -> "Grid":
-        fig = cfg.figure
-        axes = {name: axis_values(ax) for name, ax in fig.axes.items()}
-        base = OmegaConf.to_container(cfg.params, resolve=True)
-        base.update(OmegaConf.to_container(fig.fixed, resolve=True))
-        for name in axes:
-            base.pop(name)
+    def from_panel(cls, cfg: DictConfig, panel: Panel) -> "Grid":
+        axes = {name: axis_values(ax) for name, ax in panel.axes.items()}
+        configured = OmegaConf.to_container(cfg.params, resolve=True)
+        configured.update(panel.fixed)
+        base = {k: v for k, v in configured.items() if k not in axes}
         inner = int(np.prod([len(v) for v in list(axes.values())[1:]], dtype=np.int64))
-        rows = max(1, int(fig.chunk_points) // max(inner, 1))
-        return cls(list(fig.systems), axes, base, rows)
+        rows = max(1, int(cfg.figure.chunk_points) // max(inner, 1))
+        if cfg.figure.analysis == "locus":
+            rows = len(next(iter(axes.values())))   # a locus is tracked along its whole axis at once
+        scales = {name: ax.scale for name, ax in panel.axes.items()}
+        return cls(panel.name, list(panel.systems), axes, base, dict(panel.derived), rows, configured, scales)
 
     @property
     def dims(self) -> tuple[str, ...]:
@@ -59,30 +61,41 @@ class Grid:
     def chunks(self) -> tuple[int, ...]:
         return (1, min(self.rows, self.shape[1]), *self.shape[2:])
 
+    @property
+    def n_row_blocks(self) -> int:
+        return -(-self.shape[1] // self.rows)
+
     def blocks(self) -> list[Block]:
-        n_first = self.shape[1]
-        return [Block(s, i, min(i + self.rows, n_first))
-                for s in range(len(self.systems)) for i in range(0, n_first, self.rows)]
+        return [Block(self.panel, s, i, min(i + self.rows, self.shape[1]))
+                for s in range(len(self.systems)) for i in range(0, self.shape[1], self.rows)]
 
     def block_index(self, block: Block) -> tuple[int, int]:
         """(system, row-block) position of a block in the completion record."""
         return block.system, block.start // self.rows
 
-    @property
-    def n_row_blocks(self) -> int:
-        return -(-self.shape[1] // self.rows)
-
     def block_axes(self, block: Block) -> dict[str, np.ndarray]:
         first = next(iter(self.axes))
         return {k: (v[block.start:block.stop] if k == first else v) for k, v in self.axes.items()}
 
+    def params(self, axes: dict[str, np.ndarray] | None = None) -> Params:
+        return grid_params(self.base, self.axes if axes is None else axes, self.derived)
 
-def grid_params(base: dict, axes: dict[str, np.ndarray]) -> Params:
-    """Parameters broadcast over the outer product of the axes (axis i on dimension i)."""
+
+def grid_params(base: dict, axes: dict[str, np.ndarray], derived: dict[str, str] | None = None) -> Params:
+    """Parameters broadcast over the outer product of the axes (axis i on dimension i),
+    then the tied ones evaluated from the others (e.g. v_r = v_s)."""
     n = len(axes)
     fields = dict(base)
     for i, (name, values) in enumerate(axes.items()):
         shape = [1] * n
         shape[i] = len(values)
         fields[name] = np.asarray(values, float).reshape(shape)
+    return point_params(fields, derived)
+
+
+def point_params(fields: dict, derived: dict[str, str] | None = None) -> Params:
+    """Parameters from (broadcastable) field values, the tied ones evaluated from the others."""
+    fields = dict(fields)
+    for name, text in (derived or {}).items():
+        fields[name] = evaluate(text, fields)
     return Params(**fields)

@@ -20,12 +20,12 @@ from .store import StoreError, open_complete
 def plot(cfg: DictConfig, overrides: list[str]) -> Path:
     path = store_path(cfg, overrides)
     try:
-        ds = open_complete(path)
+        panels = open_complete(path)
     except StoreError as exc:
         cli.fail(str(exc))
     out = figure_path(cfg, overrides)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig = plots.draw(cfg.figure.plot, ds)
+    fig = plots.draw(cfg.figure.plot, panels)
     plots.save(fig, out)
     print(f"{cfg.figure.name}: wrote {out} and {out.with_suffix('.pdf')}", flush=True)
     return out

@@ -1,8 +1,10 @@
-"""Plotting functions, one per kind of figure. Each takes a stored dataset and
-returns a matplotlib Figure; none computes physics."""
+"""Plotting functions, one per kind of figure. Each takes the stored panels of a
+figure (name → dataset) and returns a matplotlib Figure; none computes physics."""
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
 
 import matplotlib
@@ -11,101 +13,231 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
+from matplotlib.colors import ListedColormap  # noqa: E402
 
 from fistage.params import DEFAULTS  # noqa: E402
 
 SYSTEM_TITLES = {"alpha": "System α (rigid stage)", "beta": "System β (with friction isolator)"}
 STABLE_COLOUR = "#cfe3f5"
 BOUNDARY_COLOUR = "#d62728"
+CLASS_COLOURS = ("#f7d94c", "#f39c34", "#3b6fb6", "#bbbbbb")   # Fig. 5: yellow, orange, blue (+ grey)
+CLASS_LABELS = ("stable at $v_r$ and isolated", "unstable at $v_r$, stable isolated", "unstable in both",
+                "stable at $v_r$, unstable isolated")
 
 plt.rcParams.update({
-    "font.size": 9, "axes.titlesize": 10, "axes.labelsize": 9, "legend.fontsize": 8,
+    "font.size": 9, "axes.titlesize": 9.5, "axes.labelsize": 9, "legend.fontsize": 7.5,
     "figure.dpi": 100, "savefig.dpi": 200, "savefig.bbox": "tight", "axes.grid": False,
-    "mathtext.fontset": "dejavuserif",
+    "mathtext.fontset": "dejavusans",
 })
 
-LABELS = {
-    "kp": r"$k_p$", "kd": r"$k_d$", "ki": r"$k_i$", "vr": r"$v_r$", "vs": r"$v_s$", "fC": r"$f_C$",
+SYMBOLS = {
+    "kp": r"$k_p$", "kd": r"$k_d$", "ki": r"$k_i$", "vr": r"$v_r$", "vs": r"$v_s$", "fC": r"$f_C$", "fS": r"$f_S$",
     "sigma0": r"$\sigma_0$", "sigma1": r"$\sigma_1$", "sigma2": r"$\sigma_2$", "uk": r"$\upsilon_k$",
-    "uc": r"$\upsilon_c$", "ut": r"$\upsilon_t$", "ub": r"$\upsilon_b$",
+    "uc": r"$\upsilon_c$", "ut": r"$\upsilon_t$", "ub": r"$\upsilon_b$", "mt": r"$m_t$", "mb": r"$m_b$",
+    "kfi": r"$k_{fi}$", "cfi": r"$c_{fi}$",
 }
 
 
 def axis_label(da: xr.DataArray) -> str:
     name = str(da.name)
     units = da.attrs.get("units", "")
-    label = LABELS.get(name, name)
+    label = SYMBOLS.get(name, name)
     return f"{label} ({units})" if units and units != "1" else label
 
 
-def _log_axis(values) -> bool:
-    v = np.asarray(values, float)
-    if len(v) < 3 or np.any(v <= 0):
-        return False
-    r = v[1:] / v[:-1]
-    return bool(np.allclose(r, r[0], rtol=1e-6)) and not np.allclose(np.diff(v), np.diff(v)[0], rtol=1e-6)
+def _fmt(value: float, name: str) -> str:
+    if name in ("vr", "vs"):
+        return f"{1e3 * value:.3g} mm/s"
+    return f"{value:.3g}"
 
 
-def _setup_axes(ax, ds, xname, yname):
+def _setup(ax, ds, xname, yname):
     ax.set_xlabel(axis_label(ds[xname]))
     ax.set_ylabel(axis_label(ds[yname]))
-    if _log_axis(ds[xname].values):
+    if ds[xname].attrs.get("scale") == "log":
         ax.set_xscale("log")
-    if _log_axis(ds[yname].values):
+    if ds[yname].attrs.get("scale") == "log":
         ax.set_yscale("log")
+    ax.set_xlim(float(ds[xname].min()), float(ds[xname].max()))
+    ax.set_ylim(float(ds[yname].min()), float(ds[yname].max()))
 
 
-def _mark_default(ax, xname, yname):
-    defaults = DEFAULTS.as_dict()
-    if xname in defaults and yname in defaults:
-        ax.plot(defaults[xname], defaults[yname], marker="*", ms=9, mfc="gold", mec="k", mew=0.7, ls="none",
-                label="default gains (Eq. 17)", zorder=5)
+def _mark_default(ax, ds, xname, yname):
+    """The parameter set the figure sits at (Eq. 17 unless fixed otherwise), where it is in the plane."""
+    values = DEFAULTS.as_dict()
+    values.update({k: float(ds[k]) for k in ds.coords if ds[k].ndim == 0 and k in values})
+    x, y = values.get(xname), values.get(yname)
+    if x is None or y is None:
+        return
+    if float(ds[xname].min()) <= x <= float(ds[xname].max()) and float(ds[yname].min()) <= y <= float(ds[yname].max()):
+        ax.plot(x, y, marker="*", ms=9, mfc="gold", mec="k", mew=0.7, ls="none", zorder=6)
 
 
-def region(ds: xr.Dataset) -> plt.Figure:
-    """Stable region (shaded) and its boundary (red, margin = 0) in a 2-D plane, one panel per system."""
-    xname, yname = [d for d in ds["stable"].dims if d != "system"]   # first axis horizontal
-    systems = list(ds["system"].values)
-    fig, axes = plt.subplots(1, len(systems), figsize=(3.4 * len(systems), 3.0), squeeze=False,
-                             sharex=True, sharey=True, constrained_layout=True)
-    for ax, name in zip(axes[0], systems):
-        sub = ds.sel(system=name)
-        x, y = ds[xname].values, ds[yname].values
-        stable = sub["stable"].transpose(yname, xname).values
-        ax.contourf(x, y, stable.astype(float), levels=[0.5, 1.5], colors=[STABLE_COLOUR])
-        margin = sub["margin"].transpose(yname, xname).values
-        if np.nanmin(margin) < 0 < np.nanmax(margin):
-            ax.contour(x, y, margin, levels=[0.0], colors=BOUNDARY_COLOUR, linewidths=1.4)
-        _setup_axes(ax, ds, xname, yname)
-        _mark_default(ax, xname, yname)
-        ax.set_title(SYSTEM_TITLES.get(name, name))
-        frac = float(np.mean(stable))
-        ax.text(0.03, 0.97, f"stable: {100 * frac:.1f}% of grid", transform=ax.transAxes, va="top", fontsize=7,
-                bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.5))
+def _plane(ds: xr.Dataset):
+    dims = [d for d in ds["margin"].dims if d != "system"]
+    return dims[:-2], dims[-2], dims[-1]
+
+
+def _layout(panels: dict[str, xr.Dataset], width=3.2, height=2.8):
+    """One subplot per (panel, system): panels down, systems across (wrapped when one system)."""
+    cells = [(p, s) for p, ds in panels.items() for s in ds["system"].values]
+    systems = max(len(ds["system"]) for ds in panels.values())
+    ncols = systems if systems > 1 else min(3, len(cells))
+    nrows = math.ceil(len(cells) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False,
+                             constrained_layout=True)
+    for ax in axes.flat[len(cells):]:
+        ax.set_visible(False)
+    return fig, list(zip(cells, axes.flat))
+
+
+def _title(ds: xr.Dataset, system: str, n_panels: int) -> str:
+    title = SYSTEM_TITLES.get(system, system)
+    panel_title = ds.attrs.get("panel_title", "")
+    return f"{panel_title} — {title}" if (panel_title and n_panels > 1) else title
+
+
+def _boundary(ax, sub: xr.Dataset, colour=BOUNDARY_COLOUR, lw=1.4, **kw):
+    if "boundary_x" in sub:
+        ax.plot(sub["boundary_x"].values, sub["boundary_y"].values, color=colour, lw=lw, **kw)
+
+
+def _suptitle(fig, panels: dict[str, xr.Dataset]):
+    ds = next(iter(panels.values()))
+    fixed = []
+    for k in ds.coords:
+        if ds[k].ndim == 0 and all(k in d.coords for d in panels.values()):
+            units = ds[k].attrs.get("units", "")
+            fixed.append(f"{SYMBOLS.get(k, k)} = {float(ds[k]):g}" + (f" {units}" if units not in ("", "1") else ""))
+    title = ds.attrs.get("title", "")
+    fig.suptitle(title + (f"   ({', '.join(fixed)})" if fixed else ""))
+
+
+def region(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """Stable region (shaded) and its refined boundary (red), a subplot per panel and system."""
+    fig, cells = _layout(panels)
+    for (pname, system), ax in cells:
+        ds = panels[pname]
+        sub = ds.sel(system=system)
+        _, xname, yname = _plane(ds)
+        stable = sub["stable"].transpose(yname, xname).values.astype(float)
+        ax.contourf(ds[xname].values, ds[yname].values, stable, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
+        _boundary(ax, sub)
+        _setup(ax, ds, xname, yname)
+        _mark_default(ax, ds, xname, yname)
+        ax.set_title(_title(ds, system, len(panels)))
+        ax.text(0.03, 0.97, f"stable: {100 * float(stable.mean()):.1f}% of grid", transform=ax.transAxes,
+                va="top", fontsize=7, bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.5))
     handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"),
                plt.Line2D([], [], color=BOUNDARY_COLOUR, lw=1.4),
                plt.Line2D([], [], marker="*", ms=9, mfc="gold", mec="k", ls="none")]
-    fig.legend(handles, ["stable", "boundary (max Re λ = 0)", "default gains (Eq. 17)"], loc="outside lower center",
+    fig.legend(handles, ["stable", "boundary (max Re λ = 0)", "default parameters"], loc="outside lower center",
                ncol=3, frameon=False)
-    fig.suptitle(_suptitle(ds))
+    _suptitle(fig, panels)
     return fig
 
 
-def _suptitle(ds: xr.Dataset) -> str:
-    fixed = [f"{LABELS.get(k, k)} = {float(ds[k]):g} {ds[k].attrs.get('units', '')}".strip()
-             for k in ds.coords if ds[k].ndim == 0]
-    title = ds.attrs.get("title", "")
-    return title + (f"  ({', '.join(fixed)})" if fixed else "")
+def families(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """One refined boundary per value of the family parameter; the configured value red."""
+    fig, cells = _layout(panels)
+    for (pname, system), ax in cells:
+        ds = panels[pname]
+        fam_dims, xname, yname = _plane(ds)
+        (fname,) = fam_dims
+        values = ds[fname].values
+        default = json.loads(ds.attrs.get("family_defaults", "{}")).get(fname)
+        marks = json.loads(ds.attrs.get("marks", "{}"))
+        cmap = plt.get_cmap("viridis")
+        order = np.argsort(values)
+        for rank, i in enumerate(order):
+            v = float(values[i])
+            colour, lw, z = cmap(rank / max(1, len(values) - 1) * 0.9), 1.0, 2
+            for mcolour, mvalue in marks.items():
+                if np.isclose(v, mvalue, rtol=1e-6, atol=0):
+                    colour, lw, z = mcolour, 1.6, 3
+            if default is not None and np.isclose(v, default, rtol=1e-9, atol=0):
+                colour, lw, z = BOUNDARY_COLOUR, 1.8, 4
+            sub = ds.sel(system=system).isel({fname: i})
+            _boundary(ax, sub, colour=colour, lw=lw, zorder=z, label=f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname)}")
+        _setup(ax, ds, xname, yname)
+        _mark_default(ax, ds, xname, yname)
+        ax.set_title(_title(ds, system, len(panels)))
+        ax.legend(loc="best", frameon=True, framealpha=0.85, handlelength=1.4, borderpad=0.3, labelspacing=0.2)
+    _suptitle(fig, panels)
+    return fig
 
 
-KINDS = {"region": region}
+def classes(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """Three stability classes (Fig. 5): coupled friction at v_r against the isolated limit."""
+    fig, cells = _layout(panels)
+    cmap = ListedColormap(CLASS_COLOURS)
+    for (pname, system), ax in cells:
+        ds = panels[pname]
+        _, xname, yname = _plane(ds)
+        sub = ds.sel(system=system)
+        k = sub["stability_class"].transpose(yname, xname).values.astype(float)
+        ax.pcolormesh(ds[xname].values, ds[yname].values, k, cmap=cmap, vmin=-0.5, vmax=3.5, shading="nearest",
+                      rasterized=True)
+        _boundary(ax, sub, colour="k", lw=0.8)
+        _setup(ax, ds, xname, yname)
+        _mark_default(ax, ds, xname, yname)
+        ax.set_title(_title(ds, system, len(panels)))
+    present = sorted({int(c) for ds in panels.values() for c in np.unique(ds["stability_class"].values)})
+    handles = [plt.Rectangle((0, 0), 1, 1, fc=CLASS_COLOURS[c]) for c in present]
+    fig.legend(handles, [CLASS_LABELS[c] for c in present], loc="outside lower center", ncol=len(present),
+               frameon=False)
+    _suptitle(fig, panels)
+    return fig
 
 
-def draw(kind: str, ds: xr.Dataset) -> plt.Figure:
+def locus(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """Non-dimensional root loci: a colour per branch, dashed where unstable, x at start, + at end."""
+    fig, cells = _layout(panels, width=3.4, height=3.0)
+    colours = plt.get_cmap("tab10").colors
+    for (pname, system), ax in cells:
+        ds = panels[pname]
+        (axis,) = [d for d in ds["margin"].dims if d != "system"]
+        sub = ds.sel(system=system)
+        stable = sub["stable"].values
+        c = 0
+        for b in range(sub.sizes["branch"]):
+            re, im = sub["eig_re"].values[:, b], sub["eig_im"].values[:, b]
+            if np.all(np.isnan(re)) or bool(sub["lambda_z"].values[b]):
+                continue
+            colour = colours[c % len(colours)]
+            c += 1
+            for mask, ls in ((stable, "-"), (~stable, "--")):
+                seg_re, seg_im = np.where(mask, re, np.nan), np.where(mask, im, np.nan)
+                # join each run to its neighbour so the line is continuous where stability changes
+                edge = np.flatnonzero(np.diff(mask.astype(int)) != 0)
+                for e in edge:
+                    seg_re[e:e + 2], seg_im[e:e + 2] = re[e:e + 2], im[e:e + 2]
+                ax.plot(seg_re, seg_im, ls=ls, color=colour, lw=1.1)
+            ax.plot(re[0], im[0], "x", color=colour, ms=6, mew=1.3)
+            ax.plot(re[-1], im[-1], "+", color=colour, ms=8, mew=1.3)
+        ax.axvline(0.0, color="0.5", lw=0.6, zorder=0)
+        ax.axhline(0.0, color="0.8", lw=0.5, zorder=0)
+        ax.set_xlabel(r"Re $\lambda/\omega_n$")
+        ax.set_ylabel(r"Im $\lambda/\omega_n$")
+        lo, hi = float(ds[axis].min()), float(ds[axis].max())
+        ax.set_title(f"{SYSTEM_TITLES.get(system, system)}\nalong {SYMBOLS.get(axis, axis)}: "
+                     f"{lo:.3g} → {hi:.3g} {ds[axis].attrs.get('units', '')}")
+    handles = [plt.Line2D([], [], color="k", ls="-"), plt.Line2D([], [], color="k", ls="--"),
+               plt.Line2D([], [], color="k", marker="x", ls="none"), plt.Line2D([], [], color="k", marker="+", ls="none")]
+    fig.legend(handles, ["stable", "unstable", "start", "end"], loc="outside lower center", ncol=4, frameon=False)
+    _suptitle(fig, panels)
+    return fig
+
+
+KINDS = {"region": region, "families": families, "classes": classes, "locus": locus}
+
+
+def draw(kind: str, panels: dict[str, xr.Dataset]) -> plt.Figure:
     try:
-        return KINDS[kind](ds)
+        fn = KINDS[kind]
     except KeyError:
         raise ValueError(f"unknown plot kind {kind!r}; known: {', '.join(KINDS)}") from None
+    return fn(panels)
 
 
 def save(fig: plt.Figure, png: Path) -> None:

@@ -1,11 +1,13 @@
 """Zarr stores of sweep results: creation, block writes, completeness, cache checks.
 
-A store is created up front with every variable's metadata, coordinates and
-provenance, its data unwritten (fill values). Each finished block is written
-into its region right away, then marked in the ``completed`` record (system ×
-block), so an interrupted run keeps what it finished and a rerun computes only
-the blocks still missing. The dataset attribute ``complete`` is set once every
-block is in; readers refuse a store without it.
+One store per figure; one zarr group per panel (the root group for a figure's
+single panel ``main``). A store is created up front with every variable's
+metadata, coordinates and provenance, its data unwritten (fill values). Each
+finished block is written into its region right away, then marked in its
+panel's ``completed`` record (system × block), so an interrupted run keeps
+what it finished and a rerun computes only the blocks still missing. Derived
+results (refined boundaries) are added once a panel's grid is whole, and the
+root attribute ``complete`` is set last; readers refuse a store without it.
 """
 
 from __future__ import annotations
@@ -24,7 +26,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from fistage.params import LONG_NAMES, UNITS, Params
 
-from .analyses import Variable
+from .analyses import EXTRA_SIZES, Variable
+from .config import MAIN
 from .grid import Block, Grid
 
 ZARR_FORMAT = 2
@@ -44,57 +47,86 @@ def versions() -> dict[str, str]:
 
 
 def git_commit() -> str:
+    here = Path(__file__).resolve().parent
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
-                             cwd=Path(__file__).resolve().parent)
-        commit = out.stdout.strip() or "unknown"
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                                cwd=here).stdout.strip() or "unknown"
         dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                               text=True, timeout=5, cwd=Path(__file__).resolve().parent).stdout.strip()
+                               text=True, timeout=5, cwd=here).stdout.strip()
         return commit + ("+dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 
 
-def template(grid: Grid, variables: list[Variable], cfg: DictConfig, config_hash: str) -> xr.Dataset:
-    """The dataset's skeleton: coordinates, lazy fill-valued variables, provenance."""
-    coords: dict = {"system": ("system", np.array(grid.systems, dtype="U8"),
-                               {"long_name": "stage: alpha = rigid, beta = with friction isolator"})}
-    for name, values in grid.axes.items():
-        coords[name] = (name, values, {"units": UNITS[name], "long_name": LONG_NAMES[name]})
-    defaults = Params().as_dict()
-    for name, value in grid.base.items():   # where the grid sits: parameters away from Table 1 / Eq. 17
-        if not np.isclose(value, defaults[name], rtol=1e-12, atol=0):
-            coords[name] = ((), float(value), {"units": UNITS[name], "long_name": LONG_NAMES[name]})
-    data = {}
-    for v in variables:
-        arr = da.full(grid.shape, v.fill, dtype=v.dtype, chunks=grid.chunks)
-        data[v.name] = (grid.dims, arr, {"units": v.units, "long_name": v.long_name, "description": v.description})
-    data["completed"] = (("system", "block"), da.zeros((len(grid.systems), grid.n_row_blocks), dtype="int8",
-                                                        chunks=-1),
-                         {"long_name": "block written (1) or not (0)",
-                          "description": f"blocks are runs of {grid.rows} points along {grid.dims[1]}"})
-    attrs = {
+def group_name(panel: str) -> str | None:
+    return None if panel == MAIN else panel
+
+
+def provenance(cfg: DictConfig, config_hash: str) -> dict:
+    return {
         "title": str(cfg.figure.title),
         "figure": str(cfg.figure.name),
+        "caption": str(cfg.figure.caption),
         "analysis": str(cfg.figure.analysis),
         "config_hash": config_hash,
         "config": OmegaConf.to_yaml(cfg, resolve=True),
         "versions": json.dumps(versions()),
         "git_commit": git_commit(),
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "complete": 0,
         "source": "fistage: friction-isolator stage stability and simulation pipeline",
     }
+
+
+def template(grid: Grid, variables: list[Variable], attrs: dict, panel_title: str = "",
+             marks: dict | None = None) -> xr.Dataset:
+    """A panel's skeleton: coordinates, lazy fill-valued variables, provenance."""
+    coords: dict = {"system": ("system", np.array(grid.systems, dtype="U8"),
+                               {"long_name": "stage: alpha = rigid, beta = with friction isolator"})}
+    for name, values in grid.axes.items():
+        coords[name] = (name, values, {"units": UNITS[name], "long_name": LONG_NAMES[name],
+                                       "scale": grid.scales[name]})
+    defaults = Params().as_dict()
+    for name, value in grid.base.items():   # where the grid sits: parameters away from Table 1 / Eq. 17
+        if name not in grid.derived and not np.isclose(value, defaults[name], rtol=1e-12, atol=0):
+            coords[name] = ((), float(value), {"units": UNITS[name], "long_name": LONG_NAMES[name]})
+    data = {}
+    for v in variables:
+        dims = v.dims(grid)
+        sizes = {**dict(zip(grid.dims, grid.shape)), **EXTRA_SIZES}
+        shape = tuple(sizes[d] for d in dims)
+        chunks = tuple(1 if d == "system" else (grid.chunks[1] if d == grid.dims[1] else sizes[d]) for d in dims)
+        arr = da.full(shape, v.fill, dtype=v.dtype, chunks=chunks)
+        data[v.name] = (dims, arr, {"units": v.units, "long_name": v.long_name, "description": v.description,
+                                    **v.attrs})
+    data["completed"] = (("system", "block"), da.zeros((len(grid.systems), grid.n_row_blocks), dtype="int8",
+                                                        chunks=-1),
+                         {"long_name": "block written (1) or not (0)",
+                          "description": f"blocks are runs of {grid.rows} points along {grid.dims[1]}"})
+    for name, text in grid.derived.items():
+        attrs = {**attrs, f"derived_{name}": text}
+    attrs = {**attrs, "panel": grid.panel, "panel_title": panel_title, "panel_complete": 0,
+             "family_defaults": json.dumps({k: float(v) for k, v in _family_defaults(grid).items()}),
+             "marks": json.dumps(dict(marks or {}))}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-class Store:
-    """A sweep's zarr store on disk."""
+def _family_defaults(grid: Grid) -> dict:
+    """The configured value of each family parameter (its line is drawn red)."""
+    return {name: grid.configured[name] for name in list(grid.axes)[:-2]}
 
-    def __init__(self, path: Path, grid: Grid, variables: list[Variable]):
+
+class Store:
+    """A figure's zarr store on disk: one group per panel."""
+
+    def __init__(self, path: Path, grids: dict[str, Grid], variables: list[Variable]):
         self.path = Path(path)
-        self.grid = grid
+        self.grids = grids
         self.variables = variables
+
+    def _group(self, panel: str, mode: str = "r"):
+        root = zarr.open_group(str(self.path), mode=mode)
+        name = group_name(panel)
+        return root if name is None else root[name]
 
     # -- state of what is on disk -----------------------------------------------------
     def status(self, config_hash: str) -> str:
@@ -102,64 +134,93 @@ class Store:
         if not self.path.exists():
             return "missing"
         try:
-            group = zarr.open_group(str(self.path), mode="r")
-            attrs = dict(group.attrs)
-            if attrs.get("config_hash") != config_hash:
+            root = zarr.open_group(str(self.path), mode="r")
+            if dict(root.attrs).get("config_hash") != config_hash:
                 return "stale"
-            names = {v.name for v in self.variables} | {"completed"}
-            if not names <= set(group.array_keys()):
-                return "stale"
-            done = np.asarray(group["completed"][...])
-            if done.shape != (len(self.grid.systems), self.grid.n_row_blocks):
-                return "stale"
+            whole = True
+            for panel, grid in self.grids.items():
+                group = self._group(panel)
+                names = {v.name for v in self.variables} | {"completed"}
+                if not names <= set(group.array_keys()):
+                    return "stale"
+                done = np.asarray(group["completed"][...])
+                if done.shape != (len(grid.systems), grid.n_row_blocks):
+                    return "stale"
+                whole &= bool(done.all()) and bool(group.attrs.get("panel_complete"))
         except Exception:  # unreadable or half-written metadata: rebuild, never reuse
             return "stale"
-        return "complete" if (done.all() and attrs.get("complete")) else "partial"
+        return "complete" if (whole and root.attrs.get("complete")) else "partial"
 
-    def create(self, ds: xr.Dataset) -> None:
+    def create(self, datasets: dict[str, xr.Dataset], root_attrs: dict) -> None:
         if self.path.exists():
             shutil.rmtree(self.path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        encoding = {v.name: {"chunks": self.grid.chunks} for v in self.variables}
-        ds.to_zarr(str(self.path), mode="w", compute=False, encoding=encoding, zarr_format=ZARR_FORMAT,
-                   consolidated=True)
-        # the completion record is small: write its zeros now, so it always exists
-        group = zarr.open_group(str(self.path), mode="r+")
-        group["completed"][...] = np.zeros(group["completed"].shape, dtype="int8")
+        zarr.open_group(str(self.path), mode="w", zarr_format=ZARR_FORMAT)
+        for panel, ds in datasets.items():
+            encoding = {name: {"chunks": ds[name].data.chunksize} for name in ds.data_vars}
+            ds.to_zarr(str(self.path), group=group_name(panel), mode="a" if group_name(panel) is None else "w",
+                       compute=False, encoding=encoding, zarr_format=ZARR_FORMAT, consolidated=False)
+            group = self._group(panel, "r+")
+            group["completed"][...] = np.zeros(group["completed"].shape, dtype="int8")
+        # last, so that the root's own attributes win over those of a panel stored at the root
+        zarr.open_group(str(self.path), mode="r+").attrs.update(
+            {**root_attrs, "complete": 0, "panels": json.dumps(list(datasets))})
 
     def missing(self) -> list[Block]:
-        group = zarr.open_group(str(self.path), mode="r")
-        done = np.asarray(group["completed"][...])
-        return [b for b in self.grid.blocks() if not done[self.grid.block_index(b)]]
+        out = []
+        for panel, grid in self.grids.items():
+            done = np.asarray(self._group(panel)["completed"][...])
+            out += [b for b in grid.blocks() if not done[grid.block_index(b)]]
+        return out
+
+    def n_blocks(self) -> int:
+        return sum(len(g.blocks()) for g in self.grids.values())
 
     # -- writing ------------------------------------------------------------------------
     def write(self, block: Block, values: dict[str, np.ndarray]) -> None:
         """Write one block's arrays into its region, then mark it complete."""
-        group = zarr.open_group(str(self.path), mode="r+")
-        region = (block.system, slice(block.start, block.stop))
+        grid = self.grids[block.panel]
+        group = self._group(block.panel, "r+")
         for v in self.variables:
+            region = (block.system, slice(block.start, block.stop)) if v.grid_dims else (block.system,)
             group[v.name][region] = np.asarray(values[v.name], dtype=v.dtype)
-        done = group["completed"]
-        done[self.grid.block_index(block)] = 1
+        group["completed"][grid.block_index(block)] = 1
+
+    def read(self, panel: str, name: str) -> np.ndarray:
+        return np.asarray(self._group(panel)[name][...])
+
+    def add(self, panel: str, ds: xr.Dataset) -> None:
+        """Add derived variables to a panel whose grid is whole (its attributes are kept)."""
+        ds = ds.assign_attrs(dict(self._group(panel).attrs))
+        ds.to_zarr(str(self.path), group=group_name(panel), mode="a", zarr_format=ZARR_FORMAT, consolidated=False)
+
+    def finish_panel(self, panel: str) -> None:
+        self._group(panel, "r+").attrs["panel_complete"] = 1
 
     def finalize(self) -> None:
-        group = zarr.open_group(str(self.path), mode="r+")
-        if not np.asarray(group["completed"][...]).all():
-            raise StoreError(f"{self.path}: not every block is written")
-        group.attrs["complete"] = 1
-        group.attrs["finished"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        for panel in self.grids:
+            group = self._group(panel)
+            if not np.asarray(group["completed"][...]).all() or not group.attrs.get("panel_complete"):
+                raise StoreError(f"{self.path}: panel {panel} is not whole")
+        root = zarr.open_group(str(self.path), mode="r+")
+        root.attrs["complete"] = 1
+        root.attrs["finished"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
         zarr.consolidate_metadata(str(self.path))
 
 
-def open_complete(path: Path) -> xr.Dataset:
-    """Open a finished store for reading; refuse one that is missing or incomplete."""
+def open_complete(path: Path) -> dict[str, xr.Dataset]:
+    """Open a finished store for reading, a dataset per panel; refuse one missing or incomplete."""
     path = Path(path)
     if not path.exists():
         raise StoreError(f"{path}: no such dataset; run the compute stage first")
     try:
-        ds = xr.open_zarr(str(path))
+        root = zarr.open_group(str(path), mode="r")
+        panel_names = json.loads(root.attrs["panels"])
+        complete = root.attrs.get("complete")
+        out = {p: xr.open_zarr(str(path), group=group_name(p)) for p in panel_names}
     except Exception as exc:
         raise StoreError(f"{path}: unreadable dataset ({exc.__class__.__name__}: {exc})") from None
-    if not ds.attrs.get("complete") or "completed" not in ds or not bool(ds["completed"].all()):
+    if not complete or any(not ds.attrs.get("panel_complete") or not bool(ds["completed"].all())
+                           for ds in out.values()):
         raise StoreError(f"{path}: dataset is incomplete; rerun the compute stage to finish it")
-    return ds
+    return out

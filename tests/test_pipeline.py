@@ -52,6 +52,7 @@ def test_fig03_end_to_end_on_a_local_cluster_matches_a_direct_computation(tmp_pa
     assert len(stores) == 1
     ds = xr.open_zarr(stores[0])
     assert ds.attrs["complete"] == 1 and ds["completed"].values.all()
+    assert ds.boundary_x.attrs["parameter"] == "kp" and np.isfinite(ds.boundary_x.values).sum() > 4
     assert ds.stable.dims == ("system", "kp", "kd") and ds.stable.shape == (2, 9, 7)
     assert float(ds.ki) == 0.0 and ds.ki.attrs["units"] == "N/(m·s)"       # fixed away from default
     assert ds.margin.attrs["units"] == "1/s" and ds.kp.attrs["units"] == "N/m"
@@ -98,7 +99,7 @@ def test_a_store_from_another_config_is_recomputed_not_reused(tmp_path, capsys):
     group["stable"][0, 0, 0] = not group["stable"][0, 0, 0]
     compute(cfg, overrides)
     assert "another config" in capsys.readouterr().out
-    ds = open_complete(path)
+    ds = open_complete(path)["main"]
     assert ds.attrs["config_hash"] == config_hash(cfg)
     np.testing.assert_array_equal(ds.stable.sel(system="alpha").values, direct_stability(ds, "alpha")[0])
 
@@ -107,11 +108,12 @@ def test_an_interrupted_store_resumes_only_the_missing_blocks(tmp_path, capsys):
     overrides = [f"paths.outputs={tmp_path}", "cluster=threads", *TINY]
     cfg = config(overrides)
     path = compute(cfg, overrides)
-    whole = open_complete(path).load()
+    whole = open_complete(path)["main"].load()
     group = zarr.open_group(str(path), mode="r+")
     group["completed"][1, 1:] = 0           # as if killed: these blocks never landed
     group["margin"][1, 2:] = np.nan        # 20 points per block = 2 rows of 7
     group.attrs["complete"] = 0
+    group.attrs["panel_complete"] = 0
     with pytest.raises(StoreError, match="incomplete"):
         open_complete(path)
     capsys.readouterr()
@@ -119,7 +121,7 @@ def test_an_interrupted_store_resumes_only_the_missing_blocks(tmp_path, capsys):
     out = capsys.readouterr().out
     n_blocks = group["completed"].size
     assert f"{n_blocks // 2 + 1} of {n_blocks} blocks already stored" in out
-    xr.testing.assert_identical(open_complete(path).load().drop_attrs(), whole.drop_attrs())
+    xr.testing.assert_identical(open_complete(path)["main"].load().drop_attrs(), whole.drop_attrs())
 
 
 BAD_INPUTS = [
