@@ -86,6 +86,8 @@ class FigureConfig:
     boundary_rtol: float = 1.0e-6
     #: Grid points per dask task (a task is a block of rows of the first axis).
     chunk_points: int = 20000
+    #: If set, the number of points of every start/stop axis (a quick look: figure.resolution=40).
+    resolution: Optional[int] = None
 
 
 @dataclass
@@ -145,6 +147,8 @@ def _typed(schema, raw, key: str):
     if not isinstance(raw, (dict, DictConfig)):
         raise ConfigError(key, f"must be a mapping (got {raw!r})")
     try:
+        if isinstance(raw, DictConfig):   # interpolations (e.g. ${params.vs}) resolve against the whole config
+            raw = OmegaConf.to_container(raw, resolve=True)
         return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), raw))
     except OmegaConfBaseException as exc:
         sub = f"{key}.{exc.key}" if getattr(exc, "key", None) else key
@@ -178,13 +182,16 @@ class Panel:
     derived: dict[str, str]
     marks: dict[str, float]
 
-    @property
-    def key(self) -> str:
-        return f"figure.axes" if self.name == MAIN else f"figure.panels.{self.name}"
+
+def _resolved(ax: AxisConfig, resolution: Optional[int]) -> AxisConfig:
+    if resolution is not None and ax.points is None:
+        ax.num = int(resolution)
+    return ax
 
 
 def panels(fig: DictConfig) -> list[Panel]:
-    figure_axes = {n: axis_config(a, f"figure.axes.{n}") for n, a in fig.axes.items()}
+    res = fig.resolution
+    figure_axes = {n: _resolved(axis_config(a, f"figure.axes.{n}"), res) for n, a in fig.axes.items()}
     figure_fixed = OmegaConf.to_container(fig.fixed, resolve=True)
     if not fig.panels:
         return [Panel(MAIN, str(fig.title), list(fig.systems), figure_axes, figure_fixed, {}, {})]
@@ -192,7 +199,7 @@ def panels(fig: DictConfig) -> list[Panel]:
     for name, raw in fig.panels.items():
         key = f"figure.panels.{name}"
         pc = _typed(PanelConfig, raw, key)
-        own = {n: axis_config(a, f"{key}.axes.{n}") for n, a in pc.axes.items()}
+        own = {n: _resolved(axis_config(a, f"{key}.axes.{n}"), res) for n, a in pc.axes.items()}
         axes = {**own, **{n: a for n, a in figure_axes.items() if n not in own}}
         out.append(Panel(str(name), pc.title, list(pc.systems or fig.systems), axes,
                          {**figure_fixed, **pc.fixed}, dict(pc.derived), dict(pc.marks)))
@@ -232,9 +239,12 @@ def params_of(cfg: DictConfig, overrides: dict[str, Any]) -> Params:
     return Params(**base)
 
 
-def _check_params(cfg, changes: dict, key: str) -> None:
+def _check_params(cfg, changes: dict, key: str, derived: dict | None = None) -> None:
     try:
-        params_of(cfg, changes).check()
+        fields = {**OmegaConf.to_container(cfg.params, resolve=True), **changes}
+        for name, text in (derived or {}).items():
+            fields[name] = evaluate(text, fields)
+        Params(**fields).check()
     except ValueError as exc:
         raise ConfigError(key, str(exc)) from None
 
@@ -251,6 +261,8 @@ def validate(cfg: DictConfig) -> None:
     for name in fig.fixed:
         _check(name in PARAM_NAMES, f"figure.fixed.{name}", f"unknown parameter {name!r}")
     _check(fig.chunk_points >= 1, "figure.chunk_points", f"must be ≥ 1 (got {fig.chunk_points})")
+    _check(fig.resolution is None or fig.resolution >= 2, "figure.resolution",
+           f"must be ≥ 2 (got {fig.resolution})")
     _check(0 < fig.boundary_rtol < 0.1, "figure.boundary_rtol", f"must be in (0, 0.1) (got {fig.boundary_rtol})")
     for panel in panels(fig):
         _validate_panel(cfg, panel)
@@ -276,6 +288,11 @@ def _validate_panel(cfg, panel: Panel) -> None:
     _check(len(panel.axes) > 0, f"{pkey}.axes", "needs at least one axis")
     if cfg.figure.analysis == "locus":
         _check(len(panel.axes) == 1, f"{pkey}.axes", "a root locus runs along exactly one axis")
+    for name, text in panel.derived.items():
+        key = f"{pkey}.derived.{name}"
+        _check(name in PARAM_NAMES, key, f"unknown parameter {name!r}")
+        _check(name not in panel.axes, key, "is also an axis")
+        parse_expression(text, key)
     for name, ax in panel.axes.items():
         key = _axis_key(panel, name, name in own)
         _check(name in PARAM_NAMES, key, f"unknown parameter {name!r}; axes are parameters: {', '.join(PARAM_NAMES)}")
@@ -289,16 +306,11 @@ def _validate_panel(cfg, panel: Panel) -> None:
             _check(ax.scale in ("lin", "log"), f"{key}.scale", f"must be 'lin' or 'log' (got {ax.scale!r})")
             if ax.scale == "log":
                 _check(ax.start > 0 and ax.stop > 0, key, "a log axis needs start, stop > 0")
-        _check_params(cfg, {name: axis_values(ax)}, key)
+        _check_params(cfg, {**panel.fixed, name: axis_values(ax)}, key, panel.derived)
     for name in panel.fixed:
         _check(name in PARAM_NAMES, f"{pkey}.fixed.{name}", f"unknown parameter {name!r}")
         _check(name not in panel.axes, f"{pkey}.fixed.{name}", "is also an axis")
     _check_params(cfg, panel.fixed, f"{pkey}.fixed")
-    for name, text in panel.derived.items():
-        key = f"{pkey}.derived.{name}"
-        _check(name in PARAM_NAMES, key, f"unknown parameter {name!r}")
-        _check(name not in panel.axes, key, "is also an axis")
-        parse_expression(text, key)
     for colour, value in panel.marks.items():
         _check(math.isfinite(value), f"{pkey}.marks.{colour}", "must be finite")
 

@@ -91,9 +91,16 @@ def _layout(panels: dict[str, xr.Dataset], width=3.2, height=2.8):
     return fig, list(zip(cells, axes.flat))
 
 
-def _title(ds: xr.Dataset, system: str, n_panels: int) -> str:
+def _single_system(panels: dict[str, xr.Dataset]) -> str | None:
+    names = {str(s) for ds in panels.values() for s in ds["system"].values}
+    return names.pop() if len(names) == 1 else None
+
+
+def _title(ds: xr.Dataset, system: str, n_panels: int, single: bool = False) -> str:
     title = SYSTEM_TITLES.get(system, system)
     panel_title = ds.attrs.get("panel_title", "")
+    if single and panel_title:
+        return panel_title
     return f"{panel_title} — {title}" if (panel_title and n_panels > 1) else title
 
 
@@ -110,6 +117,9 @@ def _suptitle(fig, panels: dict[str, xr.Dataset]):
             units = ds[k].attrs.get("units", "")
             fixed.append(f"{SYMBOLS.get(k, k)} = {float(ds[k]):g}" + (f" {units}" if units not in ("", "1") else ""))
     title = ds.attrs.get("title", "")
+    single = _single_system(panels)
+    if single and len(panels) > 1:
+        title = f"{title} — {SYSTEM_TITLES.get(single, single)}"
     fig.suptitle(title + (f"   ({', '.join(fixed)})" if fixed else ""))
 
 
@@ -125,7 +135,7 @@ def region(panels: dict[str, xr.Dataset]) -> plt.Figure:
         _boundary(ax, sub)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
-        ax.set_title(_title(ds, system, len(panels)))
+        ax.set_title(_title(ds, system, len(panels), _single_system(panels) is not None))
         ax.text(0.03, 0.97, f"stable: {100 * float(stable.mean()):.1f}% of grid", transform=ax.transAxes,
                 va="top", fontsize=7, bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.5))
     handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"),
@@ -139,7 +149,7 @@ def region(panels: dict[str, xr.Dataset]) -> plt.Figure:
 
 def families(panels: dict[str, xr.Dataset]) -> plt.Figure:
     """One refined boundary per value of the family parameter; the configured value red."""
-    fig, cells = _layout(panels)
+    fig, cells = _layout(panels, width=4.3)
     for (pname, system), ax in cells:
         ds = panels[pname]
         fam_dims, xname, yname = _plane(ds)
@@ -161,8 +171,9 @@ def families(panels: dict[str, xr.Dataset]) -> plt.Figure:
             _boundary(ax, sub, colour=colour, lw=lw, zorder=z, label=f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname)}")
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
-        ax.set_title(_title(ds, system, len(panels)))
-        ax.legend(loc="best", frameon=True, framealpha=0.85, handlelength=1.4, borderpad=0.3, labelspacing=0.2)
+        ax.set_title(_title(ds, system, len(panels), _single_system(panels) is not None))
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, handlelength=1.4, borderpad=0.2,
+                  labelspacing=0.25, fontsize=7)
     _suptitle(fig, panels)
     return fig
 
@@ -181,7 +192,7 @@ def classes(panels: dict[str, xr.Dataset]) -> plt.Figure:
         _boundary(ax, sub, colour="k", lw=0.8)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
-        ax.set_title(_title(ds, system, len(panels)))
+        ax.set_title(_title(ds, system, len(panels), _single_system(panels) is not None))
     present = sorted({int(c) for ds in panels.values() for c in np.unique(ds["stability_class"].values)})
     handles = [plt.Rectangle((0, 0), 1, 1, fc=CLASS_COLOURS[c]) for c in present]
     fig.legend(handles, [CLASS_LABELS[c] for c in present], loc="outside lower center", ncol=len(present),
@@ -217,7 +228,9 @@ def locus(panels: dict[str, xr.Dataset]) -> plt.Figure:
             ax.plot(re[-1], im[-1], "+", color=colour, ms=8, mew=1.3)
         ax.axvline(0.0, color="0.5", lw=0.6, zorder=0)
         ax.axhline(0.0, color="0.8", lw=0.5, zorder=0)
-        ax.set_xlabel(r"Re $\lambda/\omega_n$")
+        # branches span decades to the left (e.g. −k_d/m_t grows with k_d): linear near the axis, log beyond
+        ax.set_xscale("symlog", linthresh=1.0, linscale=1.5)
+        ax.set_xlabel(r"Re $\lambda/\omega_n$ (linear in ±1, logarithmic beyond)")
         ax.set_ylabel(r"Im $\lambda/\omega_n$")
         lo, hi = float(ds[axis].min()), float(ds[axis].max())
         ax.set_title(f"{SYSTEM_TITLES.get(system, system)}\nalong {SYMBOLS.get(axis, axis)}: "

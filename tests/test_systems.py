@@ -179,3 +179,16 @@ def test_functions_broadcast_over_a_parameter_grid(defaults):
         point = defaults.replace(kp=1e5, kd=10.0)
         np.testing.assert_allclose(system.jacobian(p)[2, 1], system.jacobian(point))
         np.testing.assert_allclose(stability.margin(system, p)[2, 1], stability.margin(system, point))
+
+
+def test_every_parameter_may_be_the_array_one(defaults):
+    """Any single field varying over a grid gives the grid's shape (not only gains)."""
+    for name, value in defaults.as_dict().items():
+        other = "kd" if name == "kp" else "kp"
+        p = defaults.replace(**{name: value * np.array([0.9, 1.0, 1.1])[:, None, None],
+                                other: getattr(defaults, other) * np.array([0.5, 1.0])[None, :, None]})
+        for system in SYSTEMS:
+            assert system.jacobian(p).shape == (3, 2, 1, system.n, system.n), name
+            assert stability.margin(system, p).shape == (3, 2, 1), name
+            assert stability.is_stable(system, p).shape == (3, 2, 1), name
+            assert system.charpoly(p).shape == (3, 2, 1, system.n + 1), name

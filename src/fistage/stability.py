@@ -26,9 +26,9 @@ def _per_controller(fn, p: Params, dtype):
     """Evaluate ``fn(p, pid)`` with PD where k_i = 0 and PID elsewhere."""
     ki = np.asarray(p.ki)
     if np.all(ki != 0):
-        return fn(p, True)
+        return np.broadcast_to(fn(p, True), p.shape)
     if np.all(ki == 0):
-        return fn(p, False)
+        return np.broadcast_to(fn(p, False), p.shape)
     b = p.broadcast()
     pd_mask = b.ki == 0
     out = np.empty(b.shape, dtype=dtype)

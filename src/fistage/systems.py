@@ -148,7 +148,7 @@ class _Alpha(System):
         az = friction.a_z(v, **p.friction)
         azv = 1.0 - z * friction.da_z_dv(v, **p.friction)  # a_{α,z,v} (Eq. 23)
         m = p.m_alpha
-        zeros = np.zeros(np.broadcast_shapes(np.shape(v), np.shape(p.kp), np.shape(m)))
+        zeros = np.zeros(np.broadcast_shapes(np.shape(v), p.shape))
         rows = [
             [zeros, p.ki + zeros, zeros, zeros],
             [zeros, zeros, 1.0 + zeros, zeros],
@@ -162,9 +162,7 @@ class _Alpha(System):
         """A_α,i (Eq. 28) at the slipping equilibrium; A_α (Eq. 22) when ``pid`` is False."""
         az, azv, dff_dz, dff_dv = _sliding_coefficients(p, isolated)
         m = p.m_alpha
-        z0 = np.zeros(np.broadcast_shapes(np.shape(az), np.shape(p.kp), np.shape(p.kd), np.shape(m),
-                                          np.shape(p.ki), np.shape(dff_dz)))
-        a = np.zeros(z0.shape + (4, 4))
+        a = np.zeros(p.shape + (4, 4))
         a[..., 0, 1] = p.ki
         a[..., 1, 2] = 1.0
         a[..., 2, 0] = -1.0 / m
@@ -191,7 +189,7 @@ class _Alpha(System):
             q = _polyadd(_polymul(lag, _poly(m, p.kd, p.kp, p.ki)), _polymul(_poly(1.0, 0.0, 0.0), nf))
         else:
             q = _polyadd(_polymul(lag, _poly(m, p.kd, p.kp)), _polymul(_poly(1.0, 0.0), nf))
-        return q / q[..., :1]
+        return np.broadcast_to(q / q[..., :1], p.shape + q.shape[-1:])
 
     def omega_n(self, p):
         return np.sqrt(p.kp / p.m_alpha)  # ω_n,α (Eq. 30)
@@ -232,7 +230,7 @@ class _Beta(System):
         az = friction.a_z(v, **p.friction)
         azv = 1.0 - z * friction.da_z_dv(v, **p.friction)
         mt, mb, k, c = p.m_t, p.m_b, p.k_fi, p.c_fi
-        zeros = np.zeros(np.broadcast_shapes(np.shape(v), np.shape(p.kp), np.shape(mt), np.shape(mb), np.shape(k)))
+        zeros = np.zeros(np.broadcast_shapes(np.shape(v), p.shape))
         o = zeros
         rows = [
             [o, p.ki + o, o, o, o, o],
@@ -249,9 +247,7 @@ class _Beta(System):
         """A_β,i (Eq. 29) at the slipping equilibrium; A_β (Eq. 26–27) when ``pid`` is False."""
         az, azv, dff_dz, dff_dv = _sliding_coefficients(p, isolated)
         mt, mb, k, c = p.m_t, p.m_b, p.k_fi, p.c_fi
-        shape = np.broadcast_shapes(np.shape(az), np.shape(p.kp), np.shape(p.kd), np.shape(p.ki),
-                                    np.shape(mt), np.shape(mb), np.shape(k), np.shape(c), np.shape(dff_dz))
-        a = np.zeros(shape + (6, 6))
+        a = np.zeros(p.shape + (6, 6))
         a[..., 0, 1] = p.ki
         a[..., 1, 3] = 1.0
         a[..., 2, 4] = 1.0
@@ -289,7 +285,7 @@ class _Beta(System):
         else:
             table = _poly(mt, p.kd + c, p.kp + k)
             q = _polyadd(_polymul(table, bearing), -_polymul(lag, k2))
-        return q / q[..., :1]
+        return np.broadcast_to(q / q[..., :1], p.shape + q.shape[-1:])
 
     def omega_n(self, p):
         return np.sqrt(p.kp / p.m_t)  # ω_n,β (Eq. 30)
