@@ -5,6 +5,7 @@ defaults:
   - params: default
   - figure: fig03
   - cluster: local
+  - solver: default
   - _self_
 
 paths:

@@ -8,17 +8,22 @@ set to arrays. Kernels run on dask workers and only call the physics in
 * ``linear`` — stability margin and flag at every grid point (and in the
   friction-isolated limit, with the three classes of Fig. 5);
 * ``locus`` — the non-dimensional eigenvalues along one axis, each followed
-  continuously from step to step (Fig. 8).
+  continuously from step to step (Fig. 8);
+* ``map`` — a nonlinear simulation per grid point, reduced to tail metrics
+  (Fig. 12);
+* ``trajectories`` — nonlinear simulations kept whole on a time grid
+  (Figs. 13–16).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from fistage import boundary, stability, systems
+from fistage import boundary, integrator, simulation, stability, systems
 from fistage.params import Params
 
 from .grid import Grid, grid_params, point_params
@@ -47,9 +52,6 @@ class Variable:
 
     def dims(self, grid: Grid) -> tuple[str, ...]:
         return ("system", *(grid.axes if self.grid_dims else ()), *self.extra)
-
-
-EXTRA_SIZES = {"branch": N_BRANCH}
 
 
 # -- linear stability over a grid -----------------------------------------------------------
@@ -147,24 +149,137 @@ def locus_block(system: str, p: Params) -> dict[str, np.ndarray]:
             "stable": stability.is_stable(sys_, p).reshape(steps), "lambda_z": lz}
 
 
+# -- nonlinear simulation ------------------------------------------------------------------------
+
+def solver_options(solver) -> dict:
+    """The solver config as plain keyword arguments (picklable for the workers)."""
+    return {k: (float(v) if isinstance(v, float) else v) for k, v in dict(solver).items()}
+
+
+def _sim_opts(o: dict) -> simulation.SolverOptions:
+    return simulation.SolverOptions(rtol=o["rtol"], atol=o["atol"], max_steps=int(o["max_steps"]),
+                                    divergence=o["divergence"], h0=o["h0"])
+
+
+def tail_grid(o: dict) -> np.ndarray:
+    """Non-dimensional sample times over the last ``tail`` fraction of the horizon."""
+    h = float(o["horizon_tn"])
+    return np.linspace(h * (1.0 - float(o["tail"])), h, int(o["tail_samples"]))
+
+
+def trajectory_grid(o: dict) -> np.ndarray:
+    return np.linspace(0.0, float(o["horizon_tn"]), int(o["samples"]))
+
+
+_STATE_META = {"eps": ("ε", "m"), "deps": ("ε̇", "m/s"), "eps_b": ("ε_b", "m"), "deps_b": ("ε̇_b", "m/s"),
+               "eps_i": ("ε_i", "N"), "z": ("z", "m")}
+
+
+def metric_variables(extra=()) -> list[Variable]:
+    out = []
+    for s in ("eps", "deps", "eps_b", "deps_b"):
+        sym, units = _STATE_META[s]
+        note = " (System β only; NaN for α)" if s.endswith("_b") else ""
+        out.append(Variable(f"amp_{s}", "float64", units, f"tail amplitude of {sym}",
+                            f"(max − min)/2 over the last part of the horizon{note}", extra=extra))
+        out.append(Variable(f"mean_{s}", "float64", units, f"tail mean of {sym}", f"over the tail{note}", extra=extra))
+    out += [
+        Variable("stuck", "float64", "1", "fraction of the tail stuck", "samples with |v| below solver.stick_velocity",
+                 extra=extra),
+        Variable("period", "float64", "s", "dominant period of ε̇", "mean spacing of upward mean crossings of ε̇ "
+                 "over the tail; NaN where ε̇ is still", extra=extra),
+        Variable("status", "int8", "1", "how the run ended",
+                 "; ".join(f"{k}: {v}" for k, v in integrator.STATUS_NAMES.items()),
+                 extra=extra, attrs={"flag_values": list(integrator.STATUS_NAMES),
+                                     "flag_meanings": " ".join(v.replace(" ", "_")
+                                                               for v in integrator.STATUS_NAMES.values())}),
+        Variable("steps", "int64", "1", "accepted integrator steps", "", extra=extra),
+    ]
+    return out
+
+
+def _metrics(sys_, x, tn, p, o, status):
+    m = simulation.tail_metrics(sys_, x, tn, p, stick_velocity=float(o["stick_velocity"]), status=status)
+    for s in ("eps_b", "deps_b"):
+        for kind in ("amp", "mean"):
+            m.setdefault(f"{kind}_{s}", np.full(status.shape, np.nan))
+    return m
+
+
+def map_block(system: str, p: Params, **o) -> dict[str, np.ndarray]:
+    """Tail metrics of every grid point's trajectory; no trajectory is kept."""
+    sys_ = systems.get(system)
+    tn = tail_grid(o)
+    r = simulation.simulate(sys_, p, tn, float(o["horizon_tn"]), _sim_opts(o))
+    out = _metrics(sys_, r["x"], tn, p.broadcast(), o, r["status"])
+    out["status"] = r["status"].astype("int8")
+    out["steps"] = r["steps"][..., 0]
+    return out
+
+
+TRAJECTORY_STATES = ("eps_i", "eps", "eps_b", "deps", "deps_b", "z")
+
+
+def trajectory_variables() -> list[Variable]:
+    out = []
+    for s in TRAJECTORY_STATES:
+        sym, units = _STATE_META[s]
+        note = " (System β only; NaN for α)" if s.endswith("_b") else ""
+        out.append(Variable(f"x_{s}", "float64", units, sym, f"trajectory sampled on tn{note}", extra=("tn",)))
+    return out + metric_variables()
+
+
+def trajectory_block(system: str, p: Params, **o) -> dict[str, np.ndarray]:
+    """Whole trajectories on the non-dimensional time grid, and their tail metrics."""
+    sys_ = systems.get(system)
+    tn = trajectory_grid(o)
+    r = simulation.simulate(sys_, p, tn, float(o["horizon_tn"]), _sim_opts(o))
+    x = r["x"]
+    out = {f"x_{s}": (x[..., sys_.index(s)] if s in sys_.states else np.full(x.shape[:-1], np.nan))
+           for s in TRAJECTORY_STATES}
+    tail = tn >= float(o["horizon_tn"]) * (1.0 - float(o["tail"]))
+    out.update(_metrics(sys_, x[..., tail, :], tn[tail], p.broadcast(), o, r["status"]))
+    out["status"] = r["status"].astype("int8")
+    out["steps"] = r["steps"][..., 0]
+    return out
+
+
 # -- registry ----------------------------------------------------------------------------------
 
-def options(figure) -> dict:
-    """The keyword arguments of the figure's block kernel."""
-    return {"isolated": bool(figure.isolated)} if figure.analysis == "linear" else {}
+@dataclass(frozen=True)
+class Analysis:
+    name: str
+    kernel: Callable
+    variables: Callable                 # (cfg) -> list[Variable]
+    coords: Callable                    # (cfg) -> {dim: (values, attrs)} for extra dimensions
+    options: Callable                   # (cfg) -> kernel keyword arguments
+    whole_first_axis: bool = False      # one block spans the first axis (a root locus is tracked along it)
+    uses_solver: bool = False
 
 
-def variables(figure) -> list[Variable]:
-    if figure.analysis == "linear":
-        return linear_variables(bool(figure.isolated))
-    if figure.analysis == "locus":
-        return locus_variables()
-    raise ValueError(f"unknown analysis {figure.analysis!r}")
+ANALYSES = {
+    "linear": Analysis("linear", linear_block, lambda cfg: linear_variables(bool(cfg.figure.isolated)),
+                       lambda cfg: {}, lambda cfg: {"isolated": bool(cfg.figure.isolated)}),
+    "locus": Analysis("locus", locus_block, lambda cfg: locus_variables(),
+                      lambda cfg: {"branch": (np.arange(N_BRANCH), {"long_name": "eigenvalue branch"})},
+                      lambda cfg: {}, whole_first_axis=True),
+    "map": Analysis("map", map_block, lambda cfg: metric_variables(), lambda cfg: {},
+                    lambda cfg: solver_options(cfg.solver), uses_solver=True),
+    "trajectories": Analysis("trajectories", trajectory_block, lambda cfg: trajectory_variables(),
+                             lambda cfg: {"tn": (trajectory_grid(solver_options(cfg.solver)),
+                                                 {"units": "1", "long_name": "non-dimensional time t_n = ω_n·t"})},
+                             lambda cfg: solver_options(cfg.solver), uses_solver=True),
+}
 
 
-KERNELS = {"linear": linear_block, "locus": locus_block}
+def get(name: str) -> Analysis:
+    try:
+        return ANALYSES[name]
+    except KeyError:
+        raise ValueError(f"unknown analysis {name!r}; known: {', '.join(ANALYSES)}") from None
 
 
-def run_block(analysis: str, opts: dict, system: str, base: dict, axes: dict, derived: dict) -> dict:
+def run_block(analysis: str, opts: dict, system: str, base: dict, axes: dict, derived: dict,
+              cases: list | None = None) -> dict:
     """One dask task: the analysis over one block of the grid."""
-    return KERNELS[analysis](system, grid_params(base, axes, derived), **opts)
+    return ANALYSES[analysis].kernel(system, grid_params(base, axes, derived, cases), **opts)

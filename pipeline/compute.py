@@ -31,7 +31,8 @@ def compute(cfg: DictConfig, overrides: list[str]) -> Path:
     name = cfg.figure.name
     panel_list = panels(cfg.figure)
     grids = {p.name: Grid.from_panel(cfg, p) for p in panel_list}
-    variables = analyses.variables(cfg.figure)
+    kinds = {p.name: analyses.get(p.analysis) for p in panel_list}
+    variables = {name: kind.variables(cfg) for name, kind in kinds.items()}
     path = store_path(cfg, overrides)
     digest = config_hash(cfg)
     store = Store(path, grids, variables)
@@ -43,7 +44,10 @@ def compute(cfg: DictConfig, overrides: list[str]) -> Path:
         print(f"{name}: {path} was made by another config or is unreadable; recomputing", flush=True)
     if state in ("missing", "stale"):
         prov = provenance(cfg, digest)
-        store.create({p.name: template(grids[p.name], variables, prov, p.title, p.marks) for p in panel_list}, prov)
+        store.create({p.name: template(grids[p.name], variables[p.name], prov, p.title, p.marks,
+                                       kinds[p.name].coords(cfg), [str(c.get("label", i)) for i, c in
+                                                                   enumerate(p.cases)])
+                      for p in panel_list}, prov)
     todo = store.missing()
     total = store.n_blocks()
     if state == "partial":
@@ -73,13 +77,12 @@ def _run_blocks(c, cfg, grids, store, todo) -> None:
 
     if not todo:
         return
-    analysis = cfg.figure.analysis
-    opts = analyses.options(cfg.figure)
+    opts = {name: analyses.get(g.analysis).options(cfg) for name, g in grids.items()}
     futures = {}
     for block in todo:
         grid = grids[block.panel]
-        fut = c.submit(analyses.run_block, analysis, opts, grid.systems[block.system], grid.base,
-                       grid.block_axes(block), grid.derived, pure=False)
+        fut = c.submit(analyses.run_block, grid.analysis, opts[block.panel], grid.systems[block.system], grid.base,
+                       grid.block_axes(block), grid.derived, grid.cases, pure=False)
         futures[fut] = block
     try:
         with bar(total=len(todo), desc=f"{cfg.figure.name} grid", enabled=cfg.cluster.progress) as progress:
@@ -94,7 +97,7 @@ def _run_blocks(c, cfg, grids, store, todo) -> None:
 def _derive(c, cfg, grids, store) -> None:
     """Results that need a panel's whole grid: the refined boundaries (linear maps)."""
     for panel, grid in grids.items():
-        if cfg.figure.analysis == "linear" and len(grid.axes) >= 2:
+        if grid.analysis == "linear" and len(grid.axes) >= 2:
             store.add(panel, _boundaries(c, cfg, grid, store.read(panel, "margin")))
         store.finish_panel(panel)
 

@@ -27,12 +27,13 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from fistage import friction, params as params_module, stability, systems
+from fistage import boundary, friction, integrator, kernels, params as params_module, simulation, stability, systems
 from fistage.params import Params
 
 #: Bumped when the layout of a stored dataset changes; part of every store's hash.
 DATASET_VERSION = 2
-ANALYSES = ("linear", "locus")
+ANALYSES = ("linear", "locus", "map", "trajectories")
+SOLVER_ANALYSES = ("map", "trajectories")
 SYSTEMS = tuple(systems.SYSTEMS)
 PARAM_NAMES = params_module.names()
 MAIN = "main"
@@ -63,6 +64,12 @@ class PanelConfig:
     systems: Optional[list[str]] = None
     #: Family values to highlight, colour → value (e.g. {black: 0.0118}); the default value is red.
     marks: dict[str, float] = field(default_factory=dict)
+    #: This panel's analysis; null: the figure's.
+    analysis: Optional[str] = None
+    #: Named parameter sets, one per index of a ``case`` dimension, e.g. [{label: "(2)", ki: 4.5e6}].
+    cases: list[Any] = field(default_factory=list)
+    #: States a trajectory plot shows (e.g. [eps_b, deps_b] for a phase portrait of the bearing).
+    show: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -102,6 +109,29 @@ class ClusterConfig:
 
 
 @dataclass
+class SolverConfig:
+    """The nonlinear simulations: RODAS4 tolerances, horizon and tail metrics (Section 5)."""
+
+    rtol: float = 1.0e-6
+    #: absolute tolerance relative to each state's natural size (f_f,0/k_p, v_r, g(v_r), …)
+    atol: float = 1.0e-6
+    max_steps: int = 400000
+    #: |ε| or |ε̇| beyond this many natural sizes ends a run as diverged
+    divergence: float = 1.0e4
+    #: first step (s)
+    h0: float = 1.0e-7
+    #: horizon in non-dimensional time t_n = ω_n·t (Eq. 30)
+    horizon_tn: float = 300.0
+    #: fraction of the horizon, at its end, over which tail metrics are taken
+    tail: float = 0.5
+    tail_samples: int = 3000
+    #: samples of a kept trajectory over the whole horizon
+    samples: int = 3001
+    #: |v| below this counts as stuck (m/s)
+    stick_velocity: float = 1.0e-4
+
+
+@dataclass
 class PathsConfig:
     outputs: str = "outputs"
 
@@ -111,6 +141,7 @@ class Config:
     params: Params = field(default_factory=Params)
     figure: FigureConfig = field(default_factory=FigureConfig)
     cluster: ClusterConfig = field(default_factory=ClusterConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
     paths: PathsConfig = field(default_factory=PathsConfig)
 
 
@@ -124,6 +155,7 @@ def register() -> None:
     cs.store(group="params", name="params_schema", node=Params)
     cs.store(group="figure", name="figure_schema", node=FigureConfig)
     cs.store(group="cluster", name="cluster_schema", node=ClusterConfig)
+    cs.store(group="solver", name="solver_schema", node=SolverConfig)
     for name, fn in {"div": _div, "mul": lambda a, b: float(a) * float(b), "sqrt": lambda a: math.sqrt(float(a))}.items():
         if not OmegaConf.has_resolver(name):
             OmegaConf.register_new_resolver(name, fn)
@@ -181,6 +213,9 @@ class Panel:
     fixed: dict[str, float]
     derived: dict[str, str]
     marks: dict[str, float]
+    analysis: str
+    cases: list[dict]
+    show: list[str]
 
 
 def _resolved(ax: AxisConfig, resolution: Optional[int]) -> AxisConfig:
@@ -194,15 +229,18 @@ def panels(fig: DictConfig) -> list[Panel]:
     figure_axes = {n: _resolved(axis_config(a, f"figure.axes.{n}"), res) for n, a in fig.axes.items()}
     figure_fixed = OmegaConf.to_container(fig.fixed, resolve=True)
     if not fig.panels:
-        return [Panel(MAIN, str(fig.title), list(fig.systems), figure_axes, figure_fixed, {}, {})]
+        return [Panel(MAIN, str(fig.title), list(fig.systems), figure_axes, figure_fixed, {}, {}, str(fig.analysis),
+                      [], [])]
     out = []
     for name, raw in fig.panels.items():
         key = f"figure.panels.{name}"
         pc = _typed(PanelConfig, raw, key)
         own = {n: _resolved(axis_config(a, f"{key}.axes.{n}"), res) for n, a in pc.axes.items()}
         axes = {**own, **{n: a for n, a in figure_axes.items() if n not in own}}
+        cases = [dict(c) for c in pc.cases]
         out.append(Panel(str(name), pc.title, list(pc.systems or fig.systems), axes,
-                         {**figure_fixed, **pc.fixed}, dict(pc.derived), dict(pc.marks)))
+                         {**figure_fixed, **pc.fixed}, dict(pc.derived), dict(pc.marks),
+                         str(pc.analysis or fig.analysis), cases, list(pc.show)))
     return out
 
 
@@ -266,6 +304,17 @@ def validate(cfg: DictConfig) -> None:
     _check(0 < fig.boundary_rtol < 0.1, "figure.boundary_rtol", f"must be in (0, 0.1) (got {fig.boundary_rtol})")
     for panel in panels(fig):
         _validate_panel(cfg, panel)
+    sv = cfg.solver
+    _check(0 < sv.rtol < 1, "solver.rtol", f"must be in (0, 1) (got {sv.rtol})")
+    _check(sv.atol > 0, "solver.atol", f"must be > 0 (got {sv.atol})")
+    _check(sv.max_steps >= 1, "solver.max_steps", f"must be ≥ 1 (got {sv.max_steps})")
+    _check(sv.divergence > 1, "solver.divergence", f"must be > 1 (got {sv.divergence})")
+    _check(sv.h0 > 0, "solver.h0", f"must be > 0 (got {sv.h0})")
+    _check(sv.horizon_tn > 0, "solver.horizon_tn", f"must be > 0 (got {sv.horizon_tn})")
+    _check(0 < sv.tail <= 1, "solver.tail", f"must be in (0, 1] (got {sv.tail})")
+    _check(sv.tail_samples >= 3, "solver.tail_samples", f"must be ≥ 3 (got {sv.tail_samples})")
+    _check(sv.samples >= 2, "solver.samples", f"must be ≥ 2 (got {sv.samples})")
+    _check(sv.stick_velocity >= 0, "solver.stick_velocity", f"must be ≥ 0 (got {sv.stick_velocity})")
     cl = cfg.cluster
     _check(cl.n_workers >= 1, "cluster.n_workers", f"must be ≥ 1 (got {cl.n_workers})")
     _check(cl.threads_per_worker >= 1, "cluster.threads_per_worker", f"must be ≥ 1 (got {cl.threads_per_worker})")
@@ -285,8 +334,21 @@ def _validate_panel(cfg, panel: Panel) -> None:
     for s in panel.systems:
         _check(s in SYSTEMS, f"{pkey}.systems", f"unknown system {s!r}; known: {', '.join(SYSTEMS)}")
     _check(len(set(panel.systems)) == len(panel.systems), f"{pkey}.systems", "a system is listed twice")
-    _check(len(panel.axes) > 0, f"{pkey}.axes", "needs at least one axis")
-    if cfg.figure.analysis == "locus":
+    _check(panel.analysis in ANALYSES, f"{pkey}.analysis",
+           f"unknown analysis {panel.analysis!r}; known: {', '.join(ANALYSES)}")
+    _check(len(panel.axes) > 0 or len(panel.cases) > 0, f"{pkey}.axes", "needs at least one axis or case")
+    for i, case in enumerate(panel.cases):
+        ckey = f"{pkey}.cases.{i}"
+        _check(isinstance(case, dict), ckey, "must be a mapping of parameter values (and a label)")
+        for name, value in case.items():
+            if name == "label":
+                continue
+            _check(name in PARAM_NAMES, f"{ckey}.{name}", f"unknown parameter {name!r}")
+            _check(name not in panel.axes, f"{ckey}.{name}", "is also an axis")
+            _check(isinstance(value, (int, float)) and not isinstance(value, bool), f"{ckey}.{name}",
+                   f"must be a number (got {value!r})")
+        _check_params(cfg, {**panel.fixed, **{k: v for k, v in case.items() if k != "label"}}, ckey, panel.derived)
+    if panel.analysis == "locus":
         _check(len(panel.axes) == 1, f"{pkey}.axes", "a root locus runs along exactly one axis")
     for name, text in panel.derived.items():
         key = f"{pkey}.derived.{name}"
@@ -317,25 +379,31 @@ def _validate_panel(cfg, panel: Panel) -> None:
 
 # -- identity of a computation -------------------------------------------------------
 
-#: Physics modules whose source is part of every store's hash: change the model, recompute.
-_MODEL_MODULES = (friction, params_module, systems, stability)
+#: Physics modules whose source is part of a store's hash: change the model, recompute.
+_MODEL_MODULES = (friction, params_module, systems, stability, boundary)
+_SOLVER_MODULES = (kernels, integrator, simulation)
 
 
-def code_hash() -> str:
+def code_hash(with_solver: bool = False) -> str:
     h = hashlib.sha256()
-    for mod in _MODEL_MODULES:
+    for mod in _MODEL_MODULES + (_SOLVER_MODULES if with_solver else ()):
         h.update(inspect.getsource(mod).encode())
     return h.hexdigest()[:16]
 
 
 def identity(cfg: DictConfig) -> dict:
-    """What determines a dataset's contents: the physics and the sweep, not where it ran."""
-    return {
+    """What determines a dataset's contents: the physics, the sweep and (for simulations) the
+    solver — not where it ran."""
+    with_solver = any(p.analysis in SOLVER_ANALYSES for p in panels(cfg.figure))
+    out = {
         "dataset_version": DATASET_VERSION,
-        "code": code_hash(),
+        "code": code_hash(with_solver),
         "params": OmegaConf.to_container(cfg.params, resolve=True),
         "figure": OmegaConf.to_container(cfg.figure, resolve=True),
     }
+    if with_solver:
+        out["solver"] = OmegaConf.to_container(cfg.solver, resolve=True)
+    return out
 
 
 def config_hash(cfg: DictConfig) -> str:

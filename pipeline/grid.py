@@ -35,19 +35,29 @@ class Grid:
     rows: int                   # first-axis indices per block
     configured: dict[str, float]  # every parameter as configured, before the axes replace some
     scales: dict[str, str]        # 'lin' or 'log' per axis (how it is spaced and drawn)
+    analysis: str = "linear"
+    cases: list[dict] | None = None   # parameter sets along a leading ``case`` axis
 
     @classmethod
     def from_panel(cls, cfg: DictConfig, panel: Panel) -> "Grid":
         axes = {name: axis_values(ax) for name, ax in panel.axes.items()}
+        cases = [{k: v for k, v in c.items() if k != "label"} for c in panel.cases] or None
+        if cases:
+            axes = {"case": np.arange(len(cases), dtype=float), **axes}
         configured = OmegaConf.to_container(cfg.params, resolve=True)
         configured.update(panel.fixed)
         base = {k: v for k, v in configured.items() if k not in axes}
         inner = int(np.prod([len(v) for v in list(axes.values())[1:]], dtype=np.int64))
         rows = max(1, int(cfg.figure.chunk_points) // max(inner, 1))
-        if cfg.figure.analysis == "locus":
+        from .analyses import get   # noqa: PLC0415 (analyses builds on this module)
+
+        if get(panel.analysis).whole_first_axis:
             rows = len(next(iter(axes.values())))   # a locus is tracked along its whole axis at once
         scales = {name: ax.scale for name, ax in panel.axes.items()}
-        return cls(panel.name, list(panel.systems), axes, base, dict(panel.derived), rows, configured, scales)
+        if cases:
+            scales["case"] = "lin"
+        return cls(panel.name, list(panel.systems), axes, base, dict(panel.derived), rows, configured, scales,
+                   panel.analysis, cases)
 
     @property
     def dims(self) -> tuple[str, ...]:
@@ -78,18 +88,25 @@ class Grid:
         return {k: (v[block.start:block.stop] if k == first else v) for k, v in self.axes.items()}
 
     def params(self, axes: dict[str, np.ndarray] | None = None) -> Params:
-        return grid_params(self.base, self.axes if axes is None else axes, self.derived)
+        return grid_params(self.base, self.axes if axes is None else axes, self.derived, self.cases)
 
 
-def grid_params(base: dict, axes: dict[str, np.ndarray], derived: dict[str, str] | None = None) -> Params:
+def grid_params(base: dict, axes: dict[str, np.ndarray], derived: dict[str, str] | None = None,
+                cases: list[dict] | None = None) -> Params:
     """Parameters broadcast over the outer product of the axes (axis i on dimension i),
-    then the tied ones evaluated from the others (e.g. v_r = v_s)."""
+    the ``case`` axis selecting parameter sets, then the tied ones evaluated from the others
+    (e.g. v_r = v_s)."""
     n = len(axes)
     fields = dict(base)
     for i, (name, values) in enumerate(axes.items()):
         shape = [1] * n
         shape[i] = len(values)
-        fields[name] = np.asarray(values, float).reshape(shape)
+        if name == "case":
+            chosen = [cases[int(c)] for c in values]
+            for key in {k for c in chosen for k in c}:
+                fields[key] = np.array([c.get(key, base[key]) for c in chosen], float).reshape(shape)
+        else:
+            fields[name] = np.asarray(values, float).reshape(shape)
     return point_params(fields, derived)
 
 

@@ -26,7 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from fistage.params import LONG_NAMES, UNITS, Params
 
-from .analyses import EXTRA_SIZES, Variable
+from .analyses import Variable
 from .config import MAIN
 from .grid import Block, Grid
 
@@ -78,13 +78,21 @@ def provenance(cfg: DictConfig, config_hash: str) -> dict:
 
 
 def template(grid: Grid, variables: list[Variable], attrs: dict, panel_title: str = "",
-             marks: dict | None = None) -> xr.Dataset:
+             marks: dict | None = None, extra_coords: dict | None = None,
+             case_labels: list[str] | None = None) -> xr.Dataset:
     """A panel's skeleton: coordinates, lazy fill-valued variables, provenance."""
     coords: dict = {"system": ("system", np.array(grid.systems, dtype="U8"),
                                {"long_name": "stage: alpha = rigid, beta = with friction isolator"})}
     for name, values in grid.axes.items():
+        if name == "case":
+            coords[name] = (name, values.astype(int), {"long_name": "parameter set (see case_label, case_params)"})
+            coords["case_label"] = ("case", np.array(case_labels or [str(int(v)) for v in values], dtype="U40"),
+                                    {"long_name": "label of the parameter set"})
+            continue
         coords[name] = (name, values, {"units": UNITS[name], "long_name": LONG_NAMES[name],
                                        "scale": grid.scales[name]})
+    for name, (values, cattrs) in (extra_coords or {}).items():
+        coords[name] = (name, np.asarray(values), dict(cattrs))
     defaults = Params().as_dict()
     for name, value in grid.base.items():   # where the grid sits: parameters away from Table 1 / Eq. 17
         if name not in grid.derived and not np.isclose(value, defaults[name], rtol=1e-12, atol=0):
@@ -92,7 +100,8 @@ def template(grid: Grid, variables: list[Variable], attrs: dict, panel_title: st
     data = {}
     for v in variables:
         dims = v.dims(grid)
-        sizes = {**dict(zip(grid.dims, grid.shape)), **EXTRA_SIZES}
+        sizes = {**dict(zip(grid.dims, grid.shape)),
+                 **{k: len(v[0]) for k, v in (extra_coords or {}).items()}}
         shape = tuple(sizes[d] for d in dims)
         chunks = tuple(1 if d == "system" else (grid.chunks[1] if d == grid.dims[1] else sizes[d]) for d in dims)
         arr = da.full(shape, v.fill, dtype=v.dtype, chunks=chunks)
@@ -104,7 +113,10 @@ def template(grid: Grid, variables: list[Variable], attrs: dict, panel_title: st
                           "description": f"blocks are runs of {grid.rows} points along {grid.dims[1]}"})
     for name, text in grid.derived.items():
         attrs = {**attrs, f"derived_{name}": text}
+    if grid.cases:
+        attrs = {**attrs, "case_params": json.dumps(grid.cases)}
     attrs = {**attrs, "panel": grid.panel, "panel_title": panel_title, "panel_complete": 0,
+             "panel_analysis": grid.analysis,
              "family_defaults": json.dumps({k: float(v) for k, v in _family_defaults(grid).items()}),
              "marks": json.dumps(dict(marks or {}))}
     return xr.Dataset(data, coords=coords, attrs=attrs)
@@ -112,13 +124,13 @@ def template(grid: Grid, variables: list[Variable], attrs: dict, panel_title: st
 
 def _family_defaults(grid: Grid) -> dict:
     """The configured value of each family parameter (its line is drawn red)."""
-    return {name: grid.configured[name] for name in list(grid.axes)[:-2]}
+    return {name: grid.configured[name] for name in list(grid.axes)[:-2] if name in grid.configured}
 
 
 class Store:
     """A figure's zarr store on disk: one group per panel."""
 
-    def __init__(self, path: Path, grids: dict[str, Grid], variables: list[Variable]):
+    def __init__(self, path: Path, grids: dict[str, Grid], variables: dict[str, list[Variable]]):
         self.path = Path(path)
         self.grids = grids
         self.variables = variables
@@ -140,7 +152,7 @@ class Store:
             whole = True
             for panel, grid in self.grids.items():
                 group = self._group(panel)
-                names = {v.name for v in self.variables} | {"completed"}
+                names = {v.name for v in self.variables[panel]} | {"completed"}
                 if not names <= set(group.array_keys()):
                     return "stale"
                 done = np.asarray(group["completed"][...])
@@ -181,7 +193,7 @@ class Store:
         """Write one block's arrays into its region, then mark it complete."""
         grid = self.grids[block.panel]
         group = self._group(block.panel, "r+")
-        for v in self.variables:
+        for v in self.variables[block.panel]:
             region = (block.system, slice(block.start, block.stop)) if v.grid_dims else (block.system,)
             group[v.name][region] = np.asarray(values[v.name], dtype=v.dtype)
         group["completed"][grid.block_index(block)] = 1

@@ -5,19 +5,12 @@ import pytest
 from hypothesis import given, settings
 
 from fistage import friction, stability, systems
+from fistage.systems import state_scales
 from fistage.params import Params
 
 from strategies import parameter_sets
 
 SYSTEMS = [systems.ALPHA, systems.BETA]
-
-
-def state_scales(system, p):
-    """A natural size for each state, for finite-difference steps and error scales."""
-    ff0 = abs(friction.steady_state_force(p.vr, p.fS, p.fC, p.vs, p.sigma2))
-    size = {"eps_i": ff0, "eps": ff0 / p.kp, "eps_b": ff0 / p.k_fi + ff0 / p.kp, "deps": abs(p.vr),
-            "deps_b": abs(p.vr), "z": friction.g(p.vr, **p.friction)}
-    return np.array([size[s] for s in system.states])
 
 
 def fd_jacobian(system, x, p, scales, rel=1e-6):

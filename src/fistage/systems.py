@@ -318,3 +318,12 @@ def get(name: str) -> System:
         return SYSTEMS[name]
     except KeyError:
         raise KeyError(f"unknown system {name!r}; known: {', '.join(SYSTEMS)}") from None
+
+
+def state_scales(system: System, p: Params):
+    """A natural size of each state at the slipping equilibrium (for tolerances and error scales):
+    f_f,0 for ε_i, f_f,0/k_p for ε, f_f,0·(1/k_fi + 1/k_p) for ε_b, |v_r| for velocities, g(v_r) for z."""
+    ff0 = np.abs(friction.steady_state_force(p.vr, p.fS, p.fC, p.vs, p.sigma2))
+    size = {"eps_i": ff0, "eps": ff0 / p.kp, "eps_b": ff0 / p.k_fi + ff0 / p.kp, "deps": np.abs(p.vr),
+            "deps_b": np.abs(p.vr), "z": friction.g(p.vr, **p.friction)}
+    return np.stack(np.broadcast_arrays(*(size[s] for s in system.states)), axis=-1)

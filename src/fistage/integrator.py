@@ -1,0 +1,254 @@
+"""A stiff ensemble integrator: the Rosenbrock method RODAS4, compiled with numba.
+
+Hairer & Wanner, *Solving Ordinary Differential Equations II* (2nd ed., 1996),
+Section IV.7, and their code ``rodas.f`` (coefficient set RODAS4): six stages,
+order 4 with an embedded order-3 solution, L-stable and stiffly accurate. A
+Rosenbrock step needs no Newton iteration — one Jacobian and one LU
+factorisation of W = I/(γh) − J per step — which suits these small, stiff
+systems (bristle stiffness σ0; a_z(v) growing with |v|):
+
+    W·k_i = f(y + Σ_{j<i} a_ij·k_j) + Σ_{j<i} (c_ij/h)·k_j,      i = 1…6
+    y_{n+1} = y_n + Σ_j b_j·k_j,   error estimate  Σ_j e_j·k_j = k_6
+
+Every trajectory of an ensemble has its own adaptive step (error per state
+against atol_i + rtol·|y_i|, RMS norm, step factor 0.9·err^{−1/4} within
+[0.2, 6]), its own step budget, and ends with a status. Output is sampled at
+requested times by cubic Hermite interpolation on the accepted steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from . import kernels
+
+FINISHED, DIVERGED, STEP_UNDERFLOW, NOT_FINITE, BUDGET = 0, 1, 2, 3, 4
+STATUS_NAMES = {FINISHED: "finished", DIVERGED: "diverged", STEP_UNDERFLOW: "step size underflow",
+                NOT_FINITE: "non-finite state", BUDGET: "step budget exhausted"}
+
+
+@dataclass(frozen=True)
+class RosenbrockTableau:
+    """Coefficients of a Rosenbrock method in the W-transformed form of Hairer & Wanner."""
+
+    name: str
+    gamma: float
+    a: tuple[tuple[float, ...], ...]   # a[i] = (a_i1, …, a_i,i−1): stage points
+    c: tuple[tuple[float, ...], ...]   # c[i] = (c_i1, …, c_i,i−1): stage couplings (divided by h)
+    b: tuple[float, ...]               # solution weights
+    e: tuple[float, ...]               # error-estimate weights
+    order: int
+
+    def arrays(self):
+        s = len(self.b)
+        A, C = np.zeros((s, s)), np.zeros((s, s))
+        for i in range(s):
+            A[i, :i] = self.a[i]
+            C[i, :i] = self.c[i]
+        return A, C, np.array(self.b), np.array(self.e)
+
+
+#: RODAS4 (rodas.f, subroutine RODAS4, Hairer & Wanner 1996). Stages 5 and 6 are the
+#: stiffly accurate solution and its correction: y5 + k5 is stage 6, y6 + k6 the new solution.
+_A5 = (1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950)
+RODAS4 = RosenbrockTableau(
+    name="RODAS4",
+    gamma=0.25,
+    a=((),
+       (1.544000000000000,),
+       (0.9466785280815826, 0.2557011698983284),
+       (3.314825187068521, 2.896124015972201, 0.9986419139977817),
+       _A5,
+       _A5 + (1.0,)),
+    c=((),
+       (-5.668800000000000,),
+       (-2.430093356833875, -0.2063599157091915),
+       (-0.1073529058151375, -9.594562251023355, -20.47028614809616),
+       (7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160),
+       (8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054)),
+    b=_A5 + (1.0, 1.0),
+    e=(0.0, 0.0, 0.0, 0.0, 0.0, 1.0),
+    order=4,
+)
+
+
+@njit(cache=True)
+def _lu(W, piv):
+    """In-place LU factorisation with partial pivoting; False if singular."""
+    n = W.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(W[k, k])
+        for i in range(k + 1, n):
+            if abs(W[i, k]) > big:
+                big = abs(W[i, k])
+                p = i
+        if big == 0.0 or not np.isfinite(big):
+            return False
+        piv[k] = p
+        if p != k:
+            for j in range(n):
+                W[k, j], W[p, j] = W[p, j], W[k, j]
+        for i in range(k + 1, n):
+            W[i, k] /= W[k, k]
+            f = W[i, k]
+            for j in range(k + 1, n):
+                W[i, j] -= f * W[k, j]
+    return True
+
+
+@njit(cache=True)
+def _solve(W, piv, b):
+    n = W.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            b[k], b[p] = b[p], b[k]
+    for i in range(n):                 # L y = b (unit diagonal)
+        for j in range(i):
+            b[i] -= W[i, j] * b[j]
+    for i in range(n - 1, -1, -1):     # U x = y
+        for j in range(i + 1, n):
+            b[i] -= W[i, j] * b[j]
+        b[i] /= W[i, i]
+
+
+@njit(cache=True)
+def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, eps_bound, deps_bound,
+                  A, C, B, E, gamma):
+    """Integrate one trajectory from t = 0 to ``t_end``; samples at increasing times ``ts`` into ``out``.
+
+    Returns (status, accepted steps, rejected steps, time reached).
+    """
+    n = y0.shape[0]
+    s = B.shape[0]
+    i_deps = 2 if system == kernels.ALPHA else 3
+    y = y0.copy()
+    ynew = np.empty(n)
+    f0 = np.empty(n)
+    f1 = np.empty(n)
+    tmp = np.empty(n)
+    k = np.zeros((s, n))
+    J = np.empty((n, n))
+    W = np.empty((n, n))
+    piv = np.zeros(n, np.int64)
+    out[:, :] = np.nan
+    kernels.rhs(system, y, P, f0)
+    t = 0.0
+    h = min(h0, t_end)
+    isample = 0
+    while isample < ts.shape[0] and ts[isample] <= 0.0:
+        out[isample, :] = y
+        isample += 1
+    accepted = 0
+    rejected = 0
+    last_rejected = False
+    hmin = 1e-14 * max(t_end, 1e-300)
+    while t < t_end:
+        if accepted + rejected >= max_steps:
+            return BUDGET, accepted, rejected, t
+        if t + h > t_end:
+            h = t_end - t
+        kernels.jacobian(system, y, P, J)
+        inv_gh = 1.0 / (gamma * h)
+        for i in range(n):
+            for j in range(n):
+                W[i, j] = -J[i, j]
+            W[i, i] += inv_gh                        # W = I/(γh) − J
+        if not _lu(W, piv):
+            return NOT_FINITE, accepted, rejected, t
+        for st in range(s):
+            if st == 0:
+                for i in range(n):
+                    tmp[i] = f0[i]
+            else:
+                for i in range(n):                   # stage point y + Σ_j a_ij·k_j
+                    acc = y[i]
+                    for j in range(st):
+                        acc += A[st, j] * k[j, i]
+                    ynew[i] = acc
+                kernels.rhs(system, ynew, P, tmp)
+                for i in range(n):                   # + Σ_j (c_ij/h)·k_j
+                    acc = 0.0
+                    for j in range(st):
+                        acc += C[st, j] * k[j, i]
+                    tmp[i] += acc / h
+            _solve(W, piv, tmp)
+            for i in range(n):
+                k[st, i] = tmp[i]
+        err = 0.0
+        finite = True
+        for i in range(n):
+            acc = y[i]
+            est = 0.0
+            for j in range(s):
+                acc += B[j] * k[j, i]                # y + Σ_j b_j·k_j
+                est += E[j] * k[j, i]                # Σ_j e_j·k_j
+            ynew[i] = acc
+            if not np.isfinite(acc):
+                finite = False
+            sc = atol[i] + rtol * max(abs(y[i]), abs(acc))
+            err += (est / sc) ** 2
+        err = np.sqrt(err / n)
+        if not finite or not np.isfinite(err):
+            # a step too long for the dynamics can overflow: retry shorter
+            h *= 0.1
+            rejected += 1
+            last_rejected = True
+            if h < hmin:
+                return NOT_FINITE, accepted, rejected, t
+            continue
+        fac = 0.9 * err ** -0.25 if err > 0 else 6.0
+        if err <= 1.0:
+            kernels.rhs(system, ynew, P, f1)
+            t1 = t + h
+            while isample < ts.shape[0] and ts[isample] <= t1:
+                th = (ts[isample] - t) / h           # cubic Hermite on [t, t + h]
+                h00 = (1 + 2 * th) * (1 - th) ** 2
+                h10 = th * (1 - th) ** 2
+                h01 = th * th * (3 - 2 * th)
+                h11 = th * th * (th - 1)
+                for i in range(n):
+                    out[isample, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f1[i]
+                isample += 1
+            t = t1
+            for i in range(n):
+                y[i] = ynew[i]
+                f0[i] = f1[i]
+            accepted += 1
+            if abs(y[1]) > eps_bound or abs(y[i_deps]) > deps_bound:     # ε and ε̇ past their bounds
+                return DIVERGED, accepted, rejected, t
+            fac = min(6.0, max(0.2, fac))
+            if last_rejected:
+                fac = min(fac, 1.0)
+            last_rejected = False
+            h = min(h * fac, hmax)
+        else:
+            rejected += 1
+            last_rejected = True
+            h *= min(1.0, max(0.2, fac))
+            if h < hmin:
+                return STEP_UNDERFLOW, accepted, rejected, t
+    return FINISHED, accepted, rejected, t
+
+
+@njit(cache=True)
+def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, eps_bound, deps_bound,
+                   A, C, B, E, gamma):
+    """An ensemble: row m of P, y0, t_end, ts, atol, h0, hmax, eps_bound, deps_bound is trajectory m."""
+    m, n = y0.shape
+    out = np.empty((m, ts.shape[1], n))
+    status = np.empty(m, np.int64)
+    steps = np.empty((m, 2), np.int64)
+    t_reached = np.empty(m)
+    for r in range(m):
+        st, acc, rej, tr = integrate_one(system, P[r], y0[r], t_end[r], ts[r], out[r], atol[r], rtol, h0[r],
+                                         hmax[r], max_steps, eps_bound[r], deps_bound[r], A, C, B, E, gamma)
+        status[r] = st
+        steps[r, 0] = acc
+        steps[r, 1] = rej
+        t_reached[r] = tr
+    return out, status, steps, t_reached
