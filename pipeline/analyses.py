@@ -26,6 +26,7 @@ from scipy.optimize import linear_sum_assignment
 from fistage import boundary, integrator, simulation, stability, systems
 from fistage.params import Params
 
+from .config import effective_solver
 from .grid import Grid, grid_params, point_params
 
 #: Eigenvalue branches stored per system (β has six states; α's extra two are NaN).
@@ -226,7 +227,8 @@ def trajectory_variables() -> list[Variable]:
         sym, units = _STATE_META[s]
         note = " (System β only; NaN for α)" if s.endswith("_b") else ""
         out.append(Variable(f"x_{s}", "float64", units, sym, f"trajectory sampled on tn{note}", extra=("tn",)))
-    return out + metric_variables()
+    return out + metric_variables() + [
+        Variable("omega_n", "float64", "rad/s", "principal natural frequency ω_n (Eq. 30)", "t = t_n/ω_n")]
 
 
 def trajectory_block(system: str, p: Params, **o) -> dict[str, np.ndarray]:
@@ -241,6 +243,7 @@ def trajectory_block(system: str, p: Params, **o) -> dict[str, np.ndarray]:
     out.update(_metrics(sys_, x[..., tail, :], tn[tail], p.broadcast(), o, r["status"]))
     out["status"] = r["status"].astype("int8")
     out["steps"] = r["steps"][..., 0]
+    out["omega_n"] = np.broadcast_to(sys_.omega_n(p), p.shape)
     return out
 
 
@@ -264,11 +267,11 @@ ANALYSES = {
                       lambda cfg: {"branch": (np.arange(N_BRANCH), {"long_name": "eigenvalue branch"})},
                       lambda cfg: {}, whole_first_axis=True),
     "map": Analysis("map", map_block, lambda cfg: metric_variables(), lambda cfg: {},
-                    lambda cfg: solver_options(cfg.solver), uses_solver=True),
+                    lambda cfg: solver_options(effective_solver(cfg)), uses_solver=True),
     "trajectories": Analysis("trajectories", trajectory_block, lambda cfg: trajectory_variables(),
-                             lambda cfg: {"tn": (trajectory_grid(solver_options(cfg.solver)),
+                             lambda cfg: {"tn": (trajectory_grid(solver_options(effective_solver(cfg))),
                                                  {"units": "1", "long_name": "non-dimensional time t_n = ω_n·t"})},
-                             lambda cfg: solver_options(cfg.solver), uses_solver=True),
+                             lambda cfg: solver_options(effective_solver(cfg)), uses_solver=True),
 }
 
 

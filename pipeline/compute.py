@@ -20,7 +20,7 @@ from omegaconf import DictConfig
 from fistage.params import LONG_NAMES, UNITS
 
 from . import analyses, cli
-from .config import config_hash, panels, register, store_path, validate
+from .config import config_hash, effective_solver, panels, register, store_path, validate
 from .grid import Grid
 from .store import Store, provenance, template
 
@@ -46,7 +46,7 @@ def compute(cfg: DictConfig, overrides: list[str]) -> Path:
         prov = provenance(cfg, digest)
         store.create({p.name: template(grids[p.name], variables[p.name], prov, p.title, p.marks,
                                        kinds[p.name].coords(cfg), [str(c.get("label", i)) for i, c in
-                                                                   enumerate(p.cases)])
+                                                                   enumerate(p.cases)], p.show, _tail_start(cfg))
                       for p in panel_list}, prov)
     todo = store.missing()
     total = store.n_blocks()
@@ -68,6 +68,11 @@ def compute(cfg: DictConfig, overrides: list[str]) -> Path:
     store.finalize()
     print(f"{name}: done, {path}", flush=True)
     return path
+
+
+def _tail_start(cfg) -> float:
+    sv = effective_solver(cfg)
+    return float(sv.horizon_tn) * (1.0 - float(sv.tail))
 
 
 def _run_blocks(c, cfg, grids, store, todo) -> None:

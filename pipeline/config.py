@@ -31,7 +31,7 @@ from fistage import boundary, friction, integrator, kernels, params as params_mo
 from fistage.params import Params
 
 #: Bumped when the layout of a stored dataset changes; part of every store's hash.
-DATASET_VERSION = 2
+DATASET_VERSION = 3
 ANALYSES = ("linear", "locus", "map", "trajectories")
 SOLVER_ANALYSES = ("map", "trajectories")
 SYSTEMS = tuple(systems.SYSTEMS)
@@ -70,6 +70,8 @@ class PanelConfig:
     cases: list[Any] = field(default_factory=list)
     #: States a trajectory plot shows (e.g. [eps_b, deps_b] for a phase portrait of the bearing).
     show: list[str] = field(default_factory=list)
+    #: Grid points per dask task in this panel; null: the figure's.
+    chunk_points: Optional[int] = None
 
 
 @dataclass
@@ -95,6 +97,8 @@ class FigureConfig:
     chunk_points: int = 20000
     #: If set, the number of points of every start/stop axis (a quick look: figure.resolution=40).
     resolution: Optional[int] = None
+    #: Solver settings this figure needs on top of the ``solver`` group (e.g. a longer horizon).
+    solver: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -216,6 +220,7 @@ class Panel:
     analysis: str
     cases: list[dict]
     show: list[str]
+    chunk_points: int
 
 
 def _resolved(ax: AxisConfig, resolution: Optional[int]) -> AxisConfig:
@@ -230,7 +235,7 @@ def panels(fig: DictConfig) -> list[Panel]:
     figure_fixed = OmegaConf.to_container(fig.fixed, resolve=True)
     if not fig.panels:
         return [Panel(MAIN, str(fig.title), list(fig.systems), figure_axes, figure_fixed, {}, {}, str(fig.analysis),
-                      [], [])]
+                      [], [], int(fig.chunk_points))]
     out = []
     for name, raw in fig.panels.items():
         key = f"figure.panels.{name}"
@@ -240,7 +245,8 @@ def panels(fig: DictConfig) -> list[Panel]:
         cases = [dict(c) for c in pc.cases]
         out.append(Panel(str(name), pc.title, list(pc.systems or fig.systems), axes,
                          {**figure_fixed, **pc.fixed}, dict(pc.derived), dict(pc.marks),
-                         str(pc.analysis or fig.analysis), cases, list(pc.show)))
+                         str(pc.analysis or fig.analysis), cases, list(pc.show),
+                         int(pc.chunk_points or fig.chunk_points)))
     return out
 
 
@@ -304,7 +310,9 @@ def validate(cfg: DictConfig) -> None:
     _check(0 < fig.boundary_rtol < 0.1, "figure.boundary_rtol", f"must be in (0, 0.1) (got {fig.boundary_rtol})")
     for panel in panels(fig):
         _validate_panel(cfg, panel)
-    sv = cfg.solver
+    for key in fig.solver:
+        _check(key in SolverConfig.__dataclass_fields__, f"figure.solver.{key}", f"unknown solver setting {key!r}")
+    sv = effective_solver(cfg)
     _check(0 < sv.rtol < 1, "solver.rtol", f"must be in (0, 1) (got {sv.rtol})")
     _check(sv.atol > 0, "solver.atol", f"must be > 0 (got {sv.atol})")
     _check(sv.max_steps >= 1, "solver.max_steps", f"must be ≥ 1 (got {sv.max_steps})")
@@ -321,6 +329,11 @@ def validate(cfg: DictConfig) -> None:
     if cl.address is not None:
         _check(str(cl.address).startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")), "cluster.address",
                f"must look like tcp://HOST:PORT (got {cl.address!r})")
+
+
+def effective_solver(cfg: DictConfig) -> DictConfig:
+    """The ``solver`` group with the figure's own solver settings on top."""
+    return OmegaConf.merge(cfg.solver, OmegaConf.to_container(cfg.figure.solver, resolve=True))
 
 
 def _axis_key(panel: Panel, name: str, own: bool) -> str:
@@ -348,6 +361,9 @@ def _validate_panel(cfg, panel: Panel) -> None:
             _check(isinstance(value, (int, float)) and not isinstance(value, bool), f"{ckey}.{name}",
                    f"must be a number (got {value!r})")
         _check_params(cfg, {**panel.fixed, **{k: v for k, v in case.items() if k != "label"}}, ckey, panel.derived)
+    _check(panel.chunk_points >= 1, f"{pkey}.chunk_points", f"must be ≥ 1 (got {panel.chunk_points})")
+    for state in panel.show:
+        _check(state in ("eps_i", "eps", "eps_b", "deps", "deps_b", "z"), f"{pkey}.show", f"unknown state {state!r}")
     if panel.analysis == "locus":
         _check(len(panel.axes) == 1, f"{pkey}.axes", "a root locus runs along exactly one axis")
     for name, text in panel.derived.items():
@@ -402,7 +418,7 @@ def identity(cfg: DictConfig) -> dict:
         "figure": OmegaConf.to_container(cfg.figure, resolve=True),
     }
     if with_solver:
-        out["solver"] = OmegaConf.to_container(cfg.solver, resolve=True)
+        out["solver"] = OmegaConf.to_container(effective_solver(cfg), resolve=True)
     return out
 
 

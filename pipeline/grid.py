@@ -48,7 +48,7 @@ class Grid:
         configured.update(panel.fixed)
         base = {k: v for k, v in configured.items() if k not in axes}
         inner = int(np.prod([len(v) for v in list(axes.values())[1:]], dtype=np.int64))
-        rows = max(1, int(cfg.figure.chunk_points) // max(inner, 1))
+        rows = max(1, int(panel.chunk_points) // max(inner, 1))
         from .analyses import get   # noqa: PLC0415 (analyses builds on this module)
 
         if get(panel.analysis).whole_first_axis:

@@ -242,7 +242,153 @@ def locus(panels: dict[str, xr.Dataset]) -> plt.Figure:
     return fig
 
 
-KINDS = {"region": region, "families": families, "classes": classes, "locus": locus}
+# -- nonlinear simulations ------------------------------------------------------------------------
+
+CASE_STYLES = [dict(color="#2ca02c", ls="-", lw=1.2), dict(color="#d62728", ls=":", lw=1.6),
+               dict(color="#1f77b4", ls="-.", lw=1.2), dict(color="k", ls="--", lw=1.1)]
+STATE_LABELS = {"eps": r"$\varepsilon$ (m)", "deps": r"$\dot\varepsilon$ (m/s)", "eps_b": r"$\varepsilon_b$ (m)",
+                "deps_b": r"$\dot\varepsilon_b$ (m/s)", "z": "$z$ (m)", "eps_i": r"$\varepsilon_i$ (N)"}
+STATUS_TEXT = {1: "diverged", 2: "step size underflow", 3: "non-finite", 4: "step budget exhausted"}
+
+
+def simmap(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """Fig. 12: linear stability region beside the simulated tail amplitude of ε, boundary over both."""
+    from matplotlib.colors import LogNorm
+
+    lin, sim = panels["linear"], panels["map"]
+    systems = list(sim["system"].values)
+    fig, axes = plt.subplots(len(systems), 2, figsize=(7.4, 3.0 * len(systems)), squeeze=False,
+                             constrained_layout=True)
+    _, xname, yname = _plane(lin)
+    amp = sim["amp_eps"].values
+    finite = amp[np.isfinite(amp) & (amp > 0)]
+    lo = max(float(np.quantile(finite, 0.01)), float(finite.max()) * 1e-7) if finite.size else 1e-9
+    norm = LogNorm(vmin=lo, vmax=float(finite.max()) if finite.size else 1.0)
+    mesh = None
+    for r, system in enumerate(systems):
+        a0, a1 = axes[r]
+        l_sub = lin.sel(system=system)
+        stable = l_sub["stable"].transpose(yname, xname).values.astype(float)
+        a0.contourf(lin[xname].values, lin[yname].values, stable, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
+        _boundary(a0, l_sub)
+        a0.set_title(f"{SYSTEM_TITLES[system]}: linear analysis")
+        s_sub = sim.sel(system=system)
+        z = np.clip(s_sub["amp_eps"].transpose(yname, xname).values, norm.vmin, None)
+        mesh = a1.pcolormesh(sim[xname].values, sim[yname].values, z, norm=norm, cmap="magma", shading="nearest",
+                             rasterized=True)
+        status = s_sub["status"].transpose(yname, xname).values
+        yy, xx = np.meshgrid(sim[yname].values, sim[xname].values, indexing="ij")
+        bad = status != 0
+        if bad.any():
+            a1.plot(xx[bad], yy[bad], "x", color="#1f9bff", ms=3.5, mew=0.9, ls="none", zorder=4,
+                    label="diverged / failed")
+            a1.legend(loc="lower right", fontsize=7, framealpha=0.85)
+        _boundary(a1, l_sub, colour=BOUNDARY_COLOUR, lw=1.3)
+        a1.set_title(f"{SYSTEM_TITLES[system]}: simulated")
+        for ax, ds in ((a0, lin), (a1, sim)):
+            _setup(ax, ds, xname, yname)
+            _mark_default(ax, ds, xname, yname)
+    cb = fig.colorbar(mesh, ax=axes[:, 1], shrink=0.85)
+    cb.set_label(r"tail amplitude of $\varepsilon$, (max − min)/2 (m)")
+    _suptitle(fig, panels)
+    return fig
+
+
+def timeseries(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """Figs. 13–14: velocity error against t_n, one line per case in the caption's styles."""
+    cells = []
+    for pname, ds in panels.items():
+        shows = json.loads(ds.attrs.get("show", "[]")) or ["deps"]
+        cells += [(pname, str(s), state) for s in ds["system"].values for state in shows]
+    fig, axes = plt.subplots(len(cells), 1, figsize=(8.6, 2.4 * len(cells)), squeeze=False, constrained_layout=True)
+    for (pname, system, state), ax in zip(cells, axes.flat):
+        ds = panels[pname]
+        sub = ds.sel(system=system)
+        tn = ds["tn"].values
+        bounded = []
+        for c in range(sub.sizes["case"]):
+            y = sub[f"x_{state}"].isel(case=c).values
+            st = int(sub["status"].isel(case=c))
+            label = str(sub["case_label"].values[c])
+            style = CASE_STYLES[c % len(CASE_STYLES)]
+            if st != 0:
+                label += f" — {STATUS_TEXT.get(st, 'failed')}"
+            ax.plot(tn, y, label=label, **style)
+            if st == 0:
+                bounded.append(np.nanmax(np.abs(y)))
+        if bounded:
+            lim = 1.15 * max(bounded)
+            ax.set_ylim(-lim, lim)
+        ax.set_xlim(tn[0], tn[-1])
+        ax.set_xlabel(r"$t_n = \omega_n t$")
+        ax.set_ylabel(STATE_LABELS.get(state, state))
+        ax.set_title(_title(ds, system, len(panels), _single_system(panels) is not None), fontsize=9)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, frameon=False)
+    _suptitle(fig, panels)
+    return fig
+
+
+def phase(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """Fig. 15: phase portraits; the transient grey, the tail (limit cycle or attractor) red."""
+    n = len(panels)
+    ncols = min(2, n)
+    fig, axes = plt.subplots(math.ceil(n / ncols), ncols, figsize=(4.2 * ncols, 3.4 * math.ceil(n / ncols)),
+                             squeeze=False, constrained_layout=True)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    for (pname, ds), ax in zip(panels.items(), axes.flat):
+        shows = json.loads(ds.attrs.get("show", "[]")) or ["eps", "deps"]
+        xs, ys = shows[0], shows[1]
+        system = str(ds["system"].values[0])
+        sub = ds.sel(system=system).isel(case=0)
+        tn = ds["tn"].values
+        tail = tn >= float(ds.attrs.get("tail_start_tn", tn[len(tn) // 2]))
+        x, y = sub[f"x_{xs}"].values, sub[f"x_{ys}"].values
+        ax.plot(x[~tail], y[~tail], color="0.7", lw=0.5, label="transient")
+        ax.plot(x[tail], y[tail], color=BOUNDARY_COLOUR, lw=0.8, label="limit set (tail)")
+        ax.set_xlabel(STATE_LABELS[xs])
+        ax.set_ylabel(STATE_LABELS[ys])
+        ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
+        amp = float(sub[f"amp_{ys}"]) if f"amp_{ys}" in sub else float("nan")
+        ax.set_title(f"{ds.attrs.get('panel_title', pname)}\n"
+                     + ", ".join(f"{SYMBOLS[k]} = {v:g}" for k, v in _case_params(ds, 0).items())
+                     + (f"; tail amplitude {amp:.2g}" if np.isfinite(amp) else ""), fontsize=8.5)
+        ax.legend(loc="upper right", fontsize=6.5, framealpha=0.85)
+    _suptitle(fig, panels)
+    return fig
+
+
+def _case_params(ds, c: int) -> dict:
+    return {k: v for k, v in json.loads(ds.attrs.get("case_params", "[{}]"))[c].items()}
+
+
+def cycles(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """Fig. 16: limit cycles over (dimensional) time, systems overlaid, a few periods of the tail."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.2), constrained_layout=True)
+    styles = {"alpha": dict(color="#1f77b4", ls=":", lw=1.6), "beta": dict(color="#d62728", ls="-", lw=1.2)}
+    periods = []
+    for ds in panels.values():
+        system = str(ds["system"].values[0])
+        sub = ds.sel(system=system).isel(case=0)
+        periods.append(float(sub["period"]))
+    window = 4 * np.nanmax(periods) if np.isfinite(np.nanmax(periods)) else None
+    for ds in panels.values():
+        system = str(ds["system"].values[0])
+        sub = ds.sel(system=system).isel(case=0)
+        t = ds["tn"].values / float(sub["omega_n"])
+        y = sub["x_deps"].values
+        keep = t >= (t[-1] - window) if window else slice(None)
+        ax.plot(1e3 * (t[keep] - t[keep][0]), y[keep], label=f"{SYSTEM_TITLES[system]}: amplitude "
+                f"{float(sub['amp_deps']):.2g} m/s, period {1e3 * float(sub['period']):.3g} ms", **styles[system])
+    ax.set_xlabel("time within the tail (ms)")
+    ax.set_ylabel(STATE_LABELS["deps"])
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
+    _suptitle(fig, panels)
+    return fig
+
+
+KINDS = {"region": region, "families": families, "classes": classes, "locus": locus, "simmap": simmap,
+         "timeseries": timeseries, "phase": phase, "cycles": cycles}
 
 
 def draw(kind: str, panels: dict[str, xr.Dataset]) -> plt.Figure:

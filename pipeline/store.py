@@ -79,14 +79,15 @@ def provenance(cfg: DictConfig, config_hash: str) -> dict:
 
 def template(grid: Grid, variables: list[Variable], attrs: dict, panel_title: str = "",
              marks: dict | None = None, extra_coords: dict | None = None,
-             case_labels: list[str] | None = None) -> xr.Dataset:
+             case_labels: list[str] | None = None, show: list[str] | None = None,
+             tail_start_tn: float | None = None) -> xr.Dataset:
     """A panel's skeleton: coordinates, lazy fill-valued variables, provenance."""
     coords: dict = {"system": ("system", np.array(grid.systems, dtype="U8"),
                                {"long_name": "stage: alpha = rigid, beta = with friction isolator"})}
     for name, values in grid.axes.items():
         if name == "case":
             coords[name] = (name, values.astype(int), {"long_name": "parameter set (see case_label, case_params)"})
-            coords["case_label"] = ("case", np.array(case_labels or [str(int(v)) for v in values], dtype="U40"),
+            coords["case_label"] = ("case", np.array(case_labels or [str(int(v)) for v in values], dtype="U200"),
                                     {"long_name": "label of the parameter set"})
             continue
         coords[name] = (name, values, {"units": UNITS[name], "long_name": LONG_NAMES[name],
@@ -115,8 +116,10 @@ def template(grid: Grid, variables: list[Variable], attrs: dict, panel_title: st
         attrs = {**attrs, f"derived_{name}": text}
     if grid.cases:
         attrs = {**attrs, "case_params": json.dumps(grid.cases)}
+    if tail_start_tn is not None:
+        attrs = {**attrs, "tail_start_tn": float(tail_start_tn)}
     attrs = {**attrs, "panel": grid.panel, "panel_title": panel_title, "panel_complete": 0,
-             "panel_analysis": grid.analysis,
+             "panel_analysis": grid.analysis, "show": json.dumps(list(show or [])),
              "family_defaults": json.dumps({k: float(v) for k, v in _family_defaults(grid).items()}),
              "marks": json.dumps(dict(marks or {}))}
     return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -1,43 +1,13 @@
-"""Figs. 3–11: every figure's dataset, computed from its own config on a coarse grid,
+"""Figs. 3–11 (linear analysis): every figure's dataset, computed from its own config on a coarse grid,
 and the paper's claims that these figures support, asserted from the data."""
 
 import json
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
-
 from fistage.params import DEFAULTS
-from pipeline import cli
-from pipeline.compute import compute
-from pipeline.config import register
-from pipeline.store import open_complete
 
 from test_boundary import alpha_pd_boundary_kd
-
-RESOLUTION = {"fig08": 161}
-
-
-@pytest.fixture(scope="module")
-def figure(tmp_path_factory):
-    out = tmp_path_factory.mktemp("outputs")
-    cache = {}
-
-    def get(name, *extra):
-        key = (name, extra)
-        if key not in cache:
-            overrides = [f"figure={name}", f"paths.outputs={out}", "cluster=threads",
-                         f"figure.resolution={RESOLUTION.get(name, 41)}", *extra]
-            register()
-            GlobalHydra.instance().clear()
-            with initialize_config_dir(config_dir=cli.CONF_DIR, version_base=None):
-                cfg = compose(config_name="config", overrides=overrides)
-            cache[key] = open_complete(compute(cfg, overrides[1:]))
-        return cache[key]
-
-    return get
-
 
 def stable_fraction(ds, system, **sel):
     return float(ds.stable.sel(system=system, **sel).mean())

@@ -1,0 +1,99 @@
+"""Figs. 12–16 (nonlinear simulation): each figure's dataset from its own config, and the
+paper's claims they support, asserted from the stored numbers."""
+
+import numpy as np
+
+from fistage import integrator, stability, systems
+from fistage.params import Params
+
+OSCILLATING = 1e-4     # m/s: tail amplitude of ε̇ of a stick-slip or limit cycle (v_r = 1e-2 m/s)
+SETTLED = 1e-5         # m/s
+
+
+def cases(ds, system):
+    sub = ds.sel(system=system)
+    return {int(c): (int(sub.status.sel(case=c)), float(sub.amp_deps.sel(case=c))) for c in ds.case.values}
+
+
+def sustained(ds, system, case):
+    """Late over early oscillation amplitude of ε̇ in the tail: ≈ 1 sustained, ≪ 1 settling."""
+    x = ds.x_deps.sel(system=system, case=case).values
+    tn = ds.tn.values
+    early, late = (tn > 0.5 * tn[-1]) & (tn < 0.6 * tn[-1]), tn > 0.9 * tn[-1]
+    return np.ptp(x[late]) / np.ptp(x[early])
+
+
+def test_fig13_cases_2_and_3_unstable_for_both_4_for_beta_only_and_alpha_2_runs_away(figure):
+    ds = figure("fig13")["main"]
+    a, b = cases(ds, "alpha"), cases(ds, "beta")
+    assert a[0][0] == b[0][0] == integrator.FINISHED and a[0][1] < SETTLED     # (1): both settle
+    assert sustained(ds, "beta", 0) < 0.5 and sustained(ds, "beta", 3) > 0.8
+    assert a[1][0] == integrator.DIVERGED                                   # (2): α runs away …
+    assert b[1][0] == integrator.FINISHED and b[1][1] > OSCILLATING         # … while β stays bounded
+    assert a[2][1] > OSCILLATING and b[2][1] > OSCILLATING                  # (3): both stick-slip
+    assert a[3][1] < SETTLED and b[3][1] > OSCILLATING                      # (4): β only
+    assert float(ds.sel(system="beta", case=2).stuck) > 0.0                 # stick-slip: time spent stuck
+
+
+def test_fig14_of_the_mass_scalings_only_ut_half_is_stable(figure):
+    ds = figure("fig14")["masses"]
+    amp = ds.amp_deps.sel(system="beta").values
+    labels = [str(s) for s in ds.case_label.values]
+    stable = [i for i, a in enumerate(amp) if a < SETTLED]
+    assert len(stable) == 1 and "upsilon_t$ = 0.5" in labels[stable[0]], list(zip(labels, amp))
+    assert np.all(np.delete(amp, stable) > 10 * OSCILLATING)
+
+
+def test_fig15_beta_limit_cycle_is_much_smaller_than_alphas(figure):
+    p = figure("fig15")
+    a = float(p["p1"].amp_deps.sel(system="alpha").isel(case=0))
+    b = float(p["p2"].amp_deps.sel(system="beta").isel(case=0))
+    assert a > OSCILLATING and b > OSCILLATING and b < 0.2 * a, (a, b)
+    a_eps = float(p["p1"].amp_eps.sel(system="alpha").isel(case=0))
+    b_eps = float(p["p2"].amp_eps.sel(system="beta").isel(case=0))
+    assert b_eps < 0.5 * a_eps
+
+
+def _peaks(y):
+    inner = (y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:])
+    return y[1:-1][inner]
+
+
+def test_fig15_case_3_is_irregular_while_case_1_repeats(figure):
+    p = figure("fig15")
+    tail = p["p1"].tn.values >= float(p["p1"].attrs["tail_start_tn"])
+    regular = _peaks(p["p1"].x_deps.sel(system="alpha").isel(case=0).values[tail])
+    chaotic = _peaks(p["p3"].x_deps.sel(system="beta").isel(case=0).values[tail])
+    regular, chaotic = regular[regular > 0.5 * regular.max()], chaotic[chaotic > 0.2 * chaotic.max()]
+    assert np.std(regular) / np.mean(regular) < 0.02
+    assert np.std(chaotic) / np.mean(chaotic) > 0.1
+    assert len(np.unique(np.round(chaotic / chaotic.max(), 2))) > 10    # no short period repeats
+
+
+def test_fig16_holds_the_two_limit_cycles_of_fig15(figure):
+    p16, p15 = figure("fig16"), figure("fig15")
+    for sys_name, a, b in (("alpha", "alpha", "p1"), ("beta", "beta", "p2")):
+        x16 = p16[a].amp_deps.sel(system=sys_name).isel(case=0)
+        x15 = p15[b].amp_deps.sel(system=sys_name).isel(case=0)
+        assert float(x16) == float(x15) and np.isfinite(float(p16[a].period.sel(system=sys_name).isel(case=0)))
+
+
+def test_fig12_unstable_points_oscillate_and_well_damped_stable_points_settle(figure):
+    p = figure("fig12")
+    lin, sim = p["linear"], p["map"]
+    assert sim.amp_eps.shape == (2, 12, 12) and lin.stable.shape == (2, 12, 12)
+    for name in ("alpha", "beta"):
+        s = sim.sel(system=name)
+        q = Params(kp=sim.kp.values[:, None], kd=sim.kd.values[None, :])
+        stable = lin.stable.sel(system=name).values
+        margin = stability.margin(systems.get(name), q)
+        np.testing.assert_array_equal(stable, margin < 0)
+        # every linearly unstable point oscillates or runs away
+        moving = (s.amp_deps.values > OSCILLATING) | (s.status.values != integrator.FINISHED)
+        assert np.all(moving[~stable])
+        # every stable point whose slowest mode has decayed by e^-10 before the tail has settled
+        tail_start = 150.0 / systems.get(name).omega_n(q)
+        damped = stable & (margin * tail_start < -10)
+        assert damped.sum() >= 1
+        assert np.all(s.amp_deps.values[damped] < SETTLED)
+        assert np.all(s.status.values[stable] == integrator.FINISHED)

@@ -1,0 +1,119 @@
+"""The nonlinear simulation engine: compiled model, RODAS4 against scipy, statuses, metrics."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fistage import integrator, kernels, simulation, systems
+from fistage.params import Params
+from fistage.systems import state_scales
+
+from strategies import parameter_sets
+
+SYSTEMS = [systems.ALPHA, systems.BETA]
+TN = np.linspace(0.0, 150.0, 3001)
+TAIL = TN >= 75.0
+
+
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+@settings(max_examples=60, deadline=None)
+@given(p=parameter_sets(), u=st.lists(st.floats(-1, 1), min_size=6, max_size=6))
+def test_compiled_rhs_and_jacobian_equal_the_numpy_model(system, p, u):
+    x = system.equilibrium(p) + 0.5 * state_scales(system, p) * np.array(u[: system.n])
+    P = kernels.pack(p)
+    sid = kernels.SYSTEM_ID[system.name]
+    f = np.empty(system.n)
+    J = np.empty((system.n, system.n))
+    kernels.rhs(sid, x, P, f)
+    kernels.jacobian(sid, x, P, J)
+    np.testing.assert_allclose(f, system.rhs(x, p), rtol=1e-12, atol=1e-12 * np.abs(system.rhs(x, p)).max())
+    np.testing.assert_allclose(J, system.jacobian_at(x, p), rtol=1e-12, atol=1e-9)
+
+
+def test_rodas4_tableau_is_stiffly_accurate_and_consistent():
+    A, C, B, E = integrator.RODAS4.arrays()
+    np.testing.assert_allclose(A[5, :5], B[:5])          # stage 6 point = y5 + k5; y_new = y6 + k6
+    assert B[4] == 1.0 and B[5] == 1.0 and E.tolist() == [0, 0, 0, 0, 0, 1]
+    assert integrator.RODAS4.gamma == 0.25
+
+
+def reference(system, p, method="Radau"):
+    return simulation.simulate_reference(system, p, TN, 150.0, method=method, rtol=1e-10, atol=1e-10)
+
+
+def metrics(system, r, p):
+    return simulation.tail_metrics(system, r["x"][..., TAIL, :], TN[TAIL], p, stick_velocity=1e-4,
+                                   status=r["status"])
+
+
+def test_error_falls_with_the_tolerance_like_a_fourth_order_method():
+    p = Params(kd=1e3)            # α converges smoothly after the start
+    ref = reference(systems.ALPHA, p)["x"]
+    errs = []
+    for rtol in (1e-4, 1e-6, 1e-8):
+        x = simulation.simulate(systems.ALPHA, p, TN, 150.0, simulation.SolverOptions(rtol=rtol, atol=rtol))["x"]
+        errs.append(np.nanmax(np.abs(x - ref)[:, 2]) / 0.01)
+    assert errs[0] > errs[1] > errs[2]
+    assert errs[2] < 1e-6 and errs[0] / errs[2] > 1e2, errs
+
+
+CASES = [
+    ("converges to the slipping equilibrium", systems.ALPHA, Params()),
+    ("limit cycle with stick-slip", systems.ALPHA, Params(ki=1e5, kd=20.0)),
+    ("limit cycle with stick-slip", systems.BETA, Params(ki=1e5, kd=20.0)),
+    ("small limit cycle", systems.BETA, Params(kd=1e3)),
+    ("runs away", systems.ALPHA, Params(ki=4.5e6)),
+]
+
+
+@pytest.mark.parametrize("regime, system, p", CASES, ids=[f"{c[1].name}: {c[0]}" for c in CASES])
+def test_rodas4_agrees_with_solve_ivp_at_tight_tolerance(regime, system, p):
+    ours = simulation.simulate(system, p, TN, 150.0)
+    ref = reference(system, p, method="LSODA")
+    assert int(ours["status"]) == int(ref["status"])
+    m, mr = metrics(system, ours, p), metrics(system, ref, p)
+    if int(ref["status"]) == integrator.DIVERGED:
+        assert regime == "runs away" and np.isnan(m["amp_eps"])
+        # both leave through the same bound at nearly the same time
+        assert ours["t_reached"] == pytest.approx(ref["t_reached"], rel=0.01)
+        return
+    oscillating = float(mr["amp_deps"]) > 1e-4
+    assert oscillating == (regime != "converges to the slipping equilibrium")
+    scales = state_scales(system, p)
+    for key in m:
+        a, b = float(m[key]), float(mr[key])
+        if key == "period" and not oscillating:
+            continue
+        size = {"eps": scales[system.index("eps")], "deps": abs(p.vr)}.get(key.split("_", 1)[-1], 0.0)
+        assert abs(a - b) <= 0.01 * abs(b) + 1e-4 * size, (key, a, b)
+
+
+def test_a_trajectory_ends_with_a_status_and_never_hangs():
+    p = Params(ki=np.array([1e6, 4.5e6, 1e6]))
+    r = simulation.simulate(systems.ALPHA, p, TN, 150.0)
+    assert r["status"].tolist() == [integrator.FINISHED, integrator.DIVERGED, integrator.FINISHED]
+    short = simulation.simulate(systems.ALPHA, p, TN, 150.0, simulation.SolverOptions(max_steps=50))
+    assert set(short["status"].tolist()) == {integrator.BUDGET}
+    assert np.all(short["steps"].sum(axis=-1) <= 50)
+    m = metrics(systems.ALPHA, r, p)
+    assert np.isnan(m["amp_eps"][1]) and np.isfinite(m["amp_eps"][[0, 2]]).all()
+    # samples after a run away are NaN, before it they are finite
+    x = r["x"][1]
+    assert np.isnan(x[-1]).all() and np.isfinite(x[0]).all()
+
+
+def test_tail_metrics_of_a_known_signal():
+    tn = np.linspace(0, 100, 20001)
+    p = Params()
+    w = systems.ALPHA.omega_n(p)
+    x = np.zeros((len(tn), 4))
+    x[:, 1] = 1e-5 + 3e-6 * np.sin(2 * np.pi * tn / 10.0)
+    x[:, 2] = 2e-3 * np.cos(2 * np.pi * tn / 10.0)          # ε̇: period 10 in t_n
+    m = simulation.tail_metrics(systems.ALPHA, x, tn, p, stick_velocity=1e-4)
+    assert m["amp_eps"] == pytest.approx(3e-6, rel=1e-4) and m["mean_eps"] == pytest.approx(1e-5, rel=1e-3)
+    assert m["amp_deps"] == pytest.approx(2e-3, rel=1e-4)
+    assert m["period"] == pytest.approx(10.0 / w, rel=1e-4)
+    assert m["stuck"] == 0.0
+    x[:, 2] = -p.vr                                            # at rest against the moving reference
+    assert simulation.tail_metrics(systems.ALPHA, x, tn, p, stick_velocity=1e-4)["stuck"] == 1.0
