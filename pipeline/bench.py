@@ -1,4 +1,5 @@
-"""``make bench``: throughput of the stability engine against a per-point baseline.
+"""``make bench``: throughput of the stability engine and of the stiff integrator, each
+against a plain baseline.
 
 Every rate is measured in this process, side by side with its baseline, so the
 ratios hold on a noisy shared machine where absolute times do not. Results are
@@ -74,15 +75,74 @@ def run(points: int, baseline_points: int) -> list[dict]:
     return results
 
 
+def fig12_points(n_side: int = 48) -> Params:
+    """The Fig. 12 grid (default ki), as in conf/figure/fig12.yaml."""
+    return Params(kp=np.logspace(np.log10(3e3), np.log10(3e6), n_side)[:, None],
+                  kd=np.logspace(1, 4, n_side)[None, :])
+
+
+def _take(p: Params, index) -> Params:
+    return p.take(index)
+
+
+def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0) -> list[dict]:
+    """Trajectories per second: the RODAS4 ensemble kernel against a solve_ivp LSODA loop, same points."""
+    from fistage import simulation
+
+    grid = fig12_points()
+    flat = np.arange(48 * 48)
+    rng = np.random.default_rng(12)
+    chosen = rng.choice(flat, size=points, replace=False)     # random order: the baseline subset is a fair sample
+    idx = np.unravel_index(chosen, (48, 48))
+    opts = simulation.SolverOptions()
+    tn = np.linspace(horizon_tn / 2, horizon_tn, 3000)
+    results = []
+    for system in (systems.ALPHA, systems.BETA):
+        p = _take(grid, idx)
+        simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)     # compile outside the timing
+        t0 = time.perf_counter()
+        simulation.simulate(system, p, tn, horizon_tn, opts)
+        rate_all = points / (time.perf_counter() - t0)
+        # the ratio compares the two integrators on the very same points
+        base = _take(p, slice(0, baseline_points))
+        t0 = time.perf_counter()
+        ours = simulation.simulate(system, base, tn, horizon_tn, opts)
+        rate = baseline_points / (time.perf_counter() - t0)
+        m = simulation.tail_metrics(system, ours["x"], tn, base, stick_velocity=1e-4, status=ours["status"])
+        agree = []
+        t0 = time.perf_counter()
+        refs = [simulation.simulate_reference(system, _take(base, i), tn, horizon_tn, method="LSODA",
+                                              rtol=opts.rtol, atol=opts.atol) for i in range(baseline_points)]
+        base_rate = baseline_points / (time.perf_counter() - t0)
+        for i, ref in enumerate(refs):
+            q = _take(base, i)
+            mr = simulation.tail_metrics(system, ref["x"], tn, q, stick_velocity=1e-4, status=ref["status"])
+            a, b = float(m["amp_eps"][i]), float(mr["amp_eps"])
+            same_status = int(ours["status"][i]) == int(ref["status"])
+            close = (np.isnan(a) and np.isnan(b)) or abs(a - b) <= 0.01 * abs(b) + 1e-3 * 1e-5
+            agree.append(same_status and close)
+        results.append({
+            "name": f"{system.name}: RODAS4 ensemble (Fig. 12 points, t_n = {horizon_tn:g})",
+            "unit": "trajectories/s", "rate": rate, "baseline": "scipy solve_ivp LSODA loop, same tolerances",
+            "baseline_rate": base_rate, "ratio": rate / base_rate, "agreement": float(np.mean(agree)),
+            "agreement_of": "same status and tail amplitude of ε within 1 % (or both below 1e-8 m)",
+            "points": baseline_points, "rate_all_points": rate_all, "all_points": points})
+    return results
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=1_000_000, help="grid points for the fast path")
     ap.add_argument("--baseline-points", type=int, default=10_000, help="grid points for the per-point loop")
+    ap.add_argument("--sim-points", type=int, default=96, help="Fig. 12 points for the integrator")
+    ap.add_argument("--sim-baseline-points", type=int, default=16, help="of those, points for the scipy loop (and the ratio)")
     ap.add_argument("--out", type=Path, default=Path("outputs/bench/results.json"))
     args = ap.parse_args(argv)
     results = run(args.points, args.baseline_points)
+    if args.sim_points > 0:
+        results += run_simulation(args.sim_points, min(args.sim_baseline_points, args.sim_points))
     width = max(len(r["name"]) for r in results)
-    print(f"{'benchmark':<{width}}  {'points/s':>12}  {'baseline/s':>11}  {'ratio':>8}  agreement")
+    print(f"{'benchmark':<{width}}  {'rate/s':>12}  {'baseline/s':>11}  {'ratio':>8}  agreement")
     for r in results:
         print(f"{r['name']:<{width}}  {r['rate']:>12.3e}  {r['baseline_rate']:>11.3e}  {r['ratio']:>7.0f}×  "
               f"{100 * r['agreement']:.2f}%")
