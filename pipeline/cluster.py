@@ -24,6 +24,17 @@ def client(cfg: DictConfig):
         finally:
             c.close()
         return
+    if cfg.jobqueue:
+        cluster = _jobqueue_cluster(dict(cfg.jobqueue))
+        c = Client(cluster)
+        print(f"dask: {type(cluster).__name__} ({cfg.jobqueue.get('jobs', 1)} job(s)); dashboard: {c.dashboard_link}",
+              flush=True)
+        try:
+            yield c
+        finally:
+            c.close()
+            cluster.close()
+        return
     cluster = LocalCluster(n_workers=cfg.n_workers, threads_per_worker=cfg.threads_per_worker,
                            processes=cfg.processes, dashboard_address=":0", silence_logs=logging.ERROR)
     c = Client(cluster)
@@ -34,3 +45,22 @@ def client(cfg: DictConfig):
     finally:
         c.close()
         cluster.close()
+
+
+JOBQUEUE_KINDS = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "sge": "SGECluster", "lsf": "LSFCluster",
+                  "htcondor": "HTCondorCluster"}
+
+
+def _jobqueue_cluster(opts: dict):
+    """A dask-jobqueue cluster (optional dependency: ``pip install dask-jobqueue`` on the login node)."""
+    try:
+        import dask_jobqueue
+    except ImportError:
+        raise SystemExit("error: cluster.jobqueue: needs dask-jobqueue (pip install dask-jobqueue)") from None
+    kind = str(opts.pop("kind", "slurm"))
+    jobs = int(opts.pop("jobs", 1))
+    if kind not in JOBQUEUE_KINDS:
+        raise SystemExit(f"error: cluster.jobqueue.kind: unknown {kind!r}; known: {', '.join(JOBQUEUE_KINDS)}")
+    cluster = getattr(dask_jobqueue, JOBQUEUE_KINDS[kind])(**opts)
+    cluster.scale(jobs=jobs)
+    return cluster

@@ -22,7 +22,7 @@ from fistage.params import LONG_NAMES, UNITS
 from . import analyses, cli
 from .config import config_hash, effective_solver, panels, register, store_path, validate
 from .grid import Grid
-from .store import Store, provenance, template
+from .store import Store, locked, provenance, template
 
 
 def compute(cfg: DictConfig, overrides: list[str]) -> Path:
@@ -34,6 +34,11 @@ def compute(cfg: DictConfig, overrides: list[str]) -> Path:
     kinds = {p.name: analyses.get(p.analysis) for p in panel_list}
     variables = {name: kind.variables(cfg) for name, kind in kinds.items()}
     path = store_path(cfg, overrides)
+    with locked(path, name):
+        return _compute(cfg, name, panel_list, grids, kinds, variables, path)
+
+
+def _compute(cfg, name, panel_list, grids, kinds, variables, path) -> Path:
     digest = config_hash(cfg)
     store = Store(path, grids, variables)
     state = store.status(digest)

@@ -110,6 +110,9 @@ class ClusterConfig:
     #: Worker processes (true) or threads inside this process (false).
     processes: bool = True
     progress: bool = True
+    #: A batch-system cluster through dask-jobqueue, e.g. {kind: slurm, jobs: 4, cores: 8, memory: 16GB, …};
+    #: every key but kind and jobs goes to the dask-jobqueue cluster class.
+    jobqueue: Optional[dict[str, Any]] = None
 
 
 @dataclass
@@ -326,6 +329,11 @@ def validate(cfg: DictConfig) -> None:
     cl = cfg.cluster
     _check(cl.n_workers >= 1, "cluster.n_workers", f"must be ≥ 1 (got {cl.n_workers})")
     _check(cl.threads_per_worker >= 1, "cluster.threads_per_worker", f"must be ≥ 1 (got {cl.threads_per_worker})")
+    if cl.jobqueue:
+        import importlib.util
+
+        _check(importlib.util.find_spec("dask_jobqueue") is not None, "cluster.jobqueue",
+               "needs dask-jobqueue (.venv/bin/pip install dask-jobqueue)")
     if cl.address is not None:
         _check(str(cl.address).startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")), "cluster.address",
                f"must look like tcp://HOST:PORT (got {cl.address!r})")

@@ -13,9 +13,11 @@ root attribute ``complete`` is set last; readers refuse a store without it.
 from __future__ import annotations
 
 import datetime as _dt
+import fcntl
 import json
 import shutil
 import subprocess
+from contextlib import contextmanager
 from pathlib import Path
 
 import dask.array as da
@@ -35,6 +37,26 @@ ZARR_FORMAT = 2
 
 class StoreError(RuntimeError):
     """A store is missing, incomplete, or was made by another config."""
+
+
+@contextmanager
+def locked(path: Path, label: str = ""):
+    """Hold an exclusive lock on a store while it is computed; a second run waits for the first.
+
+    The lock is a ``flock`` on a sibling file, released by the kernel if its holder dies.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(path.name + ".lock"), "w") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            print(f"{label}: another run is computing {path}; waiting for it", flush=True)
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def versions() -> dict[str, str]:
@@ -139,7 +161,8 @@ class Store:
         self.variables = variables
 
     def _group(self, panel: str, mode: str = "r"):
-        root = zarr.open_group(str(self.path), mode=mode)
+        # never the consolidated copy: the state of the store is what its own metadata says
+        root = zarr.open_group(str(self.path), mode=mode, use_consolidated=False)
         name = group_name(panel)
         return root if name is None else root[name]
 
@@ -149,7 +172,7 @@ class Store:
         if not self.path.exists():
             return "missing"
         try:
-            root = zarr.open_group(str(self.path), mode="r")
+            root = zarr.open_group(str(self.path), mode="r", use_consolidated=False)
             if dict(root.attrs).get("config_hash") != config_hash:
                 return "stale"
             whole = True
@@ -158,6 +181,8 @@ class Store:
                 names = {v.name for v in self.variables[panel]} | {"completed"}
                 if not names <= set(group.array_keys()):
                     return "stale"
+                for name in names:                  # every array's own metadata must be readable
+                    group[name].metadata
                 done = np.asarray(group["completed"][...])
                 if done.shape != (len(grid.systems), grid.n_row_blocks):
                     return "stale"

@@ -173,3 +173,23 @@ def test_bad_input_from_the_command_line_exits_2_and_writes_nothing(tmp_path):
 def test_plotting_a_missing_store_fails_clearly(tmp_path):
     proc = run("-m", "pipeline.plot", "figure=fig03", f"paths.outputs={tmp_path}", check=False)
     assert proc.returncode == 2 and "run the compute stage first" in proc.stderr
+
+
+@pytest.mark.parametrize("damage", ["completion record removed", "metadata truncated", "from another version"])
+def test_a_damaged_store_is_detected_and_recomputed_never_reused(tmp_path, capsys, damage):
+    overrides = [f"paths.outputs={tmp_path}", "cluster=threads", *TINY]
+    cfg = config(overrides)
+    path = compute(cfg, overrides)
+    whole = open_complete(path)["main"].load()
+    if damage == "completion record removed":
+        import shutil
+        shutil.rmtree(path / "completed")
+    elif damage == "metadata truncated":
+        meta = path / "margin" / ".zarray"
+        meta.write_text(meta.read_text()[:20])
+    else:
+        zarr.open_group(str(path), mode="r+").attrs["config_hash"] = "0000000000000000"
+    capsys.readouterr()
+    compute(cfg, overrides)
+    assert "recomputing" in capsys.readouterr().out
+    xr.testing.assert_identical(open_complete(path)["main"].load().drop_attrs(), whole.drop_attrs())
