@@ -23,7 +23,7 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from fistage import boundary, integrator, simulation, stability, systems
+from fistage import boundary, integrator, lyapunov, simulation, stability, systems
 from fistage.params import Params
 
 from .config import effective_solver
@@ -247,6 +247,66 @@ def trajectory_block(system: str, p: Params, **o) -> dict[str, np.ndarray]:
     return out
 
 
+# -- chaos and limit cycles (beyond the paper) -------------------------------------------------------
+
+def lyapunov_variables() -> list[Variable]:
+    return [
+        Variable("lyapunov", "float64", "1/s", "largest Lyapunov exponent λ_max",
+                 "Benettin renormalisation on the variational equations with the analytic Jacobian; "
+                 "< 0 stable equilibrium, ≈ 0 limit cycle, > 0 chaos"),
+        Variable("lyapunov_n", "float64", "1", "largest Lyapunov exponent λ_max/ω_n", "non-dimensional (Eq. 30)"),
+        Variable("lyapunov_spread", "float64", "1/s", "convergence of λ_max",
+                 "range of the running estimate over the last half of the checkpoints"),
+        Variable("status", "int8", "1", "how the run ended",
+                 "; ".join(f"{k}: {v}" for k, v in integrator.STATUS_NAMES.items())),
+    ]
+
+
+def lyapunov_block(system: str, p: Params, **o) -> dict[str, np.ndarray]:
+    r = lyapunov.largest_exponent(systems.get(system), p, float(o["horizon_tn"]), float(o["lyapunov_transient_tn"]),
+                                  _sim_opts(o), int(o["lyapunov_checkpoints"]))
+    return {"lyapunov": r["lyapunov"], "lyapunov_n": r["lyapunov_n"], "lyapunov_spread": r["spread"],
+            "status": r["status"].astype("int8")}
+
+
+SECTION_STATES = ("eps", "eps_b", "deps_b", "z")
+
+
+def poincare_variables() -> list[Variable]:
+    out = [Variable(f"section_{s}", "float64", _STATE_META[s][1], f"{_STATE_META[s][0]} on the Poincaré section",
+                    "states where ε̇ crosses 0 upwards in the tail (linear interpolation between samples); "
+                    "NaN-padded", extra=("crossing",)) for s in SECTION_STATES]
+    return out + [Variable("n_crossings", "int64", "1", "points on the section", ""),
+                  Variable("status", "int8", "1", "how the run ended",
+                           "; ".join(f"{k}: {v}" for k, v in integrator.STATUS_NAMES.items()))]
+
+
+def poincare_block(system: str, p: Params, **o) -> dict[str, np.ndarray]:
+    """Upward crossings of ε̇ = 0 in the tail of a long trajectory."""
+    sys_ = systems.get(system)
+    tn = trajectory_grid(o)
+    tn = tn[tn >= float(o["horizon_tn"]) * (1.0 - float(o["tail"]))]
+    r = simulation.simulate(sys_, p, tn, float(o["horizon_tn"]), _sim_opts(o))
+    x = r["x"]
+    de = x[..., sys_.index("deps")]
+    up = (de[..., :-1] < 0) & (de[..., 1:] >= 0)
+    w = np.where(up, -de[..., :-1] / np.where(up, de[..., 1:] - de[..., :-1], 1.0), 0.0)
+    n_max = int(o["poincare_points"])
+    out = {f"section_{s}": np.full(p.shape + (n_max,), np.nan) for s in SECTION_STATES}
+    counts = np.zeros(p.shape, np.int64)
+    for idx in np.ndindex(*p.shape):
+        hits = np.flatnonzero(up[idx])[:n_max]
+        counts[idx] = len(hits)
+        for s in SECTION_STATES:
+            if s not in sys_.states:
+                continue
+            xs = x[idx][:, sys_.index(s)]
+            out[f"section_{s}"][idx][: len(hits)] = xs[hits] + w[idx][hits] * (xs[hits + 1] - xs[hits])
+    out["n_crossings"] = counts
+    out["status"] = r["status"].astype("int8")
+    return out
+
+
 # -- registry ----------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -272,6 +332,12 @@ ANALYSES = {
                              lambda cfg: {"tn": (trajectory_grid(solver_options(effective_solver(cfg))),
                                                  {"units": "1", "long_name": "non-dimensional time t_n = ω_n·t"})},
                              lambda cfg: solver_options(effective_solver(cfg)), uses_solver=True),
+    "lyapunov": Analysis("lyapunov", lyapunov_block, lambda cfg: lyapunov_variables(), lambda cfg: {},
+                         lambda cfg: solver_options(effective_solver(cfg)), uses_solver=True),
+    "poincare": Analysis("poincare", poincare_block, lambda cfg: poincare_variables(),
+                         lambda cfg: {"crossing": (np.arange(int(effective_solver(cfg).poincare_points)),
+                                                   {"long_name": "crossing of the section, in time order"})},
+                         lambda cfg: solver_options(effective_solver(cfg)), uses_solver=True),
 }
 
 

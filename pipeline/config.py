@@ -27,13 +27,14 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from fistage import boundary, friction, integrator, kernels, params as params_module, simulation, stability, systems
+from fistage import (boundary, friction, integrator, kernels, lyapunov, params as params_module, simulation,
+                     stability, systems)
 from fistage.params import Params
 
 #: Bumped when the layout of a stored dataset changes; part of every store's hash.
 DATASET_VERSION = 3
-ANALYSES = ("linear", "locus", "map", "trajectories")
-SOLVER_ANALYSES = ("map", "trajectories")
+ANALYSES = ("linear", "locus", "map", "trajectories", "lyapunov", "poincare")
+SOLVER_ANALYSES = ("map", "trajectories", "lyapunov", "poincare")
 SYSTEMS = tuple(systems.SYSTEMS)
 PARAM_NAMES = params_module.names()
 MAIN = "main"
@@ -136,6 +137,11 @@ class SolverConfig:
     samples: int = 3001
     #: |v| below this counts as stuck (m/s)
     stick_velocity: float = 1.0e-4
+    #: Lyapunov exponents: the transient left out (t_n), and the checkpoints of the running estimate
+    lyapunov_transient_tn: float = 200.0
+    lyapunov_checkpoints: int = 20
+    #: Poincaré sections: at most this many crossings kept per trajectory
+    poincare_points: int = 4000
 
 
 @dataclass
@@ -326,6 +332,10 @@ def validate(cfg: DictConfig) -> None:
     _check(sv.tail_samples >= 3, "solver.tail_samples", f"must be ≥ 3 (got {sv.tail_samples})")
     _check(sv.samples >= 2, "solver.samples", f"must be ≥ 2 (got {sv.samples})")
     _check(sv.stick_velocity >= 0, "solver.stick_velocity", f"must be ≥ 0 (got {sv.stick_velocity})")
+    _check(0 <= sv.lyapunov_transient_tn < sv.horizon_tn, "solver.lyapunov_transient_tn",
+           f"must be in [0, horizon_tn) (got {sv.lyapunov_transient_tn})")
+    _check(sv.lyapunov_checkpoints >= 2, "solver.lyapunov_checkpoints", f"must be ≥ 2 (got {sv.lyapunov_checkpoints})")
+    _check(sv.poincare_points >= 1, "solver.poincare_points", f"must be ≥ 1 (got {sv.poincare_points})")
     cl = cfg.cluster
     _check(cl.n_workers >= 1, "cluster.n_workers", f"must be ≥ 1 (got {cl.n_workers})")
     _check(cl.threads_per_worker >= 1, "cluster.threads_per_worker", f"must be ≥ 1 (got {cl.threads_per_worker})")
@@ -405,7 +415,7 @@ def _validate_panel(cfg, panel: Panel) -> None:
 
 #: Physics modules whose source is part of a store's hash: change the model, recompute.
 _MODEL_MODULES = (friction, params_module, systems, stability, boundary)
-_SOLVER_MODULES = (kernels, integrator, simulation)
+_SOLVER_MODULES = (kernels, integrator, simulation, lyapunov)
 
 
 def code_hash(with_solver: bool = False) -> str:

@@ -387,8 +387,56 @@ def cycles(panels: dict[str, xr.Dataset]) -> plt.Figure:
     return fig
 
 
+def section(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """Poincaré sections: (ε, ε̇_b) where ε̇ crosses zero upwards, one panel per case."""
+    n = len(panels)
+    fig, axes = plt.subplots(1, n, figsize=(4.0 * n, 3.5), squeeze=False, constrained_layout=True)
+    for (pname, ds), ax in zip(panels.items(), axes[0]):
+        system = str(ds["system"].values[0])
+        sub = ds.sel(system=system).isel(case=0)
+        count = int(sub["n_crossings"])
+        x, y = sub["section_eps"].values[:count], sub["section_deps_b"].values[:count]
+        ax.plot(x, y, ".", ms=1.6, color=BOUNDARY_COLOUR, alpha=0.7, rasterized=True)
+        ax.set_xlabel(STATE_LABELS["eps"])
+        ax.set_ylabel(STATE_LABELS["deps_b"])
+        ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
+        ax.set_title(f"{ds.attrs.get('panel_title', pname)}\n{count} crossings", fontsize=8.5)
+    _suptitle(fig, panels)
+    return fig
+
+
+def lyapmap(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """λ_max/ω_n over a plane (diverging colours: blue contracting, red chaotic), linear boundary in black."""
+    from matplotlib.colors import TwoSlopeNorm
+
+    lin, lyap = panels["linear"], panels["lyapunov"]
+    _, xname, yname = _plane(lin)
+    systems = list(lyap["system"].values)
+    fig, axes = plt.subplots(1, len(systems), figsize=(4.8 * len(systems), 3.8), squeeze=False,
+                             constrained_layout=True)
+    lam = lyap["lyapunov_n"].values
+    top = float(np.nanmax(np.abs(lam))) if np.isfinite(lam).any() else 1.0
+    norm = TwoSlopeNorm(vmin=-top, vcenter=0.0, vmax=top)
+    for ax, system in zip(axes[0], systems):
+        sub = lyap.sel(system=system)
+        mesh = ax.pcolormesh(lyap[xname].values, lyap[yname].values, sub["lyapunov_n"].transpose(yname, xname).values,
+                             cmap="RdBu_r", norm=norm, shading="nearest", rasterized=True)
+        bad = sub["status"].transpose(yname, xname).values != 0
+        if bad.any():
+            yy, xx = np.meshgrid(lyap[yname].values, lyap[xname].values, indexing="ij")
+            ax.plot(xx[bad], yy[bad], "x", color="k", ms=4, ls="none", label="diverged / failed")
+            ax.legend(loc="lower right", fontsize=7)
+        _boundary(ax, lin.sel(system=system), colour="k", lw=1.2)
+        _setup(ax, lyap, xname, yname)
+        _mark_default(ax, lyap, xname, yname)
+        ax.set_title(SYSTEM_TITLES.get(system, system))
+        fig.colorbar(mesh, ax=ax, label=r"$\lambda_{max}/\omega_n$")
+    _suptitle(fig, panels)
+    return fig
+
+
 KINDS = {"region": region, "families": families, "classes": classes, "locus": locus, "simmap": simmap,
-         "timeseries": timeseries, "phase": phase, "cycles": cycles}
+         "timeseries": timeseries, "phase": phase, "cycles": cycles, "section": section, "lyapmap": lyapmap}
 
 
 def draw(kind: str, panels: dict[str, xr.Dataset]) -> plt.Figure:

@@ -14,3 +14,6 @@ tail: 0.5
 tail_samples: 3000
 samples: 3001
 stick_velocity: 1.0e-4   # m/s
+lyapunov_transient_tn: 200.0   # left out of the Lyapunov exponent
+lyapunov_checkpoints: 20
+poincare_points: 4000
