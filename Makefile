@@ -11,7 +11,7 @@ FIGURES := fig03 fig04 fig05 fig06 fig07 fig08 fig09 fig10 fig11 fig12 fig13 fig
 SOURCES := $(shell find src pipeline -name '*.py' 2>/dev/null)
 CONF    := conf/config.yaml conf/params/default.yaml $(wildcard conf/cluster/*.yaml)
 
-.PHONY: all figures test bench clean distclean venv $(FIGURES)
+.PHONY: all figures test bench report clean distclean venv $(FIGURES)
 
 all: figures
 
@@ -49,3 +49,6 @@ clean:
 
 distclean: clean
 	rm -rf $(VENV)
+
+report: figures
+	$(PY) -m pipeline.report

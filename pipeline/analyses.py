@@ -195,6 +195,8 @@ def metric_variables(extra=()) -> list[Variable]:
                                      "flag_meanings": " ".join(v.replace(" ", "_")
                                                                for v in integrator.STATUS_NAMES.values())}),
         Variable("steps", "int64", "1", "accepted integrator steps", "", extra=extra),
+        Variable("linear_stable", "bool", "1", "linearly stable at this point",
+                 "Routh–Hurwitz at the slipping equilibrium, for comparison with the simulation", extra=extra),
     ]
     return out
 
@@ -215,6 +217,7 @@ def map_block(system: str, p: Params, **o) -> dict[str, np.ndarray]:
     out = _metrics(sys_, r["x"], tn, p.broadcast(), o, r["status"])
     out["status"] = r["status"].astype("int8")
     out["steps"] = r["steps"][..., 0]
+    out["linear_stable"] = stability.is_stable(sys_, p)
     return out
 
 
@@ -244,6 +247,7 @@ def trajectory_block(system: str, p: Params, **o) -> dict[str, np.ndarray]:
     out["status"] = r["status"].astype("int8")
     out["steps"] = r["steps"][..., 0]
     out["omega_n"] = np.broadcast_to(sys_.omega_n(p), p.shape)
+    out["linear_stable"] = stability.is_stable(sys_, p)
     return out
 
 

@@ -332,8 +332,9 @@ def validate(cfg: DictConfig) -> None:
     _check(sv.tail_samples >= 3, "solver.tail_samples", f"must be ≥ 3 (got {sv.tail_samples})")
     _check(sv.samples >= 2, "solver.samples", f"must be ≥ 2 (got {sv.samples})")
     _check(sv.stick_velocity >= 0, "solver.stick_velocity", f"must be ≥ 0 (got {sv.stick_velocity})")
-    _check(0 <= sv.lyapunov_transient_tn < sv.horizon_tn, "solver.lyapunov_transient_tn",
-           f"must be in [0, horizon_tn) (got {sv.lyapunov_transient_tn})")
+    if any(p.analysis == "lyapunov" for p in panels(fig)):
+        _check(0 <= sv.lyapunov_transient_tn < sv.horizon_tn, "solver.lyapunov_transient_tn",
+               f"must be in [0, horizon_tn) (got {sv.lyapunov_transient_tn})")
     _check(sv.lyapunov_checkpoints >= 2, "solver.lyapunov_checkpoints", f"must be ≥ 2 (got {sv.lyapunov_checkpoints})")
     _check(sv.poincare_points >= 1, "solver.poincare_points", f"must be ≥ 1 (got {sv.poincare_points})")
     cl = cfg.cluster

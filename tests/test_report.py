@@ -1,0 +1,75 @@
+"""The reproduction report: verdicts follow the stored data; the page renders in a real browser."""
+
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from pipeline import claims, report
+
+
+def pd_store(alpha_share: float, beta_share: float, n: int = 100) -> dict:
+    """A fig03-like dataset: stable flags with given shares for α and β."""
+    flags = np.zeros((2, n), bool)
+    flags[0, : int(alpha_share * n)] = True
+    flags[1, : int(beta_share * n)] = True
+    ds = xr.Dataset({"stable": (("system", "kp"), flags)},
+                    coords={"system": ["alpha", "beta"], "kp": np.logspace(3, 7, n)},
+                    attrs={"title": "Stable PD gains", "caption": "test caption", "config": "figure: {name: fig03}"})
+    return {"fig03": {"main": ds}}
+
+
+def mass_store(amplitudes) -> dict:
+    labels = ["(1) $\\upsilon_b$ = 2", "(2) $\\upsilon_t$ = 2", "(3) $\\upsilon_b$ = 0.5", "(4) $\\upsilon_t$ = 0.5"]
+    ds = xr.Dataset({"amp_deps": (("system", "case"), np.array([amplitudes]))},
+                    coords={"system": ["beta"], "case": np.arange(4), "case_label": ("case", labels)})
+    return {"fig14": {"masses": ds}}
+
+
+def test_the_fi_shrinks_pd_verdict_follows_the_data():
+    holds = claims.fi_shrinks_pd(pd_store(0.6, 0.1))
+    assert holds.holds and holds.evidence == pytest.approx(0.1 / 0.6)
+    flipped = claims.fi_shrinks_pd(pd_store(0.1, 0.6))
+    assert not flipped.holds and flipped.evidence == pytest.approx(6.0)
+
+
+def test_the_only_ut_half_verdict_follows_the_data():
+    assert claims.fig14_only_ut_half(mass_store([4e-3, 5e-3, 2e-3, 1e-7])).holds
+    assert not claims.fig14_only_ut_half(mass_store([4e-3, 1e-7, 2e-3, 1e-7])).holds   # two settle
+    assert not claims.fig14_only_ut_half(mass_store([4e-3, 5e-3, 2e-3, 3e-3])).holds   # none settles
+
+
+def test_the_page_lists_every_claim_with_its_verdict_and_marks_missing_data(tmp_path):
+    page = report.render(pd_store(0.6, 0.1), tmp_path)
+    assert page.count("class='pass verdict'") == 1
+    assert page.count("n/a") == len(claims.CLAIMS) - 1
+    assert "test caption" in page and "not evaluated: no dataset for fig05" in page
+    assert "1 of 11 claims hold" in page
+    flipped = report.render(pd_store(0.1, 0.6), tmp_path)
+    assert flipped.count("class='fail verdict'") == 1 and "0 of 11 claims hold" in flipped
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no headless browser: apt-get install chromium to run this test")
+def test_the_report_renders_in_headless_chromium(tmp_path):
+    out = tmp_path / "report"
+    out.mkdir()
+    page = out / "index.html"
+    page.write_text(report.render(pd_store(0.6, 0.1), tmp_path), encoding="utf-8")
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={tempfile.mkdtemp()}"]
+    dom = subprocess.run([CHROMIUM, *flags, "--dump-dom", page.as_uri()], capture_output=True, text=True,
+                         timeout=120).stdout
+    assert '<table id="claims">' in dom and dom.count("<tr>") == len(claims.CLAIMS) + 1
+    assert "1 of 11 claims hold" in dom
+    shot = tmp_path / "shot.png"
+    subprocess.run([CHROMIUM, *flags, f"--screenshot={shot}", "--window-size=1200,900", page.as_uri()],
+                   capture_output=True, timeout=120)
+    assert shot.exists() and shot.stat().st_size > 10_000
