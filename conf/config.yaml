@@ -6,6 +6,7 @@ defaults:
   - figure: fig03
   - cluster: local
   - solver: default
+  - identification: default
   - _self_
 
 paths:

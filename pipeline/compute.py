@@ -29,6 +29,10 @@ def compute(cfg: DictConfig, overrides: list[str]) -> Path:
     """Bring the figure's store up to date; return its path."""
     validate(cfg)
     name = cfg.figure.name
+    if cfg.figure.analysis == "identification":
+        from .identify import compute as identify
+
+        return identify(cfg, store_path(cfg, overrides), config_hash(cfg))
     panel_list = panels(cfg.figure)
     grids = {p.name: Grid.from_panel(cfg, p) for p in panel_list}
     kinds = {p.name: analyses.get(p.analysis) for p in panel_list}

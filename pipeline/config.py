@@ -33,7 +33,7 @@ from fistage.params import Params
 
 #: Bumped when the layout of a stored dataset changes; part of every store's hash.
 DATASET_VERSION = 3
-ANALYSES = ("linear", "locus", "map", "trajectories", "lyapunov", "poincare")
+ANALYSES = ("linear", "locus", "map", "trajectories", "lyapunov", "poincare", "identification")
 SOLVER_ANALYSES = ("map", "trajectories", "lyapunov", "poincare")
 SYSTEMS = tuple(systems.SYSTEMS)
 PARAM_NAMES = params_module.names()
@@ -155,6 +155,7 @@ class Config:
     figure: FigureConfig = field(default_factory=FigureConfig)
     cluster: ClusterConfig = field(default_factory=ClusterConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
+    identification: Any = None
     paths: PathsConfig = field(default_factory=PathsConfig)
 
 
@@ -169,6 +170,9 @@ def register() -> None:
     cs.store(group="figure", name="figure_schema", node=FigureConfig)
     cs.store(group="cluster", name="cluster_schema", node=ClusterConfig)
     cs.store(group="solver", name="solver_schema", node=SolverConfig)
+    from .identify import IdentificationConfig   # noqa: PLC0415 (identify builds on this module)
+
+    cs.store(group="identification", name="identification_schema", node=IdentificationConfig)
     for name, fn in {"div": _div, "mul": lambda a, b: float(a) * float(b), "sqrt": lambda a: math.sqrt(float(a))}.items():
         if not OmegaConf.has_resolver(name):
             OmegaConf.register_new_resolver(name, fn)
@@ -317,8 +321,13 @@ def validate(cfg: DictConfig) -> None:
     _check(fig.resolution is None or fig.resolution >= 2, "figure.resolution",
            f"must be ≥ 2 (got {fig.resolution})")
     _check(0 < fig.boundary_rtol < 0.1, "figure.boundary_rtol", f"must be in (0, 0.1) (got {fig.boundary_rtol})")
-    for panel in panels(fig):
-        _validate_panel(cfg, panel)
+    if fig.analysis == "identification":
+        from .identify import validate as validate_identification   # noqa: PLC0415
+
+        validate_identification(cfg)
+    else:
+        for panel in panels(fig):
+            _validate_panel(cfg, panel)
     for key in fig.solver:
         _check(key in SolverConfig.__dataclass_fields__, f"figure.solver.{key}", f"unknown solver setting {key!r}")
     sv = effective_solver(cfg)
@@ -438,6 +447,8 @@ def identity(cfg: DictConfig) -> dict:
     }
     if with_solver:
         out["solver"] = OmegaConf.to_container(effective_solver(cfg), resolve=True)
+    if cfg.figure.analysis == "identification":
+        out["identification"] = OmegaConf.to_container(cfg.identification, resolve=True)
     return out
 
 

@@ -435,8 +435,55 @@ def lyapmap(panels: dict[str, xr.Dataset]) -> plt.Figure:
     return fig
 
 
+# -- friction identification (appendix) ------------------------------------------------------------
+
+def _estimate_table(ax, ds, corner="upper left"):
+    rows = []
+    for i, name in enumerate(ds.parameter.values):
+        est, lo, hi = (float(ds[v].values[i]) for v in ("estimate", "ci_low", "ci_high"))
+        prior = float(ds.prior.values[i])
+        rows.append(f"{SYMBOLS.get(str(name), name)} = {est:.4g} [{lo:.4g}, {hi:.4g}] {ds.units.values[i]}"
+                    f"   (Table 1: {prior:.4g})")
+    pct = 100 * float(ds.attrs.get("confidence", 0.95))
+    x, ha = (0.98, "right") if corner.endswith("right") else (0.02, "left")
+    ax.text(x, 0.98, f"estimate [{pct:g} % interval]\n" + "\n".join(rows), transform=ax.transAxes, va="top",
+            ha=ha, fontsize=7, bbox=dict(fc="white", ec="0.8", alpha=0.9, pad=3))
+
+
+def stribeck(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """Fig. 18: measured steady-state friction and the fitted Stribeck curve (Eq. 37)."""
+    ds = panels["steady_state"]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    ax.plot(1e3 * ds.velocity.values, ds.force.values, "o", ms=3.5, mfc="none", color="k", label="measured")
+    ax.plot(1e3 * ds.velocity_curve.values, ds.force_model.values, "-", color=BOUNDARY_COLOUR, lw=1.5,
+            label=f"identified (loss {ds.attrs.get('loss')}, rms {float(ds.attrs.get('residual_rms')):.3g} N)")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"velocity $v$ (mm/s)")
+    ax.set_ylabel(r"steady-state friction $f_{f,ss}$ (N)")
+    ax.legend(loc="lower right", fontsize=7.5)
+    _estimate_table(ax, ds)
+    fig.suptitle(ds.attrs.get("title", ""))
+    return fig
+
+
+def frf(panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """Fig. 19: measured and identified FRF magnitude (Eq. 40)."""
+    ds = panels["frf"]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    ax.loglog(ds.frequency.values, ds.magnitude.values, "o", ms=3.5, mfc="none", color="k", label="measured")
+    ax.loglog(ds.frequency_curve.values, ds.magnitude_model.values, "-", color=BOUNDARY_COLOUR, lw=1.5,
+              label=f"identified (rms {100 * float(ds.attrs.get('residual_rms')):.2g} % in magnitude)")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel(r"$|G(j2\pi f)|$ (m/N)")
+    ax.legend(loc="lower left", fontsize=7.5)
+    _estimate_table(ax, ds, "upper right")
+    fig.suptitle(ds.attrs.get("title", ""))
+    return fig
+
+
 KINDS = {"region": region, "families": families, "classes": classes, "locus": locus, "simmap": simmap,
-         "timeseries": timeseries, "phase": phase, "cycles": cycles, "section": section, "lyapmap": lyapmap}
+         "timeseries": timeseries, "phase": phase, "cycles": cycles, "section": section, "lyapmap": lyapmap,
+         "stribeck": stribeck, "frf": frf}
 
 
 def draw(kind: str, panels: dict[str, xr.Dataset]) -> plt.Figure:

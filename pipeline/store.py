@@ -264,3 +264,19 @@ def open_complete(path: Path) -> dict[str, xr.Dataset]:
                            for ds in out.values()):
         raise StoreError(f"{path}: dataset is incomplete; rerun the compute stage to finish it")
     return out
+
+
+def write_complete(path: Path, panels: dict[str, xr.Dataset], root_attrs: dict) -> None:
+    """Write small, whole datasets (no blocks) as a complete store, readable by :func:`open_complete`."""
+    path = Path(path)
+    if path.exists():
+        shutil.rmtree(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    zarr.open_group(str(path), mode="w", zarr_format=ZARR_FORMAT)
+    for name, ds in panels.items():
+        ds = ds.assign(completed=(("system", "block"), np.ones((1, 1), "int8")))
+        ds = ds.assign_attrs({**root_attrs, **ds.attrs, "panel": name, "panel_complete": 1})
+        ds.to_zarr(str(path), group=group_name(name), mode="a" if group_name(name) is None else "w",
+                   zarr_format=ZARR_FORMAT, consolidated=False)
+    zarr.open_group(str(path), mode="r+").attrs.update({**root_attrs, "complete": 1, "panels": json.dumps(list(panels))})
+    zarr.consolidate_metadata(str(path))

@@ -227,21 +227,25 @@ _LOSS_DERIVATIVES = {
 }
 
 
-def _least_squares(model, names, residual, jacobian, q0, q_lower, A, loss, f_scale, confidence, fixed) -> Fit:
-    """Fit the parameters x = A·q, with q ≥ q_lower, solving for u = q/q0 (all of order one).
+def _least_squares(model, labels, residual, jacobian, starts, q_lower, A, loss, f_scale, confidence, fixed) -> Fit:
+    """Fit the parameters x = A·q, with q ≥ q_lower, from each start q; keep the lowest cost.
 
     ``residual(x)`` and ``jacobian(x)`` = ∂residual/∂x are in the physical
-    parameters x; the scaled unknowns u keep the problem well conditioned when
-    the parameters differ by orders of magnitude (σ0 ≈ 10⁶, v_s ≈ 10⁻²).
+    parameters x. The solver works on u = q/q0, q0 the first start, so that all
+    unknowns are of order one even when the parameters differ by orders of
+    magnitude (σ0 ≈ 10⁶, v_s ≈ 10⁻²).
     """
-    q0 = np.asarray(q0, dtype=float)
+    starts = np.atleast_2d(np.asarray(starts, dtype=float))
+    q0 = starts[0]
     T = np.asarray(A, dtype=float) * q0                        # x = T·u,  T = A·diag(q0)
-    result = optimize.least_squares(
-        lambda u: residual(T @ u), np.ones_like(q0), jac=lambda u: jacobian(T @ u) @ T,
+    results = [optimize.least_squares(
+        lambda u: residual(T @ u), start / q0, jac=lambda u: jacobian(T @ u) @ T,
         bounds=(np.asarray(q_lower, dtype=float) / q0, np.inf), loss=loss, f_scale=f_scale,
-        ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=2000)
-    if not result.success:
-        raise RuntimeError(f"{model}: least squares did not converge ({result.message})")
+        ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=2000) for start in starts]
+    converged = [res for res in results if res.success]
+    if not converged:
+        raise RuntimeError(f"{model}: least squares did not converge ({results[0].message})")
+    result = min(converged, key=lambda res: res.cost)
 
     x = T @ result.x
     r = residual(x)
@@ -272,7 +276,7 @@ def _least_squares(model, names, residual, jacobian, q0, q_lower, A, loss, f_sca
         a.flags.writeable = False
         return a
 
-    return Fit(model=model, names=tuple(names), values=frozen(x), stderr=frozen(stderr),
+    return Fit(model=model, names=tuple(labels), values=frozen(x), stderr=frozen(stderr),
                ci_low=frozen(x - half), ci_high=frozen(x + half),
                residual_rms=float(np.sqrt(np.mean(r**2))), n_points=int(m),
                loss=loss, f_scale=float(f_scale), confidence=float(confidence), fixed=dict(fixed))
@@ -283,30 +287,40 @@ STEADY_STATE_MODEL = "steady-state friction f_ss(v) (Eq. 37)"
 STEADY_STATE_NAMES = ("fC", "fS", "vs", "sigma2")
 
 
-def _steady_state_guess(v: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """A start (f_C, f_S − f_C, v_s, σ2), every entry > 0, read off the data.
+def _running_median3(y: np.ndarray) -> np.ndarray:
+    """y with each interior point replaced by the median of it and its two neighbours."""
+    out = y.copy()
+    if y.size >= 3:
+        out[1:-1] = np.median(np.stack([y[:-2], y[1:-1], y[2:]]), axis=0)
+    return out
+
+
+def _steady_state_starts(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Starts (f_C, f_S − f_C, v_s, σ2), every entry > 0, read off the data by outlier-proof medians.
 
     With a = |v| and y = sgn(v)·f the model is y = f_k(a) + σ2·a (Eq. 37 is odd).
     The fastest third of the points, where the Stribeck term has died out, gives
-    the line f_C + σ2·a; the excess over it at the slowest points gives f_S − f_C;
-    v_s is the speed where the excess has fallen to 1/e of that (e^{−(v/v_s)²}).
+    the line f_C + σ2·a (Theil–Sen); the median excess over it at the slowest
+    points gives f_S − f_C; v_s is the speed where the (running-median) excess
+    has fallen to 1/e of that, as e^{−(v/v_s)²} does at v = v_s. Further starts
+    put v_s across the measured speeds, against a local minimum.
     """
     order = np.argsort(np.abs(v))
     a, y = np.abs(v)[order], (np.sign(v) * f)[order]
     fast = slice(-max(2, a.size // 3), None)
     if np.ptp(a[fast]) > 0:
-        slope, intercept = np.polyfit(a[fast], y[fast], 1)     # y ≈ f_C + σ2·a at |v| ≫ v_s
+        slope, intercept = stats.theilslopes(y[fast], a[fast])[:2]   # y ≈ f_C + σ2·a at |v| ≫ v_s
     else:
-        slope, intercept = 0.0, float(np.mean(y[fast]))
+        slope, intercept = 0.0, float(np.median(y[fast]))
     level = max(float(np.median(np.abs(y))), np.finfo(float).tiny)
     fC = intercept if intercept > 0 else 0.5 * level
     sigma2 = slope if slope > 0 else 1e-3 * level / a[-1]
-    excess = y - fC - sigma2 * a                               # ≈ (f_S − f_C)·e^{−(a/v_s)²}
-    dF = float(np.max(excess[: max(2, a.size // 8)]))
+    excess = _running_median3(y - fC - sigma2 * a)             # ≈ (f_S − f_C)·e^{−(a/v_s)²}
+    dF = float(np.median(excess[: max(3, a.size // 8)]))
     dF = dF if dF > 0 else 0.1 * fC
     below = np.nonzero(excess < dF / np.e)[0]                  # e^{−(a/v_s)²} = 1/e at a = v_s
     vs = a[below[0]] if below.size else a[-1]
-    return np.array([fC, dF, vs, sigma2])
+    return np.array([[fC, dF, vs_k, sigma2] for vs_k in (vs, *np.geomspace(a[0], a[-1], 4))])
 
 
 def fit_steady_state(v, f, loss: str = "linear", f_scale: float = 1.0, confidence: float = 0.95) -> Fit:
@@ -339,10 +353,10 @@ def fit_steady_state(v, f, loss: str = "linear", f_scale: float = 1.0, confidenc
         ])
 
     # Unknowns q = (f_C, f_S − f_C, v_s, σ2) ≥ (≈0⁺, 0, ≈0⁺, 0); x = A·q = (f_C, f_S, v_s, σ2).
-    q0 = _steady_state_guess(v, f)
+    starts = _steady_state_starts(v, f)
     A = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
-    q_lower = np.array([1e-9, 0.0, 1e-9, 0.0]) * q0
-    return _least_squares(STEADY_STATE_MODEL, STEADY_STATE_NAMES, residual, jacobian, q0, q_lower, A,
+    q_lower = np.array([1e-9, 0.0, 1e-9, 0.0]) * starts[0]
+    return _least_squares(STEADY_STATE_MODEL, STEADY_STATE_NAMES, residual, jacobian, starts, q_lower, A,
                           loss, f_scale, confidence, fixed={})
 
 
@@ -386,14 +400,16 @@ def fit_frf(freq_hz, magnitude, m_alpha, sigma2, loss: str = "linear", f_scale: 
         return np.column_stack([-re / D,                       # ∂log|G|/∂σ0 = −(σ0 − m_α·ω²)/D
                                 -c * w**2 / D])                # ∂log|G|/∂σ1 = −(σ1 + σ2)·ω²/D
 
-    # Start: the highest measured point is taken as the resonance ω_p, where
-    # σ0 ≈ m_α·ω_p² and |G| ≈ 1/((σ1 + σ2)·ω_p).
-    k = int(np.argmax(mag))
-    wp = w[k]
-    c0 = 1.0 / (mag[k] * wp)
-    q0 = np.array([m_alpha * wp**2, max(c0 - sigma2, 0.05 * c0)])
-    q_lower = np.array([1e-9, 0.0]) * q0
-    return _least_squares(FRF_MODEL, FRF_NAMES, residual, jacobian, q0, q_lower, np.eye(2),
+    # Starts: the highest point of the running-median magnitude (a single outlier
+    # cannot make it), then the highest raw point, taken as the resonance ω_p,
+    # where σ0 ≈ m_α·ω_p² and |G| ≈ 1/((σ1 + σ2)·ω_p).
+    smooth = np.exp(_running_median3(log_mag))
+    starts = []
+    for k in dict.fromkeys((int(np.argmax(smooth)), int(np.argmax(mag)))):
+        c0 = 1.0 / (smooth[k] * w[k])
+        starts.append([m_alpha * w[k] ** 2, max(c0 - sigma2, 0.05 * c0)])
+    q_lower = np.array([1e-9, 0.0]) * starts[0]
+    return _least_squares(FRF_MODEL, FRF_NAMES, residual, jacobian, starts, q_lower, np.eye(2),
                           loss, f_scale, confidence, fixed={"m_alpha": float(m_alpha), "sigma2": float(sigma2)})
 
 
@@ -431,11 +447,12 @@ def _yaml_float(x: float) -> str:
     return text
 
 
-def write_params_yaml(path, fits: Mapping[str, Fit], base: Params = Params()) -> Params:
+def write_params_yaml(path, fits: Mapping[str, Fit] | Sequence[Fit], base: Params = Params()) -> Params:
     """Write a ``params`` Hydra config (layout of ``conf/params/default.yaml``) with identified values.
 
     ``fits`` maps the CSV file each fit was made from to the :class:`Fit`, e.g.
-    ``{"data/measurements/steady_state_friction.csv": fit1, "data/measurements/frf.csv": fit2}``.
+    ``{"data/measurements/steady_state_friction.csv": fit1, "data/measurements/frf.csv": fit2}``
+    (a plain sequence of fits is taken too, and the header then says the files were not given).
     Identified fields replace those of ``base``; every other field keeps its
     ``base`` value. The header comment names the files, models, losses and
     fixed inputs; each identified line carries its standard error and interval.
@@ -443,6 +460,8 @@ def write_params_yaml(path, fits: Mapping[str, Fit], base: Params = Params()) ->
     identified twice, a fit whose fixed inputs (m_α, σ2) disagree with the
     written set, or a set that fails :meth:`Params.check`. Returns the set written.
     """
+    if not isinstance(fits, Mapping):
+        fits = {f"(fit {i + 1}: data file not given)": fit for i, fit in enumerate(fits)}
     identified: dict[str, tuple[Fit, int]] = {}
     for fit in fits.values():
         for i, n in enumerate(fit.names):
@@ -465,9 +484,10 @@ def write_params_yaml(path, fits: Mapping[str, Fit], base: Params = Params()) ->
              "# (Table 1 / Eq. 17 unless overridden). Written by fistage.identification.write_params_yaml from:"]
     for source, fit in fits.items():
         fixed = ", ".join(f"{k} = {v:.6g}" for k, v in fit.fixed.items())
-        lines.append(f"#   {source}: {', '.join(fit.names)} from the {fit.model}, {fit.n_points} points, "
-                     f"loss={fit.loss}" + (f" (f_scale={fit.f_scale:g})" if fit.loss != "linear" else "")
-                     + f", residual rms {fit.residual_rms:.3g}" + (f"; fixed {fixed}" if fixed else ""))
+        robust = f" (f_scale={fit.f_scale:g})" if fit.loss != "linear" else ""
+        lines += [f"#   {source}: {', '.join(fit.names)}, fit of the {fit.model},",
+                  f"#     {fit.n_points} points, loss={fit.loss}{robust}, residual rms {fit.residual_rms:.3g}"
+                  + (f", fixed {fixed}" if fixed else "")]
     lines += ["defaults:", "  - params_schema", "  - _self_", ""]
     for n in names():
         value = getattr(params, n)
