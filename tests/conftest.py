@@ -13,7 +13,9 @@ def defaults():
     return Params()
 
 
-RESOLUTION = {"fig08": 161, "fig12": 12}
+RESOLUTION = {"fig08": 161, "fig12": 12, "fig21": 6}
+#: Extra overrides that keep a figure's test computation short.
+QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=300001")}
 
 
 @pytest.fixture(scope="session")
@@ -34,7 +36,8 @@ def figure(tmp_path_factory):
         key = (name, extra)
         if key not in cache:
             overrides = [f"figure={name}", f"paths.outputs={out}", "cluster=threads",
-                         f"figure.resolution={RESOLUTION.get(name, 41)}", *extra]
+                         f"figure.resolution={RESOLUTION.get(name, 41)}",
+                         f"identification.write_params={out / 'identified.yaml'}", *QUICK.get(name, ()), *extra]
             register()
             GlobalHydra.instance().clear()
             with initialize_config_dir(config_dir=cli.CONF_DIR, version_base=None):
