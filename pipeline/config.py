@@ -234,6 +234,7 @@ class Panel:
     cases: list[dict]
     show: list[str]
     chunk_points: int
+    key: str = "figure"        # where the panel is configured: figure (implicit main) or figure.panels.NAME
 
 
 def _resolved(ax: AxisConfig, resolution: Optional[int]) -> AxisConfig:
@@ -259,7 +260,7 @@ def panels(fig: DictConfig) -> list[Panel]:
         out.append(Panel(str(name), pc.title, list(pc.systems or fig.systems), axes,
                          {**figure_fixed, **pc.fixed}, dict(pc.derived), dict(pc.marks),
                          str(pc.analysis or fig.analysis), cases, list(pc.show),
-                         int(pc.chunk_points or fig.chunk_points)))
+                         int(pc.chunk_points or fig.chunk_points), key))
     return out
 
 
@@ -314,6 +315,9 @@ def validate(cfg: DictConfig) -> None:
         name, _, msg = str(exc).partition(": ")
         raise ConfigError(f"params.{name}", msg) from None
     fig = cfg.figure
+    from .plots import KINDS   # noqa: PLC0415
+
+    _check(fig.plot in KINDS, "figure.plot", f"unknown plot {fig.plot!r}; known: {', '.join(KINDS)}")
     _check(fig.analysis in ANALYSES, "figure.analysis", f"unknown analysis {fig.analysis!r}; known: {', '.join(ANALYSES)}")
     for name in fig.fixed:
         _check(name in PARAM_NAMES, f"figure.fixed.{name}", f"unknown parameter {name!r}")
@@ -369,8 +373,8 @@ def _axis_key(panel: Panel, name: str, own: bool) -> str:
 
 
 def _validate_panel(cfg, panel: Panel) -> None:
-    pkey = "figure" if panel.name == MAIN else f"figure.panels.{panel.name}"
-    own = set(cfg.figure.panels[panel.name].get("axes", {})) if panel.name != MAIN else set()
+    pkey = panel.key
+    own = set(cfg.figure.panels[panel.name].get("axes", {})) if pkey != "figure" else set()
     _check(len(panel.systems) > 0, f"{pkey}.systems", "needs at least one system")
     for s in panel.systems:
         _check(s in SYSTEMS, f"{pkey}.systems", f"unknown system {s!r}; known: {', '.join(SYSTEMS)}")
@@ -386,6 +390,7 @@ def _validate_panel(cfg, panel: Panel) -> None:
                 continue
             _check(name in PARAM_NAMES, f"{ckey}.{name}", f"unknown parameter {name!r}")
             _check(name not in panel.axes, f"{ckey}.{name}", "is also an axis")
+            _check(name not in panel.derived, f"{ckey}.{name}", "is derived from other parameters")
             _check(isinstance(value, (int, float)) and not isinstance(value, bool), f"{ckey}.{name}",
                    f"must be a number (got {value!r})")
         _check_params(cfg, {**panel.fixed, **{k: v for k, v in case.items() if k != "label"}}, ckey, panel.derived)
@@ -405,14 +410,20 @@ def _validate_panel(cfg, panel: Panel) -> None:
         if ax.points is not None:
             _check(len(ax.points) > 0, f"{key}.points", "must not be empty")
             _check(all(math.isfinite(v) for v in ax.points), f"{key}.points", "must be finite")
+            _check(len(set(ax.points)) == len(ax.points), f"{key}.points", "has a value twice")
         else:
             for part in ("start", "stop", "num"):
                 _check(getattr(ax, part) is not None, f"{key}.{part}", "is required (or give points)")
+            for part in ("start", "stop"):
+                _check(math.isfinite(getattr(ax, part)), f"{key}.{part}", f"must be finite (got {getattr(ax, part)})")
             _check(ax.num >= 1, f"{key}.num", f"must be ≥ 1 (got {ax.num})")
             _check(ax.scale in ("lin", "log"), f"{key}.scale", f"must be 'lin' or 'log' (got {ax.scale!r})")
             if ax.scale == "log":
                 _check(ax.start > 0 and ax.stop > 0, key, "a log axis needs start, stop > 0")
         _check_params(cfg, {**panel.fixed, name: axis_values(ax)}, key, panel.derived)
+        plane = list(panel.axes)[-2:] if panel.analysis == "linear" else list(panel.axes)
+        if ax.scale == "log" and name in plane:
+            _check(bool(np.all(axis_values(ax) > 0)), key, "a log axis needs values > 0 (or scale: lin)")
     for name in panel.fixed:
         _check(name in PARAM_NAMES, f"{pkey}.fixed.{name}", f"unknown parameter {name!r}")
         _check(name not in panel.axes, f"{pkey}.fixed.{name}", "is also an axis")
@@ -429,8 +440,12 @@ _SOLVER_MODULES = (kernels, integrator, simulation, lyapunov)
 
 
 def code_hash(with_solver: bool = False) -> str:
+    """Hash of the source that decides what a store holds: the physics, and the pipeline code that
+    maps a config to grid points and kernel outputs (grid.py, analyses.py)."""
+    from . import analyses, grid   # noqa: PLC0415 (both build on this module)
+
     h = hashlib.sha256()
-    for mod in _MODEL_MODULES + (_SOLVER_MODULES if with_solver else ()):
+    for mod in _MODEL_MODULES + (grid, analyses) + (_SOLVER_MODULES if with_solver else ()):
         h.update(inspect.getsource(mod).encode())
     return h.hexdigest()[:16]
 

@@ -13,7 +13,7 @@ import hydra
 from omegaconf import DictConfig
 
 from . import cli, plots
-from .config import figure_path, register, store_path
+from .config import config_hash, figure_path, register, store_path
 from .store import StoreError, open_complete
 
 
@@ -23,12 +23,25 @@ def plot(cfg: DictConfig, overrides: list[str]) -> Path:
         panels = open_complete(path)
     except StoreError as exc:
         cli.fail(str(exc))
+    expected = _expected_hash(cfg)
+    found = next(iter(panels.values())).attrs.get("config_hash")
+    if found != expected:
+        cli.fail(f"{path}: made by another config or code version (hash {found}, expected {expected}); "
+                 "run the compute stage first")
     out = figure_path(cfg, overrides)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig = plots.draw(cfg.figure.plot, panels)
     plots.save(fig, out)
     print(f"{cfg.figure.name}: wrote {out} and {out.with_suffix('.pdf')}", flush=True)
     return out
+
+
+def _expected_hash(cfg: DictConfig) -> str:
+    if cfg.figure.analysis == "identification":
+        from .identify import digest
+
+        return digest(cfg, config_hash(cfg))
+    return config_hash(cfg)
 
 
 register()

@@ -56,9 +56,9 @@ def test_refined_alpha_pd_boundary_matches_the_closed_form_to_1e_6(vr):
     along_kd, along_kp = ok & ~on_kd_line, ok & on_kd_line
     np.testing.assert_allclose(by[along_kd], alpha_pd_boundary_kd(p, bx[along_kd]), rtol=1.5e-6)
     np.testing.assert_allclose(bx[along_kp], alpha_pd_boundary_kp(p, by[along_kp]), rtol=1.5e-6)
-    # while the plain grid contour is far coarser
-    spacing = kd[1] / kd[0] - 1
-    assert spacing > 1e4 * 1e-6
+    # a plain grid contour is far off: linear interpolation between grid points misses by percent
+    grid_only = boundary.refine(margin, kp, kd, evaluate, log_x=True, log_y=True, rtol=0.5)[1][along_kd]
+    assert np.max(np.abs(grid_only / alpha_pd_boundary_kd(p, bx[along_kd]) - 1)) > 1e-3
 
 
 def test_boundary_vertices_sit_where_the_margin_changes_sign():

@@ -149,6 +149,16 @@ BAD_INPUTS = [
     (["cluster.n_workers=0"], "cluster.n_workers"),
     (["cluster.address=localhost:8786"], "cluster.address"),
     (["-m", "params.vr=0.01,-0.0,0.02"], "params.vr"),
+    (["figure.axes.kp.stop=inf"], "figure.axes.kp.stop"),
+    (["+figure.axes.fC={scale: lin, start: 1, stop: 40, num: 40}"], "figure.axes.fC"),   # array-valued error
+    (["+figure.axes.kp.points=[1e3,1e4,1e4]"], "figure.axes.kp.points"),
+    (["+figure.axes.kd.points=[0,1,10]"], "figure.axes.kd"),                          # log plane axis with 0
+    (["figure.plot=bogus"], "figure.plot"),
+    (["solver.rtol=2"], "solver.rtol"),
+    (["figure=fig13", "figure.panels.main.cases.1.ki=-1"], "figure.panels.main.cases.1"),
+    (["figure=fig07", "+figure.panels.vs.cases=[{vr: 0.02}]"], "figure.panels.vs.cases.0.vr"),
+    (["figure=fig18", "identification.loss=l3"], "identification.loss"),
+    (["figure=fig18", "identification.frf_csv=/nonexistent.csv"], "identification.frf_csv"),
 ]
 
 
@@ -193,3 +203,26 @@ def test_a_damaged_store_is_detected_and_recomputed_never_reused(tmp_path, capsy
     compute(cfg, overrides)
     assert "recomputing" in capsys.readouterr().out
     xr.testing.assert_identical(open_complete(path)["main"].load().drop_attrs(), whole.drop_attrs())
+
+
+def test_plotting_a_store_made_by_another_config_is_refused(tmp_path):
+    out = f"paths.outputs={tmp_path}"
+    run("-m", "pipeline.compute", "figure=fig03", out, "cluster=threads", *TINY)
+    (store,) = (tmp_path / "data").glob("fig03-*.zarr")
+    zarr.open_group(str(store), mode="r+").attrs["config_hash"] = "0123456789abcdef"
+    zarr.consolidate_metadata(str(store))
+    proc = run("-m", "pipeline.plot", "figure=fig03", out, *TINY, check=False)
+    assert proc.returncode == 2 and "made by another config or code version" in proc.stderr
+
+
+def test_the_store_identity_covers_the_pipeline_code_that_fills_it(monkeypatch):
+    import inspect
+
+    from pipeline import analyses, config as config_module
+
+    cfg = config([])
+    before = config_hash(cfg)
+    real = inspect.getsource
+    monkeypatch.setattr(config_module.inspect, "getsource",
+                        lambda mod: real(mod) + ("# changed" if mod is analyses else ""))
+    assert config_hash(cfg) != before

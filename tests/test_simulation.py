@@ -38,6 +38,40 @@ def test_rodas4_tableau_is_stiffly_accurate_and_consistent():
     assert integrator.RODAS4.gamma == 0.25
 
 
+def fixed_step_error(system, p, x0, h, t_end):
+    """Final-state error of RODAS4 and of its embedded solution with a fixed step h (no error control)."""
+    A, C, B, E = integrator.RODAS4.arrays()
+    n_steps = int(round(t_end / h))
+    errs = []
+    for weights in (B, B - E):                 # the solution, and the embedded order-3 solution
+        P = kernels.pack(p)[None, :]
+        out, status, _, _ = integrator.integrate_many(
+            kernels.SYSTEM_ID[system.name], P, x0[None, :], np.array([t_end]), np.array([[t_end]]),
+            np.full((1, system.n), 1e30), 1e30, np.array([h]), np.array([h]), n_steps + 5, np.array([1e30]),
+            np.array([1e30]), A, C, weights, E, integrator.RODAS4.gamma)
+        assert int(status[0]) == integrator.FINISHED
+        errs.append(out[0, 0])
+    return errs
+
+
+def test_rodas4_converges_with_order_4_and_its_embedded_solution_with_order_3():
+    system, p = systems.ALPHA, Params(kd=1e3)
+    scales = state_scales(system, p)
+    x0 = system.equilibrium(p) + 0.2 * scales * np.array([1, -1, 1, 0.5])   # sliding throughout: v stays > 0
+    t_end = 0.02
+    from scipy.integrate import solve_ivp
+
+    exact = solve_ivp(lambda t, y: system.rhs(y, p), (0, t_end), x0, method="Radau", rtol=1e-13,
+                      atol=1e-13 * scales, jac=lambda t, y: system.jacobian_at(y, p)).y[:, -1]
+    errors = [fixed_step_error(system, p, x0, t_end / n, t_end) for n in (40, 80, 160)]
+    main = [np.max(np.abs(e[0] - exact) / scales) for e in errors]
+    embedded = [np.max(np.abs(e[1] - exact) / scales) for e in errors]
+    order_main = np.log2(main[1] / main[2])
+    order_embedded = np.log2(embedded[1] / embedded[2])
+    assert 3.6 < order_main < 4.6, main
+    assert 2.6 < order_embedded < 3.6, embedded
+
+
 def reference(system, p, method="Radau"):
     return simulation.simulate_reference(system, p, TN, 150.0, method=method, rtol=1e-10, atol=1e-10)
 
@@ -47,7 +81,7 @@ def metrics(system, r, p):
                                    status=r["status"])
 
 
-def test_error_falls_with_the_tolerance_like_a_fourth_order_method():
+def test_error_falls_with_the_tolerance():
     p = Params(kd=1e3)            # α converges smoothly after the start
     ref = reference(systems.ALPHA, p)["x"]
     errs = []

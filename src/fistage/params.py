@@ -120,13 +120,16 @@ class Params:
         for name, value in self.as_dict().items():
             arr = np.asarray(value, dtype=float)
             if not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name}: must be finite (got {value!r})")
+                raise ValueError(f"{name}: must be finite (got {_first_bad(arr, ~np.isfinite(arr))})")
             if name in POSITIVE and np.any(arr <= 0):
                 raise ValueError(f"{name}: must be > 0 {UNITS[name]} (got {_first_bad(arr, arr <= 0)})")
             if name in NON_NEGATIVE and np.any(arr < 0):
                 raise ValueError(f"{name}: must be ≥ 0 {UNITS[name]} (got {_first_bad(arr, arr < 0)})")
-        if np.any(np.asarray(self.fS) < np.asarray(self.fC)):
-            raise ValueError(f"fS: static friction must be ≥ Coulomb friction fC (got fS={self.fS}, fC={self.fC})")
+        fS, fC = np.broadcast_arrays(np.asarray(self.fS, float), np.asarray(self.fC, float))
+        if np.any(fS < fC):
+            bad = fS < fC
+            raise ValueError(f"fS: static friction must be ≥ Coulomb friction fC "
+                             f"(got fS={_first_bad(fS, bad):g}, fC={_first_bad(fC, bad):g})")
         if np.any(np.asarray(self.vr) == 0):
             raise ValueError("vr: must be non-zero: the slipping equilibrium (Eq. 20–21) needs a moving reference")
 
