@@ -117,6 +117,29 @@ def _solve(W, piv, b):
 
 
 @njit(cache=True)
+def factor_w(system, y, P, h, gamma, J, W, piv):
+    """J = ∂f/∂x at y, then the LU of W = I/(γh) − J in place; False if W is singular."""
+    kernels.jacobian(system, y, P, J)
+    n = y.shape[0]
+    inv_gh = 1.0 / (gamma * h)
+    for i in range(n):
+        for j in range(n):
+            W[i, j] = -J[i, j]
+        W[i, i] += inv_gh
+    return _lu(W, piv)
+
+
+@njit(cache=True)
+def step_factor(err, accepted, last_rejected):
+    """New step over old: 0.9·err^{−1/4} within [0.2, 6]; no growth after a rejection."""
+    fac = 0.9 * err ** -0.25 if err > 0 else 6.0
+    fac = min(6.0, max(0.2, fac))
+    if not accepted or last_rejected:
+        fac = min(fac, 1.0)
+    return fac
+
+
+@njit(cache=True)
 def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, eps_bound, deps_bound,
                   A, C, B, E, gamma):
     """Integrate one trajectory from t = 0 to ``t_end``; samples at increasing times ``ts`` into ``out``.
@@ -152,13 +175,7 @@ def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps
             return BUDGET, accepted, rejected, t
         if t + h > t_end:
             h = t_end - t
-        kernels.jacobian(system, y, P, J)
-        inv_gh = 1.0 / (gamma * h)
-        for i in range(n):
-            for j in range(n):
-                W[i, j] = -J[i, j]
-            W[i, i] += inv_gh                        # W = I/(γh) − J
-        if not _lu(W, piv):
+        if not factor_w(system, y, P, h, gamma, J, W, piv):   # W = I/(γh) − J
             return NOT_FINITE, accepted, rejected, t
         for st in range(s):
             if st == 0:
@@ -201,7 +218,6 @@ def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps
             if h < hmin:
                 return NOT_FINITE, accepted, rejected, t
             continue
-        fac = 0.9 * err ** -0.25 if err > 0 else 6.0
         if err <= 1.0:
             kernels.rhs(system, ynew, P, f1)
             t1 = t + h
@@ -221,15 +237,12 @@ def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps
             accepted += 1
             if abs(y[1]) > eps_bound or abs(y[i_deps]) > deps_bound:     # ε and ε̇ past their bounds
                 return DIVERGED, accepted, rejected, t
-            fac = min(6.0, max(0.2, fac))
-            if last_rejected:
-                fac = min(fac, 1.0)
+            h = min(h * step_factor(err, True, last_rejected), hmax)
             last_rejected = False
-            h = min(h * fac, hmax)
         else:
             rejected += 1
             last_rejected = True
-            h *= min(1.0, max(0.2, fac))
+            h *= step_factor(err, False, True)
             if h < hmin:
                 return STEP_UNDERFLOW, accepted, rejected, t
     return FINISHED, accepted, rejected, t

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from . import integrator, kernels
-from .integrator import BUDGET, DIVERGED, FINISHED, NOT_FINITE, STEP_UNDERFLOW, _lu, _solve
+from .integrator import BUDGET, DIVERGED, FINISHED, NOT_FINITE, STEP_UNDERFLOW, _solve, factor_w, step_factor
 from .params import Params
 from .simulation import SolverOptions
 from .systems import System, state_scales
@@ -57,13 +57,7 @@ def lyapunov_one(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, h
             return BUDGET, np.nan, running, steps
         if t + h > t_end:
             h = t_end - t
-        kernels.jacobian(system, y, P, J)
-        inv_gh = 1.0 / (gamma * h)
-        for i in range(n):
-            for j in range(n):
-                W[i, j] = -J[i, j]
-            W[i, i] += inv_gh
-        if not _lu(W, piv):
+        if not factor_w(system, y, P, h, gamma, J, W, piv):   # W = I/(γh) − J, shared by x and δ
             return NOT_FINITE, np.nan, running, steps
         for st in range(s):
             for i in range(n):
@@ -138,7 +132,6 @@ def lyapunov_one(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, h
             if h < hmin:
                 return NOT_FINITE, np.nan, running, steps
             continue
-        fac = 0.9 * err ** -0.25 if err > 0 else 6.0
         if err <= 1.0:
             t += h
             norm = 0.0
@@ -157,14 +150,11 @@ def lyapunov_one(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, h
                 icp += 1
             if abs(y[1]) > eps_bound or abs(y[i_deps]) > deps_bound:
                 return DIVERGED, np.nan, running, steps
-            fac = min(6.0, max(0.2, fac))
-            if last_rejected:
-                fac = min(fac, 1.0)
+            h = min(h * step_factor(err, True, last_rejected), hmax)
             last_rejected = False
-            h = min(h * fac, hmax)
         else:
             last_rejected = True
-            h *= min(1.0, max(0.2, fac))
+            h *= step_factor(err, False, True)
             if h < hmin:
                 return STEP_UNDERFLOW, np.nan, running, steps
     return FINISHED, acc_log / (t_end - t_transient), running, steps
