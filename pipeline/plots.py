@@ -168,7 +168,10 @@ def families(panels: dict[str, xr.Dataset]) -> plt.Figure:
             if default is not None and np.isclose(v, default, rtol=1e-9, atol=0):
                 colour, lw, z = BOUNDARY_COLOUR, 1.8, 4
             sub = ds.sel(system=system).isel({fname: i})
-            _boundary(ax, sub, colour=colour, lw=lw, zorder=z, label=f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname)}")
+            label = f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname)}"
+            if not np.isfinite(sub["boundary_x"].values).any():
+                label += " (no boundary in range)"
+            _boundary(ax, sub, colour=colour, lw=lw, zorder=z, label=label)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
         ax.set_title(_title(ds, system, len(panels), _single_system(panels) is not None))

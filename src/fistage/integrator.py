@@ -117,9 +117,11 @@ def _solve(W, piv, b):
 
 
 @njit(cache=True)
-def factor_w(system, y, P, h, gamma, J, W, piv):
-    """J = ∂f/∂x at y, then the LU of W = I/(γh) − J in place; False if W is singular."""
-    kernels.jacobian(system, y, P, J)
+def factor_w(system, y, P, h, gamma, J, W, piv, fresh=True):
+    """J = ∂f/∂x at y (kept from the last call if not ``fresh``: a rejected step retries from the
+    same y), then the LU of W = I/(γh) − J in place; False if W is singular."""
+    if fresh:
+        kernels.jacobian(system, y, P, J)
     n = y.shape[0]
     inv_gh = 1.0 / (gamma * h)
     for i in range(n):
@@ -175,7 +177,7 @@ def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps
             return BUDGET, accepted, rejected, t
         if t + h > t_end:
             h = t_end - t
-        if not factor_w(system, y, P, h, gamma, J, W, piv):   # W = I/(γh) − J
+        if not factor_w(system, y, P, h, gamma, J, W, piv, not last_rejected):   # W = I/(γh) − J
             return NOT_FINITE, accepted, rejected, t
         for st in range(s):
             if st == 0:
