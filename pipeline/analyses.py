@@ -159,7 +159,7 @@ def solver_options(solver) -> dict:
 
 def _sim_opts(o: dict) -> simulation.SolverOptions:
     return simulation.SolverOptions(rtol=o["rtol"], atol=o["atol"], max_steps=int(o["max_steps"]),
-                                    divergence=o["divergence"], h0=o["h0"])
+                                    divergence=o["divergence"], h0=o["h0"], method=str(o["method"]))
 
 
 def tail_grid(o: dict) -> np.ndarray:

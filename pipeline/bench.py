@@ -85,46 +85,48 @@ def _take(p: Params, index) -> Params:
     return p.take(index)
 
 
-def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0) -> list[dict]:
-    """Trajectories per second: the RODAS4 ensemble kernel against a solve_ivp LSODA loop, same points."""
+def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
+                   methods: tuple[str, ...] = ("rodas4", "rodas5")) -> list[dict]:
+    """Trajectories per second: the Rosenbrock ensemble kernels against a solve_ivp LSODA loop, same points."""
     from fistage import simulation
 
     grid = fig12_points()
-    flat = np.arange(48 * 48)
     rng = np.random.default_rng(12)
-    chosen = rng.choice(flat, size=points, replace=False)     # random order: the baseline subset is a fair sample
+    chosen = rng.choice(48 * 48, size=points, replace=False)   # random order: the baseline subset is a fair sample
     idx = np.unravel_index(chosen, (48, 48))
-    opts = simulation.SolverOptions()
     tn = np.linspace(horizon_tn / 2, horizon_tn, 3000)
     results = []
     for system in (systems.ALPHA, systems.BETA):
         p = _take(grid, idx)
-        simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)     # compile outside the timing
-        rate_all = _best_rate(lambda: simulation.simulate(system, p, tn, horizon_tn, opts), points, repeats=2)
-        # the ratio compares the two integrators on the very same points
-        base = _take(p, slice(0, baseline_points))
-        ours = simulation.simulate(system, base, tn, horizon_tn, opts)
-        # best of 5: the kernel's run is short, so one sample is at the mercy of other load
-        rate = _best_rate(lambda: simulation.simulate(system, base, tn, horizon_tn, opts), baseline_points, repeats=5)
-        m = simulation.tail_metrics(system, ours["x"], tn, base, stick_velocity=1e-4, status=ours["status"])
-        agree = []
+        base = _take(p, slice(0, baseline_points))       # the ratio compares integrators on the very same points
+        rtol = atol = simulation.SolverOptions().rtol
         t0 = time.perf_counter()
         refs = [simulation.simulate_reference(system, _take(base, i), tn, horizon_tn, method="LSODA",
-                                              rtol=opts.rtol, atol=opts.atol) for i in range(baseline_points)]
+                                              rtol=rtol, atol=atol) for i in range(baseline_points)]
         base_rate = baseline_points / (time.perf_counter() - t0)
-        for i, ref in enumerate(refs):
-            q = _take(base, i)
-            mr = simulation.tail_metrics(system, ref["x"], tn, q, stick_velocity=1e-4, status=ref["status"])
-            a, b = float(m["amp_eps"][i]), float(mr["amp_eps"])
-            same_status = int(ours["status"][i]) == int(ref["status"])
-            close = (np.isnan(a) and np.isnan(b)) or abs(a - b) <= 0.01 * abs(b) + 1e-3 * 1e-5
-            agree.append(same_status and close)
-        results.append({
-            "name": f"{system.name}: RODAS4 ensemble (Fig. 12 points, t_n = {horizon_tn:g})",
-            "unit": "trajectories/s", "rate": rate, "baseline": "scipy solve_ivp LSODA loop, same tolerances",
-            "baseline_rate": base_rate, "ratio": rate / base_rate, "agreement": float(np.mean(agree)),
-            "agreement_of": "same status and tail amplitude of ε within 1 % (or both below 1e-8 m)",
-            "points": baseline_points, "rate_all_points": rate_all, "all_points": points})
+        ref_metrics = [simulation.tail_metrics(system, ref["x"], tn, _take(base, i), stick_velocity=1e-4,
+                                               status=ref["status"]) for i, ref in enumerate(refs)]
+        for method in methods:
+            opts = simulation.SolverOptions(method=method, rtol=rtol, atol=atol)
+            simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)  # compile outside the timing
+            rate_all = _best_rate(lambda: simulation.simulate(system, p, tn, horizon_tn, opts), points, repeats=2)
+            # best of 5: the kernel's run is short, so one sample is at the mercy of other load
+            rate = _best_rate(lambda: simulation.simulate(system, base, tn, horizon_tn, opts), baseline_points,
+                              repeats=5)
+            ours = simulation.simulate(system, base, tn, horizon_tn, opts)
+            m = simulation.tail_metrics(system, ours["x"], tn, base, stick_velocity=1e-4, status=ours["status"])
+            agree = []
+            for i, (ref, mr) in enumerate(zip(refs, ref_metrics)):
+                a, b = float(m["amp_eps"][i]), float(mr["amp_eps"])
+                same_status = int(ours["status"][i]) == int(ref["status"])
+                close = (np.isnan(a) and np.isnan(b)) or abs(a - b) <= 0.01 * abs(b) + 1e-3 * 1e-5
+                agree.append(same_status and close)
+            results.append({
+                "name": f"{system.name}: {method.upper()} ensemble (Fig. 12 points, t_n = {horizon_tn:g})",
+                "unit": "trajectories/s", "rate": rate, "baseline": "scipy solve_ivp LSODA loop, same tolerances",
+                "baseline_rate": base_rate, "ratio": rate / base_rate, "agreement": float(np.mean(agree)),
+                "agreement_of": "same status and tail amplitude of ε within 1 % (or both below 1e-8 m)",
+                "points": baseline_points, "rate_all_points": rate_all, "all_points": points})
     return results
 
 

@@ -120,6 +120,8 @@ class ClusterConfig:
 class SolverConfig:
     """The nonlinear simulations: RODAS4 tolerances, horizon and tail metrics (Section 5)."""
 
+    #: the Rosenbrock method: rodas4 (default) or rodas5 (fistage.integrator.METHODS)
+    method: str = "rodas4"
     rtol: float = 1.0e-6
     #: absolute tolerance relative to each state's natural size (f_f,0/k_p, v_r, g(v_r), …)
     atol: float = 1.0e-6
@@ -335,6 +337,8 @@ def validate(cfg: DictConfig) -> None:
     for key in fig.solver:
         _check(key in SolverConfig.__dataclass_fields__, f"figure.solver.{key}", f"unknown solver setting {key!r}")
     sv = effective_solver(cfg)
+    _check(sv.method in integrator.METHODS, "solver.method",
+           f"unknown method {sv.method!r}; known: {', '.join(integrator.METHODS)}")
     _check(0 < sv.rtol < 1, "solver.rtol", f"must be in (0, 1) (got {sv.rtol})")
     _check(sv.atol > 0, "solver.atol", f"must be > 0 (got {sv.atol})")
     _check(sv.max_steps >= 1, "solver.max_steps", f"must be ≥ 1 (got {sv.max_steps})")

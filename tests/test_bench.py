@@ -11,11 +11,11 @@ def test_bench_records_rate_baseline_ratio_and_agreement_per_benchmark(tmp_path,
                 "--out", str(out)])
     record = json.loads(out.read_text())
     names = [r["name"] for r in record["results"]]
-    assert len(names) == 6 and any("beta: Routh" in n for n in names) and any("RODAS4" in n for n in names)
+    assert len(names) == 8 and any("beta: Routh" in n for n in names) and any("RODAS5" in n for n in names)
     for r in record["results"]:
         assert r["rate"] > 0 and r["baseline_rate"] > 0
         assert abs(r["ratio"] - r["rate"] / r["baseline_rate"]) < 1e-9 * r["ratio"]
-        if "RODAS4" in r["name"]:
+        if "RODAS" in r["name"]:
             # two integrators at the figure's tolerance on sensitive (stick-slip, chaotic) points:
             # reported, not required to be perfect; tests/test_simulation.py checks at 1e-10
             assert 0.0 <= r["agreement"] <= 1.0 and r["points"] == 2

@@ -4,6 +4,7 @@ defaults:
   - solver_schema
   - _self_
 
+method: rodas4        # or rodas5 (order 5, eight stages)
 rtol: 1.0e-6
 atol: 1.0e-6          # relative to each state's natural size
 max_steps: 400000     # per trajectory: its own budget

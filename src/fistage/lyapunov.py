@@ -2,7 +2,7 @@
 
 Benettin's method on the variational equations: alongside the state x, a
 tangent vector δ obeys δ̇ = J(x)·δ with the analytic Jacobian J of
-:mod:`fistage.kernels`. Both are advanced by the same RODAS4 steps (the stage
+:mod:`fistage.kernels`. Both are advanced by the same Rosenbrock steps (RODAS4 by default) (the stage
 equations of :mod:`fistage.integrator` applied to the pair (x, δ), whose
 Jacobian [[J, 0], [H, J]] is block triangular, so one LU of W serves both and
 the δ stages see H·k, a directional second derivative of f); after every accepted step δ is renormalised in
@@ -179,7 +179,8 @@ def largest_exponent(system: System, p: Params, horizon_tn: float, transient_tn:
     rng = np.random.default_rng(seed)
     u = rng.standard_normal(system.n)
     u /= np.linalg.norm(u)
-    A, C, B, E = integrator.RODAS4.arrays()
+    tableau = integrator.METHODS[opts.method]
+    A, C, B, E = tableau.arrays()
     sid = kernels.SYSTEM_ID[system.name]
     lam = np.full(m, np.nan)
     running = np.full((m, n_checkpoints), np.nan)
@@ -192,7 +193,7 @@ def largest_exponent(system: System, p: Params, horizon_tn: float, transient_tn:
             np.ascontiguousarray(scales[r]), t_tr, t_end, np.ascontiguousarray(opts.atol * scales[r]),
             float(opts.rtol), min(opts.h0, t_end), t_end / 20.0, int(opts.max_steps),
             opts.divergence * scales[r, system.index("eps")], opts.divergence * scales[r, system.index("deps")],
-            cps, A, C, B, E, integrator.RODAS4.gamma)
+            cps, A, C, B, E, tableau.gamma)
         status[r], lam[r], running[r] = st, lr, run
     half = running[:, n_checkpoints // 2:]
     with np.errstate(invalid="ignore"):

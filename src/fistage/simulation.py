@@ -31,6 +31,7 @@ class SolverOptions:
     #: |ε| or |ε̇| beyond this many natural sizes (f_f,0/k_p and v_r) ends the run as diverged.
     divergence: float = 1e4
     h0: float = 1e-7            # first step (s)
+    method: str = "rodas4"      # a tableau of fistage.integrator.METHODS
 
 
 def _flat(p: Params):
@@ -56,13 +57,14 @@ def simulate(system: System, p: Params, tn: np.ndarray, horizon_tn: float, opts:
     atol = np.ascontiguousarray(opts.atol * scales)
     eps_bound = opts.divergence * scales[:, system.index("eps")]
     deps_bound = opts.divergence * scales[:, system.index("deps")]
-    A, C, B, E = integrator.RODAS4.arrays()
+    tableau = integrator.METHODS[opts.method]
+    A, C, B, E = tableau.arrays()
     P = np.ascontiguousarray(np.broadcast_to(kernels.pack(q), (m, kernels.N_PARAMS)))
     h0 = np.minimum(opts.h0, t_end)
     hmax = t_end / 20.0
     x, status, steps, t_reached = integrator.integrate_many(
         kernels.SYSTEM_ID[system.name], P, y0, t_end, ts, atol, float(opts.rtol), h0, hmax, int(opts.max_steps),
-        np.ascontiguousarray(eps_bound), np.ascontiguousarray(deps_bound), A, C, B, E, integrator.RODAS4.gamma)
+        np.ascontiguousarray(eps_bound), np.ascontiguousarray(deps_bound), A, C, B, E, tableau.gamma)
     return {"x": x.reshape(shape + x.shape[1:]), "status": status.reshape(shape),
             "steps": steps.reshape(shape + (2,)), "t_reached": t_reached.reshape(shape)}
 
