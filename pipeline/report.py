@@ -24,14 +24,42 @@ from .store import StoreError, open_complete
 BEYOND = {"fig20", "fig21"}
 
 
-def load_stores(outputs: Path) -> dict:
-    stores = {}
+def expected_hash(figure: str) -> str | None:
+    """The hash a store of ``figure`` must carry to match the current configs and code (None: no such config)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from . import cli
+    from .config import register
+    from .plot import _expected_hash
+
+    if not (Path(cli.CONF_DIR) / "figure" / f"{figure}.yaml").exists():
+        return None
+    register()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=cli.CONF_DIR, version_base=None):
+            return _expected_hash(compose(config_name="config", overrides=[f"figure={figure}"]))
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def load_stores(outputs: Path, check_current: bool = True) -> tuple[dict, list[str]]:
+    """The complete stores of the figures' own configs; those made by another config or code are left out
+    (and listed as stale) so no claim is judged on them."""
+    stores, stale = {}, []
     for path in sorted((outputs / "data").glob("fig[0-9][0-9].zarr")):
         try:
-            stores[path.stem] = open_complete(path)
+            panels = open_complete(path)
         except StoreError:
+            stale.append(path.stem)
             continue
-    return stores
+        found = next(iter(panels.values())).attrs.get("config_hash")
+        if check_current and found != expected_hash(path.stem):
+            stale.append(path.stem)
+            continue
+        stores[path.stem] = panels
+    return stores, stale
 
 
 def evaluate(stores: dict) -> list[tuple]:
@@ -57,7 +85,7 @@ def _latex_to_text(s: str) -> str:
     return re.sub(r"\$([^$]*)\$", lambda m: m.group(1).replace("\\", ""), s)
 
 
-def render(stores: dict, outputs: Path) -> str:
+def render(stores: dict, outputs: Path, stale: list[str] = ()) -> str:
     rows = evaluate(stores)
     n_pass = sum(1 for _, v, _ in rows if v is not None and v.holds)
     parts = [f"""<!doctype html>
@@ -78,6 +106,8 @@ details pre {{ background: #f6f8fa; padding: 0.8em; overflow-x: auto; font-size:
 <p>Generated {_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")} from the stored datasets in
 <span class="path">{html.escape(str(outputs / "data"))}</span>. {len(stores)} figure datasets;
 <strong id="summary">{n_pass} of {len(rows)} claims hold</strong>.</p>
+{"<p class='fail'>Left out as incomplete or made by another config or code version (run make figures): "
+ + html.escape(", ".join(stale)) + "</p>" if stale else ""}
 <h2>The paper's claims</h2>
 <table id="claims"><thead><tr><th>claim</th><th>evidence</th><th>what the number is</th><th>verdict</th>
 </tr></thead><tbody>"""]
@@ -113,10 +143,12 @@ def main(argv=None) -> Path:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--outputs", type=Path, default=Path("outputs"))
     args = ap.parse_args(argv)
-    stores = load_stores(args.outputs)
+    stores, stale = load_stores(args.outputs)
     out = args.outputs / "report" / "index.html"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(render(stores, args.outputs), encoding="utf-8")
+    out.write_text(render(stores, args.outputs, stale), encoding="utf-8")
+    if stale:
+        print(f"left out (incomplete or stale): {', '.join(stale)}")
     rows = evaluate(stores)
     for claim, verdict, note in rows:
         status = "n/a " if verdict is None else ("pass" if verdict.holds else "FAIL")

@@ -73,3 +73,21 @@ def test_the_report_renders_in_headless_chromium(tmp_path):
     subprocess.run([CHROMIUM, *flags, f"--screenshot={shot}", "--window-size=1200,900", page.as_uri()],
                    capture_output=True, timeout=120)
     assert shot.exists() and shot.stat().st_size > 10_000
+
+
+def test_a_store_made_by_another_config_is_left_out_of_the_report(tmp_path):
+    import zarr
+
+    (tmp_path / "data").mkdir()
+    ds = pd_store(0.6, 0.1)["fig03"]["main"]
+    ds = ds.assign(completed=(("system", "block"), np.ones((2, 1), "int8")))
+    ds.attrs.update({"panel_complete": 1, "config_hash": "not-the-current-one"})
+    path = tmp_path / "data" / "fig03.zarr"
+    ds.to_zarr(path, zarr_format=2, consolidated=False)
+    zarr.open_group(str(path), mode="r+").attrs.update({"complete": 1, "panels": '["main"]'})
+    zarr.consolidate_metadata(str(path))
+    stores, stale = report.load_stores(tmp_path)
+    assert stores == {} and stale == ["fig03"]
+    assert report.expected_hash("fig03") is not None and report.expected_hash("fig99") is None
+    page = report.render(stores, tmp_path, stale)
+    assert "Left out as incomplete or made by another config" in page and "0 of 11 claims hold" in page
