@@ -170,7 +170,7 @@ def families(panels: dict[str, xr.Dataset]) -> plt.Figure:
             sub = ds.sel(system=system).isel({fname: i})
             label = f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname)}"
             if not np.isfinite(sub["boundary_x"].values).any():
-                label += " (no boundary in range)"
+                label += " (none in range)"
             _boundary(ax, sub, colour=colour, lw=lw, zorder=z, label=label)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
