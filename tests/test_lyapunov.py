@@ -42,7 +42,10 @@ def test_the_papers_chaotic_case_has_a_positive_exponent_far_from_the_cycles():
 
 
 def test_the_estimate_does_not_depend_on_the_initial_tangent_vector():
+    """Different initial tangent vectors agree within the estimates' own convergence spread."""
     p = Params(ki=8e6)
-    a = lyapunov.largest_exponent(systems.BETA, p, 2000.0, 200.0, OPTS, seed=1)
-    b = lyapunov.largest_exponent(systems.BETA, p, 2000.0, 200.0, OPTS, seed=7)
-    assert float(a["lyapunov"]) == pytest.approx(float(b["lyapunov"]), rel=0.1)
+    a = lyapunov.largest_exponent(systems.BETA, p, 4000.0, 200.0, OPTS, seed=1)
+    b = lyapunov.largest_exponent(systems.BETA, p, 4000.0, 200.0, OPTS, seed=7)
+    gap = abs(float(a["lyapunov"]) - float(b["lyapunov"]))
+    assert gap <= float(a["spread"]) + float(b["spread"]), (float(a["lyapunov"]), float(b["lyapunov"]))
+    assert float(a["spread"]) < 0.1 * float(a["lyapunov"])

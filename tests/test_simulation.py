@@ -156,3 +156,32 @@ def test_tail_metrics_of_a_known_signal():
     assert m["stuck"] == 0.0
     x[:, 2] = -p.vr                                            # at rest against the moving reference
     assert simulation.tail_metrics(systems.ALPHA, x, tn, p, stick_velocity=1e-4)["stuck"] == 1.0
+
+
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+@settings(max_examples=40, deadline=None)
+@given(p=parameter_sets(), u=st.lists(st.floats(-1, 1), min_size=6, max_size=6),
+       log_h=st.floats(-9, -2), r=st.lists(st.floats(-1, 1), min_size=6, max_size=6))
+def test_the_structured_solve_of_w_equals_a_dense_solve(system, p, u, log_h, r):
+    """W = I/(γh) − J is solved by eliminating the position and bristle rows; that relies on the
+    Jacobian's sparsity, checked here at random states, and must equal numpy's dense solve."""
+    x = system.equilibrium(p) + 0.5 * state_scales(system, p) * np.array(u[: system.n])
+    sid = kernels.SYSTEM_ID[system.name]
+    P = kernels.pack(p)
+    J = np.empty((system.n, system.n))
+    W = np.empty((system.n, system.n))
+    h = 10.0 ** log_h
+    assert integrator.factor_w(sid, x, P, h, integrator.RODAS4.gamma, J, W, np.zeros(system.n, np.int64))
+    pattern = {"alpha": {(0, 1), (1, 2), (2, 0), (2, 1), (2, 2), (2, 3), (3, 2), (3, 3)},
+               "beta": {(0, 1), (1, 3), (2, 4), (3, 0), (3, 1), (3, 2), (3, 3), (3, 4), (4, 1), (4, 2), (4, 3),
+                        (4, 4), (4, 5), (5, 4), (5, 5)}}[system.name]
+    outside = [J[i, j] for i in range(system.n) for j in range(system.n) if (i, j) not in pattern]
+    assert np.all(np.array(outside) == 0.0)
+    rhs = np.array(r[: system.n]) * state_scales(system, p) / h
+    dense = np.linalg.solve(np.eye(system.n) / (integrator.RODAS4.gamma * h) - J, rhs)
+    ours = rhs.copy()
+    integrator.solve_w(sid, J, W, ours)
+    residual = (np.eye(system.n) / (integrator.RODAS4.gamma * h) - J) @ ours - rhs
+    scale = (np.abs(np.eye(system.n) / (integrator.RODAS4.gamma * h) - J) @ np.abs(ours)) + np.abs(rhs)
+    assert np.all(np.abs(residual) <= 1e-9 * scale + 1e-300)
+    np.testing.assert_allclose(ours, dense, rtol=1e-6, atol=1e-9 * np.abs(dense).max())

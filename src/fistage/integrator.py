@@ -150,17 +150,63 @@ def _solve(W, piv, b):
 
 @njit(cache=True)
 def factor_w(system, y, P, h, gamma, J, W, piv, fresh=True):
-    """J = ∂f/∂x at y (kept from the last call if not ``fresh``: a rejected step retries from the
-    same y), then the LU of W = I/(γh) − J in place; False if W is singular."""
+    """Prepare solves with W = I/(γh) − J, J = ∂f/∂x at y (kept from the last call if not ``fresh``:
+    a rejected step retries from the same y). False if W is singular.
+
+    W has the sparsity of these systems' Jacobians (kernels.jacobian): the position rows and the
+    bristle row are eliminated exactly, leaving one equation (α) or a 2 × 2 system (β) in the
+    velocities; ``W`` stores the few numbers :func:`solve_w` needs. (``piv`` is unused here; the
+    general dense route is :func:`_lu`/:func:`_solve`.)
+    """
     if fresh:
         kernels.jacobian(system, y, P, J)
-    n = y.shape[0]
-    inv_gh = 1.0 / (gamma * h)
-    for i in range(n):
-        for j in range(n):
-            W[i, j] = -J[i, j]
-        W[i, i] += inv_gh
-    return _lu(W, piv)
+    c = 1.0 / (gamma * h)
+    ic = 1.0 / c
+    if system == kernels.ALPHA:       # states ε_i, ε, ε̇, z
+        d = 1.0 / (c - J[3, 3])
+        a = -J[2, 0] * J[0, 1] * J[1, 2] * ic * ic - J[2, 1] * J[1, 2] * ic + c - J[2, 2] - J[2, 3] * J[3, 2] * d
+        if a == 0.0 or not np.isfinite(a) or not np.isfinite(d):
+            return False
+        W[0, 0], W[0, 1], W[0, 2], W[0, 3] = c, ic, d, 1.0 / a
+        return True
+    d = 1.0 / (c - J[5, 5])           # states ε_i, ε, ε_b, ε̇, ε̇_b, z
+    a33 = -J[3, 0] * J[0, 1] * J[1, 3] * ic * ic - J[3, 1] * J[1, 3] * ic + c - J[3, 3]
+    a34 = -J[3, 2] * J[2, 4] * ic - J[3, 4]
+    a43 = -J[4, 1] * J[1, 3] * ic - J[4, 3]
+    a44 = -J[4, 2] * J[2, 4] * ic + c - J[4, 4] - J[4, 5] * J[5, 4] * d
+    det = a33 * a44 - a34 * a43
+    if det == 0.0 or not np.isfinite(det) or not np.isfinite(d):
+        return False
+    W[0, 0], W[0, 1], W[0, 2] = c, ic, d
+    W[1, 0], W[1, 1], W[1, 2], W[1, 3] = a44 / det, -a34 / det, -a43 / det, a33 / det   # inverse of the 2 × 2
+    return True
+
+
+@njit(cache=True)
+def solve_w(system, J, W, r):
+    """Solve W·k = r in place, with W prepared by :func:`factor_w` (back-substitution of the eliminated rows)."""
+    ic, d = W[0, 1], W[0, 2]
+    if system == kernels.ALPHA:
+        rhs2 = (r[2] + J[2, 0] * r[0] * ic + J[2, 0] * J[0, 1] * r[1] * ic * ic + J[2, 1] * r[1] * ic
+                + J[2, 3] * r[3] * d)
+        k2 = rhs2 * W[0, 3]
+        k1 = (r[1] + J[1, 2] * k2) * ic
+        r[0] = (r[0] + J[0, 1] * k1) * ic
+        r[1] = k1
+        r[3] = (r[3] + J[3, 2] * k2) * d
+        r[2] = k2
+        return
+    rhs3 = r[3] + J[3, 0] * (r[0] * ic + J[0, 1] * r[1] * ic * ic) + J[3, 1] * r[1] * ic + J[3, 2] * r[2] * ic
+    rhs4 = r[4] + J[4, 1] * r[1] * ic + J[4, 2] * r[2] * ic + J[4, 5] * r[5] * d
+    k3 = W[1, 0] * rhs3 + W[1, 1] * rhs4
+    k4 = W[1, 2] * rhs3 + W[1, 3] * rhs4
+    k1 = (r[1] + J[1, 3] * k3) * ic
+    r[0] = (r[0] + J[0, 1] * k1) * ic
+    r[1] = k1
+    r[2] = (r[2] + J[2, 4] * k4) * ic
+    r[5] = (r[5] + J[5, 4] * k4) * d
+    r[3] = k3
+    r[4] = k4
 
 
 @njit(cache=True)
@@ -227,7 +273,7 @@ def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps
                     for j in range(st):
                         acc += C[st, j] * k[j, i]
                     tmp[i] += acc / h
-            _solve(W, piv, tmp)
+            solve_w(system, J, W, tmp)
             for i in range(n):
                 k[st, i] = tmp[i]
         err = 0.0

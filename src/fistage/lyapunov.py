@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from . import integrator, kernels
-from .integrator import BUDGET, DIVERGED, FINISHED, NOT_FINITE, STEP_UNDERFLOW, _solve, factor_w, step_factor
+from .integrator import BUDGET, DIVERGED, FINISHED, NOT_FINITE, STEP_UNDERFLOW, factor_w, solve_w, step_factor
 from .params import Params
 from .simulation import SolverOptions
 from .systems import System, state_scales
@@ -82,7 +82,7 @@ def lyapunov_one(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, h
                     acc += Js[i, j] * dstage[j]      # δ̇ = J(x)·δ at the stage point
                 fy[i] += ynew[i]
                 fd[i] += acc
-            _solve(W, piv, fy)
+            solve_w(system, J, W, fy)
             for i in range(n):
                 k[st, i] = fy[i]
             # The augmented Jacobian is [[J, 0], [H, J]] with H·k = ∂(J(x)·δ)/∂x·k: the δ stage
@@ -103,7 +103,7 @@ def lyapunov_one(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, h
                     for j in range(n):
                         acc += (Js[i, j] - J2[i, j]) * d[j]
                     fd[i] += acc / (2.0 * eps)
-            _solve(W, piv, fd)
+            solve_w(system, J, W, fd)
             for i in range(n):
                 kd[st, i] = fd[i]
         err = 0.0
