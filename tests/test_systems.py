@@ -72,17 +72,33 @@ def test_general_jacobian_equals_finite_differences_away_from_equilibrium(system
     assert_jacobians_match(system.jacobian_at(x, p), fd_jacobian(system, x, p, scales), scales)
 
 
+def exact_charpoly(a) -> np.ndarray:
+    """det(sI − A) of a float matrix, highest power first, by Faddeev–LeVerrier in exact rational
+    arithmetic: independent of any eigenvalue solver, and exact for the given entries."""
+    from fractions import Fraction
+
+    n = a.shape[0]
+    A = [[Fraction(float(v)) for v in row] for row in a]
+    c = [Fraction(0)] * n + [Fraction(1)]
+    M = [[Fraction(0)] * n for _ in range(n)]
+    for k in range(1, n + 1):
+        AM = [[sum(A[i][l] * M[l][j] for l in range(n)) for j in range(n)] for i in range(n)]
+        M = [[AM[i][j] + (c[n - k + 1] if i == j else 0) for j in range(n)] for i in range(n)]   # M_k = A·M_{k−1} + c·I
+        c[n - k] = -sum(sum(A[i][l] * M[l][i] for l in range(n)) for i in range(n)) / k          # c = −tr(A·M_k)/k
+    return np.array([float(c[k]) for k in range(n, -1, -1)])
+
+
 @pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
 @pytest.mark.parametrize("pid", [True, False], ids=["PID", "PD"])
 @settings(max_examples=60, deadline=None)
 @given(p=parameter_sets())
 def test_characteristic_polynomial_equals_that_of_the_jacobian(system, pid, p):
-    eig = np.linalg.eigvals(system.jacobian(p, pid=pid))
-    from_eigs = np.real(np.poly(eig))
+    a = system.jacobian(p, pid=pid)
+    exact = exact_charpoly(a)
     ours = system.charpoly(p, pid=pid)
-    # coefficient k is a sum of products of k eigenvalues: compare on that scale
-    scale = np.real(np.poly(-np.abs(eig)))
-    np.testing.assert_array_less(np.abs(ours - from_eigs), 1e-8 * np.abs(scale) + 1e-300)
+    # coefficient k is a sum of products of k eigenvalues: near-cancelling ones are judged on that scale
+    scale = np.real(np.poly(-np.abs(np.linalg.eigvals(a))))
+    np.testing.assert_array_less(np.abs(ours - exact), 1e-10 * np.abs(exact) + 1e-12 * np.abs(scale) + 1e-300)
 
 
 def test_alpha_pd_characteristic_polynomial_is_eq_33_34(defaults):
