@@ -87,9 +87,6 @@ class Grid:
         first = next(iter(self.axes))
         return {k: (v[block.start:block.stop] if k == first else v) for k, v in self.axes.items()}
 
-    def params(self, axes: dict[str, np.ndarray] | None = None) -> Params:
-        return grid_params(self.base, self.axes if axes is None else axes, self.derived, self.cases)
-
 
 def grid_params(base: dict, axes: dict[str, np.ndarray], derived: dict[str, str] | None = None,
                 cases: list[dict] | None = None) -> Params:

@@ -171,7 +171,7 @@ def test_the_structured_solve_of_w_equals_a_dense_solve(system, p, u, log_h, r):
     J = np.empty((system.n, system.n))
     W = np.empty((system.n, system.n))
     h = 10.0 ** log_h
-    assert integrator.factor_w(sid, x, P, h, integrator.RODAS4.gamma, J, W, np.zeros(system.n, np.int64))
+    assert integrator.factor_w(sid, x, P, h, integrator.RODAS4.gamma, J, W)
     pattern = {"alpha": {(0, 1), (1, 2), (2, 0), (2, 1), (2, 2), (2, 3), (3, 2), (3, 3)},
                "beta": {(0, 1), (1, 3), (2, 4), (3, 0), (3, 1), (3, 2), (3, 3), (3, 4), (4, 1), (4, 2), (4, 3),
                         (4, 4), (4, 5), (5, 4), (5, 5)}}[system.name]

@@ -3,7 +3,7 @@
 Hairer & Wanner, *Solving Ordinary Differential Equations II* (2nd ed., 1996),
 Section IV.7, and their code ``rodas.f`` (coefficient set RODAS4): six stages,
 order 4 with an embedded order-3 solution, L-stable and stiffly accurate. A
-Rosenbrock step needs no Newton iteration — one Jacobian and one LU
+Rosenbrock step needs no Newton iteration — one Jacobian and one
 factorisation of W = I/(γh) − J per step — which suits these small, stiff
 systems (bristle stiffness σ0; a_z(v) growing with |v|):
 
@@ -108,55 +108,13 @@ METHODS = {"rodas4": RODAS4, "rodas5": RODAS5}
 
 
 @njit(cache=True)
-def _lu(W, piv):
-    """In-place LU factorisation with partial pivoting; False if singular."""
-    n = W.shape[0]
-    for k in range(n):
-        p = k
-        big = abs(W[k, k])
-        for i in range(k + 1, n):
-            if abs(W[i, k]) > big:
-                big = abs(W[i, k])
-                p = i
-        if big == 0.0 or not np.isfinite(big):
-            return False
-        piv[k] = p
-        if p != k:
-            for j in range(n):
-                W[k, j], W[p, j] = W[p, j], W[k, j]
-        for i in range(k + 1, n):
-            W[i, k] /= W[k, k]
-            f = W[i, k]
-            for j in range(k + 1, n):
-                W[i, j] -= f * W[k, j]
-    return True
-
-
-@njit(cache=True)
-def _solve(W, piv, b):
-    n = W.shape[0]
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            b[k], b[p] = b[p], b[k]
-    for i in range(n):                 # L y = b (unit diagonal)
-        for j in range(i):
-            b[i] -= W[i, j] * b[j]
-    for i in range(n - 1, -1, -1):     # U x = y
-        for j in range(i + 1, n):
-            b[i] -= W[i, j] * b[j]
-        b[i] /= W[i, i]
-
-
-@njit(cache=True)
-def factor_w(system, y, P, h, gamma, J, W, piv, fresh=True):
+def factor_w(system, y, P, h, gamma, J, W, fresh=True):
     """Prepare solves with W = I/(γh) − J, J = ∂f/∂x at y (kept from the last call if not ``fresh``:
     a rejected step retries from the same y). False if W is singular.
 
     W has the sparsity of these systems' Jacobians (kernels.jacobian): the position rows and the
     bristle row are eliminated exactly, leaving one equation (α) or a 2 × 2 system (β) in the
-    velocities; ``W`` stores the few numbers :func:`solve_w` needs. (``piv`` is unused here; the
-    general dense route is :func:`_lu`/:func:`_solve`.)
+    velocities; ``W`` stores the few numbers :func:`solve_w` needs.
     """
     if fresh:
         kernels.jacobian(system, y, P, J)
@@ -237,7 +195,6 @@ def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps
     k = np.zeros((s, n))
     J = np.empty((n, n))
     W = np.empty((n, n))
-    piv = np.zeros(n, np.int64)
     out[:, :] = np.nan
     kernels.rhs(system, y, P, f0)
     t = 0.0
@@ -255,7 +212,7 @@ def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps
             return BUDGET, accepted, rejected, t
         if t + h > t_end:
             h = t_end - t
-        if not factor_w(system, y, P, h, gamma, J, W, piv, not last_rejected):   # W = I/(γh) − J
+        if not factor_w(system, y, P, h, gamma, J, W, not last_rejected):   # W = I/(γh) − J
             return NOT_FINITE, accepted, rejected, t
         for st in range(s):
             if st == 0:

@@ -4,7 +4,7 @@ Benettin's method on the variational equations: alongside the state x, a
 tangent vector δ obeys δ̇ = J(x)·δ with the analytic Jacobian J of
 :mod:`fistage.kernels`. Both are advanced by the same Rosenbrock steps (RODAS4 by default) (the stage
 equations of :mod:`fistage.integrator` applied to the pair (x, δ), whose
-Jacobian [[J, 0], [H, J]] is block triangular, so one LU of W serves both and
+Jacobian [[J, 0], [H, J]] is block triangular, so one factorisation of W serves both and
 the δ stages see H·k, a directional second derivative of f); after every accepted step δ is renormalised in
 the states' natural units and, past the transient, log‖δ‖ is accumulated:
 
@@ -43,7 +43,6 @@ def lyapunov_one(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, h
     k = np.zeros((s, n))
     kd = np.zeros((s, n))
     J, Js, J2, W = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
-    piv = np.zeros(n, np.int64)
     running = np.full(checkpoints.shape[0], np.nan)
     t = 0.0
     h = min(h0, t_end)
@@ -57,7 +56,7 @@ def lyapunov_one(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, h
             return BUDGET, np.nan, running, steps
         if t + h > t_end:
             h = t_end - t
-        if not factor_w(system, y, P, h, gamma, J, W, piv):   # W = I/(γh) − J, shared by x and δ
+        if not factor_w(system, y, P, h, gamma, J, W):   # W = I/(γh) − J, shared by x and δ
             return NOT_FINITE, np.nan, running, steps
         for st in range(s):
             for i in range(n):
