@@ -8,11 +8,12 @@ computes physics; it reads what the compute stage stored.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+
+from . import dataset as D
 
 OSCILLATING = 1e-4   # m/s: tail amplitude of ε̇ of a sustained oscillation at v_r = 10 mm/s
 SETTLED = 1e-5       # m/s
@@ -50,7 +51,7 @@ def fi_shrinks_pid(stores) -> Verdict:
 
 def alpha_worst_case_vr(stores) -> Verdict:
     ds = stores["fig04"]["main"].sel(system="alpha")
-    vs = float(json.loads(ds.attrs["marks"])["black"]) * np.sqrt(2)
+    vs = float(D.params(ds).vs)
     need = []
     for i in range(ds.sizes["vr"]):
         b = ds.isel(vr=i)
@@ -62,10 +63,9 @@ def alpha_worst_case_vr(stores) -> Verdict:
 
 
 def alpha_isolated_criterion(stores) -> Verdict:
-    from fistage.params import DEFAULTS as p
-
     agree, total = 0, 0
     for ds in stores["fig05"].values():
+        p = D.params(ds)
         a = ds.sel(system="alpha")
         kp = a.kp if "kp" in a.dims else p.kp
         kd = a.kd if "kd" in a.dims else p.kd
@@ -114,9 +114,9 @@ def fig13_cases(stores) -> Verdict:
 def fig14_only_ut_half(stores) -> Verdict:
     ds = stores["fig14"]["masses"]
     amp = ds.amp_deps.sel(system="beta").values
-    settled = [str(ds.case_label.values[i]) for i in np.flatnonzero(amp < SETTLED)]
+    settled = [D.case_params(ds, int(i)) for i in np.flatnonzero(amp < SETTLED)]
     return Verdict(float(len(settled)), "number of mass scalings that settle (only υt = 0.5 should)",
-                   len(settled) == 1 and "upsilon_t$ = 0.5" in settled[0])
+                   settled == [{"ut": 0.5, "ub": 1.0}])
 
 
 def fig15_cycle_ratio(stores) -> Verdict:
@@ -139,7 +139,7 @@ def fig15_chaos(stores) -> Verdict:
 
 
 def fig12_agreement(stores) -> Verdict:
-    sim = stores["fig12"]["map"]
+    sim = D.role(stores["fig12"], "map")
     good, total = 0, 0
     for name in sim.system.values:
         s = sim.sel(system=name)

@@ -11,9 +11,14 @@ from __future__ import annotations
 
 import itertools
 import sys
-from pathlib import Path
 
-CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.errors import MissingConfigException
+from omegaconf.errors import OmegaConfBaseException
+
+from .conf import ConfDirError, compose, conf_dir
+from .spec import ConfigError, resolve
+
 EXIT_BAD_CONFIG = 2
 
 
@@ -22,8 +27,6 @@ def _overrides(argv: list[str]) -> list[str]:
 
 
 def _combinations(overrides: list[str]) -> list[list[str]]:
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
     parsed = OverridesParser.create().parse_overrides(overrides)
     choices = []
     for o in parsed:
@@ -37,10 +40,6 @@ def _combinations(overrides: list[str]) -> list[list[str]]:
 
 def describe(exc: BaseException) -> str:
     """One line for a config error: the key that is wrong and what is wrong with it."""
-    from omegaconf.errors import OmegaConfBaseException
-
-    from .config import ConfigError
-
     seen = exc
     while seen is not None:
         if isinstance(seen, ConfigError):
@@ -56,32 +55,21 @@ def describe(exc: BaseException) -> str:
 
 def preflight(argv: list[str]) -> None:
     """Compose and validate every config the command line asks for; exit 2 on the first error."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    from .config import register, validate
-
-    register()
     overrides = _overrides(argv)
     try:
         combos = _combinations(overrides)
     except Exception as exc:
         fail(f"command line: {describe(exc)}")
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=CONF_DIR, version_base=None):
-            for combo in combos:
-                try:
-                    validate(compose(config_name="config", overrides=combo))
-                except Exception as exc:
-                    fail(_config_message(exc, combo))
-    finally:
-        GlobalHydra.instance().clear()
+    for combo in combos:
+        try:
+            resolve(compose(combo))
+        except ConfDirError as exc:
+            fail(str(exc))
+        except Exception as exc:
+            fail(_config_message(exc, combo))
 
 
 def _config_message(exc: BaseException, combo: list[str]) -> str:
-    from hydra.errors import MissingConfigException
-
     if isinstance(exc, MissingConfigException):
         group = next((o.split("=")[0] for o in combo if o.split("=")[0] in str(exc)), None)
         options = getattr(exc, "options", None)
@@ -99,15 +87,15 @@ def fail(message: str) -> None:
 
 
 def run(hydra_main) -> None:
-    """Validate the command line, then hand it to the Hydra app ``hydra_main``."""
+    """Validate the command line, then hand it to the Hydra app ``hydra_main`` (which finds its
+    configs where :func:`pipeline.conf.conf_dir` says)."""
     argv = sys.argv[1:]
+    try:
+        where = str(conf_dir())
+    except ConfDirError as exc:
+        fail(str(exc))
     if not any(a in ("--help", "-h", "--hydra-help", "--info", "--cfg", "-c") for a in argv):
         preflight(argv)
+    sys.argv = [sys.argv[0], "--config-path", where, *argv]
     hydra_main()
 
-
-def task_overrides() -> list[str]:
-    """The overrides of the running Hydra job (multirun: this job's own)."""
-    from hydra.core.hydra_config import HydraConfig
-
-    return list(HydraConfig.get().overrides.task)

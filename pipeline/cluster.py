@@ -5,14 +5,14 @@ from __future__ import annotations
 import logging
 from contextlib import contextmanager
 
-from omegaconf import DictConfig
+from distributed import Client, LocalCluster
+
+from .config import ClusterConfig
 
 
 @contextmanager
-def client(cfg: DictConfig):
+def client(cfg: ClusterConfig):
     """A ``distributed.Client``: joins ``cfg.address`` if given, else starts a LocalCluster."""
-    from distributed import Client, LocalCluster
-
     for name in ("distributed", "bokeh", "tornado"):
         logging.getLogger(name).setLevel(logging.ERROR)
     if cfg.address:

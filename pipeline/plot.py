@@ -2,7 +2,9 @@
 
     python -m pipeline.plot figure=fig03 [overrides…]
 
-The overrides select the same store the compute stage wrote.
+The overrides select the same store the compute stage wrote; titles, captions,
+colours and marks come from the config as it is now, so editing them redraws
+without recomputing.
 """
 
 from __future__ import annotations
@@ -12,45 +14,44 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from . import cli, plots
-from .config import config_hash, figure_path, register, store_path
+from . import cli, identity, plots
+from . import dataset as D
+from .config import register
+from .spec import Resolved, resolve
 from .store import StoreError, open_complete
 
 
-def plot(cfg: DictConfig, overrides: list[str]) -> Path:
-    path = store_path(cfg, overrides)
+def plot(resolved: Resolved) -> Path:
+    path = identity.store_path(resolved)
     try:
         panels = open_complete(path)
     except StoreError as exc:
         cli.fail(str(exc))
-    expected = _expected_hash(cfg)
-    found = next(iter(panels.values())).attrs.get("config_hash")
+    expected = identity.digest(resolved.sweep)
+    found = next(iter(panels.values())).attrs.get(D.HASH)
     if found != expected:
         cli.fail(f"{path}: made by another config or code version (hash {found}, expected {expected}); "
                  "run the compute stage first")
-    out = figure_path(cfg, overrides)
+    out = identity.figure_path(resolved)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig = plots.draw(cfg.figure.plot, panels)
+    fig = plots.draw(resolved.view, panels)
     plots.save(fig, out)
-    print(f"{cfg.figure.name}: wrote {out} and {out.with_suffix('.pdf')}", flush=True)
+    print(f"{resolved.sweep.figure}: wrote {out} and {out.with_suffix('.pdf')}", flush=True)
     return out
-
-
-def _expected_hash(cfg: DictConfig) -> str:
-    if cfg.figure.analysis == "identification":
-        from .identify import digest
-
-        return digest(cfg, config_hash(cfg))
-    return config_hash(cfg)
 
 
 register()
 
 
-@hydra.main(config_path="../conf", config_name="config", version_base=None)
+@hydra.main(config_path=None, config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    plot(cfg, cli.task_overrides())
+    plot(resolve(cfg))
+
+
+def entry() -> None:
+    """``fistage-plot``: the console script."""
+    cli.run(main)
 
 
 if __name__ == "__main__":
-    cli.run(main)
+    entry()

@@ -1,9 +1,10 @@
 """Plotting functions, one per kind of figure. Each takes the stored panels of a
-figure (name → dataset) and returns a matplotlib Figure; none computes physics."""
+figure (name → dataset) and the figure's :class:`pipeline.spec.View` (titles,
+marks, which states), and returns a matplotlib Figure; none computes physics.
+Stored names and attributes are read through :mod:`pipeline.dataset`."""
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -13,9 +14,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
+from matplotlib.colors import ListedColormap, LogNorm, TwoSlopeNorm  # noqa: E402
 
 from fistage.params import DEFAULTS  # noqa: E402
+
+from . import dataset as D  # noqa: E402
+from .spec import View  # noqa: E402
 
 SYSTEM_TITLES = {"alpha": "System α (rigid stage)", "beta": "System β (with friction isolator)"}
 STABLE_COLOUR = "#cfe3f5"
@@ -74,13 +78,26 @@ def _mark_default(ax, ds, xname, yname):
 
 
 def _plane(ds: xr.Dataset):
-    dims = [d for d in ds["margin"].dims if d != "system"]
-    return dims[:-2], dims[-2], dims[-1]
+    return (D.families(ds), *D.plane(ds))
 
 
-def _layout(panels: dict[str, xr.Dataset], width=3.2, height=2.8):
-    """One subplot per (panel, system): panels down, systems across (wrapped when one system)."""
-    cells = [(p, s) for p, ds in panels.items() for s in ds["system"].values]
+def _members(ds: xr.Dataset, expand: bool) -> list[dict]:
+    """The family members of a panel, as isel selections ([{}] without families or when not expanded)."""
+    if not expand:
+        return [{}]
+    fams = D.families(ds)
+    return [dict(zip(fams, idx)) for idx in np.ndindex(*(ds.sizes[f] for f in fams))] or [{}]
+
+
+def _member_title(ds: xr.Dataset, member: dict) -> str:
+    return ", ".join(f"{SYMBOLS.get(k, k)} = {_fmt(float(ds[k].values[i]), k)}" for k, i in member.items())
+
+
+def _layout(panels: dict[str, xr.Dataset], width=3.2, height=2.8, expand_families=False):
+    """One subplot per (panel, system[, family member]): panels down, systems across (wrapped when
+    one system). With ``expand_families`` a panel with family dimensions gets a subplot per member."""
+    cells = [(p, s, m) for p, ds in panels.items() for m in _members(ds, expand_families)
+             for s in ds["system"].values]
     systems = max(len(ds["system"]) for ds in panels.values())
     ncols = systems if systems > 1 else min(3, len(cells))
     nrows = math.ceil(len(cells) / ncols)
@@ -96,9 +113,9 @@ def _single_system(panels: dict[str, xr.Dataset]) -> str | None:
     return names.pop() if len(names) == 1 else None
 
 
-def _title(ds: xr.Dataset, system: str, n_panels: int, single: bool = False) -> str:
+def _title(view: View, pname: str, system: str, n_panels: int, single: bool = False) -> str:
     title = SYSTEM_TITLES.get(system, system)
-    panel_title = ds.attrs.get("panel_title", "")
+    panel_title = view.panels[pname].title
     if single and panel_title:
         return panel_title
     return f"{panel_title} — {title}" if (panel_title and n_panels > 1) else title
@@ -109,33 +126,35 @@ def _boundary(ax, sub: xr.Dataset, colour=BOUNDARY_COLOUR, lw=1.4, **kw):
         ax.plot(sub["boundary_x"].values, sub["boundary_y"].values, color=colour, lw=lw, **kw)
 
 
-def _suptitle(fig, panels: dict[str, xr.Dataset]):
+def _suptitle(fig, panels: dict[str, xr.Dataset], view: View):
     ds = next(iter(panels.values()))
     fixed = []
     for k in ds.coords:
         if ds[k].ndim == 0 and all(k in d.coords for d in panels.values()):
             units = ds[k].attrs.get("units", "")
             fixed.append(f"{SYMBOLS.get(k, k)} = {float(ds[k]):g}" + (f" {units}" if units not in ("", "1") else ""))
-    title = ds.attrs.get("title", "")
+    title = view.title
     single = _single_system(panels)
     if single and len(panels) > 1:
         title = f"{title} — {SYSTEM_TITLES.get(single, single)}"
     fig.suptitle(title + (f"   ({', '.join(fixed)})" if fixed else ""))
 
 
-def region(panels: dict[str, xr.Dataset]) -> plt.Figure:
-    """Stable region (shaded) and its refined boundary (red), a subplot per panel and system."""
-    fig, cells = _layout(panels)
-    for (pname, system), ax in cells:
+def region(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Stable region (shaded) and its refined boundary (red), a subplot per panel and system (and
+    family member, where an axis beyond the plane was added)."""
+    fig, cells = _layout(panels, expand_families=True)
+    for (pname, system, member), ax in cells:
         ds = panels[pname]
-        sub = ds.sel(system=system)
+        sub = ds.sel(system=system).isel(member)
         _, xname, yname = _plane(ds)
         stable = sub["stable"].transpose(yname, xname).values.astype(float)
         ax.contourf(ds[xname].values, ds[yname].values, stable, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
         _boundary(ax, sub)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
-        ax.set_title(_title(ds, system, len(panels), _single_system(panels) is not None))
+        title = _title(view, pname, system, len(panels), _single_system(panels) is not None)
+        ax.set_title(title + (f"\n{_member_title(ds, member)}" if member else ""))
         ax.text(0.03, 0.97, f"stable: {100 * float(stable.mean()):.1f}% of grid", transform=ax.transAxes,
                 va="top", fontsize=7, bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.5))
     handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"),
@@ -143,20 +162,20 @@ def region(panels: dict[str, xr.Dataset]) -> plt.Figure:
                plt.Line2D([], [], marker="*", ms=9, mfc="gold", mec="k", ls="none")]
     fig.legend(handles, ["stable", "boundary (max Re λ = 0)", "default parameters"], loc="outside lower center",
                ncol=3, frameon=False)
-    _suptitle(fig, panels)
+    _suptitle(fig, panels, view)
     return fig
 
 
-def families(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def families(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """One refined boundary per value of the family parameter; the configured value red."""
     fig, cells = _layout(panels, width=4.3)
-    for (pname, system), ax in cells:
+    for (pname, system, _), ax in cells:
         ds = panels[pname]
         fam_dims, xname, yname = _plane(ds)
         (fname,) = fam_dims
         values = ds[fname].values
-        default = json.loads(ds.attrs.get("family_defaults", "{}")).get(fname)
-        marks = json.loads(ds.attrs.get("marks", "{}"))
+        default = D.family_default(ds, fname)
+        marks = view.panels[pname].marks
         cmap = plt.get_cmap("viridis")
         order = np.argsort(values)
         for rank, i in enumerate(order):
@@ -174,41 +193,42 @@ def families(panels: dict[str, xr.Dataset]) -> plt.Figure:
             _boundary(ax, sub, colour=colour, lw=lw, zorder=z, label=label)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
-        ax.set_title(_title(ds, system, len(panels), _single_system(panels) is not None))
+        ax.set_title(_title(view, pname, system, len(panels), _single_system(panels) is not None))
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, handlelength=1.4, borderpad=0.2,
                   labelspacing=0.25, fontsize=7)
-    _suptitle(fig, panels)
+    _suptitle(fig, panels, view)
     return fig
 
 
-def classes(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def classes(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Three stability classes (Fig. 5): coupled friction at v_r against the isolated limit."""
-    fig, cells = _layout(panels)
+    fig, cells = _layout(panels, expand_families=True)
     cmap = ListedColormap(CLASS_COLOURS)
-    for (pname, system), ax in cells:
+    for (pname, system, member), ax in cells:
         ds = panels[pname]
         _, xname, yname = _plane(ds)
-        sub = ds.sel(system=system)
+        sub = ds.sel(system=system).isel(member)
         k = sub["stability_class"].transpose(yname, xname).values.astype(float)
         ax.pcolormesh(ds[xname].values, ds[yname].values, k, cmap=cmap, vmin=-0.5, vmax=3.5, shading="nearest",
                       rasterized=True)
         _boundary(ax, sub, colour="k", lw=0.8)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
-        ax.set_title(_title(ds, system, len(panels), _single_system(panels) is not None))
+        title = _title(view, pname, system, len(panels), _single_system(panels) is not None)
+        ax.set_title(title + (f"\n{_member_title(ds, member)}" if member else ""))
     present = sorted({int(c) for ds in panels.values() for c in np.unique(ds["stability_class"].values)})
     handles = [plt.Rectangle((0, 0), 1, 1, fc=CLASS_COLOURS[c]) for c in present]
     fig.legend(handles, [CLASS_LABELS[c] for c in present], loc="outside lower center", ncol=len(present),
                frameon=False)
-    _suptitle(fig, panels)
+    _suptitle(fig, panels, view)
     return fig
 
 
-def locus(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def locus(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Non-dimensional root loci: a colour per branch, dashed where unstable, x at start, + at end."""
     fig, cells = _layout(panels, width=3.4, height=3.0)
     colours = plt.get_cmap("tab10").colors
-    for (pname, system), ax in cells:
+    for (pname, system, _), ax in cells:
         ds = panels[pname]
         (axis,) = [d for d in ds["margin"].dims if d != "system"]
         sub = ds.sel(system=system)
@@ -241,7 +261,7 @@ def locus(panels: dict[str, xr.Dataset]) -> plt.Figure:
     handles = [plt.Line2D([], [], color="k", ls="-"), plt.Line2D([], [], color="k", ls="--"),
                plt.Line2D([], [], color="k", marker="x", ls="none"), plt.Line2D([], [], color="k", marker="+", ls="none")]
     fig.legend(handles, ["stable", "unstable", "start", "end"], loc="outside lower center", ncol=4, frameon=False)
-    _suptitle(fig, panels)
+    _suptitle(fig, panels, view)
     return fig
 
 
@@ -254,11 +274,9 @@ STATE_LABELS = {"eps": r"$\varepsilon$ (m)", "deps": r"$\dot\varepsilon$ (m/s)",
 STATUS_TEXT = {1: "diverged", 2: "step size underflow", 3: "non-finite", 4: "step budget exhausted"}
 
 
-def simmap(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Fig. 12: linear stability region beside the simulated tail amplitude of ε, boundary over both."""
-    from matplotlib.colors import LogNorm
-
-    lin, sim = panels["linear"], panels["map"]
+    lin, sim = D.role(panels, "linear"), D.role(panels, "map")
     systems = list(sim["system"].values)
     fig, axes = plt.subplots(len(systems), 2, figsize=(7.4, 3.0 * len(systems)), squeeze=False,
                              constrained_layout=True)
@@ -293,15 +311,15 @@ def simmap(panels: dict[str, xr.Dataset]) -> plt.Figure:
             _mark_default(ax, ds, xname, yname)
     cb = fig.colorbar(mesh, ax=axes[:, 1], shrink=0.85)
     cb.set_label(r"tail amplitude of $\varepsilon$, (max − min)/2 (m)")
-    _suptitle(fig, panels)
+    _suptitle(fig, panels, view)
     return fig
 
 
-def timeseries(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Figs. 13–14: velocity error against t_n, one line per case in the caption's styles."""
     cells = []
     for pname, ds in panels.items():
-        shows = json.loads(ds.attrs.get("show", "[]")) or ["deps"]
+        shows = list(view.panels[pname].show) or ["deps"]
         cells += [(pname, str(s), state) for s in ds["system"].values for state in shows]
     fig, axes = plt.subplots(len(cells), 1, figsize=(8.6, 2.4 * len(cells)), squeeze=False, constrained_layout=True)
     for (pname, system, state), ax in zip(cells, axes.flat):
@@ -312,7 +330,7 @@ def timeseries(panels: dict[str, xr.Dataset]) -> plt.Figure:
         for c in range(sub.sizes["case"]):
             y = sub[f"x_{state}"].isel(case=c).values
             st = int(sub["status"].isel(case=c))
-            label = str(sub["case_label"].values[c])
+            label = view.panels[pname].case_labels[c]
             style = CASE_STYLES[c % len(CASE_STYLES)]
             if st != 0:
                 label += f" — {STATUS_TEXT.get(st, 'failed')}"
@@ -325,13 +343,13 @@ def timeseries(panels: dict[str, xr.Dataset]) -> plt.Figure:
         ax.set_xlim(tn[0], tn[-1])
         ax.set_xlabel(r"$t_n = \omega_n t$")
         ax.set_ylabel(STATE_LABELS.get(state, state))
-        ax.set_title(_title(ds, system, len(panels), _single_system(panels) is not None), fontsize=9)
+        ax.set_title(_title(view, pname, system, len(panels), _single_system(panels) is not None), fontsize=9)
         ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, frameon=False)
-    _suptitle(fig, panels)
+    _suptitle(fig, panels, view)
     return fig
 
 
-def phase(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def phase(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Fig. 15: phase portraits; the transient grey, the tail (limit cycle or attractor) red."""
     n = len(panels)
     ncols = min(2, n)
@@ -340,12 +358,12 @@ def phase(panels: dict[str, xr.Dataset]) -> plt.Figure:
     for ax in axes.flat[n:]:
         ax.set_visible(False)
     for (pname, ds), ax in zip(panels.items(), axes.flat):
-        shows = json.loads(ds.attrs.get("show", "[]")) or ["eps", "deps"]
+        shows = list(view.panels[pname].show) or ["eps", "deps"]
         xs, ys = shows[0], shows[1]
         system = str(ds["system"].values[0])
         sub = ds.sel(system=system).isel(case=0)
         tn = ds["tn"].values
-        tail = tn >= float(ds.attrs.get("tail_start_tn", tn[len(tn) // 2]))
+        tail = tn >= D.tail_start(ds)
         x, y = sub[f"x_{xs}"].values, sub[f"x_{ys}"].values
         ax.plot(x[~tail], y[~tail], color="0.7", lw=0.5, label="transient")
         ax.plot(x[tail], y[tail], color=BOUNDARY_COLOUR, lw=0.8, label="limit set (tail)")
@@ -353,19 +371,15 @@ def phase(panels: dict[str, xr.Dataset]) -> plt.Figure:
         ax.set_ylabel(STATE_LABELS[ys])
         ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
         amp = float(sub[f"amp_{ys}"]) if f"amp_{ys}" in sub else float("nan")
-        ax.set_title(f"{ds.attrs.get('panel_title', pname)}\n"
-                     + ", ".join(f"{SYMBOLS[k]} = {v:g}" for k, v in _case_params(ds, 0).items())
+        ax.set_title(f"{view.panels[pname].title or pname}\n"
+                     + ", ".join(f"{SYMBOLS[k]} = {v:g}" for k, v in D.case_params(ds, 0).items())
                      + (f"; tail amplitude {amp:.2g}" if np.isfinite(amp) else ""), fontsize=8.5)
         ax.legend(loc="upper right", fontsize=6.5, framealpha=0.85)
-    _suptitle(fig, panels)
+    _suptitle(fig, panels, view)
     return fig
 
 
-def _case_params(ds, c: int) -> dict:
-    return {k: v for k, v in json.loads(ds.attrs.get("case_params", "[{}]"))[c].items()}
-
-
-def cycles(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def cycles(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Fig. 16: limit cycles over (dimensional) time, systems overlaid, a few periods of the tail."""
     fig, ax = plt.subplots(figsize=(6.4, 3.2), constrained_layout=True)
     styles = {"alpha": dict(color="#1f77b4", ls=":", lw=1.6), "beta": dict(color="#d62728", ls="-", lw=1.2)}
@@ -386,11 +400,11 @@ def cycles(panels: dict[str, xr.Dataset]) -> plt.Figure:
     ax.set_xlabel("time within the tail (ms)")
     ax.set_ylabel(STATE_LABELS["deps"])
     ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
-    _suptitle(fig, panels)
+    _suptitle(fig, panels, view)
     return fig
 
 
-def section(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def section(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Poincaré sections: (ε, ε̇_b) where ε̇ crosses zero upwards, one panel per case."""
     n = len(panels)
     fig, axes = plt.subplots(1, n, figsize=(4.0 * n, 3.5), squeeze=False, constrained_layout=True)
@@ -403,16 +417,14 @@ def section(panels: dict[str, xr.Dataset]) -> plt.Figure:
         ax.set_xlabel(STATE_LABELS["eps"])
         ax.set_ylabel(STATE_LABELS["deps_b"])
         ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
-        ax.set_title(f"{ds.attrs.get('panel_title', pname)}\n{count} crossings", fontsize=8.5)
-    _suptitle(fig, panels)
+        ax.set_title(f"{view.panels[pname].title or pname}\n{count} crossings", fontsize=8.5)
+    _suptitle(fig, panels, view)
     return fig
 
 
-def lyapmap(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def lyapmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """λ_max/ω_n over a plane (diverging colours: blue contracting, red chaotic), linear boundary in black."""
-    from matplotlib.colors import TwoSlopeNorm
-
-    lin, lyap = panels["linear"], panels["lyapunov"]
+    lin, lyap = D.role(panels, "linear"), D.role(panels, "lyapunov")
     _, xname, yname = _plane(lin)
     systems = list(lyap["system"].values)
     fig, axes = plt.subplots(1, len(systems), figsize=(4.8 * len(systems), 3.8), squeeze=False,
@@ -434,7 +446,7 @@ def lyapmap(panels: dict[str, xr.Dataset]) -> plt.Figure:
         _mark_default(ax, lyap, xname, yname)
         ax.set_title(SYSTEM_TITLES.get(system, system))
         fig.colorbar(mesh, ax=ax, label=r"$\lambda_{max}/\omega_n$")
-    _suptitle(fig, panels)
+    _suptitle(fig, panels, view)
     return fig
 
 
@@ -453,9 +465,9 @@ def _estimate_table(ax, ds, corner="upper left"):
             ha=ha, fontsize=7, bbox=dict(fc="white", ec="0.8", alpha=0.9, pad=3))
 
 
-def stribeck(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def stribeck(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Fig. 18: measured steady-state friction and the fitted Stribeck curve (Eq. 37)."""
-    ds = panels["steady_state"]
+    ds = D.role(panels, "steady_state")
     fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
     ax.plot(1e3 * ds.velocity.values, ds.force.values, "o", ms=3.5, mfc="none", color="k", label="measured")
     ax.plot(1e3 * ds.velocity_curve.values, ds.force_model.values, "-", color=BOUNDARY_COLOUR, lw=1.5,
@@ -465,13 +477,13 @@ def stribeck(panels: dict[str, xr.Dataset]) -> plt.Figure:
     ax.set_ylabel(r"steady-state friction $f_{f,ss}$ (N)")
     ax.legend(loc="lower right", fontsize=7.5)
     _estimate_table(ax, ds)
-    fig.suptitle(ds.attrs.get("title", ""))
+    fig.suptitle(view.title)
     return fig
 
 
-def frf(panels: dict[str, xr.Dataset]) -> plt.Figure:
+def frf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Fig. 19: measured and identified FRF magnitude (Eq. 40)."""
-    ds = panels["frf"]
+    ds = D.role(panels, "frf")
     fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
     ax.loglog(ds.frequency.values, ds.magnitude.values, "o", ms=3.5, mfc="none", color="k", label="measured")
     ax.loglog(ds.frequency_curve.values, ds.magnitude_model.values, "-", color=BOUNDARY_COLOUR, lw=1.5,
@@ -480,7 +492,7 @@ def frf(panels: dict[str, xr.Dataset]) -> plt.Figure:
     ax.set_ylabel(r"$|G(j2\pi f)|$ (m/N)")
     ax.legend(loc="lower left", fontsize=7.5)
     _estimate_table(ax, ds, "upper right")
-    fig.suptitle(ds.attrs.get("title", ""))
+    fig.suptitle(view.title)
     return fig
 
 
@@ -489,12 +501,13 @@ KINDS = {"region": region, "families": families, "classes": classes, "locus": lo
          "stribeck": stribeck, "frf": frf}
 
 
-def draw(kind: str, panels: dict[str, xr.Dataset]) -> plt.Figure:
+def draw(view: View, panels: dict[str, xr.Dataset]) -> plt.Figure:
+    """The figure ``view.plot`` draws from the stored panels."""
     try:
-        fn = KINDS[kind]
+        fn = KINDS[view.plot]
     except KeyError:
-        raise ValueError(f"unknown plot kind {kind!r}; known: {', '.join(KINDS)}") from None
-    return fn(panels)
+        raise ValueError(f"unknown plot kind {view.plot!r}; known: {', '.join(KINDS)}") from None
+    return fn(panels, view)
 
 
 def save(fig: plt.Figure, png: Path) -> None:

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import yaml
 
+from . import dataset as D
+from . import identity
 from .claims import CLAIMS, Verdict
 from .store import StoreError, open_complete
 
@@ -26,22 +28,8 @@ BEYOND = {"fig20", "fig21"}
 
 def expected_hash(figure: str) -> str | None:
     """The hash a store of ``figure`` must carry to match the current configs and code (None: no such config)."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    from . import cli
-    from .config import register
-    from .plot import _expected_hash
-
-    if not (Path(cli.CONF_DIR) / "figure" / f"{figure}.yaml").exists():
-        return None
-    register()
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=cli.CONF_DIR, version_base=None):
-            return _expected_hash(compose(config_name="config", overrides=[f"figure={figure}"]))
-    finally:
-        GlobalHydra.instance().clear()
+    shipped = identity.shipped(figure)
+    return None if shipped is None else identity.digest(shipped.sweep)
 
 
 def load_stores(outputs: Path, check_current: bool = True) -> tuple[dict, list[str]]:
@@ -54,7 +42,7 @@ def load_stores(outputs: Path, check_current: bool = True) -> tuple[dict, list[s
         except StoreError:
             stale.append(path.stem)
             continue
-        found = next(iter(panels.values())).attrs.get("config_hash")
+        found = next(iter(panels.values())).attrs.get(D.HASH)
         if check_current and found != expected_hash(path.stem):
             stale.append(path.stem)
             continue
@@ -77,8 +65,7 @@ def evaluate(stores: dict) -> list[tuple]:
 
 
 def _figure_config(ds) -> str:
-    cfg = yaml.safe_load(ds.attrs.get("config", "{}")) or {}
-    return yaml.safe_dump({"figure": cfg.get("figure", {})}, sort_keys=False, allow_unicode=True)
+    return yaml.safe_dump({"figure": D.science(ds.attrs).get("figure", {})}, sort_keys=False, allow_unicode=True)
 
 
 def _latex_to_text(s: str) -> str:
@@ -126,14 +113,16 @@ details pre {{ background: #f6f8fa; padding: 0.8em; overflow-x: auto; font-size:
     for name, panels in stores.items():
         ds = next(iter(panels.values()))
         png = outputs / "figures" / f"{name}.png"
-        title = _latex_to_text(str(ds.attrs.get("title", name)))
+        shipped = identity.shipped(name)
+        title = _latex_to_text(shipped.view.title if shipped else name)
+        caption = shipped.view.caption if shipped else ""
         tag = " (beyond the paper)" if name in BEYOND else ""
         img = (f'<img src="../figures/{name}.png" alt="{html.escape(title)}">' if png.exists()
                else "<p class='na'>figure not drawn yet (make figures)</p>")
         parts.append(f"""<figure id="{name}"><h3>{name}{tag}: {html.escape(title)}</h3>{img}
-<figcaption>{html.escape(str(ds.attrs.get("caption", "")))}</figcaption>
+<figcaption>{html.escape(caption)}</figcaption>
 <p class="path">dataset: {html.escape(str(outputs / "data" / (name + ".zarr")))} · config hash
-{html.escape(str(ds.attrs.get("config_hash", "")))} · commit {html.escape(str(ds.attrs.get("git_commit", "")))}</p>
+{html.escape(str(ds.attrs.get(D.HASH, "")))} · commit {html.escape(str(ds.attrs.get("git_commit", "")))}</p>
 <details><summary>config</summary><pre>{html.escape(_figure_config(ds))}</pre></details></figure>""")
     parts.append("</body></html>\n")
     return "\n".join(parts)

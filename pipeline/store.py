@@ -1,13 +1,14 @@
-"""Zarr stores of sweep results: creation, block writes, completeness, cache checks.
+"""Zarr stores of sweep results: creation, block writes, completeness, cache checks, the lock.
 
-One store per figure; one zarr group per panel (the root group for a figure's
-single panel ``main``). A store is created up front with every variable's
-metadata, coordinates and provenance, its data unwritten (fill values). Each
-finished block is written into its region right away, then marked in its
-panel's ``completed`` record (system × block), so an interrupted run keeps
-what it finished and a rerun computes only the blocks still missing. Derived
-results (refined boundaries) are added once a panel's grid is whole, and the
-root attribute ``complete`` is set last; readers refuse a store without it.
+One store per figure: one zarr group per panel (the root group for a figure's
+single panel ``main``) holding science only, and the bookkeeping group
+``_progress`` (:mod:`pipeline.dataset`). A store is created up front with every
+variable's metadata, coordinates and provenance, its data unwritten (fill
+values). Each finished block is written into its region right away, then
+marked in its panel's completion record, so an interrupted run keeps what it
+finished and a rerun computes only the blocks still missing. Derived results
+(refined boundaries) are added once a panel's grid is whole, and the root
+attribute ``complete`` is set last; readers refuse a store without it.
 """
 
 from __future__ import annotations
@@ -24,13 +25,12 @@ import dask.array as da
 import numpy as np
 import xarray as xr
 import zarr
-from omegaconf import DictConfig, OmegaConf
 
-from fistage.params import LONG_NAMES, UNITS, Params
+from fistage.params import DEFAULTS, LONG_NAMES, UNITS
 
-from .analyses import Variable
-from .config import MAIN
-from .grid import Block, Grid
+from . import dataset as D
+from .dataset import Variable
+from .grid import CASE, Block, Grid
 
 ZARR_FORMAT = 2
 
@@ -60,10 +60,13 @@ def locked(path: Path, label: str = ""):
 
 
 def versions() -> dict[str, str]:
-    import dask, distributed, numpy, scipy  # noqa: E401
+    import dask
+    import distributed
+    import scipy
+
     import fistage
 
-    mods = {"fistage": fistage, "numpy": numpy, "scipy": scipy, "dask": dask, "distributed": distributed,
+    mods = {"fistage": fistage, "numpy": np, "scipy": scipy, "dask": dask, "distributed": distributed,
             "xarray": xr, "zarr": zarr}
     return {k: getattr(m, "__version__", "unknown") for k, m in mods.items()}
 
@@ -80,80 +83,54 @@ def git_commit() -> str:
         return "unknown"
 
 
-def group_name(panel: str) -> str | None:
-    return None if panel == MAIN else panel
+def provenance() -> dict:
+    return {"versions": json.dumps(versions()), "git_commit": git_commit(),
+            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
 
 
-def provenance(cfg: DictConfig, config_hash: str) -> dict:
-    return {
-        "title": str(cfg.figure.title),
-        "figure": str(cfg.figure.name),
-        "caption": str(cfg.figure.caption),
-        "analysis": str(cfg.figure.analysis),
-        "config_hash": config_hash,
-        "config": OmegaConf.to_yaml(cfg, resolve=True),
-        "versions": json.dumps(versions()),
-        "git_commit": git_commit(),
-        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "source": "fistage: friction-isolator stage stability and simulation pipeline",
-    }
-
-
-def template(grid: Grid, variables: list[Variable], attrs: dict, panel_title: str = "",
-             marks: dict | None = None, extra_coords: dict | None = None,
-             case_labels: list[str] | None = None, show: list[str] | None = None,
-             tail_start_tn: float | None = None) -> xr.Dataset:
-    """A panel's skeleton: coordinates, lazy fill-valued variables, provenance."""
-    coords: dict = {"system": ("system", np.array(grid.systems, dtype="U8"),
+def template(grid: Grid, variables: list[Variable], attrs: dict, extra_coords: dict | None = None,
+             case_labels: list[str] | None = None) -> xr.Dataset:
+    """A panel's skeleton: coordinates, lazy fill-valued variables, the panel's attributes."""
+    coords: dict = {D.SYSTEM: (D.SYSTEM, np.array(grid.systems, dtype="U8"),
                                {"long_name": "stage: alpha = rigid, beta = with friction isolator"})}
+    attrs = dict(attrs)
+    case_coords = {}
     for name, values in grid.axes.items():
-        if name == "case":
-            coords[name] = (name, values.astype(int), {"long_name": "parameter set (see case_label, case_params)"})
-            coords["case_label"] = ("case", np.array(case_labels or [str(int(v)) for v in values], dtype="U200"),
+        if name == CASE:
+            coords[name] = (name, values.astype(int), {"long_name": "parameter set (see case_label)"})
+            coords[D.CASE_LABEL] = (CASE, np.array(case_labels or [str(int(v)) for v in values], dtype="U200"),
                                     {"long_name": "label of the parameter set"})
+            case_coords, case_attrs = D.case_coords(grid.cases, grid.base)
+            coords.update(case_coords)
+            attrs.update(case_attrs)
             continue
         coords[name] = (name, values, {"units": UNITS[name], "long_name": LONG_NAMES[name],
                                        "scale": grid.scales[name]})
     for name, (values, cattrs) in (extra_coords or {}).items():
         coords[name] = (name, np.asarray(values), dict(cattrs))
-    defaults = Params().as_dict()
+    defaults = DEFAULTS.as_dict()
     for name, value in grid.base.items():   # where the grid sits: parameters away from Table 1 / Eq. 17
-        if name not in grid.derived and not np.isclose(value, defaults[name], rtol=1e-12, atol=0):
+        if name in grid.derived or name in case_coords:
+            continue
+        if not np.isclose(value, defaults[name], rtol=1e-12, atol=0):
             coords[name] = ((), float(value), {"units": UNITS[name], "long_name": LONG_NAMES[name]})
+    sizes = {**dict(zip(grid.dims, grid.shape)), **{k: len(v[0]) for k, v in (extra_coords or {}).items()}}
     data = {}
     for v in variables:
-        dims = v.dims(grid)
-        sizes = {**dict(zip(grid.dims, grid.shape)),
-                 **{k: len(v[0]) for k, v in (extra_coords or {}).items()}}
+        dims = v.dims(grid.dims)
         shape = tuple(sizes[d] for d in dims)
-        chunks = tuple(1 if d == "system" else (grid.chunks[1] if d == grid.dims[1] else sizes[d]) for d in dims)
-        arr = da.full(shape, v.fill, dtype=v.dtype, chunks=chunks)
-        data[v.name] = (dims, arr, {"units": v.units, "long_name": v.long_name, "description": v.description,
-                                    **v.attrs})
-    data["completed"] = (("system", "block"), da.zeros((len(grid.systems), grid.n_row_blocks), dtype="int8",
-                                                        chunks=-1),
-                         {"long_name": "block written (1) or not (0)",
-                          "description": f"blocks are runs of {grid.rows} points along {grid.dims[1]}"})
-    for name, text in grid.derived.items():
-        attrs = {**attrs, f"derived_{name}": text}
-    if grid.cases:
-        attrs = {**attrs, "case_params": json.dumps(grid.cases)}
-    if tail_start_tn is not None:
-        attrs = {**attrs, "tail_start_tn": float(tail_start_tn)}
-    attrs = {**attrs, "panel": grid.panel, "panel_title": panel_title, "panel_complete": 0,
-             "panel_analysis": grid.analysis, "show": json.dumps(list(show or [])),
-             "family_defaults": json.dumps({k: float(v) for k, v in _family_defaults(grid).items()}),
-             "marks": json.dumps(dict(marks or {}))}
+        chunks = tuple(1 if d == D.SYSTEM else (grid.chunks[1] if d == grid.dims[1] else sizes[d]) for d in dims)
+        data[v.name] = (dims, da.full(shape, v.fill, dtype=v.dtype, chunks=chunks), v.encode_attrs())
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-def _family_defaults(grid: Grid) -> dict:
-    """The configured value of each family parameter (its line is drawn red)."""
-    return {name: grid.configured[name] for name in list(grid.axes)[:-2] if name in grid.configured}
+def _open(path: Path, mode: str = "r"):
+    # never the consolidated copy: the state of the store is what its own metadata says
+    return zarr.open_group(str(path), mode=mode, use_consolidated=False)
 
 
 class Store:
-    """A figure's zarr store on disk: one group per panel."""
+    """A figure's zarr store on disk: one group per panel, and the ``_progress`` group."""
 
     def __init__(self, path: Path, grids: dict[str, Grid], variables: dict[str, list[Variable]]):
         self.path = Path(path)
@@ -161,35 +138,38 @@ class Store:
         self.variables = variables
 
     def _group(self, panel: str, mode: str = "r"):
-        # never the consolidated copy: the state of the store is what its own metadata says
-        root = zarr.open_group(str(self.path), mode=mode, use_consolidated=False)
-        name = group_name(panel)
+        root = _open(self.path, mode)
+        name = D.group_name(panel)
         return root if name is None else root[name]
+
+    def _progress(self, mode: str = "r"):
+        return _open(self.path, mode)[D.PROGRESS]
 
     # -- state of what is on disk -----------------------------------------------------
     def status(self, config_hash: str) -> str:
-        """'missing', 'stale' (another config or unreadable), 'partial' or 'complete'."""
+        """'missing', 'stale' (another config, another block layout, or unreadable), 'partial' or 'complete'."""
         if not self.path.exists():
             return "missing"
         try:
-            root = zarr.open_group(str(self.path), mode="r", use_consolidated=False)
-            if dict(root.attrs).get("config_hash") != config_hash:
+            root = _open(self.path)
+            if dict(root.attrs).get(D.HASH) != config_hash:
                 return "stale"
+            progress = root[D.PROGRESS]
             whole = True
             for panel, grid in self.grids.items():
                 group = self._group(panel)
-                names = {v.name for v in self.variables[panel]} | {"completed"}
+                names = {v.name for v in self.variables[panel]}
                 if not names <= set(group.array_keys()):
                     return "stale"
                 for name in names:                  # every array's own metadata must be readable
                     group[name].metadata
-                done = np.asarray(group["completed"][...])
+                done = np.asarray(progress[D.progress_array(panel)][...])
                 if done.shape != (len(grid.systems), grid.n_row_blocks):
                     return "stale"
-                whole &= bool(done.all()) and bool(group.attrs.get("panel_complete"))
+                whole &= bool(done.all()) and bool(progress.attrs.get(f"whole_{panel}"))
         except Exception:  # unreadable or half-written metadata: rebuild, never reuse
             return "stale"
-        return "complete" if (whole and root.attrs.get("complete")) else "partial"
+        return "complete" if (whole and root.attrs.get(D.COMPLETE)) else "partial"
 
     def create(self, datasets: dict[str, xr.Dataset], root_attrs: dict) -> None:
         if self.path.exists():
@@ -198,18 +178,25 @@ class Store:
         zarr.open_group(str(self.path), mode="w", zarr_format=ZARR_FORMAT)
         for panel, ds in datasets.items():
             encoding = {name: {"chunks": ds[name].data.chunksize} for name in ds.data_vars}
-            ds.to_zarr(str(self.path), group=group_name(panel), mode="a" if group_name(panel) is None else "w",
+            ds.to_zarr(str(self.path), group=D.group_name(panel), mode="a" if D.group_name(panel) is None else "w",
                        compute=False, encoding=encoding, zarr_format=ZARR_FORMAT, consolidated=False)
-            group = self._group(panel, "r+")
-            group["completed"][...] = np.zeros(group["completed"].shape, dtype="int8")
+        root = zarr.open_group(str(self.path), mode="r+")
+        progress = root.create_group(D.PROGRESS)
+        for panel, grid in self.grids.items():
+            progress.create_array(D.progress_array(panel), shape=(len(grid.systems), grid.n_row_blocks),
+                                  dtype="int8", fill_value=0)
+            progress[D.progress_array(panel)][...] = 0
+            progress.attrs[f"whole_{panel}"] = 0
+        progress.attrs["description"] = ("bookkeeping for resuming: completed_<panel>[system, block] is 1 once "
+                                         "that block is written; blocks are runs of points along the first axis")
         # last, so that the root's own attributes win over those of a panel stored at the root
-        zarr.open_group(str(self.path), mode="r+").attrs.update(
-            {**root_attrs, "complete": 0, "panels": json.dumps(list(datasets))})
+        root.attrs.update({**root_attrs, D.COMPLETE: 0, D.PANELS: D.encode_panels(list(datasets))})
 
     def missing(self) -> list[Block]:
+        progress = self._progress()
         out = []
         for panel, grid in self.grids.items():
-            done = np.asarray(self._group(panel)["completed"][...])
+            done = np.asarray(progress[D.progress_array(panel)][...])
             out += [b for b in grid.blocks() if not done[grid.block_index(b)]]
         return out
 
@@ -224,7 +211,7 @@ class Store:
         for v in self.variables[block.panel]:
             region = (block.system, slice(block.start, block.stop)) if v.grid_dims else (block.system,)
             group[v.name][region] = np.asarray(values[v.name], dtype=v.dtype)
-        group["completed"][grid.block_index(block)] = 1
+        self._progress("r+")[D.progress_array(block.panel)][grid.block_index(block)] = 1
 
     def read(self, panel: str, name: str) -> np.ndarray:
         return np.asarray(self._group(panel)[name][...])
@@ -232,51 +219,69 @@ class Store:
     def add(self, panel: str, ds: xr.Dataset) -> None:
         """Add derived variables to a panel whose grid is whole (its attributes are kept)."""
         ds = ds.assign_attrs(dict(self._group(panel).attrs))
-        ds.to_zarr(str(self.path), group=group_name(panel), mode="a", zarr_format=ZARR_FORMAT, consolidated=False)
+        ds.to_zarr(str(self.path), group=D.group_name(panel), mode="a", zarr_format=ZARR_FORMAT, consolidated=False)
 
     def finish_panel(self, panel: str) -> None:
-        self._group(panel, "r+").attrs["panel_complete"] = 1
+        self._progress("r+").attrs[f"whole_{panel}"] = 1
 
     def finalize(self) -> None:
+        progress = self._progress()
         for panel in self.grids:
-            group = self._group(panel)
-            if not np.asarray(group["completed"][...]).all() or not group.attrs.get("panel_complete"):
+            if (not np.asarray(progress[D.progress_array(panel)][...]).all()
+                    or not progress.attrs.get(f"whole_{panel}")):
                 raise StoreError(f"{self.path}: panel {panel} is not whole")
         root = zarr.open_group(str(self.path), mode="r+")
-        root.attrs["complete"] = 1
+        root.attrs[D.COMPLETE] = 1
         root.attrs["finished"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
         zarr.consolidate_metadata(str(self.path))
 
 
 def open_complete(path: Path) -> dict[str, xr.Dataset]:
-    """Open a finished store for reading, a dataset per panel; refuse one missing or incomplete."""
+    """Open a finished store for reading, a dataset per panel (decoded by :mod:`pipeline.dataset`, the
+    root's attributes under the panel's own); refuse one missing or incomplete."""
     path = Path(path)
     if not path.exists():
         raise StoreError(f"{path}: no such dataset; run the compute stage first")
     try:
         root = zarr.open_group(str(path), mode="r")
-        panel_names = json.loads(root.attrs["panels"])
-        complete = root.attrs.get("complete")
-        out = {p: xr.open_zarr(str(path), group=group_name(p)) for p in panel_names}
+        root_attrs = dict(root.attrs)
+        names = D.panel_names(root_attrs)
+        progress = root[D.PROGRESS]
+        whole = all(bool(progress.attrs.get(f"whole_{p}")) for p in names)
+        done = all(bool(np.asarray(progress[D.progress_array(p)][...]).all()) for p in names
+                   if D.progress_array(p) in progress)
+        out = {}
+        for p in names:
+            ds = xr.open_zarr(str(path), group=D.group_name(p))
+            out[p] = D.decode(ds.assign_attrs({**root_attrs, **ds.attrs}))
     except Exception as exc:
         raise StoreError(f"{path}: unreadable dataset ({exc.__class__.__name__}: {exc})") from None
-    if not complete or any(not ds.attrs.get("panel_complete") or not bool(ds["completed"].all())
-                           for ds in out.values()):
+    if not root_attrs.get(D.COMPLETE) or not whole or not done:
         raise StoreError(f"{path}: dataset is incomplete; rerun the compute stage to finish it")
     return out
 
 
-def write_complete(path: Path, panels: dict[str, xr.Dataset], root_attrs: dict) -> None:
+def write_whole(path: Path, groups: dict[str, xr.Dataset], root_attrs: dict) -> None:
     """Write small, whole datasets (no blocks) as a complete store, readable by :func:`open_complete`."""
     path = Path(path)
     if path.exists():
         shutil.rmtree(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     zarr.open_group(str(path), mode="w", zarr_format=ZARR_FORMAT)
-    for name, ds in panels.items():
-        ds = ds.assign(completed=(("system", "block"), np.ones((1, 1), "int8")))
-        ds = ds.assign_attrs({**root_attrs, **ds.attrs, "panel": name, "panel_complete": 1})
-        ds.to_zarr(str(path), group=group_name(name), mode="a" if group_name(name) is None else "w",
+    for name, ds in groups.items():
+        ds.to_zarr(str(path), group=D.group_name(name), mode="a" if D.group_name(name) is None else "w",
                    zarr_format=ZARR_FORMAT, consolidated=False)
-    zarr.open_group(str(path), mode="r+").attrs.update({**root_attrs, "complete": 1, "panels": json.dumps(list(panels))})
+    root = zarr.open_group(str(path), mode="r+")
+    progress = root.create_group(D.PROGRESS)
+    progress.attrs.update({f"whole_{name}": 1 for name in groups})
+    root.attrs.update({**root_attrs, D.COMPLETE: 1, D.PANELS: D.encode_panels(list(groups))})
     zarr.consolidate_metadata(str(path))
+
+
+def cached_whole(path: Path, config_hash: str) -> bool:
+    """A complete store of whole datasets with this identity."""
+    try:
+        panels = open_complete(path)
+    except StoreError:
+        return False
+    return next(iter(panels.values())).attrs.get(D.HASH) == config_hash

@@ -21,13 +21,7 @@ QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=30000
 @pytest.fixture(scope="session")
 def figure(tmp_path_factory):
     """A figure's stored panels, computed from its own config on a coarse grid (cached per session)."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    from pipeline import cli
-    from pipeline.compute import compute
-    from pipeline.config import register
-    from pipeline.store import open_complete
+    from pipeline import api
 
     out = tmp_path_factory.mktemp("outputs")
     cache = {}
@@ -35,14 +29,17 @@ def figure(tmp_path_factory):
     def get(name, *extra):
         key = (name, extra)
         if key not in cache:
-            overrides = [f"figure={name}", f"paths.outputs={out}", "cluster=threads",
-                         f"figure.resolution={RESOLUTION.get(name, 41)}",
+            overrides = [f"paths.outputs={out}", "cluster=threads", f"figure.resolution={RESOLUTION.get(name, 41)}",
                          f"identification.write_params={out / 'identified.yaml'}", *QUICK.get(name, ()), *extra]
-            register()
-            GlobalHydra.instance().clear()
-            with initialize_config_dir(config_dir=cli.CONF_DIR, version_base=None):
-                cfg = compose(config_name="config", overrides=overrides)
-            cache[key] = open_complete(compute(cfg, overrides[1:]))
+            cache[key] = api.panels(api.run(name, overrides))
         return cache[key]
 
     return get
+
+
+@pytest.fixture(scope="session")
+def view():
+    """A figure's view (titles, marks, plot kind) from its shipped config."""
+    from pipeline import api
+
+    return lambda name: api.resolve(name).view

@@ -1,11 +1,11 @@
 """Figs. 3–11 (linear analysis): every figure's dataset, computed from its own config on a coarse grid,
 and the paper's claims that these figures support, asserted from the data."""
 
-import json
 
 import numpy as np
 import pytest
 from fistage.params import DEFAULTS
+from pipeline import dataset
 
 from test_boundary import alpha_pd_boundary_kd
 
@@ -72,10 +72,10 @@ def test_alpha_kd_requirement_peaks_at_vs_over_root_2_as_sigma0_grows():
     assert vr[np.argmax(need)] == pytest.approx(p.vs / np.sqrt(2), rel=0.01)
 
 
-def test_fig04_red_and_black_members_are_the_configured_vr_and_vs_over_root_2(figure):
+def test_fig04_red_and_black_members_are_the_configured_vr_and_vs_over_root_2(figure, view):
     ds = figure("fig04")["main"]
-    assert json.loads(ds.attrs["family_defaults"]) == {"vr": 0.01}
-    assert json.loads(ds.attrs["marks"])["black"] == pytest.approx(0.0167 / np.sqrt(2))
+    assert dataset.family_default(ds, "vr") == 0.01 and dataset.families(ds) == ["vr"]
+    assert view("fig04").panels["main"].marks["black"] == pytest.approx(0.0167 / np.sqrt(2))
     assert np.isclose(ds.vr.values, 0.0167 / np.sqrt(2)).sum() == 1
 
 
@@ -101,7 +101,7 @@ def test_fig07_larger_vs_and_sigma2_and_smaller_fC_stabilise_beta_and_sigma0_sat
     assert np.all(np.diff(s2) >= 0) and s2[-1] > s2[0]
     assert s1[-1] < s1[0]                                      # σ1 plays a negative role
     assert abs(s0[-1] - s0[-2]) < 0.2 * abs(s0[0] - s0[-1])    # the boundary stops changing for large σ0
-    assert panels["fC"].attrs["derived_fS"] == "fC * 6.5 / 5.1" and panels["vs"].attrs["derived_vr"] == "vs"
+    assert dataset.derived(panels["fC"]) == {"fS": "fC * 6.5 / 5.1"} and dataset.derived(panels["vs"]) == {"vr": "vs"}
 
 
 def test_fig08_beta_is_unstable_stable_unstable_along_kp_and_along_kd(figure):

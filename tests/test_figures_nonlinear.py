@@ -5,6 +5,7 @@ import numpy as np
 
 from fistage import integrator, stability, systems
 from fistage.params import Params
+from pipeline import dataset
 
 OSCILLATING = 1e-4     # m/s: tail amplitude of ε̇ of a stick-slip or limit cycle (v_r = 1e-2 m/s)
 SETTLED = 1e-5         # m/s
@@ -12,12 +13,12 @@ SETTLED = 1e-5         # m/s
 
 def cases(ds, system):
     sub = ds.sel(system=system)
-    return {int(c): (int(sub.status.sel(case=c)), float(sub.amp_deps.sel(case=c))) for c in ds.case.values}
+    return {c: (int(sub.status.isel(case=c)), float(sub.amp_deps.isel(case=c))) for c in range(ds.sizes["case"])}
 
 
 def sustained(ds, system, case):
     """Late over early oscillation amplitude of ε̇ in the tail: ≈ 1 sustained, ≪ 1 settling."""
-    x = ds.x_deps.sel(system=system, case=case).values
+    x = ds.x_deps.sel(system=system).isel(case=case).values
     tn = ds.tn.values
     early, late = (tn > 0.5 * tn[-1]) & (tn < 0.6 * tn[-1]), tn > 0.9 * tn[-1]
     return np.ptp(x[late]) / np.ptp(x[early])
@@ -32,7 +33,7 @@ def test_fig13_cases_2_and_3_unstable_for_both_4_for_beta_only_and_alpha_2_runs_
     assert b[1][0] == integrator.FINISHED and b[1][1] > OSCILLATING         # … while β stays bounded
     assert a[2][1] > OSCILLATING and b[2][1] > OSCILLATING                  # (3): both stick-slip
     assert a[3][1] < SETTLED and b[3][1] > OSCILLATING                      # (4): β only
-    assert float(ds.sel(system="beta", case=2).stuck) > 0.0                 # stick-slip: time spent stuck
+    assert float(ds.sel(system="beta").isel(case=2).stuck) > 0.0                 # stick-slip: time spent stuck
 
 
 def test_fig14_of_the_mass_scalings_only_ut_half_is_stable(figure):
@@ -61,7 +62,7 @@ def _peaks(y):
 
 def test_fig15_case_3_is_irregular_while_case_1_repeats(figure):
     p = figure("fig15")
-    tail = p["p1"].tn.values >= float(p["p1"].attrs["tail_start_tn"])
+    tail = p["p1"].tn.values >= dataset.tail_start(p["p1"])
     regular = _peaks(p["p1"].x_deps.sel(system="alpha").isel(case=0).values[tail])
     chaotic = _peaks(p["p3"].x_deps.sel(system="beta").isel(case=0).values[tail])
     regular, chaotic = regular[regular > 0.5 * regular.max()], chaotic[chaotic > 0.2 * chaotic.max()]
@@ -80,7 +81,7 @@ def test_fig16_holds_the_two_limit_cycles_of_fig15(figure):
 
 def test_fig12_unstable_points_oscillate_and_well_damped_stable_points_settle(figure):
     p = figure("fig12")
-    lin, sim = p["linear"], p["map"]
+    lin, sim = dataset.role(p, "linear"), dataset.role(p, "map")
     assert sim.amp_eps.shape == (2, 12, 12) and lin.stable.shape == (2, 12, 12)
     for name in ("alpha", "beta"):
         s = sim.sel(system=name)
@@ -97,3 +98,17 @@ def test_fig12_unstable_points_oscillate_and_well_damped_stable_points_settle(fi
         assert damped.sum() >= 1
         assert np.all(s.amp_deps.values[damped] < SETTLED)
         assert np.all(s.status.values[stable] == integrator.FINISHED)
+
+
+def test_fig13_cases_are_indexed_by_the_parameters_they_set_with_time_in_seconds(figure):
+    ds = figure("fig13")["main"]
+    assert set(dataset.case_varies(ds)) == {"ki", "kd"}
+    two = ds.sel(ki=4.5e6).squeeze("kd")                       # case (2): k_i = 4.5e6
+    np.testing.assert_array_equal(two.x_deps.values, ds.isel(case=1).x_deps.values)
+    four = ds.sel(ki=1.0e6, kd=1.0e3)                          # case (4): k_d = 1e3 at the default k_i
+    np.testing.assert_array_equal(four.amp_deps.values, ds.isel(case=3).amp_deps.values)
+    assert ds.t.attrs["units"] == "s" and ds.t.dims == ("system", "case", "tn")
+    for s in ("alpha", "beta"):
+        sub = ds.sel(system=s).isel(case=2)
+        np.testing.assert_allclose(sub.t.values * float(sub.omega_n), ds.tn.values, rtol=1e-12)
+    assert float(ds.t.isel(case=0, system=0)[-1]) == float(ds.tn[-1]) / float(ds.omega_n.isel(case=0, system=0))

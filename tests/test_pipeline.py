@@ -1,5 +1,6 @@
 """The pipeline end to end: Hydra config → dask → zarr → figure, caching and bad input."""
 
+import inspect
 import os
 import subprocess
 import sys
@@ -9,14 +10,13 @@ import numpy as np
 import pytest
 import xarray as xr
 import zarr
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
 
 from fistage import stability, systems
 from fistage.params import Params
-from pipeline import cli
-from pipeline.compute import compute
-from pipeline.config import config_hash, register, store_path
+from pipeline import cli, identity
+from pipeline import run as run_stage
+from pipeline.conf import compose
+from pipeline.spec import resolve
 from pipeline.store import StoreError, open_complete
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -32,10 +32,15 @@ def run(*args, check=True):
 
 
 def config(overrides):
-    register()
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=cli.CONF_DIR, version_base=None):
-        return compose(config_name="config", overrides=overrides)
+    return resolve(compose(overrides))
+
+
+def compute(resolved):
+    return run_stage.compute(resolved)
+
+
+def progress(path):
+    return zarr.open_group(str(path), mode="r+")["_progress"]
 
 
 def direct_stability(ds, system):
@@ -51,7 +56,8 @@ def test_fig03_end_to_end_on_a_local_cluster_matches_a_direct_computation(tmp_pa
     stores = list((tmp_path / "data").glob("fig03-*.zarr"))
     assert len(stores) == 1
     ds = xr.open_zarr(stores[0])
-    assert ds.attrs["complete"] == 1 and ds["completed"].values.all()
+    assert ds.attrs["complete"] == 1 and np.asarray(progress(stores[0])["completed_main"][...]).all()
+    assert "completed" not in ds.variables                                 # bookkeeping is not science
     assert ds.boundary_x.attrs["parameter"] == "kp" and np.isfinite(ds.boundary_x.values).sum() > 4
     assert ds.stable.dims == ("system", "kp", "kd") and ds.stable.shape == (2, 9, 7)
     assert float(ds.ki) == 0.0 and ds.ki.attrs["units"] == "N/(m·s)"       # fixed away from default
@@ -72,13 +78,17 @@ def test_fig03_end_to_end_on_a_local_cluster_matches_a_direct_computation(tmp_pa
     assert before == {p: p.stat().st_mtime_ns for p in stores[0].rglob("*") if p.is_file()}
 
 
-def test_the_default_config_gets_the_plain_store_name_and_an_override_a_hashed_one(tmp_path):
-    cfg = config([f"paths.outputs={tmp_path}"])
-    assert store_path(cfg, []).name == "fig03.zarr"
-    assert store_path(cfg, ["cluster.n_workers=1", f"paths.outputs={tmp_path}"]).name == "fig03.zarr"
-    other = config([f"paths.outputs={tmp_path}", "params.sigma0=1e7"])
-    assert store_path(other, ["params.sigma0=1e7"]).name == f"fig03-{config_hash(other)}.zarr"
-    assert config_hash(other) != config_hash(cfg)
+def test_a_store_is_named_by_its_content_not_by_what_was_typed(tmp_path):
+    out = f"paths.outputs={tmp_path}"
+    plain = config([out])
+    assert identity.store_path(plain).name == "fig03.zarr"
+    for same in (["cluster.n_workers=1"], ["params.sigma0=2.2e6"], ["figure.axes.kp.num=241"],
+                 ["figure.caption=another caption", "figure.title=T", "figure.plot=families"]):
+        assert identity.store_path(config([out, *same])).name == "fig03.zarr", same
+    other = config([out, "params.sigma0=1e7"])
+    assert identity.store_path(other).name == f"fig03-{identity.digest(other.sweep)}.zarr"
+    assert identity.digest(other.sweep) != identity.digest(plain.sweep)
+    assert identity.distinguishing_overrides(other) == ["params.sigma0=10000000.0"]
 
 
 def test_multirun_gives_each_run_its_own_store(tmp_path):
@@ -93,33 +103,34 @@ def test_multirun_gives_each_run_its_own_store(tmp_path):
 def test_a_store_from_another_config_is_recomputed_not_reused(tmp_path, capsys):
     overrides = [f"paths.outputs={tmp_path}", "cluster=threads", *TINY]
     cfg = config(overrides)
-    path = compute(cfg, overrides)
+    path = compute(cfg)
     group = zarr.open_group(str(path), mode="r+")
     group.attrs["config_hash"] = "something-else"
     group["stable"][0, 0, 0] = not group["stable"][0, 0, 0]
-    compute(cfg, overrides)
+    compute(cfg)
     assert "another config" in capsys.readouterr().out
     ds = open_complete(path)["main"]
-    assert ds.attrs["config_hash"] == config_hash(cfg)
+    assert ds.attrs["config_hash"] == identity.digest(cfg.sweep)
     np.testing.assert_array_equal(ds.stable.sel(system="alpha").values, direct_stability(ds, "alpha")[0])
 
 
 def test_an_interrupted_store_resumes_only_the_missing_blocks(tmp_path, capsys):
     overrides = [f"paths.outputs={tmp_path}", "cluster=threads", *TINY]
     cfg = config(overrides)
-    path = compute(cfg, overrides)
+    path = compute(cfg)
     whole = open_complete(path)["main"].load()
     group = zarr.open_group(str(path), mode="r+")
-    group["completed"][1, 1:] = 0           # as if killed: these blocks never landed
+    done = progress(path)
+    done["completed_main"][1, 1:] = 0       # as if killed: these blocks never landed
     group["margin"][1, 2:] = np.nan        # 20 points per block = 2 rows of 7
     group.attrs["complete"] = 0
-    group.attrs["panel_complete"] = 0
+    done.attrs["whole_main"] = 0
     with pytest.raises(StoreError, match="incomplete"):
         open_complete(path)
     capsys.readouterr()
-    compute(cfg, overrides)
+    compute(cfg)
     out = capsys.readouterr().out
-    n_blocks = group["completed"].size
+    n_blocks = done["completed_main"].size
     assert f"{n_blocks // 2 + 1} of {n_blocks} blocks already stored" in out
     xr.testing.assert_identical(open_complete(path)["main"].load().drop_attrs(), whole.drop_attrs())
 
@@ -189,18 +200,18 @@ def test_plotting_a_missing_store_fails_clearly(tmp_path):
 def test_a_damaged_store_is_detected_and_recomputed_never_reused(tmp_path, capsys, damage):
     overrides = [f"paths.outputs={tmp_path}", "cluster=threads", *TINY]
     cfg = config(overrides)
-    path = compute(cfg, overrides)
+    path = compute(cfg)
     whole = open_complete(path)["main"].load()
     if damage == "completion record removed":
         import shutil
-        shutil.rmtree(path / "completed")
+        shutil.rmtree(path / "_progress" / "completed_main")
     elif damage == "metadata truncated":
         meta = path / "margin" / ".zarray"
         meta.write_text(meta.read_text()[:20])
     else:
         zarr.open_group(str(path), mode="r+").attrs["config_hash"] = "0000000000000000"
     capsys.readouterr()
-    compute(cfg, overrides)
+    compute(cfg)
     assert "recomputing" in capsys.readouterr().out
     xr.testing.assert_identical(open_complete(path)["main"].load().drop_attrs(), whole.drop_attrs())
 
@@ -215,14 +226,36 @@ def test_plotting_a_store_made_by_another_config_is_refused(tmp_path):
     assert proc.returncode == 2 and "made by another config or code version" in proc.stderr
 
 
-def test_the_store_identity_covers_the_pipeline_code_that_fills_it(monkeypatch):
-    import inspect
+REAL_GETSOURCE = inspect.getsource
 
-    from pipeline import analyses, config as config_module
 
-    cfg = config([])
-    before = config_hash(cfg)
-    real = inspect.getsource
-    monkeypatch.setattr(config_module.inspect, "getsource",
-                        lambda mod: real(mod) + ("# changed" if mod is analyses else ""))
-    assert config_hash(cfg) != before
+def _with_source(monkeypatch, module, suffix):
+    """As if ``suffix`` were appended to the source of ``module``."""
+    monkeypatch.setattr(identity.inspect, "getsource",
+                        lambda mod: REAL_GETSOURCE(mod) + (suffix if mod is module else ""))
+    identity._module_digest.cache_clear()
+
+
+def test_the_store_identity_covers_the_code_that_fills_it_but_not_its_comments(monkeypatch):
+    from pipeline.analyses import linear
+
+    sweep = config([]).sweep
+    before = identity.digest(sweep)
+    _with_source(monkeypatch, linear, '\n# a comment\ndef f():\n    """a docstring"""\n')
+    with_comment = identity.digest(sweep)
+    _with_source(monkeypatch, linear, '\n# a comment\ndef f():\n    """a docstring"""\n    return 1\n')
+    with_code = identity.digest(sweep)
+    _with_source(monkeypatch, linear, '\n# a comment\ndef f():\n    """another docstring"""\n')
+    other_docstring = identity.digest(sweep)
+    identity._module_digest.cache_clear()
+    assert with_comment == other_docstring != with_code
+    _with_source(monkeypatch, linear, "\n# only a comment\n")
+    assert identity.digest(sweep) == before
+    identity._module_digest.cache_clear()
+
+
+def test_presentation_is_not_part_of_the_identity():
+    base = identity.digest(config([]).sweep)
+    for change in ("figure.caption=x", "figure.title=y", "figure.plot=families"):
+        assert identity.digest(config([change]).sweep) == base, change
+    assert identity.digest(config(["params.vr=0.02"]).sweep) != base

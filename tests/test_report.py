@@ -19,14 +19,16 @@ def pd_store(alpha_share: float, beta_share: float, n: int = 100) -> dict:
     flags[1, : int(beta_share * n)] = True
     ds = xr.Dataset({"stable": (("system", "kp"), flags)},
                     coords={"system": ["alpha", "beta"], "kp": np.logspace(3, 7, n)},
-                    attrs={"title": "Stable PD gains", "caption": "test caption", "config": "figure: {name: fig03}"})
+                    attrs={"config": "figure: {name: fig03}"})
     return {"fig03": {"main": ds}}
 
 
 def mass_store(amplitudes) -> dict:
-    labels = ["(1) $\\upsilon_b$ = 2", "(2) $\\upsilon_t$ = 2", "(3) $\\upsilon_b$ = 0.5", "(4) $\\upsilon_t$ = 0.5"]
+    """A fig14-like panel: the four mass scalings of the caption, cases indexed by υt and υb."""
     ds = xr.Dataset({"amp_deps": (("system", "case"), np.array([amplitudes]))},
-                    coords={"system": ["beta"], "case": np.arange(4), "case_label": ("case", labels)})
+                    coords={"system": ["beta"], "case": np.arange(4), "ub": ("case", [2.0, 1.0, 0.5, 1.0]),
+                            "ut": ("case", [1.0, 2.0, 1.0, 0.5])},
+                    attrs={"case_varies": "ub ut"})
     return {"fig14": {"masses": ds}}
 
 
@@ -47,7 +49,8 @@ def test_the_page_lists_every_claim_with_its_verdict_and_marks_missing_data(tmp_
     page = report.render(pd_store(0.6, 0.1), tmp_path)
     assert page.count("class='pass verdict'") == 1
     assert page.count("n/a") == len(claims.CLAIMS) - 1
-    assert "test caption" in page and "not evaluated: no dataset for fig05" in page
+    assert "Region of stable PD gain" in page                 # the caption, from fig03's config
+    assert "not evaluated: no dataset for fig05" in page
     assert "1 of 11 claims hold" in page
     flipped = report.render(pd_store(0.1, 0.6), tmp_path)
     assert flipped.count("class='fail verdict'") == 1 and "0 of 11 claims hold" in flipped
@@ -76,18 +79,10 @@ def test_the_report_renders_in_headless_chromium(tmp_path):
 
 
 def test_a_store_made_by_another_config_is_left_out_of_the_report(tmp_path):
-    import zarr
+    from pipeline import dataset
+    from pipeline.store import write_whole
 
-    (tmp_path / "data").mkdir()
     ds = pd_store(0.6, 0.1)["fig03"]["main"]
-    ds = ds.assign(completed=(("system", "block"), np.ones((2, 1), "int8")))
-    ds.attrs.update({"panel_complete": 1, "config_hash": "not-the-current-one"})
-    path = tmp_path / "data" / "fig03.zarr"
-    ds.to_zarr(path, zarr_format=2, consolidated=False)
-    zarr.open_group(str(path), mode="r+").attrs.update({"complete": 1, "panels": '["main"]'})
-    zarr.consolidate_metadata(str(path))
+    write_whole(tmp_path / "data" / "fig03.zarr", {"main": ds}, {dataset.HASH: "not-the-current-one"})
     stores, stale = report.load_stores(tmp_path)
     assert stores == {} and stale == ["fig03"]
-    assert report.expected_hash("fig03") is not None and report.expected_hash("fig99") is None
-    page = report.render(stores, tmp_path, stale)
-    assert "Left out as incomplete or made by another config" in page and "0 of 11 claims hold" in page

@@ -31,9 +31,14 @@ def store_of(out: Path) -> Path:
 
 def blocks_done(out: Path) -> int:
     try:
-        return int(np.asarray(zarr.open_group(str(store_of(out)), mode="r")["completed"][...]).sum())
+        return int(np.asarray(progress(store_of(out))[...]).sum())
     except Exception:
         return 0
+
+
+def progress(path: Path):
+    """The store's completion record of its one panel (bookkeeping, outside the science group)."""
+    return zarr.open_group(str(path), mode="r")["_progress"]["completed_main"]
 
 
 def wait_for_blocks(out: Path, proc, n: int, timeout: float = 120.0) -> int:
@@ -64,7 +69,7 @@ def test_sigkill_then_rerun_computes_only_what_was_missing_and_matches_bit_for_b
     done = wait_for_blocks(tmp_path, proc, 10)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
-    total = uninterrupted["completed"].size
+    total = progress(store_of(tmp_path)).size
     kept = blocks_done(tmp_path)
     assert done <= kept < total
     rerun = start(*args)
@@ -85,7 +90,8 @@ def test_ctrl_c_stops_cleanly_keeps_a_readable_store_and_says_how_to_resume(tmp_
     assert proc.returncode == 130, (out, err)
     assert "interrupted" in err and "rerun the same command to resume" in err
     group = zarr.open_group(str(store_of(tmp_path)), mode="r")
-    assert 5 <= int(np.asarray(group["completed"][...]).sum()) < group["completed"].size
+    record = progress(store_of(tmp_path))
+    assert 5 <= int(np.asarray(record[...]).sum()) < record.size
     assert group.attrs["complete"] == 0
 
 

@@ -15,6 +15,8 @@ plot: families
 systems: [alpha, beta]
 fixed:
   ki: 0.0
+# the plane of every panel; any other axis (e.g. one added by override) is a family
+plane: [kp, kd]
 axes:
   vr: {points: [0.002, 0.005, 0.008, 0.010, "${div:${params.vs},${sqrt:2}}", 0.015, 0.020, 0.030]}
   kp: {scale: log, start: 1.0e3, stop: 1.0e7, num: 161}

@@ -20,10 +20,12 @@ axes:
   ki: {scale: log, start: 1.0e3, stop: 1.0e9, num: 161}
 panels:
   kp_ki:
+    plane: [kp, ki]
     title: $k_p$–$k_i$ plane
     axes:
       kp: {scale: log, start: 1.0e3, stop: 1.0e7, num: 161}
   kd_ki:
+    plane: [kd, ki]
     title: $k_d$–$k_i$ plane
     axes:
       kd: {scale: log, start: 1.0, stop: 1.0e4, num: 161}

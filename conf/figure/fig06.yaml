@@ -12,6 +12,8 @@ caption: >-
 analysis: linear
 plot: families
 systems: [alpha, beta]
+# the plane of every panel; any other axis (e.g. one added by override) is a family
+plane: [kp, kd]
 axes:
   ki: {points: [0.0, 1.0e5, 1.0e6, 2.0e6, 3.0e6, 5.0e6]}
   kp: {scale: log, start: 1.0e3, stop: 1.0e7, num: 161}

@@ -13,6 +13,8 @@ caption: >-
 analysis: linear
 plot: families
 systems: [beta]
+# the plane of every panel; any other axis (e.g. one added by override) is a family
+plane: [kp, kd]
 axes:
   kp: {scale: log, start: 1.0e3, stop: 1.0e6, num: 161}
   kd: {scale: log, start: 10.0, stop: 1.0e4, num: 161}

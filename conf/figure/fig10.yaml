@@ -14,11 +14,13 @@ plot: region
 systems: [beta]
 panels:
   uk_uc:
+    plane: [uk, uc]
     title: FI stiffness and damping
     axes:
       uk: {scale: log, start: 1.0e-2, stop: 1.0e2, num: 201}
       uc: {scale: log, start: 1.0e-2, stop: 1.0e3, num: 201}
   ut_ub:
+    plane: [ut, ub]
     title: table and bearing masses
     axes:
       ut: {scale: log, start: 0.1, stop: 10.0, num: 201}

@@ -12,6 +12,8 @@ caption: >-
 analysis: linear
 plot: families
 systems: [beta]
+# the plane of every panel; any other axis (e.g. one added by override) is a family
+plane: [ut, ub]
 axes:
   ut: {scale: log, start: 0.1, stop: 10.0, num: 161}
   ub: {scale: log, start: 0.1, stop: 10.0, num: 161}

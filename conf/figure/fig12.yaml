@@ -14,6 +14,8 @@ caption: >-
 analysis: linear
 plot: simmap
 systems: [alpha, beta]
+# the plane of every panel; any other axis (e.g. one added by override) is a family
+plane: [kp, kd]
 axes:
   kp: {scale: log, start: 3.0e3, stop: 3.0e6, num: 48}
   kd: {scale: log, start: 10.0, stop: 1.0e4, num: 48}

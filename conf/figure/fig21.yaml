@@ -17,6 +17,8 @@ systems: [beta]
 solver:
   horizon_tn: 1000.0
   max_steps: 5000000
+# the plane of every panel; any other axis (e.g. one added by override) is a family
+plane: [kp, ki]
 axes:
   kp: {scale: log, start: 5.0e3, stop: 2.0e5, num: 20}
   ki: {scale: log, start: 1.0e5, stop: 3.0e7, num: 20}

@@ -32,6 +32,14 @@ class SolverOptions:
     divergence: float = 1e4
     h0: float = 1e-7            # first step (s)
     method: str = "rodas4"      # a tableau of fistage.integrator.METHODS
+    horizon_tn: float = 300.0   # horizon in non-dimensional time t_n = ω_n·t (Eq. 30)
+    tail: float = 0.5           # fraction of the horizon, at its end, over which tail metrics are taken
+    tail_samples: int = 3000
+    samples: int = 3001         # samples of a kept trajectory over the whole horizon
+    stick_velocity: float = 1e-4   # |v| below this counts as stuck (m/s)
+    lyapunov_transient_tn: float = 200.0   # left out of the Lyapunov exponent (t_n)
+    lyapunov_checkpoints: int = 20
+    poincare_points: int = 4000    # at most this many section crossings kept per trajectory
 
 
 def _flat(p: Params):

@@ -49,13 +49,20 @@ def science(panels) -> dict[str, np.ndarray]:
 
 
 def compute_case(name: str, outputs: Path) -> dict:
-    """The case's stored panels, panel name → dataset."""
+    """The case's stored panels as written (panel name → dataset, read with xarray alone)."""
+    import xarray as xr
+    import zarr
+
     from pipeline import api
+    from pipeline import dataset as D
 
     figure, overrides = CASES[name]
-    result = api.run(figure, [*overrides, f"paths.outputs={outputs}", "cluster=threads",
-                              f"identification.write_params={outputs / 'identified.yaml'}"])
-    return api.panels(result)
+    overrides = [*overrides, f"paths.outputs={outputs}", "cluster=threads",
+                 f"identification.write_params={outputs / 'identified.yaml'}"]
+    api.run(figure, overrides)
+    path = api.path(figure, overrides)
+    names = D.panel_names(zarr.open_group(str(path), mode="r").attrs)
+    return {p: xr.open_zarr(str(path), group=D.group_name(p)) for p in names}
 
 
 def main() -> None:
