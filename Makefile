@@ -12,7 +12,7 @@ SOURCES := $(shell find src pipeline -name '*.py' 2>/dev/null)
 CONF    := conf/config.yaml conf/params/default.yaml $(wildcard conf/cluster/*.yaml conf/solver/*.yaml) \
            $(wildcard conf/identification/*.yaml data/measurements/*.csv)
 
-.PHONY: all figures test bench report clean distclean venv $(FIGURES)
+.PHONY: all figures test bench report stores clean distclean venv $(FIGURES)
 
 all: figures
 
@@ -40,10 +40,15 @@ $(FIGURES): | $(STAMP)
 endif
 
 test: $(STAMP)
+	$(PY) -m ruff check .
 	$(PY) -m pytest -q
 
 bench: $(STAMP)
 	$(PY) -m pipeline.bench
+
+# The catalog of stored datasets (ARGS=--prune deletes the stale ones, after listing them).
+stores: $(STAMP)
+	$(PY) -m pipeline.stores $(ARGS)
 
 clean:
 	rm -rf outputs/data outputs/figures outputs/bench outputs/hydra outputs/report

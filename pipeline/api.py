@@ -16,7 +16,8 @@ from pathlib import Path
 
 import xarray as xr
 
-from . import identity, run as run_stage
+from . import identity
+from . import run as run_stage
 from .conf import compose
 from .spec import Resolved
 from .spec import resolve as resolve_config

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fistage import stability, systems
+from fistage import simulation, stability, systems
 from fistage.params import Params
 
 
@@ -88,8 +88,6 @@ def _take(p: Params, index) -> Params:
 def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
                    methods: tuple[str, ...] = ("rodas4", "rodas5")) -> list[dict]:
     """Trajectories per second: the Rosenbrock ensemble kernels against a solve_ivp LSODA loop, same points."""
-    from fistage import simulation
-
     grid = fig12_points()
     rng = np.random.default_rng(12)
     chosen = rng.choice(48 * 48, size=points, replace=False)   # random order: the baseline subset is a fair sample
@@ -135,7 +133,8 @@ def main(argv=None) -> None:
     ap.add_argument("--points", type=int, default=1_000_000, help="grid points for the fast path")
     ap.add_argument("--baseline-points", type=int, default=10_000, help="grid points for the per-point loop")
     ap.add_argument("--sim-points", type=int, default=96, help="Fig. 12 points for the integrator")
-    ap.add_argument("--sim-baseline-points", type=int, default=16, help="of those, points for the scipy loop (and the ratio)")
+    ap.add_argument("--sim-baseline-points", type=int, default=16,
+                    help="of those, points for the scipy loop (and the ratio)")
     ap.add_argument("--out", type=Path, default=Path("outputs/bench/results.json"))
     args = ap.parse_args(argv)
     results = run(args.points, args.baseline_points)

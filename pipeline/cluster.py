@@ -54,7 +54,7 @@ JOBQUEUE_KINDS = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "sge": "SGEClust
 def _jobqueue_cluster(opts: dict):
     """A dask-jobqueue cluster (optional dependency: ``pip install dask-jobqueue`` on the login node)."""
     try:
-        import dask_jobqueue
+        import dask_jobqueue  # noqa: PLC0415 (an optional dependency, needed only on a batch system)
     except ImportError:
         raise SystemExit("error: cluster.jobqueue: needs dask-jobqueue (pip install dask-jobqueue)") from None
     kind = str(opts.pop("kind", "slurm"))

@@ -1,8 +1,9 @@
 """Where the configs live, and composing one from overrides (Hydra's compose API).
 
-The configs are ``conf/`` of the project; ``FISTAGE_CONF`` points elsewhere
-(an installed package run outside its checkout). Composing works both inside
-a running Hydra app (whose config directory is this one) and outside it.
+The configs are ``conf/`` of the checkout; an installed package carries a copy
+(``pipeline/shipped_conf``, package data); ``FISTAGE_CONF`` points anywhere
+else. Composing works both inside a running Hydra app (whose config directory
+is this one) and outside it.
 """
 
 from __future__ import annotations
@@ -24,11 +25,19 @@ class ConfDirError(RuntimeError):
     """The config directory is missing; ``str()`` says where to point it."""
 
 
+HERE = Path(__file__).resolve().parent
+
+
 def conf_dir() -> Path:
-    path = Path(os.environ.get(ENV) or Path(__file__).resolve().parent.parent / "conf")
-    if not (path / "config.yaml").is_file():
-        raise ConfDirError(f"no configs at {path} (config.yaml missing); set {ENV}=/path/to/fistage/conf")
-    return path
+    """``$FISTAGE_CONF``, else the checkout's ``conf/``, else the configs installed with the package."""
+    if os.environ.get(ENV):
+        candidates = [Path(os.environ[ENV])]
+    else:
+        candidates = [HERE.parent / "conf", HERE / "shipped_conf"]
+    for path in candidates:
+        if (path / "config.yaml").is_file():
+            return path
+    raise ConfDirError(f"no configs at {candidates[0]} (config.yaml missing); set {ENV}=/path/to/fistage/conf")
 
 
 def figures() -> list[str]:

@@ -173,6 +173,7 @@ def register() -> None:
     cs.store(group="cluster", name="cluster_schema", node=ClusterConfig)
     cs.store(group="solver", name="solver_schema", node=SolverConfig)
     cs.store(group="identification", name="identification_schema", node=IdentificationConfig)
-    for name, fn in {"div": _div, "mul": lambda a, b: float(a) * float(b), "sqrt": lambda a: math.sqrt(float(a))}.items():
+    resolvers = {"div": _div, "mul": lambda a, b: float(a) * float(b), "sqrt": lambda a: math.sqrt(float(a))}
+    for name, fn in resolvers.items():
         if not OmegaConf.has_resolver(name):
             OmegaConf.register_new_resolver(name, fn)

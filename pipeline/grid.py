@@ -12,14 +12,10 @@ from __future__ import annotations
 
 import ast
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fistage.params import Params, names
-
-if TYPE_CHECKING:   # the spec is built above this module; a grid only reads its fields
-    from .spec import PanelSpec
 
 PARAM_NAMES = names()
 CASE = "case"
@@ -117,7 +113,8 @@ class Grid:
     cases: list[dict] | None = None   # parameter sets along a leading ``case`` axis
 
     @classmethod
-    def from_panel(cls, params: Params, panel: "PanelSpec", whole_first_axis: bool = False) -> "Grid":
+    def from_panel(cls, params: Params, panel, whole_first_axis: bool = False) -> "Grid":
+        """The grid of a :class:`pipeline.spec.PanelSpec` (built above this module; only its fields are read)."""
         axes = {ax.name: np.asarray(ax.values, float) for ax in panel.axes}
         cases = [dict(c.values) for c in panel.cases] or None
         if cases:

@@ -157,4 +157,6 @@ def _override_value(v) -> str:
         return "null"
     if isinstance(v, bool):
         return str(v).lower()
+    if isinstance(v, str) and not v.replace("_", "").replace(".", "").isalnum():
+        return "'" + v.replace("\\", "\\\\").replace("'", "\\'") + "'"    # Hydra's quoted string
     return repr(v) if isinstance(v, float) else str(v)

@@ -259,7 +259,8 @@ def locus(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.set_title(f"{SYSTEM_TITLES.get(system, system)}\nalong {SYMBOLS.get(axis, axis)}: "
                      f"{lo:.3g} → {hi:.3g} {ds[axis].attrs.get('units', '')}")
     handles = [plt.Line2D([], [], color="k", ls="-"), plt.Line2D([], [], color="k", ls="--"),
-               plt.Line2D([], [], color="k", marker="x", ls="none"), plt.Line2D([], [], color="k", marker="+", ls="none")]
+               plt.Line2D([], [], color="k", marker="x", ls="none"),
+               plt.Line2D([], [], color="k", marker="+", ls="none")]
     fig.legend(handles, ["stable", "unstable", "start", "end"], loc="outside lower center", ncol=4, frameon=False)
     _suptitle(fig, panels, view)
     return fig

@@ -5,11 +5,11 @@ from __future__ import annotations
 import sys
 from contextlib import contextmanager
 
+from tqdm import tqdm
+
 
 @contextmanager
 def bar(total: int, desc: str, enabled: bool = True):
-    from tqdm import tqdm
-
     with tqdm(total=total, desc=desc, unit="block", disable=not enabled, file=sys.stderr,
               dynamic_ncols=True, mininterval=0.5) as t:
         yield t

@@ -20,7 +20,7 @@ import yaml
 
 from . import dataset as D
 from . import identity
-from .claims import CLAIMS, Verdict
+from .claims import CLAIMS
 from .store import StoreError, open_complete
 
 BEYOND = {"fig20", "fig21"}

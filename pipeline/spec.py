@@ -18,6 +18,7 @@ subplot, per value. A figure without ``panels`` has one panel, ``main``.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,7 +36,7 @@ from . import analyses
 from .analyses.base import Context, OptionError
 from .config import AxisConfig, ClusterConfig, IdentificationConfig, PanelConfig, SolverConfig
 from .dataset import MAIN, PLOT_ROLES
-from .grid import CASE, ExpressionError, evaluate, parse_expression
+from .grid import ExpressionError, evaluate, parse_expression
 
 ROOT = Path(__file__).resolve().parent.parent
 PARAM_NAMES = names()
@@ -211,8 +212,6 @@ def _cluster(cfg: DictConfig) -> ClusterConfig:
     _check(cl.n_workers >= 1, "cluster.n_workers", f"must be ≥ 1 (got {cl.n_workers})")
     _check(cl.threads_per_worker >= 1, "cluster.threads_per_worker", f"must be ≥ 1 (got {cl.threads_per_worker})")
     if cl.jobqueue:
-        import importlib.util
-
         _check(importlib.util.find_spec("dask_jobqueue") is not None, "cluster.jobqueue",
                "needs dask-jobqueue (.venv/bin/pip install dask-jobqueue)")
     if cl.address is not None:
@@ -253,7 +252,8 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
         where = f"{key}.fixed.{n}" if n in pc.fixed else f"figure.fixed.{n}"
         _check(n in PARAM_NAMES, where, f"unknown parameter {n!r}")
     chunk = int(pc.chunk_points or fig.chunk_points)
-    _check(chunk >= 1, f"{key}.chunk_points" if pc.chunk_points else "figure.chunk_points", f"must be ≥ 1 (got {chunk})")
+    _check(chunk >= 1, f"{key}.chunk_points" if pc.chunk_points else "figure.chunk_points",
+           f"must be ≥ 1 (got {chunk})")
     res = fig.resolution
     own = {n: _axis(n, a, f"{key}.axes.{n}", res) for n, a in pc.axes.items()}
     shared = {n: _axis(n, a, f"figure.axes.{n}", res) for n, a in fig.axes.items() if n not in own}

@@ -21,11 +21,15 @@ import subprocess
 from contextlib import contextmanager
 from pathlib import Path
 
+import dask
 import dask.array as da
+import distributed
 import numpy as np
+import scipy
 import xarray as xr
 import zarr
 
+import fistage
 from fistage.params import DEFAULTS, LONG_NAMES, UNITS
 
 from . import dataset as D
@@ -60,12 +64,6 @@ def locked(path: Path, label: str = ""):
 
 
 def versions() -> dict[str, str]:
-    import dask
-    import distributed
-    import scipy
-
-    import fistage
-
     mods = {"fistage": fistage, "numpy": np, "scipy": scipy, "dask": dask, "distributed": distributed,
             "xarray": xr, "zarr": zarr}
     return {k: getattr(m, "__version__", "unknown") for k, m in mods.items()}

@@ -20,8 +20,13 @@ import argparse
 from pathlib import Path
 
 from fistage.identification import (
-    SYNTHETIC_FORCE_NOISE, SYNTHETIC_FREQUENCY_RANGE, SYNTHETIC_MAGNITUDE_NOISE, SYNTHETIC_POINTS,
-    SYNTHETIC_VELOCITY_RANGE, synthetic_measurements, write_csv,
+    SYNTHETIC_FORCE_NOISE,
+    SYNTHETIC_FREQUENCY_RANGE,
+    SYNTHETIC_MAGNITUDE_NOISE,
+    SYNTHETIC_POINTS,
+    SYNTHETIC_VELOCITY_RANGE,
+    synthetic_measurements,
+    write_csv,
 )
 from fistage.params import Params
 

@@ -4,10 +4,12 @@ and the paper's claims that these figures support, asserted from the data."""
 
 import numpy as np
 import pytest
+
 from fistage.params import DEFAULTS
 from pipeline import dataset
 
 from test_boundary import alpha_pd_boundary_kd
+
 
 def stable_fraction(ds, system, **sel):
     return float(ds.stable.sel(system=system, **sel).mean())
@@ -15,7 +17,8 @@ def stable_fraction(ds, system, **sel):
 
 def family_fractions(ds, system="beta"):
     fam = [d for d in ds.stable.dims if d != "system"][0]
-    return ds[fam].values, ds.stable.sel(system=system).mean([d for d in ds.stable.dims if d not in ("system", fam)]).values
+    others = [d for d in ds.stable.dims if d not in ("system", fam)]
+    return ds[fam].values, ds.stable.sel(system=system).mean(others).values
 
 
 def test_fig03_the_friction_isolator_shrinks_the_stable_pd_region(figure):

@@ -3,7 +3,6 @@
 import shutil
 import subprocess
 import tempfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -59,8 +58,8 @@ def test_the_page_lists_every_claim_with_its_verdict_and_marks_missing_data(tmp_
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="no headless browser: apt-get install chromium to run this test")
 def test_the_report_renders_in_headless_chromium(tmp_path):
+    assert CHROMIUM is not None, "no headless browser: apt-get install chromium (.ci/run installs it)"
     out = tmp_path / "report"
     out.mkdir()
     page = out / "index.html"

@@ -6,7 +6,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fistage import stability, systems
-from fistage.params import Params
 
 from strategies import parameter_sets
 

@@ -6,7 +6,6 @@ from hypothesis import given, settings
 
 from fistage import friction, stability, systems
 from fistage.systems import state_scales
-from fistage.params import Params
 
 from strategies import parameter_sets
 

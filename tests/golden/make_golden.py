@@ -28,8 +28,10 @@ CASES = {
     "locus": ("fig08", ["figure.resolution=21"]),
     "map": ("fig12", ["figure.resolution=4"]),
     "trajectories": ("fig13", ["figure.solver.samples=301"]),
-    "lyapunov": ("fig21", ["figure.resolution=3", "figure.solver.horizon_tn=300", "+figure.solver.lyapunov_transient_tn=100"]),
-    "poincare": ("fig20", ["figure.solver.horizon_tn=800", "figure.solver.samples=80001", "+figure.solver.poincare_points=50"]),
+    "lyapunov": ("fig21", ["figure.resolution=3", "figure.solver.horizon_tn=300",
+                           "+figure.solver.lyapunov_transient_tn=100"]),
+    "poincare": ("fig20", ["figure.solver.horizon_tn=800", "figure.solver.samples=80001",
+                           "+figure.solver.poincare_points=50"]),
     "identification": ("fig18", []),
 }
 

@@ -1,0 +1,501 @@
+"""Identification of the LuGre parameters from measurements, in the two stages of the Appendix.
+
+Stage 1 — constant-velocity runs give the steady sliding friction (Eq. 37)
+
+    f_ss(v) = sgn(v)·(f_C + (f_S − f_C)·exp(−(v/v_s)²)) + σ2·v           (Eq. 37)
+
+from which f_C, f_S, v_s and σ2 are fitted by nonlinear least squares.
+
+Stage 2 — the stage linearised in the pre-motion regime (Eq. 38–39) has the
+frequency response from servo force to table displacement
+
+    G(s) = 1 / (m_α·s² + (σ1 + σ2)·s + σ0),   magnitude |G(j·2πf)|       (Eq. 40)
+
+from which σ0 and σ1 are fitted with m_α = m_t + m_b and σ2 (stage 1) held
+fixed. Its residuals are log-magnitudes, so each frequency counts by its
+relative error and the resonance does not outweigh the mass line.
+
+Each fit reports the parameters with their uncertainty from the Jacobian J of
+the residuals r at the optimum (m points, p parameters):
+
+    cov = s²·(JᵀJ)⁻¹,  s² = 2·cost/(m − p) = Σr²/(m − p)      (linear loss)
+    s² = K²·[Σψ²/(m − p)] / [mean ψ']²                        (robust loss ρ)
+
+with ψ = ρ'(z)·r, ψ' = ρ'(z) + 2z·ρ''(z), z = (r/f_scale)² and
+K = 1 + (p/m)·var ψ'/(mean ψ')² (Huber's M-estimator covariance, which is the
+first line for ρ(z) = z); stderr = √diag(cov), and the interval is
+value ± t_{(1+c)/2, m−p}·stderr for confidence c.
+
+Measurements are CSV files with a header line (see
+``data/measurements/README.md``); :func:`read_csv` rejects a malformed one with
+a one-line :class:`MeasurementError` naming the file and the line.
+:func:`write_params_yaml` turns the fits into a ``params`` Hydra config.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy import optimize, stats
+
+from .friction import steady_state_force
+from .params import LONG_NAMES, UNITS, Params, names
+
+#: Columns of the two measurement files, in SI units.
+STEADY_STATE_COLUMNS = ("velocity_m_s", "force_N")
+FRF_COLUMNS = ("frequency_Hz", "magnitude_m_per_N")
+#: Fewest data rows a measurement file must hold.
+MIN_POINTS = 6
+#: Losses of :func:`scipy.optimize.least_squares` a fit accepts.
+LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
+
+#: Synthetic data sets (:func:`synthetic_measurements`): grid and noise levels.
+SYNTHETIC_POINTS = 40
+SYNTHETIC_VELOCITY_RANGE = (5e-4, 0.1)         # m/s
+SYNTHETIC_FREQUENCY_RANGE = (20.0, 2000.0)     # Hz
+SYNTHETIC_FORCE_NOISE = 0.03                   # N, standard deviation of additive noise
+SYNTHETIC_MAGNITUDE_NOISE = 0.02               # standard deviation of log(magnitude)
+
+
+class MeasurementError(ValueError):
+    """A measurement file that cannot be used; the message is one line naming the file (and line)."""
+
+
+# -- measurement files --------------------------------------------------------
+def read_csv(path, columns: Sequence[str], *, positive: Iterable[str] = (),
+             nonzero: Iterable[str] = (), min_points: int = MIN_POINTS) -> dict[str, np.ndarray]:
+    """The named columns of a CSV file as float arrays, checked.
+
+    Blank lines and lines starting with ``#`` are skipped; the first other line
+    is the header, naming the columns (extra columns are ignored, their order
+    is free). Every requested cell must be a finite number, those of the
+    ``positive`` columns > 0 and of the ``nonzero`` columns ≠ 0, and there must
+    be at least ``min_points`` data rows. Anything else raises
+    :class:`MeasurementError`.
+    """
+    columns = tuple(columns)
+    positive, nonzero = frozenset(positive), frozenset(nonzero)
+    if not columns or len(set(columns)) != len(columns):
+        raise ValueError(f"columns must be distinct and at least one (got {columns!r})")
+    if not (positive | nonzero) <= set(columns):
+        raise ValueError(f"positive/nonzero name columns not read: {sorted((positive | nonzero) - set(columns))}")
+
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise MeasurementError(f"{name}: cannot be read ({exc.strerror or exc.__class__.__name__})") from None
+    except UnicodeDecodeError:
+        raise MeasurementError(f"{name}: not a UTF-8 text file") from None
+
+    header = None
+    rows: list[list[float]] = []
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith("#"):
+            continue
+        cells = [c.strip() for c in line.split(",")]
+        if header is None:
+            header, header_line = cells, lineno
+            duplicated = sorted({c for c in header if header.count(c) > 1})
+            if duplicated:
+                raise MeasurementError(f"{name}: line {lineno}: column(s) {', '.join(duplicated)} appear more than once")
+            missing = [c for c in columns if c not in header]
+            if missing:
+                raise MeasurementError(
+                    f"{name}: missing column(s) {', '.join(missing)} (header has: {', '.join(header)})")
+            index = [header.index(c) for c in columns]
+            continue
+        if len(cells) != len(header):
+            raise MeasurementError(f"{name}: line {lineno}: {len(cells)} field(s), "
+                                   f"but the header on line {header_line} names {len(header)}")
+        row = []
+        for column, i in zip(columns, index):
+            cell = cells[i]
+            try:
+                value = float(cell)
+            except ValueError:
+                raise MeasurementError(f"{name}: line {lineno}: {cell!r} in column {column} is not a number") from None
+            if not math.isfinite(value):
+                raise MeasurementError(f"{name}: line {lineno}: {cell!r} in column {column} is not finite")
+            if column in positive and value <= 0:
+                raise MeasurementError(f"{name}: line {lineno}: {column} must be > 0 (got {cell})")
+            if column in nonzero and value == 0:
+                raise MeasurementError(f"{name}: line {lineno}: {column} must be non-zero (got {cell})")
+            row.append(value)
+        rows.append(row)
+
+    if header is None:
+        raise MeasurementError(f"{name}: empty file: no header line (expected columns: {', '.join(columns)})")
+    if len(rows) < min_points:
+        raise MeasurementError(f"{name}: {len(rows)} data points; at least {min_points} are needed")
+    data = np.array(rows, dtype=float)
+    return {c: data[:, j].copy() for j, c in enumerate(columns)}
+
+
+def read_steady_state(path) -> tuple[np.ndarray, np.ndarray]:
+    """Velocities v (m/s, non-zero) and steady friction forces f_ss (N) of a stage-1 file."""
+    d = read_csv(path, STEADY_STATE_COLUMNS, nonzero=("velocity_m_s",))
+    return d["velocity_m_s"], d["force_N"]
+
+
+def read_frf(path) -> tuple[np.ndarray, np.ndarray]:
+    """Frequencies f (Hz, > 0) and magnitudes |G(j·2πf)| (m/N, > 0) of a stage-2 file."""
+    d = read_csv(path, FRF_COLUMNS, positive=FRF_COLUMNS)
+    return d["frequency_Hz"], d["magnitude_m_per_N"]
+
+
+def write_csv(path, data: Mapping[str, np.ndarray], comments: Iterable[str] = ()) -> None:
+    """Write columns as a CSV that :func:`read_csv` reads back exactly (values as ``repr``)."""
+    columns = list(data)
+    arrays = np.broadcast_arrays(*(np.asarray(data[c], dtype=float) for c in columns))
+    lines = [f"# {c}".rstrip() for c in comments]
+    lines.append(",".join(columns))
+    lines += [",".join(repr(float(x)) for x in row) for row in zip(*arrays)]
+    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+# -- fit results ----------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Fit:
+    """Identified parameters, their standard errors and confidence intervals.
+
+    ``values``, ``stderr``, ``ci_low`` and ``ci_high`` are read-only arrays in
+    the order of ``names``. ``residual_rms`` is the root mean square of the
+    plain (not loss-weighted) residuals, in the units of the residual: N for
+    stage 1, log-magnitude (≈ relative error) for stage 2. ``fixed`` holds the
+    inputs the model was evaluated with but did not fit (stage 2: m_α, σ2).
+    """
+
+    model: str
+    names: tuple[str, ...]
+    values: np.ndarray
+    stderr: np.ndarray
+    ci_low: np.ndarray
+    ci_high: np.ndarray
+    residual_rms: float
+    n_points: int
+    loss: str
+    f_scale: float
+    confidence: float
+    fixed: Mapping[str, float] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, float]:
+        """The identified values by name, as plain floats (like :meth:`Params.as_dict`)."""
+        return {n: float(v) for n, v in zip(self.names, self.values)}
+
+    def __str__(self) -> str:
+        pct = f"{100 * self.confidence:g} %"
+        lines = [f"{self.model}: {self.n_points} points, loss={self.loss}, residual rms {self.residual_rms:.4g}"]
+        for n, v, s, lo, hi in zip(self.names, self.values, self.stderr, self.ci_low, self.ci_high):
+            lines.append(f"  {n:<7} = {v:.6g} ± {s:.2g} {UNITS.get(n, '')}   ({pct} interval {lo:.6g} … {hi:.6g})")
+        return "\n".join(lines)
+
+
+def _check_fit_options(loss: str, f_scale: float, confidence: float) -> None:
+    if loss not in LOSSES:
+        raise ValueError(f"loss must be one of {', '.join(LOSSES)} (got {loss!r})")
+    if not (np.isfinite(f_scale) and f_scale > 0):
+        raise ValueError(f"f_scale must be > 0 (got {f_scale!r})")
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must lie in (0, 1) (got {confidence!r})")
+
+
+def _as_data(x, y, xname: str, yname: str, n_parameters: int) -> tuple[np.ndarray, np.ndarray]:
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if x.ndim != 1 or x.shape != y.shape:
+        raise ValueError(f"{xname} and {yname} must be 1-D arrays of one length (got shapes {x.shape}, {y.shape})")
+    if x.size <= n_parameters:
+        raise ValueError(f"{x.size} points cannot determine {n_parameters} parameters with an error estimate")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ValueError(f"{xname} and {yname} must be finite")
+    return x, y
+
+
+#: ρ'(z) and ρ''(z) of scipy's losses ρ, z = (residual/f_scale)² (cost = ½·f_scale²·Σρ(z)).
+_LOSS_DERIVATIVES = {
+    "linear": lambda z: (np.ones_like(z), np.zeros_like(z)),                   # ρ = z
+    "soft_l1": lambda z: ((1 + z) ** -0.5, -0.5 * (1 + z) ** -1.5),            # ρ = 2(√(1+z) − 1)
+    "huber": lambda z: (np.where(z <= 1, 1.0, np.maximum(z, 1) ** -0.5),       # ρ = z, or 2√z − 1 for z > 1
+                        np.where(z <= 1, 0.0, -0.5 * np.maximum(z, 1) ** -1.5)),
+    "cauchy": lambda z: (1 / (1 + z), -1 / (1 + z) ** 2),                      # ρ = ln(1 + z)
+    "arctan": lambda z: (1 / (1 + z**2), -2 * z / (1 + z**2) ** 2),            # ρ = arctan(z)
+}
+
+
+def _least_squares(model, labels, residual, jacobian, starts, q_lower, A, loss, f_scale, confidence, fixed) -> Fit:
+    """Fit the parameters x = A·q, with q ≥ q_lower, from each start q; keep the lowest cost.
+
+    ``residual(x)`` and ``jacobian(x)`` = ∂residual/∂x are in the physical
+    parameters x. The solver works on u = q/q0, q0 the first start, so that all
+    unknowns are of order one even when the parameters differ by orders of
+    magnitude (σ0 ≈ 10⁶, v_s ≈ 10⁻²).
+    """
+    starts = np.atleast_2d(np.asarray(starts, dtype=float))
+    q0 = starts[0]
+    T = np.asarray(A, dtype=float) * q0                        # x = T·u,  T = A·diag(q0)
+    results = [optimize.least_squares(
+        lambda u: residual(T @ u), start / q0, jac=lambda u: jacobian(T @ u) @ T,
+        bounds=(np.asarray(q_lower, dtype=float) / q0, np.inf), loss=loss, f_scale=f_scale,
+        ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=2000) for start in starts]
+    converged = [res for res in results if res.success]
+    if not converged:
+        raise RuntimeError(f"{model}: least squares did not converge ({results[0].message})")
+    result = min(converged, key=lambda res: res.cost)
+
+    x = T @ result.x
+    r = residual(x)
+    J = jacobian(x) @ T                                        # plain ∂r/∂u (not loss-weighted)
+    m, p = r.size, x.size
+    dof = m - p
+    # Huber's M-estimator covariance, cov_u = K²·[Σψ²/(m − p)] / [mean ψ']² · (JᵀJ)⁻¹ with
+    # ψ = ρ'(z)·r, ψ' = ρ'(z) + 2z·ρ''(z), z = (r/f_scale)², K = 1 + (p/m)·var ψ'/(mean ψ')².
+    # For the linear loss ψ = r, ψ' = 1, K = 1: s² = Σr²/(m − p) = 2·cost/(m − p).
+    d1, d2 = _LOSS_DERIVATIVES[loss]((r / f_scale) ** 2)
+    psi, dpsi = d1 * r, d1 + 2.0 * (r / f_scale) ** 2 * d2
+    mean_dpsi = float(np.mean(dpsi))
+    # (JᵀJ)⁻¹ from the SVD J = U·S·Vᵀ: V·S⁻²·Vᵀ; a (numerically) rank-deficient J
+    # leaves some combination undetermined, reported as infinite errors.
+    _, sv, vt = np.linalg.svd(J, full_matrices=False)
+    if mean_dpsi <= 0 or sv[-1] <= sv[0] * np.sqrt(np.finfo(float).eps) * max(m, p):
+        cov_x = np.full((p, p), np.inf)
+    else:
+        K = 1.0 + p / m * float(np.var(dpsi)) / mean_dpsi**2
+        s2 = K**2 * float(np.sum(psi**2)) / dof / mean_dpsi**2
+        cov_u = s2 * (vt.T / sv**2) @ vt                       # cov_u = s²·(JᵀJ)⁻¹
+        cov_x = T @ cov_u @ T.T                                # cov_x = T·cov_u·Tᵀ
+    stderr = np.sqrt(np.diag(cov_x))
+    half = stats.t.ppf(0.5 + confidence / 2, dof) * stderr     # t_{(1+c)/2, m−p}·stderr
+
+    def frozen(a):
+        a = np.array(a, dtype=float)
+        a.flags.writeable = False
+        return a
+
+    return Fit(model=model, names=tuple(labels), values=frozen(x), stderr=frozen(stderr),
+               ci_low=frozen(x - half), ci_high=frozen(x + half),
+               residual_rms=float(np.sqrt(np.mean(r**2))), n_points=int(m),
+               loss=loss, f_scale=float(f_scale), confidence=float(confidence), fixed=dict(fixed))
+
+
+# -- stage 1: steady sliding friction (Eq. 37) ---------------------------------------
+STEADY_STATE_MODEL = "steady-state friction f_ss(v) (Eq. 37)"
+STEADY_STATE_NAMES = ("fC", "fS", "vs", "sigma2")
+
+
+def _running_median3(y: np.ndarray) -> np.ndarray:
+    """y with each interior point replaced by the median of it and its two neighbours."""
+    out = y.copy()
+    if y.size >= 3:
+        out[1:-1] = np.median(np.stack([y[:-2], y[1:-1], y[2:]]), axis=0)
+    return out
+
+
+def _steady_state_starts(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Starts (f_C, f_S − f_C, v_s, σ2), every entry > 0, read off the data by outlier-proof medians.
+
+    With a = |v| and y = sgn(v)·f the model is y = f_k(a) + σ2·a (Eq. 37 is odd).
+    The fastest third of the points, where the Stribeck term has died out, gives
+    the line f_C + σ2·a (Theil–Sen); the median excess over it at the slowest
+    points gives f_S − f_C; v_s is the speed where the (running-median) excess
+    has fallen to 1/e of that, as e^{−(v/v_s)²} does at v = v_s. Further starts
+    put v_s across the measured speeds, against a local minimum.
+    """
+    order = np.argsort(np.abs(v))
+    a, y = np.abs(v)[order], (np.sign(v) * f)[order]
+    fast = slice(-max(2, a.size // 3), None)
+    if np.ptp(a[fast]) > 0:
+        slope, intercept = stats.theilslopes(y[fast], a[fast])[:2]   # y ≈ f_C + σ2·a at |v| ≫ v_s
+    else:
+        slope, intercept = 0.0, float(np.median(y[fast]))
+    level = max(float(np.median(np.abs(y))), np.finfo(float).tiny)
+    fC = intercept if intercept > 0 else 0.5 * level
+    sigma2 = slope if slope > 0 else 1e-3 * level / a[-1]
+    excess = _running_median3(y - fC - sigma2 * a)             # ≈ (f_S − f_C)·e^{−(a/v_s)²}
+    dF = float(np.median(excess[: max(3, a.size // 8)]))
+    dF = dF if dF > 0 else 0.1 * fC
+    below = np.nonzero(excess < dF / np.e)[0]                  # e^{−(a/v_s)²} = 1/e at a = v_s
+    vs = a[below[0]] if below.size else a[-1]
+    return np.array([[fC, dF, vs_k, sigma2] for vs_k in (vs, *np.geomspace(a[0], a[-1], 4))])
+
+
+def fit_steady_state(v, f, loss: str = "linear", f_scale: float = 1.0, confidence: float = 0.95) -> Fit:
+    """Fit f_C, f_S, v_s, σ2 of Eq. 37 to steady friction forces f (N) at velocities v (m/s).
+
+    Residuals are f_ss(v) − f in newtons; ``loss`` and ``f_scale`` (N, the
+    residual beyond which a robust loss down-weights a point) go to
+    :func:`scipy.optimize.least_squares`. The fit keeps f_C > 0, v_s > 0,
+    f_S ≥ f_C and σ2 ≥ 0 (it solves for f_S − f_C ≥ 0). Velocities of either
+    sign may be mixed; v = 0 is not a sliding state and is rejected.
+    """
+    _check_fit_options(loss, f_scale, confidence)
+    v, f = _as_data(v, f, "v", "f", len(STEADY_STATE_NAMES))
+    if np.any(v == 0):
+        raise ValueError("v: steady sliding needs non-zero velocities (Eq. 37 is discontinuous at v = 0)")
+    s = np.sign(v)
+
+    def residual(x):
+        fC, fS, vs, sigma2 = x
+        return steady_state_force(v, fS, fC, vs, sigma2) - f   # f_ss(v) − f
+
+    def jacobian(x):
+        fC, fS, vs, sigma2 = x
+        E = np.exp(-((v / vs) ** 2))                           # E = e^{−(v/v_s)²}
+        return np.column_stack([
+            s * (1.0 - E),                                     # ∂f_ss/∂f_C = sgn(v)·(1 − E)
+            s * E,                                             # ∂f_ss/∂f_S = sgn(v)·E
+            s * (fS - fC) * E * 2.0 * v**2 / vs**3,            # ∂f_ss/∂v_s = sgn(v)·(f_S − f_C)·E·2v²/v_s³
+            v,                                                 # ∂f_ss/∂σ2 = v
+        ])
+
+    # Unknowns q = (f_C, f_S − f_C, v_s, σ2) ≥ (≈0⁺, 0, ≈0⁺, 0); x = A·q = (f_C, f_S, v_s, σ2).
+    starts = _steady_state_starts(v, f)
+    A = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    q_lower = np.array([1e-9, 0.0, 1e-9, 0.0]) * starts[0]
+    return _least_squares(STEADY_STATE_MODEL, STEADY_STATE_NAMES, residual, jacobian, starts, q_lower, A,
+                          loss, f_scale, confidence, fixed={})
+
+
+# -- stage 2: pre-motion frequency response (Eq. 40) ----------------------------------
+FRF_MODEL = "FRF magnitude |G(j2πf)| (Eq. 40)"
+FRF_NAMES = ("sigma0", "sigma1")
+
+
+def frf_magnitude(freq_hz, m_alpha, sigma0, sigma1, sigma2):
+    """|G(jω)| = 1/√((σ0 − m_α·ω²)² + ((σ1 + σ2)·ω)²), ω = 2πf (m/N) (Eq. 40)."""
+    w = 2.0 * np.pi * np.asarray(freq_hz, dtype=float)
+    return 1.0 / np.hypot(sigma0 - m_alpha * w**2, (sigma1 + sigma2) * w)
+
+
+def fit_frf(freq_hz, magnitude, m_alpha, sigma2, loss: str = "linear", f_scale: float = 0.1,
+            confidence: float = 0.95) -> Fit:
+    """Fit σ0 and σ1 of Eq. 40 to FRF magnitudes (m/N) at frequencies (Hz), m_α (kg) and σ2 fixed.
+
+    Residuals are log|G| − log(magnitude), so ``f_scale`` is a relative error
+    (0.1: a robust loss down-weights points more than ≈10 % off). The fit
+    keeps σ0 > 0 and σ1 ≥ 0. ``sigma2`` should be the stage-1 value, as in the
+    Appendix; both fixed inputs are recorded in :attr:`Fit.fixed`.
+    """
+    _check_fit_options(loss, f_scale, confidence)
+    freq, mag = _as_data(freq_hz, magnitude, "freq_hz", "magnitude", len(FRF_NAMES))
+    if np.any(freq <= 0) or np.any(mag <= 0):
+        raise ValueError("freq_hz and magnitude must be > 0")
+    if not (np.isfinite(m_alpha) and m_alpha > 0 and np.isfinite(sigma2) and sigma2 >= 0):
+        raise ValueError(f"need m_alpha > 0 and sigma2 ≥ 0 (got m_alpha={m_alpha!r}, sigma2={sigma2!r})")
+    w = 2.0 * np.pi * freq
+    log_mag = np.log(mag)
+
+    def residual(x):
+        sigma0, sigma1 = x
+        return np.log(frf_magnitude(freq, m_alpha, sigma0, sigma1, sigma2)) - log_mag
+
+    def jacobian(x):
+        sigma0, sigma1 = x
+        re, c = sigma0 - m_alpha * w**2, sigma1 + sigma2
+        D = re**2 + (c * w) ** 2                               # log|G| = −½·log D
+        return np.column_stack([-re / D,                       # ∂log|G|/∂σ0 = −(σ0 − m_α·ω²)/D
+                                -c * w**2 / D])                # ∂log|G|/∂σ1 = −(σ1 + σ2)·ω²/D
+
+    # Starts: the highest point of the running-median magnitude (a single outlier
+    # cannot make it), then the highest raw point, taken as the resonance ω_p,
+    # where σ0 ≈ m_α·ω_p² and |G| ≈ 1/((σ1 + σ2)·ω_p).
+    smooth = np.exp(_running_median3(log_mag))
+    starts = []
+    for k in dict.fromkeys((int(np.argmax(smooth)), int(np.argmax(mag)))):
+        c0 = 1.0 / (smooth[k] * w[k])
+        starts.append([m_alpha * w[k] ** 2, max(c0 - sigma2, 0.05 * c0)])
+    q_lower = np.array([1e-9, 0.0]) * starts[0]
+    return _least_squares(FRF_MODEL, FRF_NAMES, residual, jacobian, starts, q_lower, np.eye(2),
+                          loss, f_scale, confidence, fixed={"m_alpha": float(m_alpha), "sigma2": float(sigma2)})
+
+
+# -- synthetic data ---------------------------------------------------------------
+def synthetic_measurements(seed: int = 2024, params: Params = Params(), *, n_points: int = SYNTHETIC_POINTS,
+                           force_noise: float = SYNTHETIC_FORCE_NOISE,
+                           magnitude_noise: float = SYNTHETIC_MAGNITUDE_NOISE):
+    """Stage-1 and stage-2 data sets generated from ``params`` (Table 1) with seeded noise.
+
+    Returns ``(steady_state, frf)``, dicts keyed by :data:`STEADY_STATE_COLUMNS`
+    and :data:`FRF_COLUMNS`:
+
+    * ``n_points`` velocities log-spaced over 0.5–100 mm/s (about 0.03–6·v_s),
+      f = f_ss(v) (Eq. 37) + N(0, ``force_noise``²) N;
+    * ``n_points`` frequencies log-spaced over 20–2000 Hz, around the resonance
+      √(σ0/m_α)/2π ≈ 193 Hz, |G|·exp(N(0, ``magnitude_noise``²)) (Eq. 40):
+      log-normal, ≈2 % relative.
+    """
+    rng = np.random.default_rng(seed)
+    v = np.geomspace(*SYNTHETIC_VELOCITY_RANGE, n_points)
+    f = steady_state_force(v, params.fS, params.fC, params.vs, params.sigma2) + rng.normal(0.0, force_noise, v.size)
+    freq = np.geomspace(*SYNTHETIC_FREQUENCY_RANGE, n_points)
+    mag = frf_magnitude(freq, params.m_alpha, params.sigma0, params.sigma1, params.sigma2)
+    mag = mag * np.exp(rng.normal(0.0, magnitude_noise, freq.size))  # log-normal, multiplicative
+    return dict(zip(STEADY_STATE_COLUMNS, (v, f))), dict(zip(FRF_COLUMNS, (freq, mag)))
+
+
+# -- the params config ------------------------------------------------------------
+def _yaml_float(x: float) -> str:
+    """``repr`` of a float, spelt so YAML 1.1 (PyYAML) reads a float too: ``1e-05`` → ``1.0e-05``."""
+    text = repr(float(x))
+    mantissa, e, exponent = text.partition("e")
+    if e and "." not in mantissa:
+        text = f"{mantissa}.0e{exponent}"
+    return text
+
+
+def write_params_yaml(path, fits: Mapping[str, Fit] | Sequence[Fit], base: Params = Params()) -> Params:
+    """Write a ``params`` Hydra config (layout of ``conf/params/default.yaml``) with identified values.
+
+    ``fits`` maps the CSV file each fit was made from to the :class:`Fit`, e.g.
+    ``{"data/measurements/steady_state_friction.csv": fit1, "data/measurements/frf.csv": fit2}``
+    (a plain sequence of fits is taken too, and the header then says the files were not given).
+    Identified fields replace those of ``base``; every other field keeps its
+    ``base`` value. The header comment names the files, models, losses and
+    fixed inputs; each identified line carries its standard error and interval.
+    Values are written at ``repr`` precision. Refuses (ValueError) a parameter
+    identified twice, a fit whose fixed inputs (m_α, σ2) disagree with the
+    written set, or a set that fails :meth:`Params.check`. Returns the set written.
+    """
+    if not isinstance(fits, Mapping):
+        fits = {f"(fit {i + 1}: data file not given)": fit for i, fit in enumerate(fits)}
+    identified: dict[str, tuple[Fit, int]] = {}
+    for fit in fits.values():
+        for i, n in enumerate(fit.names):
+            if n in identified:
+                raise ValueError(f"{n}: identified by more than one fit")
+            identified[n] = (fit, i)
+    params = base.replace(**{n: float(fit.values[i]) for n, (fit, i) in identified.items()})
+    for n, value in params.as_dict().items():
+        if np.ndim(value) != 0:
+            raise ValueError(f"{n}: a params file holds scalars (got shape {np.shape(value)})")
+    params.check()
+    for fit in fits.values():
+        for n, used in fit.fixed.items():
+            actual = float(getattr(params, n))
+            if not math.isclose(used, actual, rel_tol=1e-12, abs_tol=0.0):
+                raise ValueError(f"{n}: {', '.join(fit.names)} were fitted with {n} = {used!r}, "
+                                 f"but the parameter set has {n} = {actual!r}")
+
+    lines = ["# Identified LuGre parameters (Appendix: Eq. 37 and Eq. 40); the other fields as in the base set",
+             "# (Table 1 / Eq. 17 unless overridden). Written by fistage.identification.write_params_yaml from:"]
+    for source, fit in fits.items():
+        fixed = ", ".join(f"{k} = {v:.6g}" for k, v in fit.fixed.items())
+        robust = f" (f_scale={fit.f_scale:g})" if fit.loss != "linear" else ""
+        lines += [f"#   {source}: {', '.join(fit.names)}, fit of the {fit.model},",
+                  f"#     {fit.n_points} points, loss={fit.loss}{robust}, residual rms {fit.residual_rms:.3g}"
+                  + (f", fixed {fixed}" if fixed else "")]
+    lines += ["defaults:", "  - params_schema", "  - _self_", ""]
+    for n in names():
+        value = getattr(params, n)
+        comment = f"{UNITS[n]}, {LONG_NAMES[n]}"
+        if n in identified:
+            fit, i = identified[n]
+            comment += (f"; identified ± {fit.stderr[i]:.3g} ({100 * fit.confidence:g} % interval "
+                        f"{fit.ci_low[i]:.6g} … {fit.ci_high[i]:.6g})")
+        lines.append(f"{n + ': ' + _yaml_float(value):<16} # {comment}")
+    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return params

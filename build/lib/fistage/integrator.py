@@ -1,0 +1,304 @@
+"""A stiff ensemble integrator: the Rosenbrock method RODAS4, compiled with numba.
+
+Hairer & Wanner, *Solving Ordinary Differential Equations II* (2nd ed., 1996),
+Section IV.7, and their code ``rodas.f`` (coefficient set RODAS4): six stages,
+order 4 with an embedded order-3 solution, L-stable and stiffly accurate. A
+Rosenbrock step needs no Newton iteration — one Jacobian and one
+factorisation of W = I/(γh) − J per step — which suits these small, stiff
+systems (bristle stiffness σ0; a_z(v) growing with |v|):
+
+    W·k_i = f(y + Σ_{j<i} a_ij·k_j) + Σ_{j<i} (c_ij/h)·k_j,      i = 1…6
+    y_{n+1} = y_n + Σ_j b_j·k_j,   error estimate  Σ_j e_j·k_j = k_6
+
+Every trajectory of an ensemble has its own adaptive step (error per state
+against atol_i + rtol·|y_i|, RMS norm, step factor 0.9·err^{−1/4} within
+[0.2, 6]), its own step budget, and ends with a status. Output is sampled at
+requested times by cubic Hermite interpolation on the accepted steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from . import kernels
+
+FINISHED, DIVERGED, STEP_UNDERFLOW, NOT_FINITE, BUDGET = 0, 1, 2, 3, 4
+STATUS_NAMES = {FINISHED: "finished", DIVERGED: "diverged", STEP_UNDERFLOW: "step size underflow",
+                NOT_FINITE: "non-finite state", BUDGET: "step budget exhausted"}
+
+
+@dataclass(frozen=True)
+class RosenbrockTableau:
+    """Coefficients of a Rosenbrock method in the W-transformed form of Hairer & Wanner."""
+
+    name: str
+    gamma: float
+    a: tuple[tuple[float, ...], ...]   # a[i] = (a_i1, …, a_i,i−1): stage points
+    c: tuple[tuple[float, ...], ...]   # c[i] = (c_i1, …, c_i,i−1): stage couplings (divided by h)
+    b: tuple[float, ...]               # solution weights
+    e: tuple[float, ...]               # error-estimate weights
+    order: int
+
+    def arrays(self):
+        s = len(self.b)
+        A, C = np.zeros((s, s)), np.zeros((s, s))
+        for i in range(s):
+            A[i, :i] = self.a[i]
+            C[i, :i] = self.c[i]
+        return A, C, np.array(self.b), np.array(self.e)
+
+
+#: RODAS4 (rodas.f, subroutine RODAS4, Hairer & Wanner 1996). Stages 5 and 6 are the
+#: stiffly accurate solution and its correction: y5 + k5 is stage 6, y6 + k6 the new solution.
+_A5 = (1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950)
+RODAS4 = RosenbrockTableau(
+    name="RODAS4",
+    gamma=0.25,
+    a=((),
+       (1.544000000000000,),
+       (0.9466785280815826, 0.2557011698983284),
+       (3.314825187068521, 2.896124015972201, 0.9986419139977817),
+       _A5,
+       _A5 + (1.0,)),
+    c=((),
+       (-5.668800000000000,),
+       (-2.430093356833875, -0.2063599157091915),
+       (-0.1073529058151375, -9.594562251023355, -20.47028614809616),
+       (7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160),
+       (8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054)),
+    b=_A5 + (1.0, 1.0),
+    e=(0.0, 0.0, 0.0, 0.0, 0.0, 1.0),
+    order=4,
+)
+
+
+#: RODAS5 (Di Marzo 1993; the coefficient set of Hairer & Wanner's rodas.f successor as tabulated by
+#: OrdinaryDiffEq.jl): eight stages, order 5(4), γ = 0.19, stiffly accurate like RODAS4 — stage 7 is
+#: stage 6 + k6, stage 8 is stage 7 + k7, the new solution stage 8 + k8, the error estimate k8.
+_A6 = (-14.09640773051259, 6.925207756232704, -41.47510893210728, 2.343771018586405, 24.13215229196062)
+RODAS5 = RosenbrockTableau(
+    name="RODAS5",
+    gamma=0.19,
+    a=((),
+       (2.0,),
+       (3.040894194418781, 1.041747909077569),
+       (2.576417536461461, 1.622083060776640, -0.9089668560264532),
+       (2.760842080225597, 1.446624659844071, -0.3036980084553738, 0.2877498600325443),
+       _A6,
+       _A6 + (1.0,),
+       _A6 + (1.0, 1.0)),
+    c=((),
+       (-10.31323885133993,),
+       (-21.04823117650003, -7.234992135176716),
+       (32.22751541853323, -4.943732386540191, 19.44922031041879),
+       (-20.69865579590063, -8.816374604402768, 1.260436877740897, -0.7495647613787146),
+       (-46.22004352711257, -17.49534862857472, -289.6389582892057, 93.60855400400906, 318.3822534212147),
+       (34.20013733472935, -14.15535402717690, 57.82335640988400, 25.83362985412365, 1.408950972071624,
+        -6.551835421242162),
+       (42.57076742291101, -13.80770672017997, 93.98938432427124, 18.77919633714503, -31.58359187223370,
+        -6.685968952921985, -5.810979938412932)),
+    b=_A6 + (1.0, 1.0, 1.0),
+    e=(0.0,) * 7 + (1.0,),
+    order=5,
+)
+METHODS = {"rodas4": RODAS4, "rodas5": RODAS5}
+
+
+@njit(cache=True)
+def factor_w(system, y, P, h, gamma, J, W, fresh=True):
+    """Prepare solves with W = I/(γh) − J, J = ∂f/∂x at y (kept from the last call if not ``fresh``:
+    a rejected step retries from the same y). False if W is singular.
+
+    W has the sparsity of these systems' Jacobians (kernels.jacobian): the position rows and the
+    bristle row are eliminated exactly, leaving one equation (α) or a 2 × 2 system (β) in the
+    velocities; ``W`` stores the few numbers :func:`solve_w` needs.
+    """
+    if fresh:
+        kernels.jacobian(system, y, P, J)
+    c = 1.0 / (gamma * h)
+    ic = 1.0 / c
+    if system == kernels.ALPHA:       # states ε_i, ε, ε̇, z
+        d = 1.0 / (c - J[3, 3])
+        a = -J[2, 0] * J[0, 1] * J[1, 2] * ic * ic - J[2, 1] * J[1, 2] * ic + c - J[2, 2] - J[2, 3] * J[3, 2] * d
+        if a == 0.0 or not np.isfinite(a) or not np.isfinite(d):
+            return False
+        W[0, 0], W[0, 1], W[0, 2], W[0, 3] = c, ic, d, 1.0 / a
+        return True
+    d = 1.0 / (c - J[5, 5])           # states ε_i, ε, ε_b, ε̇, ε̇_b, z
+    a33 = -J[3, 0] * J[0, 1] * J[1, 3] * ic * ic - J[3, 1] * J[1, 3] * ic + c - J[3, 3]
+    a34 = -J[3, 2] * J[2, 4] * ic - J[3, 4]
+    a43 = -J[4, 1] * J[1, 3] * ic - J[4, 3]
+    a44 = -J[4, 2] * J[2, 4] * ic + c - J[4, 4] - J[4, 5] * J[5, 4] * d
+    det = a33 * a44 - a34 * a43
+    if det == 0.0 or not np.isfinite(det) or not np.isfinite(d):
+        return False
+    W[0, 0], W[0, 1], W[0, 2] = c, ic, d
+    W[1, 0], W[1, 1], W[1, 2], W[1, 3] = a44 / det, -a34 / det, -a43 / det, a33 / det   # inverse of the 2 × 2
+    return True
+
+
+@njit(cache=True)
+def solve_w(system, J, W, r):
+    """Solve W·k = r in place, with W prepared by :func:`factor_w` (back-substitution of the eliminated rows)."""
+    ic, d = W[0, 1], W[0, 2]
+    if system == kernels.ALPHA:
+        rhs2 = (r[2] + J[2, 0] * r[0] * ic + J[2, 0] * J[0, 1] * r[1] * ic * ic + J[2, 1] * r[1] * ic
+                + J[2, 3] * r[3] * d)
+        k2 = rhs2 * W[0, 3]
+        k1 = (r[1] + J[1, 2] * k2) * ic
+        r[0] = (r[0] + J[0, 1] * k1) * ic
+        r[1] = k1
+        r[3] = (r[3] + J[3, 2] * k2) * d
+        r[2] = k2
+        return
+    rhs3 = r[3] + J[3, 0] * (r[0] * ic + J[0, 1] * r[1] * ic * ic) + J[3, 1] * r[1] * ic + J[3, 2] * r[2] * ic
+    rhs4 = r[4] + J[4, 1] * r[1] * ic + J[4, 2] * r[2] * ic + J[4, 5] * r[5] * d
+    k3 = W[1, 0] * rhs3 + W[1, 1] * rhs4
+    k4 = W[1, 2] * rhs3 + W[1, 3] * rhs4
+    k1 = (r[1] + J[1, 3] * k3) * ic
+    r[0] = (r[0] + J[0, 1] * k1) * ic
+    r[1] = k1
+    r[2] = (r[2] + J[2, 4] * k4) * ic
+    r[5] = (r[5] + J[5, 4] * k4) * d
+    r[3] = k3
+    r[4] = k4
+
+
+@njit(cache=True)
+def step_factor(err, accepted, last_rejected):
+    """New step over old: 0.9·err^{−1/4} within [0.2, 6]; no growth after a rejection."""
+    fac = 0.9 * err ** -0.25 if err > 0 else 6.0
+    fac = min(6.0, max(0.2, fac))
+    if not accepted or last_rejected:
+        fac = min(fac, 1.0)
+    return fac
+
+
+@njit(cache=True)
+def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, eps_bound, deps_bound,
+                  A, C, B, E, gamma):
+    """Integrate one trajectory from t = 0 to ``t_end``; samples at increasing times ``ts`` into ``out``.
+
+    Returns (status, accepted steps, rejected steps, time reached).
+    """
+    n = y0.shape[0]
+    s = B.shape[0]
+    i_deps = 2 if system == kernels.ALPHA else 3
+    y = y0.copy()
+    ynew = np.empty(n)
+    f0 = np.empty(n)
+    f1 = np.empty(n)
+    tmp = np.empty(n)
+    k = np.zeros((s, n))
+    J = np.empty((n, n))
+    W = np.empty((n, n))
+    out[:, :] = np.nan
+    kernels.rhs(system, y, P, f0)
+    t = 0.0
+    h = min(h0, t_end)
+    isample = 0
+    while isample < ts.shape[0] and ts[isample] <= 0.0:
+        out[isample, :] = y
+        isample += 1
+    accepted = 0
+    rejected = 0
+    last_rejected = False
+    hmin = 1e-14 * max(t_end, 1e-300)
+    while t < t_end:
+        if accepted + rejected >= max_steps:
+            return BUDGET, accepted, rejected, t
+        if t + h > t_end:
+            h = t_end - t
+        if not factor_w(system, y, P, h, gamma, J, W, not last_rejected):   # W = I/(γh) − J
+            return NOT_FINITE, accepted, rejected, t
+        for st in range(s):
+            if st == 0:
+                for i in range(n):
+                    tmp[i] = f0[i]
+            else:
+                for i in range(n):                   # stage point y + Σ_j a_ij·k_j
+                    acc = y[i]
+                    for j in range(st):
+                        acc += A[st, j] * k[j, i]
+                    ynew[i] = acc
+                kernels.rhs(system, ynew, P, tmp)
+                for i in range(n):                   # + Σ_j (c_ij/h)·k_j
+                    acc = 0.0
+                    for j in range(st):
+                        acc += C[st, j] * k[j, i]
+                    tmp[i] += acc / h
+            solve_w(system, J, W, tmp)
+            for i in range(n):
+                k[st, i] = tmp[i]
+        err = 0.0
+        finite = True
+        for i in range(n):
+            acc = y[i]
+            est = 0.0
+            for j in range(s):
+                acc += B[j] * k[j, i]                # y + Σ_j b_j·k_j
+                est += E[j] * k[j, i]                # Σ_j e_j·k_j
+            ynew[i] = acc
+            if not np.isfinite(acc):
+                finite = False
+            sc = atol[i] + rtol * max(abs(y[i]), abs(acc))
+            err += (est / sc) ** 2
+        err = np.sqrt(err / n)
+        if not finite or not np.isfinite(err):
+            # a step too long for the dynamics can overflow: retry shorter
+            h *= 0.1
+            rejected += 1
+            last_rejected = True
+            if h < hmin:
+                return NOT_FINITE, accepted, rejected, t
+            continue
+        if err <= 1.0:
+            kernels.rhs(system, ynew, P, f1)
+            t1 = t + h
+            while isample < ts.shape[0] and ts[isample] <= t1:
+                th = (ts[isample] - t) / h           # cubic Hermite on [t, t + h]
+                h00 = (1 + 2 * th) * (1 - th) ** 2
+                h10 = th * (1 - th) ** 2
+                h01 = th * th * (3 - 2 * th)
+                h11 = th * th * (th - 1)
+                for i in range(n):
+                    out[isample, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f1[i]
+                isample += 1
+            t = t1
+            for i in range(n):
+                y[i] = ynew[i]
+                f0[i] = f1[i]
+            accepted += 1
+            if abs(y[1]) > eps_bound or abs(y[i_deps]) > deps_bound:     # ε and ε̇ past their bounds
+                return DIVERGED, accepted, rejected, t
+            h = min(h * step_factor(err, True, last_rejected), hmax)
+            last_rejected = False
+        else:
+            rejected += 1
+            last_rejected = True
+            h *= step_factor(err, False, True)
+            if h < hmin:
+                return STEP_UNDERFLOW, accepted, rejected, t
+    return FINISHED, accepted, rejected, t
+
+
+@njit(cache=True)
+def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, eps_bound, deps_bound,
+                   A, C, B, E, gamma):
+    """An ensemble: row m of P, y0, t_end, ts, atol, h0, hmax, eps_bound, deps_bound is trajectory m."""
+    m, n = y0.shape
+    out = np.empty((m, ts.shape[1], n))
+    status = np.empty(m, np.int64)
+    steps = np.empty((m, 2), np.int64)
+    t_reached = np.empty(m)
+    for r in range(m):
+        st, acc, rej, tr = integrate_one(system, P[r], y0[r], t_end[r], ts[r], out[r], atol[r], rtol, h0[r],
+                                         hmax[r], max_steps, eps_bound[r], deps_bound[r], A, C, B, E, gamma)
+        status[r] = st
+        steps[r, 0] = acc
+        steps[r, 1] = rej
+        t_reached[r] = tr
+    return out, status, steps, t_reached

@@ -1,0 +1,154 @@
+"""Nonlinear closed-loop simulation of System α and β (Section 5).
+
+Trajectories start from rest while the reference moves (x⋆α(0) = [0, −v_r, 0, 0],
+x⋆β(0) = [0, 0, −v_r, −v_r, 0, 0] in the paper's order) and run to a horizon
+given in non-dimensional time t_n = ω_n·t (Eq. 30). Each ends with a status
+(:data:`fistage.integrator.STATUS_NAMES`); a diverged or failed trajectory is
+marked, never raised.
+
+Two uses: :func:`simulate` returns samples on a time grid (trajectories,
+Figs. 13–16); :func:`tail_metrics` reduces samples over the last part of the
+horizon to amplitudes, means, the fraction of time stuck and the dominant
+period (maps, Fig. 12), so a sweep never keeps whole trajectories.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import integrator, kernels
+from .params import Params
+from .systems import System, state_scales
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    rtol: float = 1e-6
+    atol: float = 1e-6          # relative to each state's natural size (systems.state_scales)
+    max_steps: int = 400_000
+    #: |ε| or |ε̇| beyond this many natural sizes (f_f,0/k_p and v_r) ends the run as diverged.
+    divergence: float = 1e4
+    h0: float = 1e-7            # first step (s)
+    method: str = "rodas4"      # a tableau of fistage.integrator.METHODS
+    horizon_tn: float = 300.0   # horizon in non-dimensional time t_n = ω_n·t (Eq. 30)
+    tail: float = 0.5           # fraction of the horizon, at its end, over which tail metrics are taken
+    tail_samples: int = 3000
+    samples: int = 3001         # samples of a kept trajectory over the whole horizon
+    stick_velocity: float = 1e-4   # |v| below this counts as stuck (m/s)
+    lyapunov_transient_tn: float = 200.0   # left out of the Lyapunov exponent (t_n)
+    lyapunov_checkpoints: int = 20
+    poincare_points: int = 4000    # at most this many section crossings kept per trajectory
+
+
+def _flat(p: Params):
+    b = p.broadcast()
+    return b, {k: np.ravel(v) for k, v in b.as_dict().items()}
+
+
+def simulate(system: System, p: Params, tn: np.ndarray, horizon_tn: float, opts: SolverOptions = SolverOptions()):
+    """Integrate every parameter set of ``p`` to ``horizon_tn`` and sample at non-dimensional times ``tn``.
+
+    Returns a dict: ``x`` (S + (len(tn), n)) in the state order of ``system``, ``status`` (S),
+    ``steps`` (S + (2,): accepted, rejected) and ``t_reached`` (s), where S = p.shape.
+    """
+    b, flat = _flat(p)
+    q = Params(**flat)
+    shape = b.shape
+    m = int(np.prod(shape, dtype=np.int64))
+    wn = np.ravel(np.broadcast_to(system.omega_n(q), (m,)))
+    t_end = horizon_tn / wn
+    ts = np.ascontiguousarray(np.asarray(tn, float)[None, :] / wn[:, None])
+    y0 = np.ascontiguousarray(np.broadcast_to(system.initial_state(q), (m, system.n)))
+    scales = np.broadcast_to(state_scales(system, q), (m, system.n))
+    atol = np.ascontiguousarray(opts.atol * scales)
+    eps_bound = opts.divergence * scales[:, system.index("eps")]
+    deps_bound = opts.divergence * scales[:, system.index("deps")]
+    tableau = integrator.METHODS[opts.method]
+    A, C, B, E = tableau.arrays()
+    P = np.ascontiguousarray(np.broadcast_to(kernels.pack(q), (m, kernels.N_PARAMS)))
+    h0 = np.minimum(opts.h0, t_end)
+    hmax = t_end / 20.0
+    x, status, steps, t_reached = integrator.integrate_many(
+        kernels.SYSTEM_ID[system.name], P, y0, t_end, ts, atol, float(opts.rtol), h0, hmax, int(opts.max_steps),
+        np.ascontiguousarray(eps_bound), np.ascontiguousarray(deps_bound), A, C, B, E, tableau.gamma)
+    return {"x": x.reshape(shape + x.shape[1:]), "status": status.reshape(shape),
+            "steps": steps.reshape(shape + (2,)), "t_reached": t_reached.reshape(shape)}
+
+
+#: Metrics over the tail of a trajectory: name → (state, units, long name).
+def metric_names(system: System) -> list[str]:
+    names = ["eps", "deps"] + (["eps_b", "deps_b"] if system.name == "beta" else [])
+    return [f"{kind}_{s}" for s in names for kind in ("amp", "mean")] + ["stuck", "period"]
+
+
+def tail_metrics(system: System, x: np.ndarray, tn: np.ndarray, p: Params, *, stick_velocity: float,
+                 status: np.ndarray | None = None, still: float = 1e-3) -> dict[str, np.ndarray]:
+    """Amplitude (max − min)/2 and mean of ε, ε̇ (and ε_b, ε̇_b), the fraction of samples stuck
+    (|v| < ``stick_velocity``, m/s) and the dominant period (s) of ε̇, over samples ``x`` at ``tn``.
+
+    NaN where the trajectory did not finish (``status`` ≠ finished). The period is the mean
+    spacing of upward crossings of ε̇ through its mean; NaN with fewer than three crossings or
+    where ε̇ is still (amplitude below ``still``·|v_r|).
+    """
+    out = {}
+    states = ["eps", "deps"] + (["eps_b", "deps_b"] if system.name == "beta" else [])
+    for s in states:
+        xs = x[..., system.index(s)]
+        out[f"amp_{s}"] = 0.5 * (xs.max(axis=-1) - xs.min(axis=-1))
+        out[f"mean_{s}"] = xs.mean(axis=-1)
+    v = x[..., system.index(system.velocity_state())] + np.asarray(p.vr, float)[..., None]
+    out["stuck"] = np.mean(np.abs(v) < stick_velocity, axis=-1)
+    wn = np.asarray(system.omega_n(p), float)
+    de = x[..., system.index("deps")]
+    centred = de - de.mean(axis=-1, keepdims=True)
+    up = (centred[..., :-1] < 0) & (centred[..., 1:] >= 0)
+    # crossing times by linear interpolation between samples
+    frac = np.where(up, -centred[..., :-1] / np.where(up, centred[..., 1:] - centred[..., :-1], 1.0), 0.0)
+    t_cross = np.where(up, tn[:-1] + frac * np.diff(tn), np.nan)
+    n = up.sum(axis=-1)
+    first = np.nanmin(np.where(up, t_cross, np.inf), axis=-1)
+    last = np.nanmax(np.where(up, t_cross, -np.inf), axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        period_tn = np.where(n >= 3, (last - first) / (n - 1), np.nan)
+        out["period"] = np.where(out["amp_deps"] >= still * np.abs(np.asarray(p.vr, float)), period_tn / wn, np.nan)
+    if status is not None:
+        bad = np.asarray(status) != integrator.FINISHED
+        out = {k: np.where(bad, np.nan, v) for k, v in out.items()}
+    return out
+
+
+def simulate_reference(system: System, p: Params, tn: np.ndarray, horizon_tn: float, *, method: str = "LSODA",
+                       rtol: float = 1e-10, atol: float = 1e-10, divergence: float = SolverOptions.divergence):
+    """One trajectory with ``scipy.integrate.solve_ivp`` — the independent reference for tests and benchmarks.
+
+    Same initial state, horizon, tolerances relative to the natural state sizes and divergence
+    bounds as :func:`simulate`; returns the same keys for a single parameter set.
+    """
+    from scipy.integrate import solve_ivp
+
+    wn = float(system.omega_n(p))
+    scales = np.asarray(state_scales(system, p), float)
+    y0 = np.asarray(system.initial_state(p), float)
+    ie, ide = system.index("eps"), system.index("deps")
+
+    def run_away(t, y):
+        return min(divergence * scales[ie] - abs(y[ie]), divergence * scales[ide] - abs(y[ide]))
+
+    run_away.terminal = True
+    kw = {} if method in ("RK45", "DOP853", "RK23") else {"jac": lambda t, y: system.jacobian_at(y, p)}
+    sol = solve_ivp(lambda t, y: system.rhs(y, p), (0.0, horizon_tn / wn), y0, method=method, rtol=rtol,
+                    atol=atol * scales, dense_output=True, events=run_away, **kw)
+    ts = np.asarray(tn, float) / wn
+    x = np.full((len(ts), system.n), np.nan)
+    inside = ts <= sol.t[-1]
+    if sol.sol is not None and inside.any():
+        x[inside] = sol.sol(ts[inside]).T
+    if sol.status == 1:
+        status = integrator.DIVERGED
+    elif sol.status == 0:
+        status = integrator.FINISHED
+    else:
+        status = integrator.STEP_UNDERFLOW
+    return {"x": x, "status": np.array(status), "steps": np.array([sol.t.size - 1, 0]), "t_reached": sol.t[-1]}

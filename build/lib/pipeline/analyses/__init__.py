@@ -1,0 +1,48 @@
+"""What is computed, per kind of analysis: the registry.
+
+Each kind is one module declaring an :class:`Analysis`: its stored variables,
+its options (a frozen dataclass resolved from the config in
+:mod:`pipeline.spec`), the part of those options that determines its numbers
+(its identity), the code whose source is part of that identity, and a block
+kernel that maps a system and a broadcast parameter set to arrays on a dask
+worker. Validation, identity, the store and the run all read this registry;
+no code outside it branches on an analysis name.
+
+* ``linear`` — stability margin and flag at every grid point (and the
+  friction-isolated limit, Fig. 5), boundaries refined on the model;
+* ``locus`` — non-dimensional eigenvalues along one axis, branches tracked (Fig. 8);
+* ``map`` — a nonlinear simulation per grid point, reduced to tail metrics (Fig. 12);
+* ``trajectories`` — nonlinear simulations kept whole on a time grid (Figs. 13–16);
+* ``lyapunov`` — the largest Lyapunov exponent per grid point (Fig. 21);
+* ``poincare`` — Poincaré sections of long trajectories (Fig. 20);
+* ``identification`` — friction parameters fitted to measurements (Figs. 18–19).
+"""
+
+from __future__ import annotations
+
+from ..grid import grid_params
+from .base import Analysis, Context
+from .identification import IDENTIFICATION
+from .linear import LINEAR
+from .locus import LOCUS
+from .lyapunov import LYAPUNOV
+from .poincare import POINCARE
+from .simulate import MAP, TRAJECTORIES
+
+REGISTRY: dict[str, Analysis] = {a.name: a for a in (LINEAR, LOCUS, MAP, TRAJECTORIES, LYAPUNOV, POINCARE,
+                                                       IDENTIFICATION)}
+
+__all__ = ["REGISTRY", "Analysis", "Context", "get", "run_block"]
+
+
+def get(name: str) -> Analysis:
+    try:
+        return REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"unknown analysis {name!r}; known: {', '.join(REGISTRY)}") from None
+
+
+def run_block(analysis: str, options, system: str, base: dict, axes: dict, derived: dict,
+              cases: list | None = None) -> dict:
+    """One dask task: the analysis over one block of the grid."""
+    return REGISTRY[analysis].kernel(system, grid_params(base, axes, derived, cases), options)

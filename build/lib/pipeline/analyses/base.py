@@ -1,0 +1,87 @@
+"""The shape every analysis kind has; see :mod:`pipeline.analyses`."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Any, Callable
+
+import numpy as np
+
+from fistage.simulation import SolverOptions
+
+from ..dataset import Variable
+
+
+class OptionError(ValueError):
+    """An analysis option is wrong; ``key`` names it in the config."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(f"{key}: {message}")
+        self.key = key
+        self.message = message
+
+
+@dataclass(frozen=True)
+class Context:
+    """What an analysis may take its options from: typed values resolved from the config."""
+
+    isolated: bool
+    boundary_rtol: float
+    solver: SolverOptions
+    identification: Any          # pipeline.config.IdentificationConfig as a plain object
+    root: Any                    # the project directory (relative measurement paths resolve against it)
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """One kind of analysis.
+
+    ``kernel(system, params, options)`` runs on a worker over one block and returns arrays by
+    variable name. ``plane``: the panel needs two axes to span a plane (and may have families).
+    ``whole_first_axis``: one block spans the first axis (a root locus is tracked along it).
+    ``derive(run, grid, plane, options, read)``: results that need a panel's whole grid (e.g.
+    refined boundaries), given ``run(fn, args_list, desc)`` that maps tasks over the cluster.
+    ``whole(sweep_panel, params, options)``: an analysis computed at once in the client (no grid).
+    """
+
+    name: str
+    options: Callable[[Context], Any]
+    variables: Callable[[Any], list[Variable]] = lambda options: []
+    kernel: Callable | None = None
+    #: extra dimensions: options → {dim: (values, attrs)}
+    coords: Callable[[Any], dict] = lambda options: {}
+    #: what of the options determines the numbers: options → plain dict
+    identity: Callable[[Any], dict] = lambda options: dataclasses.asdict(options)
+    #: the physics and pipeline code whose source is part of a store's identity
+    modules: tuple[ModuleType, ...] = ()
+    plane: bool = False
+    whole_first_axis: bool = False
+    derive: Callable | None = None
+    whole: Callable | None = None
+    #: after a whole analysis is stored: (result, params, options) → a line to print, or None
+    after: Callable | None = None
+    #: roles of the stored groups a whole analysis writes (e.g. steady_state, frf); a grid analysis: its name
+    roles: tuple[str, ...] = ()
+    #: the non-dimensional time at which tail metrics start (options → t_n), stored for the plots
+    tail_start: Callable[[Any], float | None] = lambda options: None
+
+    @property
+    def groups(self) -> tuple[str, ...]:
+        return self.roles or (self.name,)
+
+
+def solver_identity(*names: str) -> Callable[[SolverOptions], dict]:
+    """The solver settings an analysis's numbers depend on (the others stay out of its identity)."""
+    def identity(opts: SolverOptions) -> dict:
+        return {n: getattr(opts, n) for n in names}
+    return identity
+
+
+#: Settings every simulation depends on: the method, its tolerances and bounds, the horizon.
+INTEGRATION = ("method", "rtol", "atol", "max_steps", "divergence", "h0", "horizon_tn")
+
+
+def broadcast(out: dict, shape) -> dict[str, np.ndarray]:
+    return {k: np.broadcast_to(v, shape) for k, v in out.items()}

@@ -1,0 +1,149 @@
+"""``identification``: friction parameters from measurements (the paper's appendix, Figs. 18–19).
+
+Stage 1 fits f_C, f_S, v_s, σ2 of the steady-state friction curve (Eq. 37) to
+(velocity, force) data; stage 2 fits σ0, σ1 of the FRF of Eq. 40 to
+(frequency, magnitude) data with m_α known and σ2 from stage 1. The result is
+two groups (roles ``steady_state`` and ``frf``: the data, the fitted curve and
+the estimates with their intervals); the compute stage then writes the
+identified params config that any sweep can use (``params=identified``).
+Its identity includes the measurement files' contents.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from fistage import friction, identification, params
+from fistage.params import LONG_NAMES, UNITS, Params
+
+from .base import Analysis, Context, OptionError
+
+
+@dataclass(frozen=True)
+class IdentificationOptions:
+    steady_state_csv: str          # as configured (relative to the project, or absolute)
+    frf_csv: str
+    steady_state_path: Path        # resolved
+    frf_path: Path
+    loss: str
+    f_scale_force: float
+    f_scale_frf: float
+    confidence: float
+    #: sha256 of each measurement file: the data are part of what a result depends on
+    digests: tuple[str, str]
+    #: where the identified params config is written (not part of the identity: an output); None: nowhere
+    write_params: Path | None = None
+
+
+def _options(ctx: Context) -> IdentificationOptions:
+    ic = ctx.identification
+    if ic.loss not in identification.LOSSES:
+        raise OptionError("identification.loss", f"unknown loss {ic.loss!r}; known: {', '.join(identification.LOSSES)}")
+    for key in ("f_scale_force", "f_scale_frf"):
+        if not getattr(ic, key) > 0:
+            raise OptionError(f"identification.{key}", f"must be > 0 (got {getattr(ic, key)})")
+    if not 0 < ic.confidence < 1:
+        raise OptionError("identification.confidence", f"must be in (0, 1) (got {ic.confidence})")
+    paths, digests = [], []
+    for key, read in (("steady_state_csv", identification.read_steady_state), ("frf_csv", identification.read_frf)):
+        path = Path(getattr(ic, key))
+        path = path if path.is_absolute() else Path(ctx.root) / path
+        if not path.is_file():
+            raise OptionError(f"identification.{key}", f"no such file: {getattr(ic, key)}")
+        try:
+            read(path)           # malformed measurements stop the run before any work
+        except identification.MeasurementError as exc:
+            raise OptionError(f"identification.{key}", str(exc)) from None
+        paths.append(path)
+        digests.append(hashlib.sha256(path.read_bytes()).hexdigest())
+    write = Path(ic.write_params) if ic.write_params else None
+    if write is not None and not write.is_absolute():
+        write = Path(ctx.root) / write
+    return IdentificationOptions(str(ic.steady_state_csv), str(ic.frf_csv), paths[0], paths[1], str(ic.loss),
+                                 float(ic.f_scale_force), float(ic.f_scale_frf), float(ic.confidence),
+                                 tuple(digests), write)
+
+
+def _identity(o: IdentificationOptions) -> dict:
+    return {"loss": o.loss, "f_scale_force": o.f_scale_force, "f_scale_frf": o.f_scale_frf,
+            "confidence": o.confidence, "measurements": list(o.digests)}
+
+
+def _estimates(fit: identification.Fit, prior: Params) -> xr.Dataset:
+    names = list(fit.names)
+    return xr.Dataset(
+        {"estimate": ("parameter", np.asarray(fit.values, float), {"long_name": "identified value"}),
+         "stderr": ("parameter", np.asarray(fit.stderr, float), {"long_name": "standard error (from the Jacobian)"}),
+         "ci_low": ("parameter", np.asarray(fit.ci_low, float),
+                    {"long_name": f"{100 * fit.confidence:g} % interval, low"}),
+         "ci_high": ("parameter", np.asarray(fit.ci_high, float),
+                     {"long_name": f"{100 * fit.confidence:g} % interval, high"}),
+         "prior": ("parameter", np.array([getattr(prior, n) for n in names], float),
+                   {"long_name": "value of the params config the pipeline started from (Table 1 by default)"})},
+        coords={"parameter": np.array(names, dtype="U8"),
+                "units": ("parameter", np.array([UNITS[n] for n in names], dtype="U8")),
+                "parameter_long_name": ("parameter", np.array([LONG_NAMES[n] for n in names], dtype="U40"))},
+        attrs={"model": fit.model, "loss": fit.loss, "f_scale": fit.f_scale, "confidence": fit.confidence,
+               "residual_rms": fit.residual_rms, "n_points": fit.n_points, "fixed": json.dumps(dict(fit.fixed))})
+
+
+@dataclass(frozen=True)
+class Identified:
+    """The fitted stages: stored groups by role, and the fits (for the params config)."""
+
+    groups: dict
+    fits: dict
+
+
+def whole(prior: Params, o: IdentificationOptions) -> Identified:
+    """Fit both stages; the stored groups by role."""
+    v, f = identification.read_steady_state(o.steady_state_path)
+    fit1 = identification.fit_steady_state(v, f, loss=o.loss, f_scale=o.f_scale_force, confidence=o.confidence)
+    p1 = fit1.as_dict()
+    hz, mag = identification.read_frf(o.frf_path)
+    fit2 = identification.fit_frf(hz, mag, prior.m_alpha, p1["sigma2"], loss=o.loss, f_scale=o.f_scale_frf,
+                                  confidence=o.confidence)
+    p2 = fit2.as_dict()
+    v_curve = np.logspace(np.log10(v[v > 0].min() / 2), np.log10(v.max() * 1.5), 400)
+    hz_curve = np.logspace(np.log10(hz.min() / 1.5), np.log10(hz.max() * 1.5), 600)
+    ss = xr.Dataset(
+        {"force": ("sample", f, {"units": "N", "long_name": "measured steady-state friction force"}),
+         "force_model": ("curve", friction.steady_state_force(v_curve, p1["fS"], p1["fC"], p1["vs"], p1["sigma2"]),
+                         {"units": "N", "long_name": "fitted f_ss (Eq. 37)"})},
+        coords={"velocity": ("sample", v, {"units": "m/s", "long_name": "sliding velocity"}),
+                "velocity_curve": ("curve", v_curve, {"units": "m/s"})})
+    frf = xr.Dataset(
+        {"magnitude": ("sample", mag, {"units": "m/N", "long_name": "measured FRF magnitude"}),
+         "magnitude_model": ("curve", identification.frf_magnitude(hz_curve, prior.m_alpha, p2["sigma0"],
+                                                                   p2["sigma1"], p1["sigma2"]),
+                             {"units": "m/N", "long_name": "fitted |G(j2πf)| (Eq. 40)"})},
+        coords={"frequency": ("sample", hz, {"units": "Hz", "long_name": "excitation frequency"}),
+                "frequency_curve": ("curve", hz_curve, {"units": "Hz"})})
+    groups = {}
+    for role, data, fit, csv in (("steady_state", ss, fit1, o.steady_state_csv), ("frf", frf, fit2, o.frf_csv)):
+        est = _estimates(fit, prior)
+        groups[role] = xr.merge([data, est], combine_attrs="override").assign_attrs(
+            {**est.attrs, "measurements": csv})
+    return Identified(groups, {o.steady_state_csv: fit1, o.frf_csv: fit2})
+
+
+def after(result: Identified, prior: Params, o: IdentificationOptions) -> str | None:
+    """Write the identified params config (``params=identified``); a line saying what was written."""
+    if o.write_params is None:
+        return None
+    written = identification.write_params_yaml(o.write_params, result.fits, base=prior)
+    names = [n for fit in result.fits.values() for n in fit.names]
+    return (f"identified parameters written to {o.write_params} (use params={o.write_params.stem}): "
+            + ", ".join(f"{k}={getattr(written, k):.6g}" for k in names))
+
+
+IDENTIFICATION = Analysis(
+    "identification", _options, identity=_identity, whole=whole, after=after, roles=("steady_state", "frf"),
+    modules=(friction, params, identification),
+)

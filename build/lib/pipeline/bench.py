@@ -1,0 +1,156 @@
+"""``make bench``: throughput of the stability engine and of the stiff integrator, each
+against a plain baseline.
+
+Every rate is measured in this process, side by side with its baseline, so the
+ratios hold on a noisy shared machine where absolute times do not. Results are
+printed and written to ``outputs/bench/results.json``.
+
+    python -m pipeline.bench [--points N] [--out PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fistage import simulation, stability, systems
+from fistage.params import Params
+
+
+def _best_rate(fn, n_points: int, repeats: int = 3) -> float:
+    """Points per second of the fastest of ``repeats`` runs (the least disturbed by other load)."""
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return n_points / best
+
+
+def gain_grid(n: int, ki: float = 1e6) -> Params:
+    """An n×n kp–kd grid spanning both sides of the boundary (PID, default ki)."""
+    return Params(kp=np.logspace(3, 7, n)[:, None], kd=np.logspace(0, 4, n)[None, :], ki=ki)
+
+
+def per_point_margin(system, p: Params) -> np.ndarray:
+    """The baseline: a plain loop, one Jacobian and one ``numpy.linalg.eigvals`` per point."""
+    b = p.broadcast()
+    flat = {k: v.ravel() for k, v in b.as_dict().items()}
+    out = np.empty(b.kp.size)
+    for i in range(out.size):
+        q = Params(**{k: float(v[i]) for k, v in flat.items()})
+        out[i] = np.linalg.eigvals(system.jacobian(q)).real.max()
+    return out.reshape(b.shape)
+
+
+def run(points: int, baseline_points: int) -> list[dict]:
+    results = []
+    n = int(np.sqrt(points))
+    nb = int(np.sqrt(baseline_points))
+    for system in (systems.ALPHA, systems.BETA):
+        big, small = gain_grid(n), gain_grid(nb)
+        base_margin = per_point_margin(system, small)
+        base_rate = _best_rate(lambda: per_point_margin(system, small), nb * nb, repeats=1)
+        eig_rate = _best_rate(lambda: stability.margin(system, small), nb * nb)
+        fast_rate = _best_rate(lambda: stability.is_stable(system, big), n * n)
+        batched = stability.margin(system, small)
+        fast_small = stability.is_stable(system, small)
+        results += [
+            {"name": f"{system.name}: batched eigenvalues (margin)", "unit": "grid points/s", "rate": eig_rate,
+             "baseline": "per-point numpy.linalg.eigvals loop", "baseline_rate": base_rate,
+             "ratio": eig_rate / base_rate,
+             "agreement": float(np.mean(np.isclose(batched, base_margin, rtol=1e-9, atol=1e-9))),
+             "agreement_of": "margin equal to the per-point loop's", "points": nb * nb},
+            {"name": f"{system.name}: Routh–Hurwitz fast path (stable)", "unit": "grid points/s", "rate": fast_rate,
+             "baseline": "per-point numpy.linalg.eigvals loop", "baseline_rate": base_rate,
+             "ratio": fast_rate / base_rate,
+             "agreement": float(np.mean(fast_small == (base_margin < 0))),
+             "agreement_of": "stable flag equal to margin < 0 of the per-point loop", "points": n * n},
+        ]
+    return results
+
+
+def fig12_points(n_side: int = 48) -> Params:
+    """The Fig. 12 grid (default ki), as in conf/figure/fig12.yaml."""
+    return Params(kp=np.logspace(np.log10(3e3), np.log10(3e6), n_side)[:, None],
+                  kd=np.logspace(1, 4, n_side)[None, :])
+
+
+def _take(p: Params, index) -> Params:
+    return p.take(index)
+
+
+def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
+                   methods: tuple[str, ...] = ("rodas4", "rodas5")) -> list[dict]:
+    """Trajectories per second: the Rosenbrock ensemble kernels against a solve_ivp LSODA loop, same points."""
+    grid = fig12_points()
+    rng = np.random.default_rng(12)
+    chosen = rng.choice(48 * 48, size=points, replace=False)   # random order: the baseline subset is a fair sample
+    idx = np.unravel_index(chosen, (48, 48))
+    tn = np.linspace(horizon_tn / 2, horizon_tn, 3000)
+    results = []
+    for system in (systems.ALPHA, systems.BETA):
+        p = _take(grid, idx)
+        base = _take(p, slice(0, baseline_points))       # the ratio compares integrators on the very same points
+        rtol = atol = simulation.SolverOptions().rtol
+        t0 = time.perf_counter()
+        refs = [simulation.simulate_reference(system, _take(base, i), tn, horizon_tn, method="LSODA",
+                                              rtol=rtol, atol=atol) for i in range(baseline_points)]
+        base_rate = baseline_points / (time.perf_counter() - t0)
+        ref_metrics = [simulation.tail_metrics(system, ref["x"], tn, _take(base, i), stick_velocity=1e-4,
+                                               status=ref["status"]) for i, ref in enumerate(refs)]
+        for method in methods:
+            opts = simulation.SolverOptions(method=method, rtol=rtol, atol=atol)
+            simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)  # compile outside the timing
+            rate_all = _best_rate(lambda: simulation.simulate(system, p, tn, horizon_tn, opts), points, repeats=2)
+            # best of 5: the kernel's run is short, so one sample is at the mercy of other load
+            rate = _best_rate(lambda: simulation.simulate(system, base, tn, horizon_tn, opts), baseline_points,
+                              repeats=5)
+            ours = simulation.simulate(system, base, tn, horizon_tn, opts)
+            m = simulation.tail_metrics(system, ours["x"], tn, base, stick_velocity=1e-4, status=ours["status"])
+            agree = []
+            for i, (ref, mr) in enumerate(zip(refs, ref_metrics)):
+                a, b = float(m["amp_eps"][i]), float(mr["amp_eps"])
+                same_status = int(ours["status"][i]) == int(ref["status"])
+                close = (np.isnan(a) and np.isnan(b)) or abs(a - b) <= 0.01 * abs(b) + 1e-3 * 1e-5
+                agree.append(same_status and close)
+            results.append({
+                "name": f"{system.name}: {method.upper()} ensemble (Fig. 12 points, t_n = {horizon_tn:g})",
+                "unit": "trajectories/s", "rate": rate, "baseline": "scipy solve_ivp LSODA loop, same tolerances",
+                "baseline_rate": base_rate, "ratio": rate / base_rate, "agreement": float(np.mean(agree)),
+                "agreement_of": "same status and tail amplitude of ε within 1 % (or both below 1e-8 m)",
+                "points": baseline_points, "rate_all_points": rate_all, "all_points": points})
+    return results
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=1_000_000, help="grid points for the fast path")
+    ap.add_argument("--baseline-points", type=int, default=10_000, help="grid points for the per-point loop")
+    ap.add_argument("--sim-points", type=int, default=96, help="Fig. 12 points for the integrator")
+    ap.add_argument("--sim-baseline-points", type=int, default=16,
+                    help="of those, points for the scipy loop (and the ratio)")
+    ap.add_argument("--out", type=Path, default=Path("outputs/bench/results.json"))
+    args = ap.parse_args(argv)
+    results = run(args.points, args.baseline_points)
+    if args.sim_points > 0:
+        results += run_simulation(args.sim_points, min(args.sim_baseline_points, args.sim_points))
+    width = max(len(r["name"]) for r in results)
+    print(f"{'benchmark':<{width}}  {'rate/s':>12}  {'baseline/s':>11}  {'ratio':>8}  agreement")
+    for r in results:
+        print(f"{r['name']:<{width}}  {r['rate']:>12.3e}  {r['baseline_rate']:>11.3e}  {r['ratio']:>7.0f}×  "
+              f"{100 * r['agreement']:.2f}%")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    record = {"when": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "machine": platform.node(),
+              "python": platform.python_version(), "single_process": True, "results": results}
+    args.out.write_text(json.dumps(record, indent=2))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,101 @@
+"""Entry points of the Hydra apps, with start-up checks.
+
+Before Hydra runs a stage, :func:`run` composes the config for every
+combination of the command line's overrides (multirun sweeps included) and
+validates it. Any error — an unknown figure, key or type, a bad value —
+prints one line naming the key and exits with status 2 before anything is
+computed or written.
+"""
+
+from __future__ import annotations
+
+import itertools
+import sys
+
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.errors import MissingConfigException
+from omegaconf.errors import OmegaConfBaseException
+
+from .conf import ConfDirError, compose, conf_dir
+from .spec import ConfigError, resolve
+
+EXIT_BAD_CONFIG = 2
+
+
+def _overrides(argv: list[str]) -> list[str]:
+    return [a for a in argv if not a.startswith("-") and "=" in a and not a.lstrip("+~").startswith("hydra.")]
+
+
+def _combinations(overrides: list[str]) -> list[list[str]]:
+    parsed = OverridesParser.create().parse_overrides(overrides)
+    choices = []
+    for o in parsed:
+        prefix = "+" if o.is_add() else ("++" if o.is_force_add() else ("~" if o.is_delete() else ""))
+        if o.is_sweep_override():
+            choices.append([f"{prefix}{o.key_or_group}={v}" for v in o.sweep_string_iterator()])
+        else:
+            choices.append([o.input_line])
+    return [list(c) for c in itertools.product(*choices)]
+
+
+def describe(exc: BaseException) -> str:
+    """One line for a config error: the key that is wrong and what is wrong with it."""
+    seen = exc
+    while seen is not None:
+        if isinstance(seen, ConfigError):
+            return str(seen)
+        if isinstance(seen, OmegaConfBaseException):
+            key = getattr(seen, "full_key", None) or "config"
+            msg = str(getattr(seen, "msg", seen)).splitlines()[0]
+            return f"{key}: {msg}"
+        seen = seen.__cause__ or seen.__context__
+    first = str(exc).strip().splitlines()
+    return first[0] if first else exc.__class__.__name__
+
+
+def preflight(argv: list[str]) -> None:
+    """Compose and validate every config the command line asks for; exit 2 on the first error."""
+    overrides = _overrides(argv)
+    try:
+        combos = _combinations(overrides)
+    except Exception as exc:
+        fail(f"command line: {describe(exc)}")
+    for combo in combos:
+        try:
+            resolve(compose(combo))
+        except ConfDirError as exc:
+            fail(str(exc))
+        except Exception as exc:
+            fail(_config_message(exc, combo))
+
+
+def _config_message(exc: BaseException, combo: list[str]) -> str:
+    if isinstance(exc, MissingConfigException):
+        group = next((o.split("=")[0] for o in combo if o.split("=")[0] in str(exc)), None)
+        options = getattr(exc, "options", None)
+        known = f"; known: {', '.join(sorted(options))}" if options else ""
+        if group:
+            value = next(o.split("=", 1)[1] for o in combo if o.split("=")[0] == group)
+            return f"{group}: unknown {group} {value!r}{known}"
+        return f"config: {str(exc).splitlines()[0]}"
+    return describe(exc)
+
+
+def fail(message: str) -> None:
+    print(f"error: {message}", file=sys.stderr)
+    sys.exit(EXIT_BAD_CONFIG)
+
+
+def run(hydra_main) -> None:
+    """Validate the command line, then hand it to the Hydra app ``hydra_main`` (which finds its
+    configs where :func:`pipeline.conf.conf_dir` says)."""
+    argv = sys.argv[1:]
+    try:
+        where = str(conf_dir())
+    except ConfDirError as exc:
+        fail(str(exc))
+    if not any(a in ("--help", "-h", "--hydra-help", "--info", "--cfg", "-c") for a in argv):
+        preflight(argv)
+    sys.argv = [sys.argv[0], "--config-path", where, *argv]
+    hydra_main()
+

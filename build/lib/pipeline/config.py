@@ -1,0 +1,179 @@
+"""Hydra structured configs: one schema per config group, and nothing else.
+
+One config group per axis of choice: ``params`` (the physics, schema
+:class:`fistage.params.Params`), ``figure`` (the sweep and how it is drawn),
+``cluster`` (where it runs), ``solver`` (the nonlinear simulations),
+``identification`` (which measurements, which loss). A wrong key or type fails
+at composition naming the key. What the values mean, and whether they are
+valid, is decided once in :mod:`pipeline.spec`, which turns a composed config
+into frozen typed objects; nothing below that line sees a ``DictConfig``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, OmegaConf
+
+from fistage.params import Params
+
+
+@dataclass
+class AxisConfig:
+    """One grid dimension: ``num`` points from ``start`` to ``stop`` (``lin`` or ``log``),
+    or an explicit list of ``points`` (points win)."""
+
+    scale: str = "log"
+    start: Optional[float] = None
+    stop: Optional[float] = None
+    num: Optional[int] = None
+    points: Optional[list[float]] = None
+
+
+@dataclass
+class PanelConfig:
+    title: str = ""
+    #: name → AxisConfig, before the figure-wide axes.
+    axes: dict[str, Any] = field(default_factory=dict)
+    #: The two axes of this panel's plane (x, y); null: the figure's ``plane``.
+    plane: Optional[list[str]] = None
+    #: Parameters fixed in this panel (over the figure's ``fixed``).
+    fixed: dict[str, float] = field(default_factory=dict)
+    #: Parameters tied to others, e.g. {vr: vs} or {fS: "fC * 6.5 / 5.1"} (Fig. 7).
+    derived: dict[str, str] = field(default_factory=dict)
+    #: Systems of this panel; null: the figure's.
+    systems: Optional[list[str]] = None
+    #: Family values to highlight, colour → value (e.g. {black: 0.0118}); the default value is red.
+    marks: dict[str, float] = field(default_factory=dict)
+    #: This panel's analysis; null: the figure's.
+    analysis: Optional[str] = None
+    #: Named parameter sets, one per index of a ``case`` dimension, e.g. [{label: "(2)", ki: 4.5e6}].
+    cases: list[Any] = field(default_factory=list)
+    #: States a trajectory plot shows (e.g. [eps_b, deps_b] for a phase portrait of the bearing).
+    show: list[str] = field(default_factory=list)
+    #: Grid points per dask task in this panel; null: the figure's.
+    chunk_points: Optional[int] = None
+
+
+@dataclass
+class FigureConfig:
+    name: str = MISSING
+    title: str = ""
+    caption: str = ""
+    analysis: str = "linear"
+    plot: str = "region"
+    systems: list[str] = field(default_factory=lambda: ["alpha", "beta"])
+    #: name → AxisConfig, shared by every panel. Untyped so that ``+figure.axes.vr={…}`` can add
+    #: an axis from the command line; each entry is checked against AxisConfig in pipeline.spec.
+    axes: dict[str, Any] = field(default_factory=dict)
+    #: The two axes of every panel's plane (x, y); an axis not in it is a family dimension.
+    #: null: the last two axes of each panel.
+    plane: Optional[list[str]] = None
+    #: Parameters fixed away from their defaults for the whole figure, e.g. {ki: 0} (PD).
+    fixed: dict[str, float] = field(default_factory=dict)
+    #: name → PanelConfig; empty: one panel ``main`` on ``axes``.
+    panels: dict[str, Any] = field(default_factory=dict)
+    #: Also evaluate the friction-isolated limit ρ_f → 0 (Eq. 36).
+    isolated: bool = False
+    #: Locate boundaries (margin = 0) between grid points to this relative tolerance.
+    boundary_rtol: float = 1.0e-6
+    #: Grid points per dask task (a task is a block of rows of the first axis).
+    chunk_points: int = 20000
+    #: If set, the number of points of every start/stop axis (a quick look: figure.resolution=40).
+    resolution: Optional[int] = None
+    #: Solver settings this figure needs on top of the ``solver`` group (e.g. a longer horizon).
+    solver: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class ClusterConfig:
+    #: ``tcp://HOST:PORT`` of a running dask scheduler to join; null starts a LocalCluster.
+    address: Optional[str] = None
+    n_workers: int = 2
+    threads_per_worker: int = 1
+    #: Worker processes (true) or threads inside this process (false).
+    processes: bool = True
+    progress: bool = True
+    #: A batch-system cluster through dask-jobqueue, e.g. {kind: slurm, jobs: 4, cores: 8, memory: 16GB, …};
+    #: every key but kind and jobs goes to the dask-jobqueue cluster class.
+    jobqueue: Optional[dict[str, Any]] = None
+
+
+@dataclass
+class SolverConfig:
+    """The nonlinear simulations: RODAS4 tolerances, horizon and tail metrics (Section 5)."""
+
+    #: the Rosenbrock method: rodas4 (default) or rodas5 (fistage.integrator.METHODS)
+    method: str = "rodas4"
+    rtol: float = 1.0e-6
+    #: absolute tolerance relative to each state's natural size (f_f,0/k_p, v_r, g(v_r), …)
+    atol: float = 1.0e-6
+    max_steps: int = 400000
+    #: |ε| or |ε̇| beyond this many natural sizes ends a run as diverged
+    divergence: float = 1.0e4
+    #: first step (s)
+    h0: float = 1.0e-7
+    #: horizon in non-dimensional time t_n = ω_n·t (Eq. 30)
+    horizon_tn: float = 300.0
+    #: fraction of the horizon, at its end, over which tail metrics are taken
+    tail: float = 0.5
+    tail_samples: int = 3000
+    #: samples of a kept trajectory over the whole horizon
+    samples: int = 3001
+    #: |v| below this counts as stuck (m/s)
+    stick_velocity: float = 1.0e-4
+    #: Lyapunov exponents: the transient left out (t_n), and the checkpoints of the running estimate
+    lyapunov_transient_tn: float = 200.0
+    lyapunov_checkpoints: int = 20
+    #: Poincaré sections: at most this many crossings kept per trajectory
+    poincare_points: int = 4000
+
+
+@dataclass
+class IdentificationConfig:
+    """Friction identification (Figs. 18–19): measurement files, loss, where the result goes."""
+
+    steady_state_csv: str = "data/measurements/steady_state_friction.csv"
+    frf_csv: str = "data/measurements/frf.csv"
+    loss: str = "soft_l1"
+    f_scale_force: float = 0.1
+    f_scale_frf: float = 0.1
+    confidence: float = 0.95
+    write_params: str = "conf/params/identified.yaml"
+
+
+@dataclass
+class PathsConfig:
+    outputs: str = "outputs"
+
+
+@dataclass
+class Config:
+    params: Params = field(default_factory=Params)
+    figure: FigureConfig = field(default_factory=FigureConfig)
+    cluster: ClusterConfig = field(default_factory=ClusterConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    identification: IdentificationConfig = field(default_factory=IdentificationConfig)
+    paths: PathsConfig = field(default_factory=PathsConfig)
+
+
+def _div(a, b):
+    return float(a) / float(b)
+
+
+def register() -> None:
+    """Register the schemas and the arithmetic resolvers (``${div:…}``, ``${mul:…}``, ``${sqrt:…}``)."""
+    cs = ConfigStore.instance()
+    cs.store(name="config_schema", node=Config)
+    cs.store(group="params", name="params_schema", node=Params)
+    cs.store(group="figure", name="figure_schema", node=FigureConfig)
+    cs.store(group="cluster", name="cluster_schema", node=ClusterConfig)
+    cs.store(group="solver", name="solver_schema", node=SolverConfig)
+    cs.store(group="identification", name="identification_schema", node=IdentificationConfig)
+    resolvers = {"div": _div, "mul": lambda a, b: float(a) * float(b), "sqrt": lambda a: math.sqrt(float(a))}
+    for name, fn in resolvers.items():
+        if not OmegaConf.has_resolver(name):
+            OmegaConf.register_new_resolver(name, fn)

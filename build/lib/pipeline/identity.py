@@ -1,0 +1,162 @@
+"""What a result depends on → its hash → its store's name.
+
+The identity of a store is its content: the resolved parameters, every
+panel's analysis, systems, axis values and scales, plane, fixed and derived
+parameters, case values, the options its analysis declares as determining its
+numbers, and the source of the code that computes it (with comments and
+docstrings removed, so that a comment edit recomputes nothing). Titles,
+captions, plot kinds, colours, marks, labels and where it ran are not part of
+it. A store is named ``figNN.zarr`` when its identity equals that of the
+shipped config of figure NN, ``figNN-<hash>.zarr`` otherwise — whatever was
+typed to get there.
+"""
+
+from __future__ import annotations
+
+import ast
+import functools
+import hashlib
+import inspect
+import json
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+
+from . import conf, dataset
+from .analyses import base as analyses_base
+from .spec import PanelSpec, Resolved, Sweep, resolve
+
+
+@functools.lru_cache(maxsize=None)
+def _module_digest(name: str) -> str:
+    """sha256 of a module's code without its comments and docstrings."""
+    tree = ast.parse(inspect.getsource(sys.modules[name]))
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body
+                and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return hashlib.sha256(ast.unparse(tree).encode()).hexdigest()
+
+
+def code_digest(modules: tuple[ModuleType, ...]) -> str:
+    h = hashlib.sha256()
+    for name in sorted({m.__name__ for m in modules}):
+        h.update(name.encode())
+        h.update(_module_digest(name).encode())
+    return h.hexdigest()[:16]
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value)
+    if isinstance(value, (np.integer, int)) and not isinstance(value, bool):
+        return int(value)
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def panel_modules(panel: PanelSpec) -> tuple[ModuleType, ...]:
+    kind = panel.kind
+    own = sys.modules[kind.options.__module__]
+    return (*kind.modules, own, analyses_base, dataset)
+
+
+def panel_content(panel: PanelSpec) -> dict:
+    kind = panel.kind
+    return {
+        "analysis": panel.analysis,
+        "systems": list(panel.systems),
+        "axes": [{"name": a.name, "scale": a.scale, "values": list(a.values)} for a in panel.axes],
+        "plane": list(panel.plane),
+        "fixed": dict(sorted(panel.fixed.items())),
+        "derived": dict(sorted(panel.derived.items())),
+        "cases": [dict(sorted(c.values.items())) for c in panel.cases],
+        "options": kind.identity(panel.options),
+        "code": code_digest(panel_modules(panel)),
+    }
+
+
+def content(sweep: Sweep) -> dict:
+    """Everything that determines the numbers of a sweep's store, as plain data."""
+    return _plain({
+        "dataset_version": dataset.DATASET_VERSION,
+        "figure": sweep.figure,
+        "params": sweep.params.as_dict(),
+        "panels": {p.name: panel_content(p) for p in sweep.panels},
+    })
+
+
+def digest(sweep: Sweep) -> str:
+    text = json.dumps(content(sweep), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=None)
+def shipped(figure: str) -> Resolved | None:
+    """The shipped config of a figure, resolved (None if there is no such figure config)."""
+    if figure not in conf.figures():
+        return None
+    return resolve(conf.compose([f"figure={figure}"]))
+
+
+def store_stem(resolved: Resolved) -> str:
+    """``figNN`` for the content of the figure's shipped config, ``figNN-<hash>`` for anything else."""
+    sweep = resolved.sweep
+    base = shipped(sweep.figure)
+    own = digest(sweep)
+    if base is not None and digest(base.sweep) == own:
+        return sweep.figure
+    return f"{sweep.figure}-{own}"
+
+
+def store_path(resolved: Resolved) -> Path:
+    return resolved.outputs / "data" / f"{store_stem(resolved)}.zarr"
+
+
+def figure_path(resolved: Resolved) -> Path:
+    return resolved.outputs / "figures" / f"{store_stem(resolved)}.png"
+
+
+def distinguishing_overrides(resolved: Resolved) -> list[str]:
+    """The overrides, in Hydra syntax, that take the shipped config of this figure to this one's
+    science (presentation, cluster and paths left out): what tells a store apart."""
+    base = shipped(resolved.sweep.figure)
+    return diff(base.science if base else {}, resolved.science)
+
+
+def diff(base: dict, other: dict, prefix: str = "") -> list[str]:
+    out = []
+    for key in sorted(set(base) | set(other)):
+        name = f"{prefix}{key}"
+        if key not in other:
+            out.append(f"~{name}")
+        elif key not in base:
+            out.append(f"+{name}={_override_value(other[key])}")
+        elif isinstance(base[key], dict) and isinstance(other[key], dict):
+            out += diff(base[key], other[key], f"{name}.")
+        elif base[key] != other[key]:
+            out.append(f"{name}={_override_value(other[key])}")
+    return out
+
+
+def _override_value(v) -> str:
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k}: {_override_value(x)}" for k, x in v.items()) + "}"
+    if isinstance(v, list):
+        return "[" + ",".join(_override_value(x) for x in v) + "]"
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, str) and not v.replace("_", "").replace(".", "").isalnum():
+        return "'" + v.replace("\\", "\\\\").replace("'", "\\'") + "'"    # Hydra's quoted string
+    return repr(v) if isinstance(v, float) else str(v)

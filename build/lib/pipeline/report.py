@@ -1,0 +1,151 @@
+"""``make report``: a reproduction report, ``outputs/report/index.html``.
+
+Every figure with its caption, the config that made it and its dataset's path,
+and the paper's claims (pipeline/claims.py) each evaluated from the stored
+datasets: the claim, the evidence (a number), pass or fail. Reads only stored
+datasets and figures; computes nothing.
+
+    python -m pipeline.report [--outputs outputs]
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import html
+import re
+from pathlib import Path
+
+import yaml
+
+from . import dataset as D
+from . import identity
+from .claims import CLAIMS
+from .store import StoreError, open_complete
+
+BEYOND = {"fig20", "fig21"}
+
+
+def expected_hash(figure: str) -> str | None:
+    """The hash a store of ``figure`` must carry to match the current configs and code (None: no such config)."""
+    shipped = identity.shipped(figure)
+    return None if shipped is None else identity.digest(shipped.sweep)
+
+
+def load_stores(outputs: Path, check_current: bool = True) -> tuple[dict, list[str]]:
+    """The complete stores of the figures' own configs; those made by another config or code are left out
+    (and listed as stale) so no claim is judged on them."""
+    stores, stale = {}, []
+    for path in sorted((outputs / "data").glob("fig[0-9][0-9].zarr")):
+        try:
+            panels = open_complete(path)
+        except StoreError:
+            stale.append(path.stem)
+            continue
+        found = next(iter(panels.values())).attrs.get(D.HASH)
+        if check_current and found != expected_hash(path.stem):
+            stale.append(path.stem)
+            continue
+        stores[path.stem] = panels
+    return stores, stale
+
+
+def evaluate(stores: dict) -> list[tuple]:
+    rows = []
+    for claim in CLAIMS:
+        missing = [f for f in claim.figures if f not in stores]
+        if missing:
+            rows.append((claim, None, f"not evaluated: no dataset for {', '.join(missing)}"))
+            continue
+        try:
+            rows.append((claim, claim.evaluate(stores), ""))
+        except Exception as exc:       # a claim that cannot be read from the data fails visibly
+            rows.append((claim, None, f"not evaluated: {exc.__class__.__name__}: {exc}"))
+    return rows
+
+
+def _figure_config(ds) -> str:
+    return yaml.safe_dump({"figure": D.science(ds.attrs).get("figure", {})}, sort_keys=False, allow_unicode=True)
+
+
+def _latex_to_text(s: str) -> str:
+    return re.sub(r"\$([^$]*)\$", lambda m: m.group(1).replace("\\", ""), s)
+
+
+def render(stores: dict, outputs: Path, stale: list[str] = ()) -> str:
+    rows = evaluate(stores)
+    n_pass = sum(1 for _, v, _ in rows if v is not None and v.holds)
+    parts = [f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8">
+<title>fistage — reproduction report</title>
+<style>
+body {{ font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em; color: #222; }}
+h1 {{ font-size: 1.6em; }} table {{ border-collapse: collapse; width: 100%; margin: 1em 0 2em; }}
+th, td {{ border-bottom: 1px solid #ddd; padding: 0.45em 0.6em; text-align: left; vertical-align: top; }}
+td.num {{ font-family: ui-monospace, monospace; white-space: nowrap; }}
+.pass {{ color: #1a7f37; font-weight: 600; }} .fail {{ color: #c62828; font-weight: 600; }}
+.na {{ color: #777; }} figure {{ margin: 2em 0; border-top: 1px solid #eee; padding-top: 1em; }}
+figure img {{ max-width: 100%; }} figcaption {{ margin: 0.5em 0; }}
+details pre {{ background: #f6f8fa; padding: 0.8em; overflow-x: auto; font-size: 0.85em; }}
+.path {{ font-family: ui-monospace, monospace; font-size: 0.9em; color: #555; }}
+</style></head><body>
+<h1>Reproduction report: PID-controlled stage with a friction isolator under LuGre friction</h1>
+<p>Generated {_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")} from the stored datasets in
+<span class="path">{html.escape(str(outputs / "data"))}</span>. {len(stores)} figure datasets;
+<strong id="summary">{n_pass} of {len(rows)} claims hold</strong>.</p>
+{"<p class='fail'>Left out as incomplete or made by another config or code version (run make figures): "
+ + html.escape(", ".join(stale)) + "</p>" if stale else ""}
+<h2>The paper's claims</h2>
+<table id="claims"><thead><tr><th>claim</th><th>evidence</th><th>what the number is</th><th>verdict</th>
+</tr></thead><tbody>"""]
+    for claim, verdict, note in rows:
+        figs = ", ".join(claim.figures)
+        if verdict is None:
+            parts.append(f"<tr><td>{html.escape(claim.text)} <span class='path'>({figs})</span></td>"
+                         f"<td class='num'>—</td><td class='na'>{html.escape(note)}</td>"
+                         f"<td class='na verdict'>n/a</td></tr>")
+        else:
+            cls, word = ("pass", "pass") if verdict.holds else ("fail", "fail")
+            parts.append(f"<tr><td>{html.escape(claim.text)} <span class='path'>({figs})</span></td>"
+                         f"<td class='num'>{verdict.evidence:.4g}</td><td>{html.escape(verdict.meaning)}</td>"
+                         f"<td class='{cls} verdict'>{word}</td></tr>")
+    parts.append("</tbody></table><h2>Figures</h2>")
+    for name, panels in stores.items():
+        ds = next(iter(panels.values()))
+        png = outputs / "figures" / f"{name}.png"
+        shipped = identity.shipped(name)
+        title = _latex_to_text(shipped.view.title if shipped else name)
+        caption = shipped.view.caption if shipped else ""
+        tag = " (beyond the paper)" if name in BEYOND else ""
+        img = (f'<img src="../figures/{name}.png" alt="{html.escape(title)}">' if png.exists()
+               else "<p class='na'>figure not drawn yet (make figures)</p>")
+        parts.append(f"""<figure id="{name}"><h3>{name}{tag}: {html.escape(title)}</h3>{img}
+<figcaption>{html.escape(caption)}</figcaption>
+<p class="path">dataset: {html.escape(str(outputs / "data" / (name + ".zarr")))} · config hash
+{html.escape(str(ds.attrs.get(D.HASH, "")))} · commit {html.escape(str(ds.attrs.get("git_commit", "")))}</p>
+<details><summary>config</summary><pre>{html.escape(_figure_config(ds))}</pre></details></figure>""")
+    parts.append("</body></html>\n")
+    return "\n".join(parts)
+
+
+def main(argv=None) -> Path:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--outputs", type=Path, default=Path("outputs"))
+    args = ap.parse_args(argv)
+    stores, stale = load_stores(args.outputs)
+    out = args.outputs / "report" / "index.html"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(render(stores, args.outputs, stale), encoding="utf-8")
+    if stale:
+        print(f"left out (incomplete or stale): {', '.join(stale)}")
+    rows = evaluate(stores)
+    for claim, verdict, note in rows:
+        status = "n/a " if verdict is None else ("pass" if verdict.holds else "FAIL")
+        evidence = "" if verdict is None else f"{verdict.evidence:.4g}"
+        print(f"{status}  {evidence:>10}  {claim.text}")
+    print(f"wrote {out}")
+    return out
+
+
+if __name__ == "__main__":
+    main()

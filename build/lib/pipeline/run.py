@@ -1,0 +1,155 @@
+"""Bring a figure's store up to date: cut the sweep into blocks, run them on a dask client,
+write each as it finishes, resume what an interrupted run left, derive whole-grid results.
+
+Everything here takes the typed spec (:mod:`pipeline.spec`); which analysis runs is asked of
+the registry (:mod:`pipeline.analyses`), never decided by name.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import yaml
+from distributed import as_completed
+
+from . import analyses, identity
+from . import dataset as D
+from .cluster import client
+from .grid import Grid
+from .progress import bar
+from .spec import PanelSpec, Resolved, Sweep
+from .store import Store, cached_whole, locked, provenance, template, write_whole
+
+
+def grids(sweep: Sweep) -> dict[str, Grid]:
+    return {p.name: Grid.from_panel(sweep.params, p, p.kind.whole_first_axis) for p in sweep.panels}
+
+
+def _panel_template(p: PanelSpec, grid: Grid, view_labels: list[str]):
+    kind = p.kind
+    family = grid.family_defaults(p.plane) if p.plane else {}
+    attrs = D.panel_attrs(p.name, kind.name, p.analysis, p.plane, family, p.derived, kind.tail_start(p.options))
+    return template(grid, kind.variables(p.options), attrs, kind.coords(p.options), view_labels)
+
+
+def root_attrs(resolved: Resolved, config_hash: str) -> dict:
+    return D.root_attrs(resolved.sweep.figure, config_hash, identity.distinguishing_overrides(resolved),
+                        yaml.safe_dump(resolved.science, sort_keys=False, allow_unicode=True), provenance())
+
+
+def compute(resolved: Resolved) -> Path:
+    """Bring the figure's store up to date; return its path."""
+    path = identity.store_path(resolved)
+    with locked(path, resolved.sweep.figure):
+        whole = [p for p in resolved.sweep.panels if p.kind.whole is not None]
+        if whole:
+            return _compute_whole(resolved, whole, path)
+        return _compute_grid(resolved, path)
+
+
+def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path) -> Path:
+    """Analyses computed at once in this process (identification): no grid, no cluster."""
+    name = resolved.sweep.figure
+    digest = identity.digest(resolved.sweep)
+    if cached_whole(path, digest):
+        print(f"{name}: cached, {path}", flush=True)
+        return path
+    groups, after = {}, []
+    for p in panels:
+        result = p.kind.whole(resolved.sweep.params, p.options)
+        for role, ds in result.groups.items():
+            groups[role] = ds.assign_attrs(D.panel_attrs(role, role, p.analysis, (), {}, {}))
+        if p.kind.after is not None:
+            after.append((p, result))
+    write_whole(path, groups, root_attrs(resolved, digest))
+    for p, result in after:
+        line = p.kind.after(result, resolved.sweep.params, p.options)
+        if line:
+            print(f"{name}: {line}", flush=True)
+    print(f"{name}: done, {path}", flush=True)
+    return path
+
+
+def _compute_grid(resolved: Resolved, path: Path) -> Path:
+    sweep = resolved.sweep
+    name = sweep.figure
+    digest = identity.digest(sweep)
+    gs = grids(sweep)
+    variables = {p.name: p.kind.variables(p.options) for p in sweep.panels}
+    store = Store(path, gs, variables)
+    state = store.status(digest)
+    if state == "complete":
+        print(f"{name}: cached, {path}", flush=True)
+        return path
+    if state == "stale":
+        print(f"{name}: {path} was made by another config or is unreadable; recomputing", flush=True)
+    if state in ("missing", "stale"):
+        store.create({p.name: _panel_template(p, gs[p.name], list(resolved.view.panels[p.name].case_labels))
+                      for p in sweep.panels}, root_attrs(resolved, digest))
+    todo = store.missing()
+    total = store.n_blocks()
+    if state == "partial":
+        print(f"{name}: resuming, {total - len(todo)} of {total} blocks already stored", flush=True)
+    n_points = sum((b.stop - b.start) * math.prod(gs[b.panel].shape[2:]) for b in todo)
+    print(f"{name}: {n_points} grid points in {len(todo)} blocks → {path}", flush=True)
+    progress = resolved.cluster.progress
+    with client(resolved.cluster) as c:
+        try:
+            _run_blocks(c, sweep, gs, store, todo, progress)
+            _derive(c, sweep, gs, store, progress)
+        except KeyboardInterrupt:
+            done = total - len(store.missing())
+            print(f"\ninterrupted: {done} of {total} blocks are kept in {path}; "
+                  "rerun the same command to resume", file=sys.stderr, flush=True)
+            raise SystemExit(130)
+    store.finalize()
+    print(f"{name}: done, {path}", flush=True)
+    return path
+
+
+def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progress: bool) -> None:
+    if not todo:
+        return
+    options = {p.name: p.options for p in sweep.panels}
+    futures = {}
+    for block in todo:
+        grid = gs[block.panel]
+        fut = c.submit(analyses.run_block, grid.analysis, options[block.panel], grid.systems[block.system],
+                       grid.base, grid.block_axes(block), grid.derived, grid.cases, pure=False)
+        futures[fut] = block
+    try:
+        with bar(total=len(todo), desc=f"{sweep.figure} grid", enabled=progress) as pbar:
+            for fut in as_completed(futures):
+                store.write(futures[fut], fut.result())
+                pbar.update(1)
+    finally:
+        for fut in futures:
+            fut.cancel()
+
+
+def _derive(c, sweep: Sweep, gs: dict[str, Grid], store: Store, progress: bool) -> None:
+    """Results that need a panel's whole grid (e.g. refined boundaries), then the panel is whole."""
+    for p in sweep.panels:
+        if p.kind.derive is not None and p.plane:
+            def run(fn, tasks, desc):
+                return _map(c, fn, tasks, f"{sweep.figure} {desc}", progress)
+
+            def read(var, panel=p.name):
+                return store.read(panel, var)
+
+            store.add(p.name, p.kind.derive(run, gs[p.name], p.plane, p.options, read))
+        store.finish_panel(p.name)
+
+
+def _map(c, fn, tasks: list[tuple], desc: str, progress: bool) -> list:
+    """``fn(*args)`` for every task on the cluster, results in task order, with a progress bar."""
+    futures = {c.submit(fn, *args, pure=False): i for i, args in enumerate(tasks)}
+    results = [None] * len(tasks)
+    with bar(total=len(tasks), desc=desc, enabled=progress) as pbar:
+        for fut in as_completed(futures):
+            results[futures[fut]] = fut.result()
+            pbar.update(1)
+    return results
+

@@ -1,0 +1,23 @@
+# Fig. 16: the limit cycles of Fig. 15 (1) and (2) over time, α and β overlaid.
+defaults:
+  - figure_schema
+  - _self_
+
+name: fig16
+title: The limit cycles of Fig. 15 (1) and (2) over time
+caption: >-
+  Comparison of the limit-cycle time trajectories (k_i = 1e6, k_p = 6.5e5,
+  k_d = 2e1): blue dotted, System α; red solid, System β.
+analysis: trajectories
+plot: cycles
+solver:
+  horizon_tn: 600.0
+  samples: 12001
+  tail: 0.2
+panels:
+  alpha:
+    systems: [alpha]
+    cases: [{label: "System α", ki: 1.0e6, kp: 6.5e5, kd: 20.0}]
+  beta:
+    systems: [beta]
+    cases: [{label: "System β", ki: 1.0e6, kp: 6.5e5, kd: 20.0}]

@@ -1,0 +1,391 @@
+"""The boundary: a composed Hydra config becomes one frozen, typed, validated sweep spec.
+
+:func:`resolve` runs once, where a config enters (the compute and plot
+stages, the Python API). It checks every value — signs, sizes, names, that a
+plot kind fits the analysis — and raises :class:`ConfigError` with one line
+naming the key. It returns a :class:`Resolved`: the :class:`Sweep` (what is
+computed: parameters, panels with their axes and plane, analysis options),
+the :class:`View` (how it is drawn: titles, caption, plot kind, marks, which
+states — read by the plot stage only), where it runs and where outputs go.
+Below this module no code receives a ``DictConfig``.
+
+A figure is one or more *panels*, each a grid of parameter axes: its own
+``axes`` followed by the figure-wide ``figure.axes``. A panel's *plane* is two
+of them (``figure.plane``, or the panel's ``plane``; by default its last two
+axes); every other axis is a family dimension — one boundary line, or one
+subplot, per value. A figure without ``panels`` has one panel, ``main``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from fistage import integrator, systems
+from fistage.params import Params, names
+from fistage.simulation import SolverOptions
+
+from . import analyses
+from .analyses.base import Context, OptionError
+from .config import AxisConfig, ClusterConfig, IdentificationConfig, PanelConfig, SolverConfig
+from .dataset import MAIN, PLOT_ROLES
+from .grid import ExpressionError, evaluate, parse_expression
+
+ROOT = Path(__file__).resolve().parent.parent
+PARAM_NAMES = names()
+SYSTEMS = tuple(systems.SYSTEMS)
+STATES = ("eps_i", "eps", "eps_b", "deps", "deps_b", "z")
+
+
+class ConfigError(ValueError):
+    """A config value is wrong; ``str()`` is one line that names the key."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(f"{key}: {message}")
+        self.key = key
+
+
+# -- the spec -----------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Axis:
+    name: str
+    values: tuple[float, ...]
+    scale: str                      # 'lin' or 'log': how it is spaced, refined and drawn
+
+
+@dataclass(frozen=True)
+class Case:
+    label: str
+    values: dict                    # parameter → value this case sets
+
+
+@dataclass(frozen=True)
+class PanelSpec:
+    """What one panel computes."""
+
+    name: str
+    analysis: str
+    systems: tuple[str, ...]
+    axes: tuple[Axis, ...]          # grid order: family axes, then the plane (x, y)
+    plane: tuple[str, ...]          # (x, y), or () for a panel without a plane
+    fixed: dict                     # parameters set away from the params config
+    derived: dict                   # parameter → expression in the others
+    cases: tuple[Case, ...]
+    chunk_points: int
+    options: Any                    # the analysis's own options (a frozen dataclass)
+    key: str                        # where it is configured: figure, or figure.panels.NAME
+
+    @property
+    def kind(self) -> analyses.Analysis:
+        return analyses.get(self.analysis)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """What a figure's store holds: everything that determines its numbers, nothing else."""
+
+    figure: str
+    params: Params
+    panels: tuple[PanelSpec, ...]
+
+
+@dataclass(frozen=True)
+class PanelView:
+    title: str
+    marks: dict                     # colour → family value to highlight
+    show: tuple[str, ...]           # states a trajectory plot shows
+    case_labels: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class View:
+    """How a figure is drawn; read by the plot stage only, never part of a store's identity."""
+
+    figure: str
+    title: str
+    caption: str
+    plot: str
+    panels: dict                    # panel name → PanelView
+
+
+@dataclass(frozen=True)
+class Resolved:
+    sweep: Sweep
+    view: View
+    cluster: ClusterConfig
+    outputs: Path
+    #: the science part of the config as plain data (params, figure without presentation, solver,
+    #: identification): what the catalog compares to name the overrides that distinguish a store
+    science: dict
+
+
+# -- helpers ---------------------------------------------------------------------------------------
+
+def _check(condition: bool, key: str, message: str) -> None:
+    if not condition:
+        raise ConfigError(key, message)
+
+
+def _typed(schema, raw, key: str):
+    """An untyped config entry checked against a dataclass schema (keys and types)."""
+    if not isinstance(raw, (dict, DictConfig)):
+        raise ConfigError(key, f"must be a mapping (got {raw!r})")
+    try:
+        if isinstance(raw, DictConfig):   # interpolations (e.g. ${params.vs}) resolve against the whole config
+            raw = OmegaConf.to_container(raw, resolve=True)
+        return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(schema), raw))
+    except OmegaConfBaseException as exc:
+        sub = f"{key}.{exc.key}" if getattr(exc, "key", None) else key
+        raise ConfigError(sub, str(exc.msg).splitlines()[0]) from None
+
+
+def _axis(name: str, raw, key: str, resolution: int | None) -> Axis:
+    ax = _typed(AxisConfig, raw, key)
+    _check(name in PARAM_NAMES, key, f"unknown parameter {name!r}; axes are parameters: {', '.join(PARAM_NAMES)}")
+    if ax.points is not None:
+        _check(len(ax.points) > 0, f"{key}.points", "must not be empty")
+        _check(all(math.isfinite(v) for v in ax.points), f"{key}.points", "must be finite")
+        _check(len(set(ax.points)) == len(ax.points), f"{key}.points", "has a value twice")
+        values = np.asarray(list(ax.points), dtype=float)
+    else:
+        for part in ("start", "stop", "num"):
+            _check(getattr(ax, part) is not None, f"{key}.{part}", "is required (or give points)")
+        for part in ("start", "stop"):
+            _check(math.isfinite(getattr(ax, part)), f"{key}.{part}", f"must be finite (got {getattr(ax, part)})")
+        num = int(resolution) if resolution is not None else ax.num
+        _check(ax.num >= 1, f"{key}.num", f"must be ≥ 1 (got {ax.num})")
+        _check(ax.scale in ("lin", "log"), f"{key}.scale", f"must be 'lin' or 'log' (got {ax.scale!r})")
+        if ax.scale == "log":
+            _check(ax.start > 0 and ax.stop > 0, key, "a log axis needs start, stop > 0")
+            values = np.logspace(math.log10(ax.start), math.log10(ax.stop), num)
+        else:
+            values = np.linspace(ax.start, ax.stop, num)
+    return Axis(name, tuple(float(v) for v in values), str(ax.scale))
+
+
+def _check_params(params: Params, changes: dict, key: str, derived: dict | None = None) -> None:
+    try:
+        fields = {**params.as_dict(), **changes}
+        for name, text in (derived or {}).items():
+            fields[name] = evaluate(text, fields)
+        Params(**fields).check()
+    except (ValueError, OverflowError, ZeroDivisionError) as exc:
+        raise ConfigError(key, str(exc)) from None
+
+
+def _solver(cfg: DictConfig) -> SolverOptions:
+    raw = OmegaConf.to_container(cfg.figure.solver, resolve=True)
+    for key in raw:
+        _check(key in SolverConfig.__dataclass_fields__, f"figure.solver.{key}", f"unknown solver setting {key!r}")
+    sv = _typed(SolverConfig, {**OmegaConf.to_container(cfg.solver, resolve=True), **raw}, "solver")
+    _check(sv.method in integrator.METHODS, "solver.method",
+           f"unknown method {sv.method!r}; known: {', '.join(integrator.METHODS)}")
+    for name, value in vars(sv).items():
+        if isinstance(value, float):
+            _check(math.isfinite(value), f"solver.{name}", f"must be finite (got {value})")
+    _check(0 < sv.rtol < 1, "solver.rtol", f"must be in (0, 1) (got {sv.rtol})")
+    _check(sv.atol > 0, "solver.atol", f"must be > 0 (got {sv.atol})")
+    _check(sv.max_steps >= 1, "solver.max_steps", f"must be ≥ 1 (got {sv.max_steps})")
+    _check(sv.divergence > 1, "solver.divergence", f"must be > 1 (got {sv.divergence})")
+    _check(sv.h0 > 0, "solver.h0", f"must be > 0 (got {sv.h0})")
+    _check(sv.horizon_tn > 0, "solver.horizon_tn", f"must be > 0 (got {sv.horizon_tn})")
+    _check(0 < sv.tail <= 1, "solver.tail", f"must be in (0, 1] (got {sv.tail})")
+    _check(sv.tail_samples >= 3, "solver.tail_samples", f"must be ≥ 3 (got {sv.tail_samples})")
+    _check(sv.samples >= 2, "solver.samples", f"must be ≥ 2 (got {sv.samples})")
+    _check(sv.stick_velocity >= 0, "solver.stick_velocity", f"must be ≥ 0 (got {sv.stick_velocity})")
+    _check(sv.lyapunov_checkpoints >= 2, "solver.lyapunov_checkpoints",
+           f"must be ≥ 2 (got {sv.lyapunov_checkpoints})")
+    _check(sv.poincare_points >= 1, "solver.poincare_points", f"must be ≥ 1 (got {sv.poincare_points})")
+    return SolverOptions(**vars(sv))
+
+
+def _cluster(cfg: DictConfig) -> ClusterConfig:
+    cl = _typed(ClusterConfig, cfg.cluster, "cluster")
+    _check(cl.n_workers >= 1, "cluster.n_workers", f"must be ≥ 1 (got {cl.n_workers})")
+    _check(cl.threads_per_worker >= 1, "cluster.threads_per_worker", f"must be ≥ 1 (got {cl.threads_per_worker})")
+    if cl.jobqueue:
+        _check(importlib.util.find_spec("dask_jobqueue") is not None, "cluster.jobqueue",
+               "needs dask-jobqueue (.venv/bin/pip install dask-jobqueue)")
+    if cl.address is not None:
+        _check(str(cl.address).startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")), "cluster.address",
+               f"must look like tcp://HOST:PORT (got {cl.address!r})")
+    return cl
+
+
+# -- panels ------------------------------------------------------------------------------------------
+
+def _panel_configs(fig: DictConfig) -> list[tuple[str, str, PanelConfig]]:
+    if not fig.panels:
+        return [(MAIN, "figure", PanelConfig())]
+    return [(str(name), f"figure.panels.{name}", _typed(PanelConfig, raw, f"figure.panels.{name}"))
+            for name, raw in fig.panels.items()]
+
+
+def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig, ctx: Context
+           ) -> tuple[PanelSpec, PanelView]:
+    fig = cfg.figure
+    implicit = key == "figure"
+    analysis = str(pc.analysis or fig.analysis)
+    _check(analysis in analyses.REGISTRY, f"{key}.analysis" if pc.analysis else "figure.analysis",
+           f"unknown analysis {analysis!r}; known: {', '.join(analyses.REGISTRY)}")
+    kind = analyses.get(analysis)
+    try:
+        options = kind.options(ctx)
+    except OptionError as exc:
+        raise ConfigError(exc.key, exc.message) from None
+    sys_names = tuple(pc.systems or fig.systems)
+    _check(len(sys_names) > 0, f"{key}.systems", "needs at least one system")
+    for s in sys_names:
+        _check(s in SYSTEMS, f"{key}.systems" if pc.systems else "figure.systems",
+               f"unknown system {s!r}; known: {', '.join(SYSTEMS)}")
+    _check(len(set(sys_names)) == len(sys_names), f"{key}.systems", "a system is listed twice")
+    fixed = {**OmegaConf.to_container(fig.fixed, resolve=True), **pc.fixed}
+    for n in fixed:
+        where = f"{key}.fixed.{n}" if n in pc.fixed else f"figure.fixed.{n}"
+        _check(n in PARAM_NAMES, where, f"unknown parameter {n!r}")
+    chunk = int(pc.chunk_points or fig.chunk_points)
+    _check(chunk >= 1, f"{key}.chunk_points" if pc.chunk_points else "figure.chunk_points",
+           f"must be ≥ 1 (got {chunk})")
+    res = fig.resolution
+    own = {n: _axis(n, a, f"{key}.axes.{n}", res) for n, a in pc.axes.items()}
+    shared = {n: _axis(n, a, f"figure.axes.{n}", res) for n, a in fig.axes.items() if n not in own}
+    axes = {**own, **shared}
+    derived = dict(pc.derived)
+    for n, text in derived.items():
+        dkey = f"{key}.derived.{n}"
+        _check(n in PARAM_NAMES, dkey, f"unknown parameter {n!r}")
+        _check(n not in axes, dkey, "is also an axis")
+        try:
+            parse_expression(text)
+        except ExpressionError as exc:
+            raise ConfigError(dkey, str(exc)) from None
+    cases = []
+    for i, raw in enumerate(pc.cases):
+        ckey = f"{key}.cases.{i}"
+        _check(isinstance(raw, dict), ckey, "must be a mapping of parameter values (and a label)")
+        values = {}
+        for n, value in raw.items():
+            if n == "label":
+                continue
+            _check(n in PARAM_NAMES, f"{ckey}.{n}", f"unknown parameter {n!r}")
+            _check(n not in axes, f"{ckey}.{n}", "is also an axis")
+            _check(n not in derived, f"{ckey}.{n}", "is derived from other parameters")
+            _check(isinstance(value, (int, float)) and not isinstance(value, bool), f"{ckey}.{n}",
+                   f"must be a number (got {value!r})")
+            values[n] = float(value)
+        _check_params(params, {**fixed, **values}, ckey, derived)
+        cases.append(Case(str(raw.get("label", i)), values))
+    _check(len(axes) > 0 or len(cases) > 0 or kind.whole is not None, f"{key}.axes",
+           "needs at least one axis or case")
+    if kind.whole_first_axis:
+        _check(len(axes) == 1, f"{key}.axes", f"a {analysis} runs along exactly one axis")
+    # the plane: declared, or the last two axes; every other axis is a family
+    declared = pc.plane if pc.plane is not None else fig.plane
+    plane_key = f"{key}.plane" if pc.plane is not None else "figure.plane"
+    plane: tuple[str, ...] = ()
+    if kind.plane:
+        _check(len(axes) >= 2, f"{key}.axes", f"a {analysis} panel needs two axes to span its plane")
+        plane = tuple(declared) if declared is not None else tuple(list(axes)[-2:])
+        _check(len(plane) == 2 and plane[0] != plane[1], plane_key, f"must name two different axes (got {list(plane)})")
+        for n in plane:
+            _check(n in axes, plane_key, f"{n!r} is not an axis of panel {name!r}; axes: {', '.join(axes)}")
+            _check(len(axes[n].values) >= 2, _axis_key(key, n, own), "an axis of the plane needs ≥ 2 values")
+    for n, ax in axes.items():
+        akey = _axis_key(key, n, own)
+        _check_params(params, {**fixed, n: np.asarray(ax.values)}, akey, derived)
+        if ax.scale == "log" and n in (plane or tuple(axes)):
+            _check(bool(np.all(np.asarray(ax.values) > 0)), akey, "a log axis needs values > 0 (or scale: lin)")
+    for n in fixed:
+        _check(n not in axes, f"{key}.fixed.{n}" if n in pc.fixed else f"figure.fixed.{n}", "is also an axis")
+    _check_params(params, fixed, f"{key}.fixed")
+    for colour, value in pc.marks.items():
+        _check(math.isfinite(value), f"{key}.marks.{colour}", "must be finite")
+    for state in pc.show:
+        _check(state in STATES, f"{key}.show", f"unknown state {state!r}")
+    ordered = [axes[n] for n in axes if n not in plane] + [axes[n] for n in plane]
+    spec = PanelSpec(name, analysis, sys_names, tuple(ordered), plane, fixed, derived, tuple(cases), chunk,
+                     options, key)
+    view = PanelView(str(pc.title if not implicit else fig.title), dict(pc.marks), tuple(pc.show),
+                     tuple(c.label for c in cases))
+    return spec, view
+
+
+def _axis_key(key: str, name: str, own: dict) -> str:
+    return f"{key}.axes.{name}" if name in own else f"figure.axes.{name}"
+
+
+#: Figure keys that say how a figure is drawn, not what is computed: never part of its identity.
+PRESENTATION = ("title", "caption", "plot")
+PANEL_PRESENTATION = ("title", "marks", "show")
+
+
+def science(cfg: DictConfig, sweep: Sweep) -> dict:
+    """The part of the config that decides the numbers, as plain data (presentation removed)."""
+    fig = OmegaConf.to_container(cfg.figure, resolve=True)
+    for k in PRESENTATION:
+        fig.pop(k, None)
+    for panel in (fig.get("panels") or {}).values():
+        for k in PANEL_PRESENTATION:
+            panel.pop(k, None)
+        for case in panel.get("cases") or []:
+            case.pop("label", None)
+    out = {"params": OmegaConf.to_container(cfg.params, resolve=True), "figure": fig}
+    if any(isinstance(p.options, SolverOptions) for p in sweep.panels):
+        out["solver"] = OmegaConf.to_container(cfg.solver, resolve=True)
+    if any(p.analysis == "identification" for p in sweep.panels):
+        ident = OmegaConf.to_container(cfg.identification, resolve=True)
+        ident.pop("write_params", None)
+        out["identification"] = ident
+    return out
+
+
+def resolve(cfg: DictConfig) -> Resolved:
+    """Check every value of a composed config and turn it into the typed spec; :class:`ConfigError` if wrong."""
+    try:
+        return _resolve(cfg)
+    except OmegaConfBaseException as exc:      # e.g. an interpolation that does not resolve
+        key = getattr(exc, "full_key", None) or "config"
+        raise ConfigError(str(key), str(getattr(exc, "msg", exc)).splitlines()[0]) from None
+
+
+def _resolve(cfg: DictConfig) -> Resolved:
+    try:
+        params = Params(**OmegaConf.to_container(cfg.params, resolve=True))
+        params.check()
+    except ValueError as exc:
+        name, _, msg = str(exc).partition(": ")
+        raise ConfigError(f"params.{name}", msg) from None
+    fig = cfg.figure
+    _check(fig.plot in PLOT_ROLES, "figure.plot", f"unknown plot {fig.plot!r}; known: {', '.join(PLOT_ROLES)}")
+    _check(fig.analysis in analyses.REGISTRY, "figure.analysis",
+           f"unknown analysis {fig.analysis!r}; known: {', '.join(analyses.REGISTRY)}")
+    _check(fig.chunk_points >= 1, "figure.chunk_points", f"must be ≥ 1 (got {fig.chunk_points})")
+    _check(fig.resolution is None or fig.resolution >= 2, "figure.resolution", f"must be ≥ 2 (got {fig.resolution})")
+    _check(0 < fig.boundary_rtol < 0.1, "figure.boundary_rtol", f"must be in (0, 0.1) (got {fig.boundary_rtol})")
+    solver = _solver(cfg)
+    ident = _typed(IdentificationConfig, cfg.identification, "identification")
+    ctx = Context(bool(fig.isolated), float(fig.boundary_rtol), solver, ident, ROOT)
+    specs, views = [], {}
+    for name, key, pc in _panel_configs(fig):
+        spec, view = _panel(cfg, params, name, key, pc, ctx)
+        specs.append(spec)
+        views[name] = view
+    roles = {r for s in specs for r in s.kind.groups}
+    need = PLOT_ROLES[fig.plot]
+    _check(need <= roles, "figure.plot",
+           f"plot {fig.plot!r} draws {', '.join(sorted(need))}; this figure computes {', '.join(sorted(roles))}")
+    if any(s.analysis == "lyapunov" for s in specs):
+        _check(0 <= solver.lyapunov_transient_tn < solver.horizon_tn, "solver.lyapunov_transient_tn",
+               f"must be in [0, horizon_tn) (got {solver.lyapunov_transient_tn})")
+    sweep = Sweep(str(fig.name), params, tuple(specs))
+    view = View(str(fig.name), str(fig.title), str(fig.caption), str(fig.plot), views)
+    outputs = Path(str(cfg.paths.outputs))
+    return Resolved(sweep, view, _cluster(cfg), outputs, science(cfg, sweep))

@@ -1,0 +1,120 @@
+"""``make stores``: the catalog of stored datasets.
+
+    python -m pipeline.stores [--outputs outputs] [--prune]
+
+One line per store under ``outputs/data``: figure, store name, status, size,
+when it was created, and the overrides (Hydra syntax, as recorded in the store)
+that distinguish it from its figure's shipped config. Status:
+
+* ``complete`` — finished, and what the current configs and code would compute for those overrides;
+* ``partial`` — interrupted; the same command resumes it;
+* ``stale`` — made by another version of the configs or code: rerunning its overrides would recompute;
+* ``damaged`` — unreadable (truncated metadata, not a store).
+
+``--prune`` deletes the stale stores, after listing them. Nothing else is ever deleted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import zarr
+
+from . import dataset as D
+from . import identity
+from .conf import compose
+from .spec import resolve
+
+
+@dataclass(frozen=True)
+class Entry:
+    figure: str
+    path: Path
+    status: str
+    size: int
+    created: str
+    overrides: tuple[str, ...]
+
+
+def _size(path: Path) -> int:
+    return sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) if path.is_dir() else path.stat().st_size
+
+
+def _current_hash(figure: str, overrides: list[str]) -> str | None:
+    """The hash the current configs and code give the store's figure with its recorded overrides."""
+    try:
+        return identity.digest(resolve(compose([f"figure={figure}", *overrides])).sweep)
+    except Exception:   # an override the current configs no longer take: the store is stale
+        return None
+
+
+def entry(path: Path) -> Entry:
+    figure = path.stem.split("-")[0]
+    try:
+        attrs = dict(zarr.open_group(str(path), mode="r").attrs)
+        figure = str(attrs.get(D.FIGURE, figure))
+        overrides = D.overrides(attrs)
+        found = attrs[D.HASH]
+    except Exception:
+        return Entry(figure, path, "damaged", _size(path), "", ())
+    if found != _current_hash(figure, overrides):
+        status = "stale"
+    elif not attrs.get(D.COMPLETE):
+        status = "partial"
+    else:
+        status = "complete"
+    return Entry(figure, path, status, _size(path), str(attrs.get("created", "")), tuple(overrides))
+
+
+def catalog(outputs: Path) -> list[Entry]:
+    return [entry(p) for p in sorted((Path(outputs) / "data").glob("*.zarr"))]
+
+
+def _human(n: int) -> str:
+    for unit in ("B", "kB", "MB", "GB"):
+        if n < 1000 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000
+    return f"{n:.1f} TB"
+
+
+def render(entries: list[Entry]) -> str:
+    rows = [("figure", "store", "status", "size", "created", "overrides")]
+    rows += [(e.figure, e.path.name, e.status, _human(e.size), e.created, " ".join(e.overrides) or "(shipped config)")
+             for e in entries]
+    widths = [max(len(r[i]) for r in rows) for i in range(5)]
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r[:5], widths)) + "  " + r[5] for r in rows)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="List the stored datasets; --prune deletes the stale ones.")
+    ap.add_argument("--outputs", type=Path, default=Path("outputs"))
+    ap.add_argument("--prune", action="store_true", help="delete stale stores (after listing them)")
+    args = ap.parse_args(argv)
+    entries = catalog(args.outputs)
+    if not entries:
+        print(f"no stores under {args.outputs / 'data'}")
+        return 0
+    print(render(entries))
+    if args.prune:
+        stale = [e for e in entries if e.status == "stale"]
+        for e in stale:
+            shutil.rmtree(e.path)
+            lock = e.path.with_name(e.path.name + ".lock")
+            if lock.exists():
+                lock.unlink()
+        print(f"pruned {len(stale)} stale store(s)" + (": " + ", ".join(e.path.name for e in stale) if stale else ""))
+    return 0
+
+
+def entry_point() -> None:
+    """``fistage-stores``: the console script."""
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry_point()

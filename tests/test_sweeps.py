@@ -1,0 +1,149 @@
+"""New sweeps as a user runs them: content naming, presentation edits, added axes, the catalog, the API."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import zarr
+
+from pipeline import api, dataset, identity, stores
+
+ROOT = Path(__file__).resolve().parent.parent
+TINY = ["figure.axes.kp.num=9", "figure.axes.kd.num=7", "cluster=threads"]
+
+
+def stage(name, *args, env=None):
+    proc = subprocess.run([sys.executable, "-m", f"pipeline.{name}", *args], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300, env={**os.environ, "PYTHONWARNINGS": "ignore", **(env or {})})
+    assert proc.returncode == 0, f"{name} {args} exited {proc.returncode}\n{proc.stdout}\n{proc.stderr}"
+    return proc
+
+
+def test_an_override_equal_to_a_default_is_cached_against_the_plain_store(tmp_path):
+    out = f"paths.outputs={tmp_path}"
+    first = stage("compute", "figure=fig03", out, "figure.resolution=5", "cluster=threads")
+    (store,) = (tmp_path / "data").glob("*.zarr")
+    again = stage("compute", "figure=fig03", out, "figure.resolution=5", "cluster=threads", "params.sigma0=2.2e6",
+                  "params.vr=0.010", "figure.fixed.ki=0")
+    assert "cached" in again.stdout and str(store) in again.stdout, (first.stdout, again.stdout)
+    assert len(list((tmp_path / "data").glob("*.zarr"))) == 1
+
+
+def test_the_shipped_config_gets_the_plain_name_whatever_was_typed():
+    assert identity.store_path(api.resolve("fig03", ["params.sigma0=2.2e6", "cluster=threads"])).name == "fig03.zarr"
+    assert identity.store_path(api.resolve("fig03", ["params.sigma0=2.3e6"])).name.startswith("fig03-")
+
+
+def test_a_caption_edit_in_the_config_file_redraws_without_computing(tmp_path):
+    conf = tmp_path / "conf"
+    shutil.copytree(ROOT / "conf", conf)
+    env = {"FISTAGE_CONF": str(conf)}
+    args = ["figure=fig03", f"paths.outputs={tmp_path / 'out'}", *TINY]
+    stage("compute", *args, env=env)
+    stage("plot", *args, env=env)
+    png = next((tmp_path / "out" / "figures").glob("fig03*.png"))
+    before = png.stat().st_mtime_ns
+    fig03 = conf / "figure" / "fig03.yaml"
+    text = fig03.read_text()
+    fig03.write_text(text.replace("title: Stable PD gains", "title: Edited title").replace(
+        "the red\n  contour", "the edited red\n  contour"))
+    assert fig03.read_text() != text
+    again = stage("compute", *args, env=env)
+    assert "cached" in again.stdout and "grid points" not in again.stdout
+    stage("plot", *args, env=env)
+    assert png.stat().st_mtime_ns > before
+    assert len(list((tmp_path / "out" / "data").glob("*.zarr"))) == 1
+
+
+def test_the_readme_new_axis_example_draws_a_family_in_the_kp_kd_plane(tmp_path):
+    args = ["figure=fig03", f"paths.outputs={tmp_path}", *TINY,
+            "+figure.axes.vr={scale: lin, start: 0.005, stop: 0.02, num: 2}"]
+    stage("compute", *args)
+    stage("plot", *args)
+    ds = api.open("fig03", args[1:])
+    assert ds.stable.dims == ("system", "vr", "kp", "kd") and dataset.plane(ds) == ("kp", "kd")
+    assert dataset.families(ds) == ["vr"] and ds.boundary_x.dims == ("system", "vr", "vertex")
+    assert ds.boundary_x.attrs["parameter"] == "kp"
+    # the two family members differ (the region depends on v_r) and each has its own boundary
+    assert not np.array_equal(ds.stable.isel(vr=0).values, ds.stable.isel(vr=1).values)
+    assert np.isfinite(ds.boundary_x.isel(vr=1).values).sum() > 4
+    assert next((tmp_path / "figures").glob("fig03-*.png")).stat().st_size > 20_000
+
+
+def test_the_catalog_lists_what_a_multirun_made_with_its_overrides_and_prunes_stale_stores(tmp_path, capsys):
+    stage("compute", "-m", "figure=fig03", f"paths.outputs={tmp_path}", *TINY, "params.vr=0.005,0.02")
+    entries = stores.catalog(tmp_path)
+    by_vr = {float(xr.open_zarr(e.path).vr): e for e in entries}
+    assert set(by_vr) == {0.005, 0.02} and all(e.status == "complete" for e in entries)
+    for vr, e in by_vr.items():
+        assert f"params.vr={vr!r}" in e.overrides and "figure.axes.kp.num=9" in e.overrides
+        assert not any(o.startswith(("cluster", "paths", "hydra")) for o in e.overrides)
+        # the recorded overrides recompose to the store's own identity
+        assert identity.digest(api.resolve("fig03", list(e.overrides)).sweep) == \
+            zarr.open_group(str(e.path), mode="r").attrs[dataset.HASH]
+    stale = by_vr[0.02].path
+    zarr.open_group(str(stale), mode="r+").attrs[dataset.HASH] = "0123456789abcdef"
+    (tmp_path / "data" / "junk.zarr").write_text("not a store")
+    assert stores.main(["--outputs", str(tmp_path)]) == 0
+    listing = capsys.readouterr().out
+    assert "stale" in listing and "complete" in listing and "damaged" in listing and "params.vr=0.005" in listing
+    assert stores.main(["--outputs", str(tmp_path), "--prune"]) == 0
+    assert "pruned 1 stale store(s)" in capsys.readouterr().out
+    assert not stale.exists() and by_vr[0.005].path.exists() and (tmp_path / "data" / "junk.zarr").exists()
+
+
+def test_make_stores_runs_the_catalog(tmp_path):
+    proc = subprocess.run(["make", "-s", "stores", f"ARGS=--outputs {tmp_path}"], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0 and "no stores under" in proc.stdout, proc.stderr
+
+
+def test_api_run_returns_the_stored_dataset_and_caches_like_the_cli(tmp_path, capsys):
+    overrides = [f"paths.outputs={tmp_path}", *TINY]
+    ds = api.run("fig03", overrides)
+    assert "grid points" in capsys.readouterr().out
+    stored = xr.open_zarr(identity.store_path(api.resolve("fig03", overrides)))
+    xr.testing.assert_identical(ds.drop_attrs().load(), stored.drop_attrs().load())
+    again = api.run("fig03", overrides)
+    assert "cached" in capsys.readouterr().out
+    xr.testing.assert_identical(again.load(), ds.load())
+    tree = api.run("fig05", [f"paths.outputs={tmp_path}", "figure.resolution=5", "cluster=threads"])
+    assert isinstance(tree, xr.DataTree) and set(tree.children) == {"kp_ki", "kd_ki"}
+    assert set(api.panels(tree)) == {"kp_ki", "kd_ki"}
+
+
+def test_api_open_refuses_a_store_that_was_never_computed(tmp_path):
+    from pipeline.store import StoreError
+
+    with pytest.raises(StoreError, match="run the compute stage first"):
+        api.open("fig03", [f"paths.outputs={tmp_path}"])
+
+
+def test_an_installed_package_finds_its_configs_outside_the_checkout_or_says_where_to_point_them(tmp_path):
+    wheels, target = tmp_path / "wheels", tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(ROOT), "-w", str(wheels)],
+                   check=True, capture_output=True, timeout=300)
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target),
+                    *map(str, wheels.glob("*.whl"))], check=True, capture_output=True, timeout=300)
+    elsewhere = tmp_path / "work"
+    elsewhere.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(target), "PYTHONWARNINGS": "ignore"}
+    args = ["-m", "pipeline.compute", "figure=fig03", "figure.resolution=5", "cluster=threads",
+            f"paths.outputs={elsewhere / 'out'}"]
+    proc = subprocess.run([sys.executable, *args], cwd=elsewhere, capture_output=True, text=True, env=env,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert str(target) in subprocess.run([sys.executable, "-c", "import pipeline; print(pipeline.__file__)"],
+                                         cwd=elsewhere, capture_output=True, text=True, env=env).stdout
+    assert list((elsewhere / "out" / "data").glob("fig03-*.zarr"))
+    script = target / "bin" / "fistage-compute"
+    assert script.exists()
+    bad = subprocess.run([sys.executable, *args], cwd=elsewhere, capture_output=True, text=True,
+                         env={**env, "FISTAGE_CONF": str(tmp_path / "nowhere")}, timeout=300)
+    assert bad.returncode == 2 and bad.stderr.strip().splitlines() == [
+        f"error: no configs at {tmp_path / 'nowhere'} (config.yaml missing); set FISTAGE_CONF=/path/to/fistage/conf"]
