@@ -16,12 +16,13 @@ from pathlib import Path
 
 import xarray as xr
 
+from . import dataset as D
 from . import identity
 from . import run as run_stage
 from .conf import compose
 from .spec import Resolved
 from .spec import resolve as resolve_config
-from .store import open_complete
+from .store import StoreError, open_complete
 
 
 def resolve(figure: str, overrides: list[str] | tuple[str, ...] = ()) -> Resolved:
@@ -40,14 +41,22 @@ def run(figure: str, overrides: list[str] | tuple[str, ...] = ()) -> xr.Dataset 
 
 
 def open(figure: str, overrides: list[str] | tuple[str, ...] = ()) -> xr.Dataset | xr.DataTree:  # noqa: A001
-    """The stored data of this config; :class:`pipeline.store.StoreError` if it is not computed."""
-    return _as_result(open_complete(path(figure, overrides)))
+    """The stored data of this config; :class:`pipeline.store.StoreError` if it is not computed, or
+    was computed by other code (the same refusal as the plot stage's)."""
+    resolved = resolve(figure, overrides)
+    where = identity.store_path(resolved)
+    stored = open_complete(where)
+    found, expected = next(iter(stored.values())).attrs.get(D.HASH), identity.digest(resolved.sweep)
+    if found != expected:
+        raise StoreError(f"{where}: made by another config or code version (hash {found}, expected {expected}); "
+                         "run the compute stage first")
+    return _as_result(stored)
 
 
 def panels(result: xr.Dataset | xr.DataTree) -> dict[str, xr.Dataset]:
     """``{panel: Dataset}`` of what :func:`run` or :func:`open` returned."""
     if isinstance(result, xr.Dataset):
-        return {str(result.attrs.get("panel", "main")): result}
+        return {str(result.attrs.get(D.PANEL, D.MAIN)): result}
     return {name: node.to_dataset() for name, node in result.children.items()}
 
 

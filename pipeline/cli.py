@@ -72,7 +72,7 @@ def preflight(argv: list[str]) -> None:
 def _config_message(exc: BaseException, combo: list[str]) -> str:
     if isinstance(exc, MissingConfigException):
         group = next((o.split("=")[0] for o in combo if o.split("=")[0] in str(exc)), None)
-        options = getattr(exc, "options", None)
+        options = [o for o in getattr(exc, "options", None) or [] if not o.endswith("_schema")]
         known = f"; known: {', '.join(sorted(options))}" if options else ""
         if group:
             value = next(o.split("=", 1)[1] for o in combo if o.split("=")[0] == group)

@@ -25,7 +25,6 @@ MAIN = "main"
 PROGRESS = "_progress"
 SYSTEM = "system"
 CASE = "case"
-CASE_LABEL = "case_label"
 TIME = "t"                     # physical time of a trajectory sample (s), beside the non-dimensional tn
 TN = "tn"
 
@@ -36,6 +35,7 @@ OVERRIDES = "overrides"        # the overrides, in Hydra syntax, that distinguis
 CONFIG = "config"              # the resolved science config (YAML)
 PANELS = "panels"
 COMPLETE = "complete"
+CREATED = "created"
 SOURCE = "fistage: friction-isolator stage stability and simulation pipeline"
 
 # -- panel attributes --------------------------------------------------------------------------------
@@ -74,25 +74,19 @@ class Variable:
         return {"units": self.units, "long_name": self.long_name, "description": self.description, **self.attrs}
 
 
-#: What each kind of figure draws: the panel roles it reads (a panel's role is its analysis, or for
-#: an identification its stage). Validation refuses a plot kind whose roles the figure does not have.
-PLOT_ROLES: dict[str, frozenset[str]] = {
-    "region": frozenset({"linear"}), "families": frozenset({"linear"}), "classes": frozenset({"linear"}),
-    "locus": frozenset({"locus"}), "simmap": frozenset({"linear", "map"}),
-    "timeseries": frozenset({"trajectories"}), "phase": frozenset({"trajectories"}),
-    "cycles": frozenset({"trajectories"}), "section": frozenset({"poincare"}),
-    "lyapmap": frozenset({"linear", "lyapunov"}), "stribeck": frozenset({"steady_state"}),
-    "frf": frozenset({"frf"}),
-}
-
-
 def group_name(panel: str) -> str | None:
     """The zarr group of a panel: the root for a figure's only panel ``main``."""
     return None if panel == MAIN else panel
 
 
 def progress_array(panel: str) -> str:
+    """The completion record of a panel's blocks, in the ``_progress`` group."""
     return f"completed_{panel}"
+
+
+def whole_attr(panel: str) -> str:
+    """The ``_progress`` attribute set once a panel is whole (derived results included)."""
+    return f"whole_{panel}"
 
 
 # -- encode --------------------------------------------------------------------------------------------
@@ -200,6 +194,6 @@ def decode(ds: xr.Dataset) -> xr.Dataset:
     (``ds.sel(ki=4.5e6)``), trajectory time in seconds as a coordinate."""
     if TIME in ds.data_vars:
         ds = ds.set_coords(TIME)
-    if CASE in ds.dims and case_varies(ds):
+    if CASE in ds.dims and case_varies(ds):      # cases indexed by what they set, e.g. ds.sel(ki=4.5e6)
         ds = ds.drop_vars(CASE).set_xindex(case_varies(ds))
     return ds

@@ -5,7 +5,7 @@ order: family axes first, then the two axes of the plane. A block is one
 system and a run of consecutive indices along the first axis; it is the unit
 of work of a dask task and of writing to the store.
 
-This module runs on the workers: it imports NumPy and the physics, nothing else.
+This module runs on the workers: it imports NumPy, the physics and the dataset's names.
 """
 
 from __future__ import annotations
@@ -17,8 +17,9 @@ import numpy as np
 
 from fistage.params import Params, names
 
+from .dataset import CASE
+
 PARAM_NAMES = names()
-CASE = "case"
 
 # -- tied parameters (e.g. v_r = v_s, Fig. 7) ------------------------------------------------------
 
@@ -109,7 +110,7 @@ class Grid:
     rows: int                         # first-axis indices per block
     configured: dict[str, float]      # every parameter as configured, before the axes replace some
     scales: dict[str, str]            # 'lin' or 'log' per axis (how it is spaced and drawn)
-    analysis: str = "linear"
+    analysis: str                     # the analysis kind (a name in pipeline.analyses.REGISTRY)
     cases: list[dict] | None = None   # parameter sets along a leading ``case`` axis
 
     @classmethod

@@ -16,6 +16,7 @@ from __future__ import annotations
 import ast
 import functools
 import hashlib
+import importlib
 import inspect
 import json
 import sys
@@ -25,8 +26,10 @@ from types import ModuleType
 import numpy as np
 
 from . import conf, dataset
-from .analyses import base as analyses_base
+from .analyses import base
 from .spec import PanelSpec, Resolved, Sweep, resolve
+
+PROJECT = ("fistage", "pipeline")
 
 
 @functools.lru_cache(maxsize=None)
@@ -42,9 +45,48 @@ def _module_digest(name: str) -> str:
     return hashlib.sha256(ast.unparse(tree).encode()).hexdigest()
 
 
-def code_digest(modules: tuple[ModuleType, ...]) -> str:
+def _imports(name: str) -> set[str]:
+    """The project modules that module ``name`` imports at its top level."""
+    module = sys.modules[name]
+    is_pkg = hasattr(module, "__path__")
+    out = set()
+    for node in ast.parse(inspect.getsource(module)).body:
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.split(".")[0] in PROJECT}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = name.split(".") if is_pkg else name.split(".")[:-1]
+                base = base[: len(base) - (node.level - 1)]
+                prefix = ".".join(base + ([node.module] if node.module else []))
+            else:
+                prefix = node.module or ""
+            if prefix.split(".")[0] not in PROJECT:
+                continue
+            parent = importlib.import_module(prefix)
+            for a in node.names:
+                is_module = isinstance(getattr(parent, a.name, None), ModuleType)
+                out.add(f"{prefix}.{a.name}" if is_module else prefix)
+    return out - {name}
+
+
+@functools.lru_cache(maxsize=None)
+def closure(name: str) -> tuple[str, ...]:
+    """Module ``name`` and every project module it imports, directly or not: the code its results
+    can depend on."""
+    seen, todo = set(), [name]
+    while todo:
+        m = todo.pop()
+        if m in seen:
+            continue
+        seen.add(m)
+        importlib.import_module(m)
+        todo += sorted(_imports(m) - seen)
+    return tuple(sorted(seen))
+
+
+def code_digest(names) -> str:
     h = hashlib.sha256()
-    for name in sorted({m.__name__ for m in modules}):
+    for name in sorted(set(names)):
         h.update(name.encode())
         h.update(_module_digest(name).encode())
     return h.hexdigest()[:16]
@@ -64,10 +106,10 @@ def _plain(value):
     return value
 
 
-def panel_modules(panel: PanelSpec) -> tuple[ModuleType, ...]:
-    kind = panel.kind
-    own = sys.modules[kind.options.__module__]
-    return (*kind.modules, own, analyses_base, dataset)
+def panel_modules(panel: PanelSpec) -> tuple[str, ...]:
+    """The code a panel's numbers depend on: its analysis module and all it imports, and the
+    registry's block runner."""
+    return tuple(sorted({*closure(panel.kind.options.__module__), *closure(base.__name__)}))
 
 
 def panel_content(panel: PanelSpec) -> dict:
@@ -100,9 +142,16 @@ def digest(sweep: Sweep) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-@functools.lru_cache(maxsize=None)
 def shipped(figure: str) -> Resolved | None:
-    """The shipped config of a figure, resolved (None if there is no such figure config)."""
+    """The shipped config of a figure, resolved (None if there is no such figure config); cached
+    until a config file changes."""
+    where = conf.conf_dir()
+    stamp = tuple((str(p), p.stat().st_mtime_ns) for p in sorted(where.rglob("*.yaml")))
+    return _shipped(figure, stamp)
+
+
+@functools.lru_cache(maxsize=64)
+def _shipped(figure: str, stamp: tuple) -> Resolved | None:
     if figure not in conf.figures():
         return None
     return resolve(conf.compose([f"figure={figure}"]))
@@ -143,6 +192,9 @@ def diff(base: dict, other: dict, prefix: str = "") -> list[str]:
             out.append(f"+{name}={_override_value(other[key])}")
         elif isinstance(base[key], dict) and isinstance(other[key], dict):
             out += diff(base[key], other[key], f"{name}.")
+        elif (isinstance(base[key], list) and isinstance(other[key], list) and len(base[key]) == len(other[key])
+              and all(isinstance(x, dict) for x in base[key] + other[key])):    # e.g. cases: element by element
+            out += diff(dict(enumerate(base[key])), dict(enumerate(other[key])), f"{name}.")
         elif base[key] != other[key]:
             out.append(f"{name}={_override_value(other[key])}")
     return out

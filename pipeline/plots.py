@@ -393,7 +393,7 @@ def cycles(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     for ds in panels.values():
         system = str(ds["system"].values[0])
         sub = ds.sel(system=system).isel(case=0)
-        t = ds["tn"].values / float(sub["omega_n"])
+        t = sub[D.TIME].values
         y = sub["x_deps"].values
         keep = t >= (t[-1] - window) if window else slice(None)
         ax.plot(1e3 * (t[keep] - t[keep][0]), y[keep], label=f"{SYSTEM_TITLES[system]}: amplitude "

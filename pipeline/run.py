@@ -27,11 +27,11 @@ def grids(sweep: Sweep) -> dict[str, Grid]:
     return {p.name: Grid.from_panel(sweep.params, p, p.kind.whole_first_axis) for p in sweep.panels}
 
 
-def _panel_template(p: PanelSpec, grid: Grid, view_labels: list[str]):
+def _panel_template(p: PanelSpec, grid: Grid):
     kind = p.kind
     family = grid.family_defaults(p.plane) if p.plane else {}
     attrs = D.panel_attrs(p.name, kind.name, p.analysis, p.plane, family, p.derived, kind.tail_start(p.options))
-    return template(grid, kind.variables(p.options), attrs, kind.coords(p.options), view_labels)
+    return template(grid, kind.variables(p.options), attrs, kind.coords(p.options))
 
 
 def root_attrs(resolved: Resolved, config_hash: str) -> dict:
@@ -86,8 +86,7 @@ def _compute_grid(resolved: Resolved, path: Path) -> Path:
     if state == "stale":
         print(f"{name}: {path} was made by another config or is unreadable; recomputing", flush=True)
     if state in ("missing", "stale"):
-        store.create({p.name: _panel_template(p, gs[p.name], list(resolved.view.panels[p.name].case_labels))
-                      for p in sweep.panels}, root_attrs(resolved, digest))
+        store.create({p.name: _panel_template(p, gs[p.name]) for p in sweep.panels}, root_attrs(resolved, digest))
     todo = store.missing()
     total = store.n_blocks()
     if state == "partial":
@@ -112,11 +111,11 @@ def _compute_grid(resolved: Resolved, path: Path) -> Path:
 def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progress: bool) -> None:
     if not todo:
         return
-    options = {p.name: p.options for p in sweep.panels}
+    panels = {p.name: p for p in sweep.panels}
     futures = {}
     for block in todo:
-        grid = gs[block.panel]
-        fut = c.submit(analyses.run_block, grid.analysis, options[block.panel], grid.systems[block.system],
+        grid, p = gs[block.panel], panels[block.panel]
+        fut = c.submit(analyses.run_block, p.kind.kernel, p.options, grid.systems[block.system],
                        grid.base, grid.block_axes(block), grid.derived, grid.cases, pure=False)
         futures[fut] = block
     try:

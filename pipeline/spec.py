@@ -34,14 +34,35 @@ from fistage.simulation import SolverOptions
 
 from . import analyses
 from .analyses.base import Context, OptionError
+from .analyses.simulate import TRAJECTORY_STATES
 from .config import AxisConfig, ClusterConfig, IdentificationConfig, PanelConfig, SolverConfig
-from .dataset import MAIN, PLOT_ROLES
+from .dataset import MAIN
 from .grid import ExpressionError, evaluate, parse_expression
 
 ROOT = Path(__file__).resolve().parent.parent
 PARAM_NAMES = names()
 SYSTEMS = tuple(systems.SYSTEMS)
-STATES = ("eps_i", "eps", "eps_b", "deps", "deps_b", "z")
+
+
+@dataclass(frozen=True)
+class PlotKind:
+    """What a kind of figure can draw: the panel roles it reads (a panel's role is its analysis, or an
+    identification stage), how many family dimensions each such panel may have (None: any, one
+    subplot per member), and whether it needs the friction-isolated limit."""
+
+    roles: frozenset
+    families: int | None = 0
+    isolated: bool = False
+
+
+PLOTS: dict[str, PlotKind] = {
+    "region": PlotKind(frozenset({"linear"}), None), "families": PlotKind(frozenset({"linear"}), 1),
+    "classes": PlotKind(frozenset({"linear"}), None, isolated=True), "locus": PlotKind(frozenset({"locus"})),
+    "simmap": PlotKind(frozenset({"linear", "map"})), "timeseries": PlotKind(frozenset({"trajectories"})),
+    "phase": PlotKind(frozenset({"trajectories"})), "cycles": PlotKind(frozenset({"trajectories"})),
+    "section": PlotKind(frozenset({"poincare"})), "lyapmap": PlotKind(frozenset({"linear", "lyapunov"})),
+    "stribeck": PlotKind(frozenset({"steady_state"})), "frf": PlotKind(frozenset({"frf"})),
+}
 
 
 class ConfigError(ValueError):
@@ -251,6 +272,7 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
     for n in fixed:
         where = f"{key}.fixed.{n}" if n in pc.fixed else f"figure.fixed.{n}"
         _check(n in PARAM_NAMES, where, f"unknown parameter {n!r}")
+        _check_params(params, {n: fixed[n]}, where)
     chunk = int(pc.chunk_points or fig.chunk_points)
     _check(chunk >= 1, f"{key}.chunk_points" if pc.chunk_points else "figure.chunk_points",
            f"must be ≥ 1 (got {chunk})")
@@ -293,7 +315,10 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
     plane: tuple[str, ...] = ()
     if kind.plane:
         _check(len(axes) >= 2, f"{key}.axes", f"a {analysis} panel needs two axes to span its plane")
-        plane = tuple(declared) if declared is not None else tuple(list(axes)[-2:])
+        _check(declared is not None or len(axes) == 2, "figure.plane",
+               f"panel {name!r} has {len(axes)} axes ({', '.join(axes)}): name the two of its plane, "
+               "e.g. figure.plane=[kp,kd]; the others are families")
+        plane = tuple(declared) if declared is not None else tuple(axes)
         _check(len(plane) == 2 and plane[0] != plane[1], plane_key, f"must name two different axes (got {list(plane)})")
         for n in plane:
             _check(n in axes, plane_key, f"{n!r} is not an axis of panel {name!r}; axes: {', '.join(axes)}")
@@ -309,7 +334,7 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
     for colour, value in pc.marks.items():
         _check(math.isfinite(value), f"{key}.marks.{colour}", "must be finite")
     for state in pc.show:
-        _check(state in STATES, f"{key}.show", f"unknown state {state!r}")
+        _check(state in TRAJECTORY_STATES, f"{key}.show", f"unknown state {state!r}")
     ordered = [axes[n] for n in axes if n not in plane] + [axes[n] for n in plane]
     spec = PanelSpec(name, analysis, sys_names, tuple(ordered), plane, fixed, derived, tuple(cases), chunk,
                      options, key)
@@ -322,9 +347,10 @@ def _axis_key(key: str, name: str, own: dict) -> str:
     return f"{key}.axes.{name}" if name in own else f"figure.axes.{name}"
 
 
-#: Figure keys that say how a figure is drawn, not what is computed: never part of its identity.
-PRESENTATION = ("title", "caption", "plot")
-PANEL_PRESENTATION = ("title", "marks", "show")
+#: Figure keys that say how a figure is drawn or cut into tasks, not what is computed: never part of
+#: its identity, nor of the overrides that tell stores apart.
+PRESENTATION = ("title", "caption", "plot", "chunk_points")
+PANEL_PRESENTATION = ("title", "marks", "show", "chunk_points")
 
 
 def science(cfg: DictConfig, sweep: Sweep) -> dict:
@@ -338,25 +364,42 @@ def science(cfg: DictConfig, sweep: Sweep) -> dict:
         for case in panel.get("cases") or []:
             case.pop("label", None)
     out = {"params": OmegaConf.to_container(cfg.params, resolve=True), "figure": fig}
-    if any(isinstance(p.options, SolverOptions) for p in sweep.panels):
-        out["solver"] = OmegaConf.to_container(cfg.solver, resolve=True)
-    if any(p.analysis == "identification" for p in sweep.panels):
-        ident = OmegaConf.to_container(cfg.identification, resolve=True)
-        ident.pop("write_params", None)
-        out["identification"] = ident
+    for group in sorted({g for p in sweep.panels for g in p.kind.config_groups}):
+        out[group] = OmegaConf.to_container(cfg[group], resolve=True)
+    out.get("identification", {}).pop("write_params", None)     # where a result goes is not what it is
     return out
 
 
-def resolve(cfg: DictConfig) -> Resolved:
-    """Check every value of a composed config and turn it into the typed spec; :class:`ConfigError` if wrong."""
+def _check_plot(plot: str, specs: list[PanelSpec], isolated: bool) -> None:
+    """The plot kind can draw these panels: their roles, their number of family dimensions."""
+    kind = PLOTS[plot]
+    roles = {r for s in specs for r in s.kind.groups}
+    _check(kind.roles <= roles, "figure.plot",
+           f"plot {plot!r} draws {', '.join(sorted(kind.roles))}; this figure computes {', '.join(sorted(roles))}")
+    _check(not kind.isolated or isolated, "figure.plot", f"plot {plot!r} needs figure.isolated=true")
+    for s in specs:
+        # a root locus runs along its one axis; any other axis, or any beside a plane, is a family
+        families = [a.name for a in s.axes if a.name not in s.plane][1 if s.kind.whole_first_axis else 0:]
+        if kind.families is not None and s.kind.name in kind.roles:
+            hint = "; figure.plot=region draws one subplot per member" if s.kind.plane else ""
+            _check(len(families) == kind.families, "figure.plot",
+                   f"plot {plot!r} draws {kind.families} family dimension(s) beside the plane; panel {s.name!r} "
+                   f"has {len(families)} ({', '.join(families) or 'none'}){hint}")
+
+
+def resolve(cfg: DictConfig, check_plot: bool = True) -> Resolved:
+    """Check every value of a composed config and turn it into the typed spec; :class:`ConfigError` if wrong.
+
+    ``check_plot=False`` skips the check that the plot kind fits the panels (the catalog recomposes
+    a store's science, which leaves the plot kind out)."""
     try:
-        return _resolve(cfg)
+        return _resolve(cfg, check_plot)
     except OmegaConfBaseException as exc:      # e.g. an interpolation that does not resolve
         key = getattr(exc, "full_key", None) or "config"
         raise ConfigError(str(key), str(getattr(exc, "msg", exc)).splitlines()[0]) from None
 
 
-def _resolve(cfg: DictConfig) -> Resolved:
+def _resolve(cfg: DictConfig, check_plot: bool) -> Resolved:
     try:
         params = Params(**OmegaConf.to_container(cfg.params, resolve=True))
         params.check()
@@ -364,7 +407,7 @@ def _resolve(cfg: DictConfig) -> Resolved:
         name, _, msg = str(exc).partition(": ")
         raise ConfigError(f"params.{name}", msg) from None
     fig = cfg.figure
-    _check(fig.plot in PLOT_ROLES, "figure.plot", f"unknown plot {fig.plot!r}; known: {', '.join(PLOT_ROLES)}")
+    _check(fig.plot in PLOTS, "figure.plot", f"unknown plot {fig.plot!r}; known: {', '.join(PLOTS)}")
     _check(fig.analysis in analyses.REGISTRY, "figure.analysis",
            f"unknown analysis {fig.analysis!r}; known: {', '.join(analyses.REGISTRY)}")
     _check(fig.chunk_points >= 1, "figure.chunk_points", f"must be ≥ 1 (got {fig.chunk_points})")
@@ -378,13 +421,11 @@ def _resolve(cfg: DictConfig) -> Resolved:
         spec, view = _panel(cfg, params, name, key, pc, ctx)
         specs.append(spec)
         views[name] = view
-    roles = {r for s in specs for r in s.kind.groups}
-    need = PLOT_ROLES[fig.plot]
-    _check(need <= roles, "figure.plot",
-           f"plot {fig.plot!r} draws {', '.join(sorted(need))}; this figure computes {', '.join(sorted(roles))}")
-    if any(s.analysis == "lyapunov" for s in specs):
-        _check(0 <= solver.lyapunov_transient_tn < solver.horizon_tn, "solver.lyapunov_transient_tn",
-               f"must be in [0, horizon_tn) (got {solver.lyapunov_transient_tn})")
+    whole = [s.name for s in specs if s.kind.whole is not None]
+    _check(not whole or len(whole) == len(specs), "figure.panels",
+           f"panels {', '.join(whole)} are computed whole (no grid) and cannot share a figure with grid panels")
+    if check_plot:
+        _check_plot(str(fig.plot), specs, bool(fig.isolated))
     sweep = Sweep(str(fig.name), params, tuple(specs))
     view = View(str(fig.name), str(fig.title), str(fig.caption), str(fig.plot), views)
     outputs = Path(str(cfg.paths.outputs))

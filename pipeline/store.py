@@ -19,6 +19,7 @@ import json
 import shutil
 import subprocess
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 import dask
@@ -83,11 +84,10 @@ def git_commit() -> str:
 
 def provenance() -> dict:
     return {"versions": json.dumps(versions()), "git_commit": git_commit(),
-            "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+            D.CREATED: _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
 
 
-def template(grid: Grid, variables: list[Variable], attrs: dict, extra_coords: dict | None = None,
-             case_labels: list[str] | None = None) -> xr.Dataset:
+def template(grid: Grid, variables: list[Variable], attrs: dict, extra_coords: dict | None = None) -> xr.Dataset:
     """A panel's skeleton: coordinates, lazy fill-valued variables, the panel's attributes."""
     coords: dict = {D.SYSTEM: (D.SYSTEM, np.array(grid.systems, dtype="U8"),
                                {"long_name": "stage: alpha = rigid, beta = with friction isolator"})}
@@ -95,9 +95,8 @@ def template(grid: Grid, variables: list[Variable], attrs: dict, extra_coords: d
     case_coords = {}
     for name, values in grid.axes.items():
         if name == CASE:
-            coords[name] = (name, values.astype(int), {"long_name": "parameter set (see case_label)"})
-            coords[D.CASE_LABEL] = (CASE, np.array(case_labels or [str(int(v)) for v in values], dtype="U200"),
-                                    {"long_name": "label of the parameter set"})
+            coords[name] = (name, values.astype(int), {"long_name": "parameter set (the coordinates along case "
+                                                                    "give the parameters each sets)"})
             case_coords, case_attrs = D.case_coords(grid.cases, grid.base)
             coords.update(case_coords)
             attrs.update(case_attrs)
@@ -127,6 +126,38 @@ def _open(path: Path, mode: str = "r"):
     return zarr.open_group(str(path), mode=mode, use_consolidated=False)
 
 
+@dataclass(frozen=True)
+class State:
+    """What is on disk: ``missing``, ``damaged`` (unreadable metadata, not a store), ``partial``
+    (interrupted) or ``complete``; the root attributes when readable."""
+
+    status: str
+    attrs: dict
+
+
+def inspect(path: Path) -> State:
+    """The state of a store, from its own metadata: every panel's arrays and completion records read."""
+    path = Path(path)
+    if not path.exists():
+        return State("missing", {})
+    try:
+        root = _open(path)
+        attrs = dict(root.attrs)
+        progress = root[D.PROGRESS]
+        whole = bool(attrs.get(D.COMPLETE))
+        for panel in D.panel_names(attrs):
+            name = D.group_name(panel)
+            group = root if name is None else root[name]
+            for array in group.array_keys():           # every array's own metadata must be readable
+                group[array].metadata
+            whole &= bool(progress.attrs.get(D.whole_attr(panel)))
+            if D.progress_array(panel) in progress:
+                whole &= bool(np.asarray(progress[D.progress_array(panel)][...]).all())
+    except Exception:  # unreadable or half-written metadata
+        return State("damaged", {})
+    return State("complete" if whole else "partial", attrs)
+
+
 class Store:
     """A figure's zarr store on disk: one group per panel, and the ``_progress`` group."""
 
@@ -145,29 +176,28 @@ class Store:
 
     # -- state of what is on disk -----------------------------------------------------
     def status(self, config_hash: str) -> str:
-        """'missing', 'stale' (another config, another block layout, or unreadable), 'partial' or 'complete'."""
-        if not self.path.exists():
+        """'missing', 'stale' (another config, unreadable, or a partial one cut into other blocks),
+        'partial' or 'complete'."""
+        state = inspect(self.path)
+        if state.status == "missing":
             return "missing"
-        try:
-            root = _open(self.path)
-            if dict(root.attrs).get(D.HASH) != config_hash:
-                return "stale"
-            progress = root[D.PROGRESS]
-            whole = True
-            for panel, grid in self.grids.items():
-                group = self._group(panel)
-                names = {v.name for v in self.variables[panel]}
-                if not names <= set(group.array_keys()):
-                    return "stale"
-                for name in names:                  # every array's own metadata must be readable
-                    group[name].metadata
-                done = np.asarray(progress[D.progress_array(panel)][...])
-                if done.shape != (len(grid.systems), grid.n_row_blocks):
-                    return "stale"
-                whole &= bool(done.all()) and bool(progress.attrs.get(f"whole_{panel}"))
-        except Exception:  # unreadable or half-written metadata: rebuild, never reuse
+        if state.status == "damaged" or state.attrs.get(D.HASH) != config_hash:
             return "stale"
-        return "complete" if (whole and root.attrs.get(D.COMPLETE)) else "partial"
+        if set(D.panel_names(state.attrs)) != set(self.grids):
+            return "stale"
+        if state.status == "complete":
+            return "complete"                       # whatever blocks it was cut into: the numbers are the same
+        try:                                        # resuming needs the same variables and blocks
+            progress = self._progress()
+            for panel, grid in self.grids.items():
+                names = {v.name for v in self.variables[panel]}
+                if not names <= set(self._group(panel).array_keys()):
+                    return "stale"
+                if progress[D.progress_array(panel)].shape != (len(grid.systems), grid.n_row_blocks):
+                    return "stale"
+        except Exception:
+            return "stale"
+        return "partial"
 
     def create(self, datasets: dict[str, xr.Dataset], root_attrs: dict) -> None:
         if self.path.exists():
@@ -183,8 +213,7 @@ class Store:
         for panel, grid in self.grids.items():
             progress.create_array(D.progress_array(panel), shape=(len(grid.systems), grid.n_row_blocks),
                                   dtype="int8", fill_value=0)
-            progress[D.progress_array(panel)][...] = 0
-            progress.attrs[f"whole_{panel}"] = 0
+            progress.attrs[D.whole_attr(panel)] = 0
         progress.attrs["description"] = ("bookkeeping for resuming: completed_<panel>[system, block] is 1 once "
                                          "that block is written; blocks are runs of points along the first axis")
         # last, so that the root's own attributes win over those of a panel stored at the root
@@ -220,13 +249,13 @@ class Store:
         ds.to_zarr(str(self.path), group=D.group_name(panel), mode="a", zarr_format=ZARR_FORMAT, consolidated=False)
 
     def finish_panel(self, panel: str) -> None:
-        self._progress("r+").attrs[f"whole_{panel}"] = 1
+        self._progress("r+").attrs[D.whole_attr(panel)] = 1
 
     def finalize(self) -> None:
         progress = self._progress()
         for panel in self.grids:
             if (not np.asarray(progress[D.progress_array(panel)][...]).all()
-                    or not progress.attrs.get(f"whole_{panel}")):
+                    or not progress.attrs.get(D.whole_attr(panel))):
                 raise StoreError(f"{self.path}: panel {panel} is not whole")
         root = zarr.open_group(str(self.path), mode="r+")
         root.attrs[D.COMPLETE] = 1
@@ -236,26 +265,22 @@ class Store:
 
 def open_complete(path: Path) -> dict[str, xr.Dataset]:
     """Open a finished store for reading, a dataset per panel (decoded by :mod:`pipeline.dataset`, the
-    root's attributes under the panel's own); refuse one missing or incomplete."""
+    root's attributes under the panel's own); refuse one missing, damaged or incomplete."""
     path = Path(path)
-    if not path.exists():
+    state = inspect(path)
+    if state.status == "missing":
         raise StoreError(f"{path}: no such dataset; run the compute stage first")
+    if state.status == "damaged":
+        raise StoreError(f"{path}: unreadable dataset; rerun the compute stage to rebuild it")
+    if state.status != "complete":
+        raise StoreError(f"{path}: dataset is incomplete; rerun the compute stage to finish it")
     try:
-        root = zarr.open_group(str(path), mode="r")
-        root_attrs = dict(root.attrs)
-        names = D.panel_names(root_attrs)
-        progress = root[D.PROGRESS]
-        whole = all(bool(progress.attrs.get(f"whole_{p}")) for p in names)
-        done = all(bool(np.asarray(progress[D.progress_array(p)][...]).all()) for p in names
-                   if D.progress_array(p) in progress)
         out = {}
-        for p in names:
+        for p in D.panel_names(state.attrs):
             ds = xr.open_zarr(str(path), group=D.group_name(p))
-            out[p] = D.decode(ds.assign_attrs({**root_attrs, **ds.attrs}))
+            out[p] = D.decode(ds.assign_attrs({**state.attrs, **ds.attrs}))
     except Exception as exc:
         raise StoreError(f"{path}: unreadable dataset ({exc.__class__.__name__}: {exc})") from None
-    if not root_attrs.get(D.COMPLETE) or not whole or not done:
-        raise StoreError(f"{path}: dataset is incomplete; rerun the compute stage to finish it")
     return out
 
 
@@ -271,7 +296,7 @@ def write_whole(path: Path, groups: dict[str, xr.Dataset], root_attrs: dict) -> 
                    zarr_format=ZARR_FORMAT, consolidated=False)
     root = zarr.open_group(str(path), mode="r+")
     progress = root.create_group(D.PROGRESS)
-    progress.attrs.update({f"whole_{name}": 1 for name in groups})
+    progress.attrs.update({D.whole_attr(name): 1 for name in groups})
     root.attrs.update({**root_attrs, D.COMPLETE: 1, D.PANELS: D.encode_panels(list(groups))})
     zarr.consolidate_metadata(str(path))
 

@@ -9,7 +9,9 @@ that distinguish it from its figure's shipped config. Status:
 * ``complete`` — finished, and what the current configs and code would compute for those overrides;
 * ``partial`` — interrupted; the same command resumes it;
 * ``stale`` — made by another version of the configs or code: rerunning its overrides would recompute;
-* ``damaged`` — unreadable (truncated metadata, not a store).
+* ``damaged`` — unreadable (truncated metadata, not a store);
+* ``unknown`` — its overrides no longer make a valid config here (e.g. a measurement file that
+  is gone, a figure config that was removed), so whether it is current cannot be told.
 
 ``--prune`` deletes the stale stores, after listing them. Nothing else is ever deleted.
 """
@@ -22,12 +24,12 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-import zarr
-
 from . import dataset as D
 from . import identity
-from .conf import compose
+from .cli import fail
+from .conf import ConfDirError, compose, conf_dir
 from .spec import resolve
+from .store import inspect
 
 
 @dataclass(frozen=True)
@@ -45,29 +47,30 @@ def _size(path: Path) -> int:
 
 
 def _current_hash(figure: str, overrides: list[str]) -> str | None:
-    """The hash the current configs and code give the store's figure with its recorded overrides."""
+    """The hash the current configs and code give the store's figure with its recorded overrides;
+    None if they do not make a valid config here any more."""
     try:
-        return identity.digest(resolve(compose([f"figure={figure}", *overrides])).sweep)
-    except Exception:   # an override the current configs no longer take: the store is stale
+        return identity.digest(resolve(compose([f"figure={figure}", *overrides]), check_plot=False).sweep)
+    except ConfDirError:
+        raise
+    except Exception:
         return None
 
 
 def entry(path: Path) -> Entry:
-    figure = path.stem.split("-")[0]
-    try:
-        attrs = dict(zarr.open_group(str(path), mode="r").attrs)
-        figure = str(attrs.get(D.FIGURE, figure))
-        overrides = D.overrides(attrs)
-        found = attrs[D.HASH]
-    except Exception:
-        return Entry(figure, path, "damaged", _size(path), "", ())
-    if found != _current_hash(figure, overrides):
+    state = inspect(path)
+    if state.status == "damaged" or D.HASH not in state.attrs:
+        return Entry(path.name.split("-")[0].removesuffix(".zarr"), path, "damaged", _size(path), "", ())
+    attrs = state.attrs
+    figure, overrides = str(attrs[D.FIGURE]), D.overrides(attrs)
+    current = _current_hash(figure, overrides)
+    if current is None:
+        status = "unknown"
+    elif current != attrs[D.HASH]:
         status = "stale"
-    elif not attrs.get(D.COMPLETE):
-        status = "partial"
     else:
-        status = "complete"
-    return Entry(figure, path, status, _size(path), str(attrs.get("created", "")), tuple(overrides))
+        status = state.status
+    return Entry(figure, path, status, _size(path), str(attrs.get(D.CREATED, "")), tuple(overrides))
 
 
 def catalog(outputs: Path) -> list[Entry]:
@@ -95,6 +98,10 @@ def main(argv=None) -> int:
     ap.add_argument("--outputs", type=Path, default=Path("outputs"))
     ap.add_argument("--prune", action="store_true", help="delete stale stores (after listing them)")
     args = ap.parse_args(argv)
+    try:
+        conf_dir()
+    except ConfDirError as exc:     # without the configs no store can be judged: list nothing, prune nothing
+        fail(str(exc))
     entries = catalog(args.outputs)
     if not entries:
         print(f"no stores under {args.outputs / 'data'}")

@@ -39,9 +39,9 @@ def test_fig13_cases_2_and_3_unstable_for_both_4_for_beta_only_and_alpha_2_runs_
 def test_fig14_of_the_mass_scalings_only_ut_half_is_stable(figure):
     ds = figure("fig14")["masses"]
     amp = ds.amp_deps.sel(system="beta").values
-    labels = [str(s) for s in ds.case_label.values]
+    cases = [dataset.case_params(ds, i) for i in range(ds.sizes["case"])]
     stable = [i for i, a in enumerate(amp) if a < SETTLED]
-    assert len(stable) == 1 and "upsilon_t$ = 0.5" in labels[stable[0]], list(zip(labels, amp))
+    assert len(stable) == 1 and cases[stable[0]] == {"ub": 1.0, "ut": 0.5}, list(zip(cases, amp))
     assert np.all(np.delete(amp, stable) > 10 * OSCILLATING)
 
 

@@ -93,7 +93,7 @@ def test_the_physics_imports_nothing_from_the_pipeline():
 
 def test_the_graph_reader_sees_the_imports_it_should():
     edges, _ = graph()          # guards the two tests above against reading nothing
-    assert "pipeline.spec" in edges["pipeline.identity"] and "pipeline.grid" in edges["pipeline.analyses"]
+    assert "pipeline.spec" in edges["pipeline.identity"] and "pipeline.grid" in edges["pipeline.analyses.base"]
     assert "fistage.params" in edges["pipeline.dataset"]
 
 

@@ -165,6 +165,17 @@ BAD_INPUTS = [
     (["+figure.axes.kp.points=[1e3,1e4,1e4]"], "figure.axes.kp.points"),
     (["+figure.axes.kd.points=[0,1,10]"], "figure.axes.kd"),                          # log plane axis with 0
     (["figure.plot=bogus"], "figure.plot"),
+    (["figure.plot=families"], "figure.plot"),                                    # fig03 has no family
+    (["figure.plot=classes"], "figure.plot"),                                     # needs figure.isolated
+    (["figure=fig12", "+figure.axes.vr={points: [0.01, 0.02]}"], "figure.plot"),  # simmap draws no family
+    (["figure=fig13", "figure.plot=section"], "figure.plot"),                     # no Poincaré panel
+    (["figure=fig12", "+figure.panels.id={analysis: identification}"], "figure.panels"),
+    (["figure.plane=[kp,ki]"], "figure.plane"),
+    (["figure.plane=[kp,kp]"], "figure.plane"),
+    (["figure.plane=null", "+figure.axes.vr={points: [0.01, 0.02]}"], "figure.plane"),  # 3 axes, none named
+    (["figure.fixed.ki=-1"], "figure.fixed.ki"),
+    (["figure.colour=red"], "figure.colour"),
+    (["figure=fig07", "figure.panels.vs.derived.vr=9**9**9"], "figure.panels.vs.derived.vr"),
     (["solver.rtol=2"], "solver.rtol"),
     (["figure=fig13", "figure.panels.main.cases.1.ki=-1"], "figure.panels.main.cases.1"),
     (["figure=fig07", "+figure.panels.vs.cases=[{vr: 0.02}]"], "figure.panels.vs.cases.0.vr"),

@@ -125,9 +125,11 @@ def test_api_open_refuses_a_store_that_was_never_computed(tmp_path):
 
 
 def test_an_installed_package_finds_its_configs_outside_the_checkout_or_says_where_to_point_them(tmp_path):
-    wheels, target = tmp_path / "wheels", tmp_path / "site"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(ROOT), "-w", str(wheels)],
-                   check=True, capture_output=True, timeout=300)
+    wheels, target, source = tmp_path / "wheels", tmp_path / "site", tmp_path / "source"
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(".venv", "outputs", "build", ".git", "*.egg-info",
+                                                               "__pycache__", ".pytest_cache", ".hypothesis"))
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(source), "-w", str(wheels)],
+                   check=True, capture_output=True, timeout=300)      # built from a copy: the checkout stays clean
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target),
                     *map(str, wheels.glob("*.whl"))], check=True, capture_output=True, timeout=300)
     elsewhere = tmp_path / "work"
@@ -147,3 +149,36 @@ def test_an_installed_package_finds_its_configs_outside_the_checkout_or_says_whe
                          env={**env, "FISTAGE_CONF": str(tmp_path / "nowhere")}, timeout=300)
     assert bad.returncode == 2 and bad.stderr.strip().splitlines() == [
         f"error: no configs at {tmp_path / 'nowhere'} (config.yaml missing); set FISTAGE_CONF=/path/to/fistage/conf"]
+
+
+def test_another_chunking_reuses_a_complete_store_and_is_no_override(tmp_path, capsys):
+    overrides = [f"paths.outputs={tmp_path}", *TINY]
+    api.run("fig03", overrides)
+    capsys.readouterr()
+    api.run("fig03", [*overrides, "figure.chunk_points=7"])
+    assert "cached" in capsys.readouterr().out
+    (entry,) = stores.catalog(tmp_path)
+    assert entry.status == "complete" and not any("chunk_points" in o for o in entry.overrides)
+
+
+def test_a_changed_case_is_recorded_element_by_element_and_recomposes_to_its_store(tmp_path):
+    overrides = [f"paths.outputs={tmp_path}", "cluster=threads", "figure.solver.samples=101",
+                 "figure.solver.horizon_tn=20", "figure.panels.main.cases.1.ki=5e6"]
+    ds = api.run("fig13", overrides)
+    (entry,) = stores.catalog(tmp_path)
+    assert "figure.panels.main.cases.1.ki=5000000.0" in entry.overrides and entry.status == "complete"
+    assert float(ds.sel(ki=5e6).squeeze("kd").omega_n.isel(system=0)) > 0
+
+
+def test_the_catalog_never_prunes_what_it_cannot_judge(tmp_path):
+    out = tmp_path / "out"
+    api.run("fig03", [f"paths.outputs={out}", *TINY])
+    (store,) = (out / "data").glob("*.zarr")
+    proc = subprocess.run([sys.executable, "-m", "pipeline.stores", "--outputs", str(out), "--prune"], cwd=ROOT,
+                          capture_output=True, text=True, env={**os.environ, "FISTAGE_CONF": str(tmp_path / "none")})
+    assert proc.returncode == 2 and proc.stderr.startswith("error: no configs at") and store.exists()
+    attrs = zarr.open_group(str(store), mode="r+").attrs
+    attrs[dataset.OVERRIDES] = '["params.no_such_parameter=1"]'      # no longer a valid config here
+    (entry,) = stores.catalog(out)
+    assert entry.status == "unknown"
+    assert stores.main(["--outputs", str(out), "--prune"]) == 0 and store.exists()

@@ -20,8 +20,7 @@ no code outside it branches on an analysis name.
 
 from __future__ import annotations
 
-from ..grid import grid_params
-from .base import Analysis, Context
+from .base import Analysis, Context, run_block
 from .identification import IDENTIFICATION
 from .linear import LINEAR
 from .locus import LOCUS
@@ -41,8 +40,3 @@ def get(name: str) -> Analysis:
     except KeyError:
         raise ValueError(f"unknown analysis {name!r}; known: {', '.join(REGISTRY)}") from None
 
-
-def run_block(analysis: str, options, system: str, base: dict, axes: dict, derived: dict,
-              cases: list | None = None) -> dict:
-    """One dask task: the analysis over one block of the grid."""
-    return REGISTRY[analysis].kernel(system, grid_params(base, axes, derived, cases), options)

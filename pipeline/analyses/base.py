@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from types import ModuleType
 from typing import Any, Callable
 
 import numpy as np
 
-from fistage.simulation import SolverOptions
-
 from ..dataset import Variable
+from ..grid import grid_params
 
 
 class OptionError(ValueError):
@@ -29,7 +27,7 @@ class Context:
 
     isolated: bool
     boundary_rtol: float
-    solver: SolverOptions
+    solver: Any                  # fistage.simulation.SolverOptions
     identification: Any          # pipeline.config.IdentificationConfig as a plain object
     root: Any                    # the project directory (relative measurement paths resolve against it)
 
@@ -54,8 +52,6 @@ class Analysis:
     coords: Callable[[Any], dict] = lambda options: {}
     #: what of the options determines the numbers: options → plain dict
     identity: Callable[[Any], dict] = lambda options: dataclasses.asdict(options)
-    #: the physics and pipeline code whose source is part of a store's identity
-    modules: tuple[ModuleType, ...] = ()
     plane: bool = False
     whole_first_axis: bool = False
     derive: Callable | None = None
@@ -66,15 +62,17 @@ class Analysis:
     roles: tuple[str, ...] = ()
     #: the non-dimensional time at which tail metrics start (options → t_n), stored for the plots
     tail_start: Callable[[Any], float | None] = lambda options: None
+    #: config groups besides params and figure whose values it depends on (recorded with a store)
+    config_groups: tuple[str, ...] = ()
 
     @property
     def groups(self) -> tuple[str, ...]:
         return self.roles or (self.name,)
 
 
-def solver_identity(*names: str) -> Callable[[SolverOptions], dict]:
+def solver_identity(*names: str) -> Callable[[Any], dict]:
     """The solver settings an analysis's numbers depend on (the others stay out of its identity)."""
-    def identity(opts: SolverOptions) -> dict:
+    def identity(opts) -> dict:
         return {n: getattr(opts, n) for n in names}
     return identity
 
@@ -85,3 +83,9 @@ INTEGRATION = ("method", "rtol", "atol", "max_steps", "divergence", "h0", "horiz
 
 def broadcast(out: dict, shape) -> dict[str, np.ndarray]:
     return {k: np.broadcast_to(v, shape) for k, v in out.items()}
+
+
+def run_block(kernel: Callable, options, system: str, base: dict, axes: dict, derived: dict,
+              cases: list | None = None) -> dict:
+    """One dask task: an analysis's kernel over one block of the grid."""
+    return kernel(system, grid_params(base, axes, derived, cases), options)

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from fistage import friction, identification, params
+from fistage import friction, identification
 from fistage.params import LONG_NAMES, UNITS, Params
 
 from .base import Analysis, Context, OptionError
@@ -145,5 +145,5 @@ def after(result: Identified, prior: Params, o: IdentificationOptions) -> str | 
 
 IDENTIFICATION = Analysis(
     "identification", _options, identity=_identity, whole=whole, after=after, roles=("steady_state", "frf"),
-    modules=(friction, params, identification),
+    config_groups=("identification",),
 )

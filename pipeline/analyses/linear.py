@@ -15,10 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from fistage import boundary, friction, params, stability, systems
+from fistage import boundary, stability, systems
 from fistage.params import LONG_NAMES, UNITS, Params
 
-from .. import grid as grid_module
 from ..dataset import SYSTEM, Variable
 from ..grid import Grid, point_params
 from .base import Analysis, Context, broadcast
@@ -114,7 +113,4 @@ def _options(ctx: Context) -> LinearOptions:
     return LinearOptions(isolated=ctx.isolated, boundary_rtol=ctx.boundary_rtol)
 
 
-LINEAR = Analysis(
-    "linear", _options, variables, kernel, plane=True, derive=derive,
-    modules=(friction, params, systems, stability, boundary, grid_module),
-)
+LINEAR = Analysis("linear", _options, variables, kernel, plane=True, derive=derive)

@@ -7,10 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from fistage import friction, params, stability, systems
+from fistage import stability, systems
 from fistage.params import Params
 
-from .. import grid as grid_module
 from ..dataset import Variable
 from .base import Analysis, Context
 
@@ -76,5 +75,4 @@ def _options(ctx: Context) -> LocusOptions:
 LOCUS = Analysis(
     "locus", _options, variables, kernel, whole_first_axis=True,
     coords=lambda o: {"branch": (np.arange(N_BRANCH), {"long_name": "eigenvalue branch"})},
-    modules=(friction, params, systems, stability, grid_module),
 )

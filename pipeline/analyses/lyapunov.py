@@ -9,8 +9,8 @@ from fistage.params import Params
 from fistage.simulation import SolverOptions
 
 from ..dataset import Variable
-from .base import INTEGRATION, Analysis, Context, solver_identity
-from .simulate import MODULES, STATUS
+from .base import INTEGRATION, Analysis, Context, OptionError, solver_identity
+from .simulate import STATUS
 
 
 def variables(o: SolverOptions) -> list[Variable]:
@@ -33,11 +33,15 @@ def kernel(system: str, p: Params, o: SolverOptions) -> dict[str, np.ndarray]:
 
 
 def _solver(ctx: Context) -> SolverOptions:
-    return ctx.solver
+    o = ctx.solver
+    if not 0 <= o.lyapunov_transient_tn < o.horizon_tn:
+        raise OptionError("solver.lyapunov_transient_tn",
+                          f"must be in [0, horizon_tn) (got {o.lyapunov_transient_tn})")
+    return o
 
 
 LYAPUNOV = Analysis(
     "lyapunov", _solver, variables, kernel, plane=True,
     identity=solver_identity(*INTEGRATION, "lyapunov_transient_tn", "lyapunov_checkpoints"),
-    modules=MODULES + (lyapunov,),
+    config_groups=("solver",),
 )

@@ -10,7 +10,7 @@ from fistage.simulation import SolverOptions
 
 from ..dataset import Variable
 from .base import INTEGRATION, Analysis, Context, solver_identity
-from .simulate import MODULES, STATE_META, STATUS, trajectory_grid
+from .simulate import STATE_META, STATUS, trajectory_grid
 
 SECTION_STATES = ("eps", "eps_b", "deps_b", "z")
 
@@ -56,5 +56,6 @@ POINCARE = Analysis(
     "poincare", _solver, variables, kernel,
     coords=lambda o: {"crossing": (np.arange(int(o.poincare_points)),
                                    {"long_name": "crossing of the section, in time order"})},
-    identity=solver_identity(*INTEGRATION, "samples", "tail", "poincare_points"), modules=MODULES,
+    identity=solver_identity(*INTEGRATION, "samples", "tail", "poincare_points"),
+    config_groups=("solver",),
 )

@@ -9,15 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from fistage import friction, integrator, kernels, params, simulation, stability, systems
+from fistage import integrator, simulation, stability, systems
 from fistage.params import Params
 from fistage.simulation import SolverOptions
 
-from .. import grid as grid_module
 from ..dataset import TIME, TN, Variable
 from .base import INTEGRATION, Analysis, Context, solver_identity
-
-MODULES = (friction, params, systems, stability, kernels, integrator, simulation, grid_module)
 
 
 def tail_grid(o: SolverOptions) -> np.ndarray:
@@ -120,11 +117,12 @@ def _solver(ctx: Context) -> SolverOptions:
 
 MAP = Analysis(
     "map", _solver, lambda o: metric_variables(), map_kernel, plane=True,
-    identity=solver_identity(*INTEGRATION, "tail", "tail_samples", "stick_velocity"), modules=MODULES,
+    identity=solver_identity(*INTEGRATION, "tail", "tail_samples", "stick_velocity"),
+    config_groups=("solver",),
 )
 TRAJECTORIES = Analysis(
     "trajectories", _solver, trajectory_variables, trajectory_kernel,
     coords=lambda o: {TN: (trajectory_grid(o), {"units": "1", "long_name": "non-dimensional time t_n = ω_n·t"})},
-    identity=solver_identity(*INTEGRATION, "tail", "samples", "stick_velocity"), modules=MODULES,
-    tail_start=tail_start,
+    identity=solver_identity(*INTEGRATION, "tail", "samples", "stick_velocity"),
+    tail_start=tail_start, config_groups=("solver",),
 )

@@ -35,8 +35,9 @@ CASES = {
     "identification": ("fig18", []),
 }
 
-#: Bookkeeping, not results: left out of the comparison.
-BOOKKEEPING = {"completed"}
+#: Not results, left out of the comparison: bookkeeping (now in the ``_progress`` group) and the
+#: labels of trajectory cases (presentation: they moved to the config's view, issue 9 item 2).
+BOOKKEEPING = {"completed", "case_label"}
 
 
 def science(panels) -> dict[str, np.ndarray]:
