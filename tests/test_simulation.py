@@ -47,8 +47,8 @@ def fixed_step_error(system, p, x0, h, t_end, tableau=integrator.RODAS4):
         P = kernels.pack(p)[None, :]
         out, status, _, _ = integrator.integrate_many(
             kernels.SYSTEM_ID[system.name], P, x0[None, :], np.array([t_end]), np.array([[t_end]]),
-            np.full((1, system.n), 1e30), 1e30, np.array([h]), np.array([h]), n_steps + 5, np.array([1e30]),
-            np.array([1e30]), A, C, weights, E, tableau.gamma)
+            np.full((1, system.n), 1e30), 1e30, np.array([h]), np.array([h]), n_steps + 5, system.index("eps"),
+            system.index("deps"), np.array([1e30]), np.array([1e30]), A, C, weights, E, tableau.gamma)
         assert int(status[0]) == integrator.FINISHED
         errs.append(out[0, 0])
     return errs

@@ -178,15 +178,15 @@ def step_factor(err, accepted, last_rejected):
 
 
 @njit(cache=True)
-def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, eps_bound, deps_bound,
-                  A, C, B, E, gamma):
+def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
+                  deps_bound, A, C, B, E, gamma):
     """Integrate one trajectory from t = 0 to ``t_end``; samples at increasing times ``ts`` into ``out``.
+    The run diverges when |y[i_eps]| > eps_bound or |y[i_deps]| > deps_bound (``System.index`` of ε, ε̇).
 
     Returns (status, accepted steps, rejected steps, time reached).
     """
     n = y0.shape[0]
     s = B.shape[0]
-    i_deps = 2 if system == kernels.ALPHA else 3
     y = y0.copy()
     ynew = np.empty(n)
     f0 = np.empty(n)
@@ -272,7 +272,7 @@ def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps
                 y[i] = ynew[i]
                 f0[i] = f1[i]
             accepted += 1
-            if abs(y[1]) > eps_bound or abs(y[i_deps]) > deps_bound:     # ε and ε̇ past their bounds
+            if abs(y[i_eps]) > eps_bound or abs(y[i_deps]) > deps_bound:     # ε and ε̇ past their bounds
                 return DIVERGED, accepted, rejected, t
             h = min(h * step_factor(err, True, last_rejected), hmax)
             last_rejected = False
@@ -286,9 +286,10 @@ def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps
 
 
 @njit(cache=True)
-def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, eps_bound, deps_bound,
+def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
                    A, C, B, E, gamma):
-    """An ensemble: row m of P, y0, t_end, ts, atol, h0, hmax, eps_bound, deps_bound is trajectory m."""
+    """An ensemble: row m of P, y0, t_end, ts, atol, h0, hmax, eps_bound, deps_bound is trajectory m;
+    ``i_eps``, ``i_deps`` are the indices of ε and ε̇ in the state (``System.index``)."""
     m, n = y0.shape
     out = np.empty((m, ts.shape[1], n))
     status = np.empty(m, np.int64)
@@ -296,7 +297,8 @@ def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, ep
     t_reached = np.empty(m)
     for r in range(m):
         st, acc, rej, tr = integrate_one(system, P[r], y0[r], t_end[r], ts[r], out[r], atol[r], rtol, h0[r],
-                                         hmax[r], max_steps, eps_bound[r], deps_bound[r], A, C, B, E, gamma)
+                                         hmax[r], max_steps, i_eps, i_deps, eps_bound[r], deps_bound[r],
+                                         A, C, B, E, gamma)
         status[r] = st
         steps[r, 0] = acc
         steps[r, 1] = rej

@@ -29,12 +29,11 @@ from .systems import System, state_scales
 
 
 @njit(cache=True)
-def lyapunov_one(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, hmax, max_steps, eps_bound,
-                 deps_bound, checkpoints, A, C, B, E, gamma):
+def lyapunov_one(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, hmax, max_steps, i_eps, i_deps,
+                 eps_bound, deps_bound, checkpoints, A, C, B, E, gamma):
     """Integrate (x, δ) to ``t_end``; returns (status, λ_max, running estimates at ``checkpoints``, steps)."""
     n = y0.shape[0]
     s = B.shape[0]
-    i_deps = 2 if system == kernels.ALPHA else 3
     y = y0.copy()
     d = d0.copy()
     ynew, dnew = np.empty(n), np.empty(n)
@@ -147,7 +146,7 @@ def lyapunov_one(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, h
             while icp < checkpoints.shape[0] and checkpoints[icp] <= t:
                 running[icp] = acc_log / max(t - t_transient, 1e-300)
                 icp += 1
-            if abs(y[1]) > eps_bound or abs(y[i_deps]) > deps_bound:
+            if abs(y[i_eps]) > eps_bound or abs(y[i_deps]) > deps_bound:     # ε and ε̇ past their bounds
                 return DIVERGED, np.nan, running, steps
             h = min(h * step_factor(err, True, last_rejected), hmax)
             last_rejected = False
@@ -181,6 +180,7 @@ def largest_exponent(system: System, p: Params, horizon_tn: float, transient_tn:
     tableau = integrator.METHODS[opts.method]
     A, C, B, E = tableau.arrays()
     sid = kernels.SYSTEM_ID[system.name]
+    ie, ide = system.index("eps"), system.index("deps")
     lam = np.full(m, np.nan)
     running = np.full((m, n_checkpoints), np.nan)
     status = np.zeros(m, np.int64)
@@ -190,8 +190,8 @@ def largest_exponent(system: System, p: Params, horizon_tn: float, transient_tn:
         st, lr, run, _ = lyapunov_one(
             sid, np.ascontiguousarray(P[r]), np.ascontiguousarray(y0[r]), np.ascontiguousarray(u * scales[r]),
             np.ascontiguousarray(scales[r]), t_tr, t_end, np.ascontiguousarray(opts.atol * scales[r]),
-            float(opts.rtol), min(opts.h0, t_end), t_end / 20.0, int(opts.max_steps),
-            opts.divergence * scales[r, system.index("eps")], opts.divergence * scales[r, system.index("deps")],
+            float(opts.rtol), min(opts.h0, t_end), t_end / 20.0, int(opts.max_steps), ie, ide,
+            opts.divergence * scales[r, ie], opts.divergence * scales[r, ide],
             cps, A, C, B, E, tableau.gamma)
         status[r], lam[r], running[r] = st, lr, run
     half = running[:, n_checkpoints // 2:]

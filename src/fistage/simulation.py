@@ -55,8 +55,9 @@ def simulate(system: System, p: Params, tn: np.ndarray, horizon_tn: float, opts:
     y0 = np.ascontiguousarray(np.broadcast_to(system.initial_state(q), (m, system.n)))
     scales = np.broadcast_to(state_scales(system, q), (m, system.n))
     atol = np.ascontiguousarray(opts.atol * scales)
-    eps_bound = opts.divergence * scales[:, system.index("eps")]
-    deps_bound = opts.divergence * scales[:, system.index("deps")]
+    ie, ide = system.index("eps"), system.index("deps")
+    eps_bound = opts.divergence * scales[:, ie]
+    deps_bound = opts.divergence * scales[:, ide]
     tableau = integrator.METHODS[opts.method]
     A, C, B, E = tableau.arrays()
     P = np.ascontiguousarray(np.broadcast_to(kernels.pack(q), (m, kernels.N_PARAMS)))
@@ -64,7 +65,7 @@ def simulate(system: System, p: Params, tn: np.ndarray, horizon_tn: float, opts:
     hmax = t_end / 20.0
     x, status, steps, t_reached = integrator.integrate_many(
         kernels.SYSTEM_ID[system.name], P, y0, t_end, ts, atol, float(opts.rtol), h0, hmax, int(opts.max_steps),
-        np.ascontiguousarray(eps_bound), np.ascontiguousarray(deps_bound), A, C, B, E, tableau.gamma)
+        ie, ide, np.ascontiguousarray(eps_bound), np.ascontiguousarray(deps_bound), A, C, B, E, tableau.gamma)
     return {"x": x.reshape(shape + x.shape[1:]), "status": status.reshape(shape),
             "steps": steps.reshape(shape + (2,)), "t_reached": t_reached.reshape(shape)}
 
