@@ -4,7 +4,7 @@ limit cycle, positive for the paper's chaotic case (Fig. 15 (3))."""
 import numpy as np
 import pytest
 
-from fistage import lyapunov, stability, systems
+from fistage import integrator, lyapunov, simulation, stability, systems
 from fistage.params import Params
 from fistage.simulation import SolverOptions
 
@@ -49,3 +49,42 @@ def test_the_estimate_does_not_depend_on_the_initial_tangent_vector():
     gap = abs(float(a["lyapunov"]) - float(b["lyapunov"]))
     assert gap <= float(a["spread"]) + float(b["spread"]), (float(a["lyapunov"]), float(b["lyapunov"]))
     assert float(a["spread"]) < 0.1 * float(a["lyapunov"])
+
+
+SHARED = [("α default", systems.ALPHA, Params()),
+          ("α Fig. 13 (3) stick-slip", systems.ALPHA, Params(ki=1e5, kd=20.0)),
+          ("β Fig. 15 (3) chaotic", systems.BETA, Params(ki=8e6)),
+          ("β Fig. 13 (2)", systems.BETA, Params(ki=4.5e6))]
+
+
+def _augmented(system, p, tn, horizon_tn, opts, control_tangent, transient_tn=0.0, seed=0):
+    """The Lyapunov integrator on one parameter set, with its state sampled at ``tn``."""
+    k = simulation.run_inputs(system, p, horizon_tn, opts)
+    out = np.empty((len(tn), system.n))
+    cps = np.linspace(transient_tn / k.wn[0], k.t_end[0], 5)[1:]
+    t_tr = transient_tn / k.wn[0]
+    st, acc, rej, t, log_sum, _ = integrator.integrate_tangent(
+        k.system_id, k.P[0], k.y0[0], lyapunov.initial_tangent(system, seed) * k.scales[0], k.scales[0], t_tr,
+        k.t_end[0], tn / k.wn[0], out, k.atol[0], k.rtol, k.h0[0], k.hmax[0], k.max_steps, k.i_eps, k.i_deps,
+        k.eps_bound[0], k.deps_bound[0], cps, *k.tableau, control_tangent)
+    return out, st, acc, rej, t, log_sum / (k.t_end[0] - t_tr)
+
+
+@pytest.mark.parametrize("method", ["rodas4", "rodas5"])
+@pytest.mark.parametrize("name, system, p", SHARED, ids=[c[0] for c in SHARED])
+def test_the_lyapunov_integrator_advances_the_state_bit_for_bit_as_the_plain_one(name, system, p, method):
+    """One step, one controller, one loop: run on (x, δ) with δ outside the error norm, the state
+    part is simulate's trajectory to the last bit — same samples, statuses, step counts, end time."""
+    opts = SolverOptions(method=method)
+    tn = np.linspace(0.0, 120.0, 1201)
+    plain = simulation.simulate(system, p, tn, 120.0, opts)
+    x, st, acc, rej, t, lam = _augmented(system, p, tn, 120.0, opts, control_tangent=False)
+    assert x.tobytes() == plain["x"].tobytes()
+    assert (st, acc, rej, t) == (int(plain["status"]), *plain["steps"].tolist(), float(plain["t_reached"]))
+    assert np.isfinite(lam) and lam != 0.0                 # … while δ really was advanced alongside
+    # With δ in the error norm (how largest_exponent runs), the same call is largest_exponent's run:
+    # its steps differ from the plain run's, and its λ is largest_exponent's to the last bit.
+    x2, st2, acc2, rej2, _, lam2 = _augmented(system, p, tn, 120.0, opts, control_tangent=True, transient_tn=20.0)
+    ref = lyapunov.largest_exponent(system, p, 120.0, 20.0, opts, n_checkpoints=4)
+    assert st2 == int(ref["status"]) and lam2 == float(ref["lyapunov"])
+    assert (acc2, rej2) != (acc, rej)

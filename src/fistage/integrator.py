@@ -14,6 +14,12 @@ Every trajectory of an ensemble has its own adaptive step (error per state
 against atol_i + rtol·|y_i|, RMS norm, step factor 0.9·err^{−1/4} within
 [0.2, 6]), its own step budget, and ends with a status. Output is sampled at
 requested times by cubic Hermite interpolation on the accepted steps.
+
+There is one step (:func:`rosenbrock_step`), one step-size controller
+(:func:`control`) and one loop (:func:`integrate`). A plain trajectory and a
+Lyapunov exponent (:mod:`fistage.lyapunov`) are both that loop: the latter
+with the variational equations δ̇ = J(x)·δ as a second term of the same
+system, advanced by the same stages.
 """
 
 from __future__ import annotations
@@ -177,112 +183,290 @@ def step_factor(err, accepted, last_rejected):
     return fac
 
 
-@njit(cache=True)
-def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
-                  deps_bound, A, C, B, E, gamma):
-    """Integrate one trajectory from t = 0 to ``t_end``; samples at increasing times ``ts`` into ``out``.
-    The run diverges when |y[i_eps]| > eps_bound or |y[i_deps]| > deps_bound (``System.index`` of ε, ε̇).
+#: Verdicts of :func:`control` besides a failure status: take the step, or retry it shorter.
+ACCEPT, RETRY = -1, -2
 
-    Returns (status, accepted steps, rejected steps, time reached).
+
+@njit(cache=True, inline="always")
+def control(err, finite, h, hmin, hmax, last_rejected):
+    """The step-size controller: the verdict on a step of size ``h`` with error norm ``err``, and the next h.
+
+    Returns (verdict, h_next), verdict :data:`ACCEPT`, :data:`RETRY` (the step is rejected and
+    retried from the same state) or a failure status:
+
+    * a non-finite solution or error (a step too long for the dynamics can overflow): retry with
+      h·0.1, :data:`NOT_FINITE` once that falls below ``hmin``;
+    * err ≤ 1: accept, next h = min(h·fac, hmax) with fac = :func:`step_factor`;
+    * err > 1: reject, retry with h·fac (fac ≤ 1), :data:`STEP_UNDERFLOW` once that falls below ``hmin``.
     """
-    n = y0.shape[0]
+    if not finite or not np.isfinite(err):
+        h *= 0.1
+        if h < hmin:
+            return NOT_FINITE, h
+        return RETRY, h
+    if err <= 1.0:
+        return ACCEPT, min(h * step_factor(err, True, last_rejected), hmax)
+    h *= step_factor(err, False, True)
+    if h < hmin:
+        return STEP_UNDERFLOW, h
+    return RETRY, h
+
+
+@njit(cache=True, inline="always")
+def rosenbrock_step(system, P, y, f0, h, J, W, A, C, B, E, atol, rtol, k, ynew, r,
+                    tangent, control_tangent, d, kd, dnew, rd, scale, Js, J2):
+    """One Rosenbrock step of size h from y (f0 = f(y)), W = I/(γh) − J prepared by :func:`factor_w` at y.
+
+    The stages (Hairer & Wanner 1996, Section IV.7, in the form of their rodas.f), i = 1…s:
+
+        W·k_i = f(y + Σ_{j<i} a_ij·k_j) + Σ_{j<i} (c_ij/h)·k_j,
+        y_new = y + Σ_j b_j·k_j,   error estimate  Σ_j e_j·k_j,
+
+    with the RMS error norm err = √(mean_i (est_i / (atol_i + rtol·max(|y_i|, |y_new,i|)))²).
+    ``ynew`` receives y_new (holding the stage points on the way); ``k`` (s × n) the stages; ``r`` is
+    work space. Returns (err, finite).
+
+    With ``tangent`` the same stages also advance a tangent vector δ of the variational equations
+    δ̇ = J(x)·δ — the pair (x, δ) is one system whose Jacobian [[J, 0], [H, J]] is block lower
+    triangular (H·k = ∂(J(x)·δ)/∂x·k, a directional second derivative of f), so the block
+    elimination of W_aug·(k_i, kd_i) = (r_i, rd_i) reuses the state's W:
+
+        W·k_i  = r_i,     W·kd_i = rd_i + H·k_i,
+        rd_i   = J(y + Σ a_ij·k_j)·(δ + Σ a_ij·kd_j) + Σ (c_ij/h)·kd_j,
+
+    H·k_i by a central difference of J along k_i at (y, δ). ``dnew`` receives δ_new (holding δ's
+    stage points on the way); ``kd`` the δ stages; ``rd``, ``Js``, ``J2`` are work space; ``scale``
+    (natural state sizes) sets the difference increment. ``control_tangent`` puts δ's error into
+    the norm too (mean over the 2n components); without it the state's steps are exactly those
+    of the state alone.
+    """
+    n = y.shape[0]
     s = B.shape[0]
-    y = y0.copy()
-    ynew = np.empty(n)
-    f0 = np.empty(n)
-    f1 = np.empty(n)
-    tmp = np.empty(n)
-    k = np.zeros((s, n))
-    J = np.empty((n, n))
-    W = np.empty((n, n))
-    out[:, :] = np.nan
+    for st in range(s):
+        if st == 0:
+            for i in range(n):                       # stage point y: f(y) is known
+                r[i] = f0[i]
+        else:
+            for i in range(n):                       # stage point y + Σ_j a_ij·k_j
+                acc = y[i]
+                for j in range(st):
+                    acc += A[st, j] * k[j, i]
+                ynew[i] = acc
+            kernels.rhs(system, ynew, P, r)
+            for i in range(n):                       # + Σ_j (c_ij/h)·k_j
+                acc = 0.0
+                for j in range(st):
+                    acc += C[st, j] * k[j, i]
+                r[i] += acc / h
+        if tangent:
+            if st == 0:
+                Jst = J                              # J at the stage point y: the one W is made of
+            else:
+                kernels.jacobian(system, ynew, P, Js)
+                Jst = Js
+            for i in range(n):                       # stage point of δ: δ + Σ_j a_ij·kd_j
+                acc = d[i]
+                for j in range(st):
+                    acc += A[st, j] * kd[j, i]
+                dnew[i] = acc
+            for i in range(n):                       # Σ_j (c_ij/h)·kd_j + J(stage point)·(stage point of δ)
+                acc = 0.0
+                for j in range(st):
+                    acc += C[st, j] * kd[j, i]
+                acc2 = 0.0
+                for j in range(n):
+                    acc2 += Jst[i, j] * dnew[j]
+                rd[i] = acc / h + acc2
+        solve_w(system, J, W, r)
+        for i in range(n):
+            k[st, i] = r[i]
+        if tangent:
+            # + H·k_i = (J(y + η·k_i) − J(y − η·k_i))·δ / (2η), η = 1e-6 over k_i's largest component
+            # in natural units
+            big = 0.0
+            for i in range(n):
+                big = max(big, abs(k[st, i]) / scale[i])
+            if big > 0.0:
+                eps = 1e-6 / big
+                for i in range(n):
+                    ynew[i] = y[i] + eps * k[st, i]
+                kernels.jacobian(system, ynew, P, Js)
+                for i in range(n):
+                    ynew[i] = y[i] - eps * k[st, i]
+                kernels.jacobian(system, ynew, P, J2)
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(n):
+                        acc += (Js[i, j] - J2[i, j]) * d[j]
+                    rd[i] += acc / (2.0 * eps)
+            solve_w(system, J, W, rd)
+            for i in range(n):
+                kd[st, i] = rd[i]
+    err = 0.0
+    finite = True
+    for i in range(n):
+        acc = y[i]
+        est = 0.0
+        for j in range(s):
+            acc += B[j] * k[j, i]                    # y + Σ_j b_j·k_j
+            est += E[j] * k[j, i]                    # Σ_j e_j·k_j
+        ynew[i] = acc
+        if not np.isfinite(acc):
+            finite = False
+        sc = atol[i] + rtol * max(abs(y[i]), abs(acc))
+        err += (est / sc) ** 2
+        if tangent:
+            acc = d[i]
+            est = 0.0
+            for j in range(s):
+                acc += B[j] * kd[j, i]               # δ + Σ_j b_j·kd_j
+                est += E[j] * kd[j, i]               # Σ_j e_j·kd_j
+            dnew[i] = acc
+            if not np.isfinite(acc):
+                finite = False
+            if control_tangent:
+                err += (est / (atol[i] + rtol * max(abs(d[i]), abs(acc)))) ** 2
+    err = np.sqrt(err / (2 * n if tangent and control_tangent else n))
+    return err, finite
+
+
+@njit(cache=True)
+def workspace(n, s, tangent):
+    """The arrays :func:`integrate` works in, for n states and s stages: y, y_new, f(y), f(y_new), a
+    stage right-hand side, the stages k (s × n), J and W; with ``tangent`` also δ_new, a δ stage
+    right-hand side, the δ stages (s × n) and two Jacobians (for H·k) — empty without."""
+    nd = n if tangent else 0
+    return (np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.zeros((s, n)), np.empty((n, n)),
+            np.empty((n, n)), np.empty(nd), np.empty(nd), np.zeros((s, nd)), np.empty((nd, nd)), np.empty((nd, nd)))
+
+
+# Compiled without reference counting (it allocates nothing; :func:`workspace` does): the step is
+# inlined into this loop, and counting references to its two dozen arrays at every step made the
+# plain integrator ~20 % slower.
+@njit(cache=True, _nrt=False)
+def integrate(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
+              A, C, B, E, gamma, tangent, control_tangent, d, scale, t_transient, checkpoints, running, ws):
+    """Integrate one trajectory from t = 0 to ``t_end``: the loop of every run, plain or with a tangent vector.
+
+    Each step: W = I/(γh) − J at y (:func:`factor_w`; J kept after a rejected step, which retries
+    from the same y), one :func:`rosenbrock_step`, the verdict of :func:`control`. After an accepted
+    step: samples at the increasing times ``ts`` into ``out`` (cubic Hermite on [t, t + h]), then,
+    with ``tangent``, Benettin's renormalisation of the tangent vector ``d`` (in place, in the
+    natural units ``scale``), log‖δ‖ summed past ``t_transient`` and the running exponent at
+    ``checkpoints`` into ``running``; then the divergence test |y[i_eps]| > eps_bound or
+    |y[i_deps]| > deps_bound, on the indices of ε and ε̇ the system declares. ``ws`` is a
+    :func:`workspace`.
+
+    Returns (status, accepted steps, rejected steps, time reached, Σ log‖δ‖ past the transient).
+    """
+    y, ynew, f0, f1, r, k, J, W, dnew, rd, kd, Js, J2 = ws
+    n = y0.shape[0]
+    for i in range(n):
+        y[i] = y0[i]
+    for q in range(ts.shape[0]):
+        for i in range(n):
+            out[q, i] = np.nan
     kernels.rhs(system, y, P, f0)
     t = 0.0
     h = min(h0, t_end)
     isample = 0
     while isample < ts.shape[0] and ts[isample] <= 0.0:
-        out[isample, :] = y
+        for i in range(n):
+            out[isample, i] = y[i]
         isample += 1
+    log_sum = 0.0
+    icp = 0
     accepted = 0
     rejected = 0
     last_rejected = False
     hmin = 1e-14 * max(t_end, 1e-300)
     while t < t_end:
         if accepted + rejected >= max_steps:
-            return BUDGET, accepted, rejected, t
+            return BUDGET, accepted, rejected, t, log_sum
         if t + h > t_end:
             h = t_end - t
-        if not factor_w(system, y, P, h, gamma, J, W, not last_rejected):   # W = I/(γh) − J
-            return NOT_FINITE, accepted, rejected, t
-        for st in range(s):
-            if st == 0:
-                for i in range(n):
-                    tmp[i] = f0[i]
-            else:
-                for i in range(n):                   # stage point y + Σ_j a_ij·k_j
-                    acc = y[i]
-                    for j in range(st):
-                        acc += A[st, j] * k[j, i]
-                    ynew[i] = acc
-                kernels.rhs(system, ynew, P, tmp)
-                for i in range(n):                   # + Σ_j (c_ij/h)·k_j
-                    acc = 0.0
-                    for j in range(st):
-                        acc += C[st, j] * k[j, i]
-                    tmp[i] += acc / h
-            solve_w(system, J, W, tmp)
-            for i in range(n):
-                k[st, i] = tmp[i]
-        err = 0.0
-        finite = True
-        for i in range(n):
-            acc = y[i]
-            est = 0.0
-            for j in range(s):
-                acc += B[j] * k[j, i]                # y + Σ_j b_j·k_j
-                est += E[j] * k[j, i]                # Σ_j e_j·k_j
-            ynew[i] = acc
-            if not np.isfinite(acc):
-                finite = False
-            sc = atol[i] + rtol * max(abs(y[i]), abs(acc))
-            err += (est / sc) ** 2
-        err = np.sqrt(err / n)
-        if not finite or not np.isfinite(err):
-            # a step too long for the dynamics can overflow: retry shorter
-            h *= 0.1
+        if not factor_w(system, y, P, h, gamma, J, W, not last_rejected):   # W = I/(γh) − J, shared by x and δ
+            return NOT_FINITE, accepted, rejected, t, log_sum
+        err, finite = rosenbrock_step(system, P, y, f0, h, J, W, A, C, B, E, atol, rtol, k, ynew, r,
+                                      tangent, control_tangent, d, kd, dnew, rd, scale, Js, J2)
+        verdict, h_next = control(err, finite, h, hmin, hmax, last_rejected)
+        if verdict != ACCEPT:
             rejected += 1
             last_rejected = True
-            if h < hmin:
-                return NOT_FINITE, accepted, rejected, t
+            h = h_next
+            if verdict != RETRY:
+                return verdict, accepted, rejected, t, log_sum
             continue
-        if err <= 1.0:
-            kernels.rhs(system, ynew, P, f1)
-            t1 = t + h
-            while isample < ts.shape[0] and ts[isample] <= t1:
-                th = (ts[isample] - t) / h           # cubic Hermite on [t, t + h]
-                h00 = (1 + 2 * th) * (1 - th) ** 2
-                h10 = th * (1 - th) ** 2
-                h01 = th * th * (3 - 2 * th)
-                h11 = th * th * (th - 1)
-                for i in range(n):
-                    out[isample, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f1[i]
-                isample += 1
-            t = t1
+        kernels.rhs(system, ynew, P, f1)
+        t1 = t + h
+        while isample < ts.shape[0] and ts[isample] <= t1:
+            th = (ts[isample] - t) / h               # cubic Hermite on [t, t + h]
+            h00 = (1 + 2 * th) * (1 - th) ** 2
+            h10 = th * (1 - th) ** 2
+            h01 = th * th * (3 - 2 * th)
+            h11 = th * th * (th - 1)
             for i in range(n):
-                y[i] = ynew[i]
-                f0[i] = f1[i]
-            accepted += 1
-            if abs(y[i_eps]) > eps_bound or abs(y[i_deps]) > deps_bound:     # ε and ε̇ past their bounds
-                return DIVERGED, accepted, rejected, t
-            h = min(h * step_factor(err, True, last_rejected), hmax)
-            last_rejected = False
-        else:
-            rejected += 1
-            last_rejected = True
-            h *= step_factor(err, False, True)
-            if h < hmin:
-                return STEP_UNDERFLOW, accepted, rejected, t
-    return FINISHED, accepted, rejected, t
+                out[isample, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f1[i]
+            isample += 1
+        t = t1
+        for i in range(n):
+            y[i] = ynew[i]
+            f0[i] = f1[i]
+        accepted += 1
+        if tangent:
+            norm = 0.0
+            for i in range(n):
+                norm += (dnew[i] / scale[i]) ** 2    # ‖δ‖ in the states' natural units
+            norm = np.sqrt(norm)
+            if norm == 0.0 or not np.isfinite(norm):
+                return NOT_FINITE, accepted, rejected, t, log_sum
+            for i in range(n):
+                d[i] = dnew[i] / norm                # renormalise (Benettin)
+            if t > t_transient:
+                log_sum += np.log(norm)
+            while icp < checkpoints.shape[0] and checkpoints[icp] <= t:
+                running[icp] = log_sum / max(t - t_transient, 1e-300)
+                icp += 1
+        if abs(y[i_eps]) > eps_bound or abs(y[i_deps]) > deps_bound:     # ε and ε̇ past their bounds
+            return DIVERGED, accepted, rejected, t, log_sum
+        h = h_next
+        last_rejected = False
+    return FINISHED, accepted, rejected, t, log_sum
+
+
+@njit(cache=True)
+def integrate_one(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
+                  deps_bound, A, C, B, E, gamma):
+    """A plain trajectory (no tangent vector): :func:`integrate` sampled at ``ts`` into ``out``.
+
+    Returns (status, accepted steps, rejected steps, time reached).
+    """
+    none = np.empty(0)
+    st, acc, rej, tr, _ = integrate(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, i_deps,
+                                    eps_bound, deps_bound, A, C, B, E, gamma, False, False, none, none, 0.0,
+                                    none, none, workspace(y0.shape[0], B.shape[0], False))
+    return st, acc, rej, tr
+
+
+@njit(cache=True)
+def integrate_tangent(system, P, y0, d0, scale, t_transient, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps,
+                      i_deps, eps_bound, deps_bound, checkpoints, A, C, B, E, gamma, control_tangent=True):
+    """A trajectory with a tangent vector δ (from ``d0``): :func:`integrate` on the pair (x, δ), x sampled
+    at ``ts`` into ``out`` (none: empty ``ts``), for :mod:`fistage.lyapunov`.
+
+    With ``control_tangent`` δ's error is in the step-size control (as for λ_max); without, the
+    steps are those of x alone and x is exactly :func:`integrate_one`'s. Returns (status, accepted
+    steps, rejected steps, time reached, Σ log‖δ‖ past ``t_transient``, running estimates of λ_max
+    at ``checkpoints``). (Here, next to the loop it compiles in: numba's cache is refreshed per
+    source file, not per callee.)
+    """
+    n = y0.shape[0]
+    running = np.full(checkpoints.shape[0], np.nan)
+    st, accepted, rejected, t, log_sum = integrate(
+        system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
+        A, C, B, E, gamma, True, control_tangent, d0.copy(), scale, t_transient, checkpoints, running,
+        workspace(n, B.shape[0], True))
+    return st, accepted, rejected, t, log_sum, running
 
 
 @njit(cache=True)

@@ -34,9 +34,49 @@ class SolverOptions:
     method: str = "rodas4"      # a tableau of fistage.integrator.METHODS
 
 
-def _flat(p: Params):
+@dataclass(frozen=True)
+class RunInputs:
+    """What the compiled integrator needs for every parameter set of ``p`` (flattened, M = prod(S)), built
+    once by :func:`run_inputs` for both :func:`simulate` and :func:`fistage.lyapunov.largest_exponent`."""
+
+    shape: tuple[int, ...]      # S, the shape of the parameter set
+    system_id: int              # kernels.SYSTEM_ID
+    P: np.ndarray               # (M, kernels.N_PARAMS) packed parameters
+    wn: np.ndarray              # (M,) ω_n (rad/s): t = t_n/ω_n
+    t_end: np.ndarray           # (M,) horizon (s)
+    y0: np.ndarray              # (M, n) initial state: rest while the reference moves
+    scales: np.ndarray          # (M, n) natural size of each state (systems.state_scales)
+    atol: np.ndarray            # (M, n) absolute tolerances: opts.atol × scales
+    rtol: float
+    h0: np.ndarray              # (M,) first step (s), at most the horizon
+    hmax: np.ndarray            # (M,) largest step (s): a twentieth of the horizon
+    max_steps: int
+    i_eps: int                  # index of ε in the state (System.index)
+    i_deps: int                 # index of ε̇ in the state
+    eps_bound: np.ndarray       # (M,) |ε| past this: diverged (m)
+    deps_bound: np.ndarray      # (M,) |ε̇| past this: diverged (m/s)
+    tableau: tuple              # (A, C, B, E, γ) of the Rosenbrock method (RosenbrockTableau.arrays, gamma)
+
+
+def run_inputs(system: System, p: Params, horizon_tn: float, opts: SolverOptions) -> RunInputs:
+    """The integrator's inputs for every parameter set of ``p``, run from rest to ``horizon_tn`` (t_n)."""
     b = p.broadcast()
-    return b, {k: np.ravel(v) for k, v in b.as_dict().items()}
+    q = Params(**{k: np.ravel(v) for k, v in b.as_dict().items()})
+    m = int(np.prod(b.shape, dtype=np.int64))
+    wn = np.ravel(np.broadcast_to(system.omega_n(q), (m,)))
+    t_end = horizon_tn / wn
+    scales = np.ascontiguousarray(np.broadcast_to(state_scales(system, q), (m, system.n)))
+    ie, ide = system.index("eps"), system.index("deps")
+    tableau = integrator.METHODS[opts.method]
+    return RunInputs(
+        shape=b.shape, system_id=kernels.SYSTEM_ID[system.name],
+        P=np.ascontiguousarray(np.broadcast_to(kernels.pack(q), (m, kernels.N_PARAMS))), wn=wn, t_end=t_end,
+        y0=np.ascontiguousarray(np.broadcast_to(system.initial_state(q), (m, system.n))), scales=scales,
+        atol=np.ascontiguousarray(opts.atol * scales), rtol=float(opts.rtol), h0=np.minimum(opts.h0, t_end),
+        hmax=t_end / 20.0, max_steps=int(opts.max_steps), i_eps=ie, i_deps=ide,
+        eps_bound=np.ascontiguousarray(opts.divergence * scales[:, ie]),
+        deps_bound=np.ascontiguousarray(opts.divergence * scales[:, ide]),
+        tableau=tableau.arrays() + (tableau.gamma,))
 
 
 def simulate(system: System, p: Params, tn: np.ndarray, horizon_tn: float, opts: SolverOptions = SolverOptions()):
@@ -45,27 +85,12 @@ def simulate(system: System, p: Params, tn: np.ndarray, horizon_tn: float, opts:
     Returns a dict: ``x`` (S + (len(tn), n)) in the state order of ``system``, ``status`` (S),
     ``steps`` (S + (2,): accepted, rejected) and ``t_reached`` (s), where S = p.shape.
     """
-    b, flat = _flat(p)
-    q = Params(**flat)
-    shape = b.shape
-    m = int(np.prod(shape, dtype=np.int64))
-    wn = np.ravel(np.broadcast_to(system.omega_n(q), (m,)))
-    t_end = horizon_tn / wn
-    ts = np.ascontiguousarray(np.asarray(tn, float)[None, :] / wn[:, None])
-    y0 = np.ascontiguousarray(np.broadcast_to(system.initial_state(q), (m, system.n)))
-    scales = np.broadcast_to(state_scales(system, q), (m, system.n))
-    atol = np.ascontiguousarray(opts.atol * scales)
-    ie, ide = system.index("eps"), system.index("deps")
-    eps_bound = opts.divergence * scales[:, ie]
-    deps_bound = opts.divergence * scales[:, ide]
-    tableau = integrator.METHODS[opts.method]
-    A, C, B, E = tableau.arrays()
-    P = np.ascontiguousarray(np.broadcast_to(kernels.pack(q), (m, kernels.N_PARAMS)))
-    h0 = np.minimum(opts.h0, t_end)
-    hmax = t_end / 20.0
+    k = run_inputs(system, p, horizon_tn, opts)
+    ts = np.ascontiguousarray(np.asarray(tn, float)[None, :] / k.wn[:, None])
     x, status, steps, t_reached = integrator.integrate_many(
-        kernels.SYSTEM_ID[system.name], P, y0, t_end, ts, atol, float(opts.rtol), h0, hmax, int(opts.max_steps),
-        ie, ide, np.ascontiguousarray(eps_bound), np.ascontiguousarray(deps_bound), A, C, B, E, tableau.gamma)
+        k.system_id, k.P, k.y0, k.t_end, ts, k.atol, k.rtol, k.h0, k.hmax, k.max_steps, k.i_eps, k.i_deps,
+        k.eps_bound, k.deps_bound, *k.tableau)
+    shape = k.shape
     return {"x": x.reshape(shape + x.shape[1:]), "status": status.reshape(shape),
             "steps": steps.reshape(shape + (2,)), "t_reached": t_reached.reshape(shape)}
 
