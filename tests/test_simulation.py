@@ -1,5 +1,7 @@
 """The nonlinear simulation engine: compiled model, RODAS4 against scipy, statuses, metrics."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -185,3 +187,62 @@ def test_the_structured_solve_of_w_equals_a_dense_solve(system, p, u, log_h, r):
     scale = (np.abs(np.eye(system.n) / (integrator.RODAS4.gamma * h) - J) @ np.abs(ours)) + np.abs(rhs)
     assert np.all(np.abs(residual) <= 1e-9 * scale + 1e-300)
     np.testing.assert_allclose(ours, dense, rtol=1e-6, atol=1e-9 * np.abs(dense).max())
+
+
+# -- solver options -------------------------------------------------------------------------------
+
+BAD_OPTIONS = [
+    ("method", "rodas3"), ("method", None),
+    ("rtol", 0.0), ("rtol", 1.0), ("rtol", -1e-6), ("rtol", np.nan), ("rtol", "1e-6"),
+    ("atol", 0.0), ("atol", -1e-6), ("atol", np.inf),
+    ("max_steps", 0), ("max_steps", 2.5), ("max_steps", np.inf),
+    ("divergence", 1.0), ("divergence", 0.5), ("divergence", np.inf),
+    ("h0", 0.0), ("h0", -1e-7), ("h0", np.nan),
+    ("horizon_tn", 0.0), ("horizon_tn", -300.0), ("horizon_tn", np.inf), ("horizon_tn", np.nan),
+    ("tail", 0.0), ("tail", 1.5), ("tail", -np.inf),
+    ("tail_samples", 2), ("tail_samples", 3000.5),
+    ("samples", 1), ("samples", True),
+    ("stick_velocity", -1e-4), ("stick_velocity", np.inf),
+    ("lyapunov_transient_tn", np.inf), ("lyapunov_transient_tn", np.nan),
+    ("lyapunov_checkpoints", 1),
+    ("poincare_points", 0),
+]
+
+
+@pytest.mark.parametrize("field, value", BAD_OPTIONS, ids=[f"{f}={v!r}" for f, v in BAD_OPTIONS])
+def test_solver_options_refuse_each_bad_value_naming_the_field(field, value):
+    opts = simulation.SolverOptions(**{field: value})
+    with pytest.raises(ValueError, match=rf"^{field}: "):
+        opts.check()
+
+
+def test_solver_options_defaults_are_the_solver_configs_valid_and_frozen():
+    opts = simulation.SolverOptions()
+    assert dataclasses.asdict(opts) == {
+        "method": "rodas4", "rtol": 1e-6, "atol": 1e-6, "max_steps": 400000, "divergence": 1e4, "h0": 1e-7,
+        "horizon_tn": 300.0, "tail": 0.5, "tail_samples": 3000, "samples": 3001, "stick_velocity": 1e-4,
+        "lyapunov_transient_tn": 200.0, "lyapunov_checkpoints": 20, "poincare_points": 4000}
+    opts.check()
+    opts.check(lyapunov=True)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        opts.rtol = 1e-3
+    # the edges of every range that are allowed
+    simulation.SolverOptions(method="rodas5", max_steps=1, tail=1.0, tail_samples=3, samples=2, stick_velocity=0.0,
+                             lyapunov_checkpoints=2, poincare_points=1, lyapunov_transient_tn=0.0).check(lyapunov=True)
+
+
+def test_the_lyapunov_transient_must_lie_inside_the_horizon_only_where_exponents_are_computed():
+    short = simulation.SolverOptions(horizon_tn=150.0)      # Fig. 13's horizon, the default transient (200)
+    short.check()
+    for opts in (short, simulation.SolverOptions(lyapunov_transient_tn=-1.0)):
+        with pytest.raises(ValueError, match=r"^lyapunov_transient_tn: "):
+            opts.check(lyapunov=True)
+
+
+def test_simulate_and_largest_exponent_check_their_options_first():
+    from fistage import lyapunov
+
+    with pytest.raises(ValueError, match=r"^rtol: "):
+        simulation.simulate(systems.ALPHA, Params(), TN, 150.0, simulation.SolverOptions(rtol=2.0))
+    with pytest.raises(ValueError, match=r"^method: "):
+        lyapunov.largest_exponent(systems.BETA, Params(), 300.0, 100.0, simulation.SolverOptions(method="euler"))

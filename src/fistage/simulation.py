@@ -14,7 +14,8 @@ period (maps, Fig. 12), so a sweep never keeps whole trajectories.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -25,13 +26,82 @@ from .systems import System, state_scales
 
 @dataclass(frozen=True)
 class SolverOptions:
+    """Every setting of the nonlinear solver (Section 5), and the one place their defaults live: the
+    integrator, the horizon and the tail metrics of a simulation, Lyapunov exponents, Poincaré sections.
+
+    :meth:`check` refuses a bad value, naming the field.
+    """
+
+    #: the Rosenbrock method: rodas4 (default) or rodas5 (fistage.integrator.METHODS)
+    method: str = "rodas4"
+    #: relative tolerance of the error control (1)
     rtol: float = 1e-6
-    atol: float = 1e-6          # relative to each state's natural size (systems.state_scales)
+    #: absolute tolerance relative to each state's natural size (f_f,0/k_p, v_r, g(v_r), …; systems.state_scales)
+    atol: float = 1e-6
+    #: step budget of one trajectory, accepted and rejected steps together
     max_steps: int = 400_000
-    #: |ε| or |ε̇| beyond this many natural sizes (f_f,0/k_p and v_r) ends the run as diverged.
+    #: |ε| or |ε̇| beyond this many natural sizes (f_f,0/k_p and v_r) ends a run as diverged
     divergence: float = 1e4
-    h0: float = 1e-7            # first step (s)
-    method: str = "rodas4"      # a tableau of fistage.integrator.METHODS
+    #: first step (s)
+    h0: float = 1e-7
+    #: horizon in non-dimensional time t_n = ω_n·t (Eq. 30)
+    horizon_tn: float = 300.0
+    #: fraction of the horizon, at its end, over which tail metrics are taken
+    tail: float = 0.5
+    #: samples over the tail, for the tail metrics
+    tail_samples: int = 3000
+    #: samples of a kept trajectory over the whole horizon
+    samples: int = 3001
+    #: |v| below this counts as stuck (m/s)
+    stick_velocity: float = 1e-4
+    #: Lyapunov exponents: the transient left out (t_n)
+    lyapunov_transient_tn: float = 200.0
+    #: Lyapunov exponents: checkpoints of the running estimate
+    lyapunov_checkpoints: int = 20
+    #: Poincaré sections: at most this many crossings kept per trajectory
+    poincare_points: int = 4000
+
+    def check(self, *, lyapunov: bool = False) -> None:
+        """Raise ``ValueError("<field>: …")`` on a non-finite, non-numeric or out-of-range value or an
+        unknown method. With ``lyapunov`` (a run that computes exponents) also 0 ≤ lyapunov_transient_tn
+        < horizon_tn; without, the transient may exceed a short horizon that computes none."""
+        if not isinstance(self.method, str) or self.method not in integrator.METHODS:
+            raise ValueError(f"method: unknown method {self.method!r}; known: {', '.join(integrator.METHODS)}")
+        for f in fields(self):
+            if f.name == "method":
+                continue
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ValueError(f"{f.name}: must be a number (got {value!r})")
+            if not math.isfinite(value):
+                raise ValueError(f"{f.name}: must be finite (got {value})")
+            if f.name in _WHOLE and value != int(value):
+                raise ValueError(f"{f.name}: must be a whole number (got {value})")
+        for name, ok, rule in _RULES:
+            value = getattr(self, name)
+            if not ok(value):
+                raise ValueError(f"{name}: must be {rule} (got {value})")
+        if lyapunov and not 0 <= self.lyapunov_transient_tn < self.horizon_tn:
+            raise ValueError(f"lyapunov_transient_tn: must be in [0, horizon_tn) (got {self.lyapunov_transient_tn})")
+
+
+#: Fields that count something.
+_WHOLE = ("max_steps", "tail_samples", "samples", "lyapunov_checkpoints", "poincare_points")
+#: (field, test, the rule in words) for :meth:`SolverOptions.check`.
+_RULES = (
+    ("rtol", lambda v: 0 < v < 1, "in (0, 1)"),
+    ("atol", lambda v: v > 0, "> 0"),
+    ("max_steps", lambda v: v >= 1, "≥ 1"),
+    ("divergence", lambda v: v > 1, "> 1"),
+    ("h0", lambda v: v > 0, "> 0"),
+    ("horizon_tn", lambda v: v > 0, "> 0"),
+    ("tail", lambda v: 0 < v <= 1, "in (0, 1]"),
+    ("tail_samples", lambda v: v >= 3, "≥ 3"),
+    ("samples", lambda v: v >= 2, "≥ 2"),
+    ("stick_velocity", lambda v: v >= 0, "≥ 0"),
+    ("lyapunov_checkpoints", lambda v: v >= 2, "≥ 2"),
+    ("poincare_points", lambda v: v >= 1, "≥ 1"),
+)
 
 
 @dataclass(frozen=True)
@@ -59,7 +129,9 @@ class RunInputs:
 
 
 def run_inputs(system: System, p: Params, horizon_tn: float, opts: SolverOptions) -> RunInputs:
-    """The integrator's inputs for every parameter set of ``p``, run from rest to ``horizon_tn`` (t_n)."""
+    """The integrator's inputs for every parameter set of ``p``, run from rest to ``horizon_tn`` (t_n);
+    ``opts`` checked first (:meth:`SolverOptions.check`)."""
+    opts.check()
     b = p.broadcast()
     q = Params(**{k: np.ravel(v) for k, v in b.as_dict().items()})
     m = int(np.prod(b.shape, dtype=np.int64))
