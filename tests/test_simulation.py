@@ -189,6 +189,49 @@ def test_the_structured_solve_of_w_equals_a_dense_solve(system, p, u, log_h, r):
     np.testing.assert_allclose(ours, dense, rtol=1e-6, atol=1e-9 * np.abs(dense).max())
 
 
+# -- divergence on the declared states ------------------------------------------------------------
+
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+def test_a_runaway_ends_diverged_at_the_first_state_past_the_bound_on_eps_or_deps(system):
+    p = Params(ki=np.array([1e6, 5e7]))        # default gains settle; k_i = 5e7 runs away, α and β alike
+    r = simulation.simulate(system, p, TN, 150.0)
+    assert r["status"].tolist() == [integrator.FINISHED, integrator.DIVERGED]
+    # Rerun the runaway sampled at the time it stopped: that sample is the last accepted state.
+    opts = simulation.SolverOptions()
+    k = simulation.run_inputs(system, Params(ki=5e7), 150.0, opts)
+    assert (k.i_eps, k.i_deps) == (system.index("eps"), system.index("deps"))
+    out, status, _, _ = integrator.integrate_many(
+        k.system_id, k.P, k.y0, k.t_end, np.array([[float(r["t_reached"][1])]]), k.atol, k.rtol, k.h0, k.hmax,
+        k.max_steps, k.i_eps, k.i_deps, k.eps_bound, k.deps_bound, *k.tableau)
+    last = out[0, 0]
+    scales = state_scales(system, Params(ki=5e7))
+    assert int(status[0]) == integrator.DIVERGED
+    assert (abs(last[system.index("eps")]) > opts.divergence * scales[system.index("eps")]
+            or abs(last[system.index("deps")]) > opts.divergence * scales[system.index("deps")])
+
+
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+def test_the_divergence_bound_is_tested_on_exactly_the_indices_passed(system):
+    """Bounding one state at a time — each index of the system in turn as ε's and ε̇'s — at half the
+    largest |x_j| of a settling run ends it diverged, at twice that it finishes."""
+    k = simulation.run_inputs(system, Params(), 20.0, simulation.SolverOptions())
+    ts = np.linspace(0.0, 20.0, 2001)[None, :] / k.wn[:, None]
+
+    def run(index, bound):
+        b = np.array([bound])
+        out, status, _, _ = integrator.integrate_many(k.system_id, k.P, k.y0, k.t_end, ts, k.atol, k.rtol, k.h0,
+                                                      k.hmax, k.max_steps, index, index, b, b, *k.tableau)
+        return out[0], int(status[0])
+
+    x, status = run(0, np.inf)
+    assert status == integrator.FINISHED
+    peak = np.abs(x).max(axis=0)
+    for j, name in enumerate(system.states):
+        assert peak[j] > 0, name
+        assert run(j, 0.5 * peak[j])[1] == integrator.DIVERGED, name
+        assert run(j, 2.0 * peak[j])[1] == integrator.FINISHED, name
+
+
 # -- solver options -------------------------------------------------------------------------------
 
 BAD_OPTIONS = [
