@@ -1,5 +1,7 @@
 """The nonlinear simulation engine: compiled model, RODAS4 against scipy, statuses, metrics."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -47,8 +49,8 @@ def fixed_step_error(system, p, x0, h, t_end, tableau=integrator.RODAS4):
         P = kernels.pack(p)[None, :]
         out, status, _, _ = integrator.integrate_many(
             kernels.SYSTEM_ID[system.name], P, x0[None, :], np.array([t_end]), np.array([[t_end]]),
-            np.full((1, system.n), 1e30), 1e30, np.array([h]), np.array([h]), n_steps + 5, np.array([1e30]),
-            np.array([1e30]), A, C, weights, E, tableau.gamma)
+            np.full((1, system.n), 1e30), 1e30, np.array([h]), np.array([h]), n_steps + 5, system.index("eps"),
+            system.index("deps"), np.array([1e30]), np.array([1e30]), A, C, weights, E, tableau.gamma)
         assert int(status[0]) == integrator.FINISHED
         errs.append(out[0, 0])
     return errs
@@ -185,3 +187,105 @@ def test_the_structured_solve_of_w_equals_a_dense_solve(system, p, u, log_h, r):
     scale = (np.abs(np.eye(system.n) / (integrator.RODAS4.gamma * h) - J) @ np.abs(ours)) + np.abs(rhs)
     assert np.all(np.abs(residual) <= 1e-9 * scale + 1e-300)
     np.testing.assert_allclose(ours, dense, rtol=1e-6, atol=1e-9 * np.abs(dense).max())
+
+
+# -- divergence on the declared states ------------------------------------------------------------
+
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+def test_a_runaway_ends_diverged_at_the_first_state_past_the_bound_on_eps_or_deps(system):
+    p = Params(ki=np.array([1e6, 5e7]))        # default gains settle; k_i = 5e7 runs away, α and β alike
+    r = simulation.simulate(system, p, TN, 150.0)
+    assert r["status"].tolist() == [integrator.FINISHED, integrator.DIVERGED]
+    # Rerun the runaway sampled at the time it stopped: that sample is the last accepted state.
+    opts = simulation.SolverOptions()
+    k = simulation.run_inputs(system, Params(ki=5e7), 150.0, opts)
+    assert (k.i_eps, k.i_deps) == (system.index("eps"), system.index("deps"))
+    out, status, _, _ = integrator.integrate_many(
+        k.system_id, k.P, k.y0, k.t_end, np.array([[float(r["t_reached"][1])]]), k.atol, k.rtol, k.h0, k.hmax,
+        k.max_steps, k.i_eps, k.i_deps, k.eps_bound, k.deps_bound, *k.tableau)
+    last = out[0, 0]
+    scales = state_scales(system, Params(ki=5e7))
+    assert int(status[0]) == integrator.DIVERGED
+    assert (abs(last[system.index("eps")]) > opts.divergence * scales[system.index("eps")]
+            or abs(last[system.index("deps")]) > opts.divergence * scales[system.index("deps")])
+
+
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+def test_the_divergence_bound_is_tested_on_exactly_the_indices_passed(system):
+    """Bounding one state at a time — each index of the system in turn as ε's and ε̇'s — at half the
+    largest |x_j| of a settling run ends it diverged, at twice that it finishes."""
+    k = simulation.run_inputs(system, Params(), 20.0, simulation.SolverOptions())
+    ts = np.linspace(0.0, 20.0, 2001)[None, :] / k.wn[:, None]
+
+    def run(index, bound):
+        b = np.array([bound])
+        out, status, _, _ = integrator.integrate_many(k.system_id, k.P, k.y0, k.t_end, ts, k.atol, k.rtol, k.h0,
+                                                      k.hmax, k.max_steps, index, index, b, b, *k.tableau)
+        return out[0], int(status[0])
+
+    x, status = run(0, np.inf)
+    assert status == integrator.FINISHED
+    peak = np.abs(x).max(axis=0)
+    for j, name in enumerate(system.states):
+        assert peak[j] > 0, name
+        assert run(j, 0.5 * peak[j])[1] == integrator.DIVERGED, name
+        assert run(j, 2.0 * peak[j])[1] == integrator.FINISHED, name
+
+
+# -- solver options -------------------------------------------------------------------------------
+
+BAD_OPTIONS = [
+    ("method", "rodas3"), ("method", None),
+    ("rtol", 0.0), ("rtol", 1.0), ("rtol", -1e-6), ("rtol", np.nan), ("rtol", "1e-6"),
+    ("atol", 0.0), ("atol", -1e-6), ("atol", np.inf),
+    ("max_steps", 0), ("max_steps", 2.5), ("max_steps", np.inf),
+    ("divergence", 1.0), ("divergence", 0.5), ("divergence", np.inf),
+    ("h0", 0.0), ("h0", -1e-7), ("h0", np.nan),
+    ("horizon_tn", 0.0), ("horizon_tn", -300.0), ("horizon_tn", np.inf), ("horizon_tn", np.nan),
+    ("tail", 0.0), ("tail", 1.5), ("tail", -np.inf),
+    ("tail_samples", 2), ("tail_samples", 3000.5),
+    ("samples", 1), ("samples", True),
+    ("stick_velocity", -1e-4), ("stick_velocity", np.inf),
+    ("lyapunov_transient_tn", np.inf), ("lyapunov_transient_tn", np.nan),
+    ("lyapunov_checkpoints", 1),
+    ("poincare_points", 0),
+]
+
+
+@pytest.mark.parametrize("field, value", BAD_OPTIONS, ids=[f"{f}={v!r}" for f, v in BAD_OPTIONS])
+def test_solver_options_refuse_each_bad_value_naming_the_field(field, value):
+    opts = simulation.SolverOptions(**{field: value})
+    with pytest.raises(ValueError, match=rf"^{field}: "):
+        opts.check()
+
+
+def test_solver_options_defaults_are_the_solver_configs_valid_and_frozen():
+    opts = simulation.SolverOptions()
+    assert dataclasses.asdict(opts) == {
+        "method": "rodas4", "rtol": 1e-6, "atol": 1e-6, "max_steps": 400000, "divergence": 1e4, "h0": 1e-7,
+        "horizon_tn": 300.0, "tail": 0.5, "tail_samples": 3000, "samples": 3001, "stick_velocity": 1e-4,
+        "lyapunov_transient_tn": 200.0, "lyapunov_checkpoints": 20, "poincare_points": 4000}
+    opts.check()
+    opts.check(lyapunov=True)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        opts.rtol = 1e-3
+    # the edges of every range that are allowed
+    simulation.SolverOptions(method="rodas5", max_steps=1, tail=1.0, tail_samples=3, samples=2, stick_velocity=0.0,
+                             lyapunov_checkpoints=2, poincare_points=1, lyapunov_transient_tn=0.0).check(lyapunov=True)
+
+
+def test_the_lyapunov_transient_must_lie_inside_the_horizon_only_where_exponents_are_computed():
+    short = simulation.SolverOptions(horizon_tn=150.0)      # Fig. 13's horizon, the default transient (200)
+    short.check()
+    for opts in (short, simulation.SolverOptions(lyapunov_transient_tn=-1.0)):
+        with pytest.raises(ValueError, match=r"^lyapunov_transient_tn: "):
+            opts.check(lyapunov=True)
+
+
+def test_simulate_and_largest_exponent_check_their_options_first():
+    from fistage import lyapunov
+
+    with pytest.raises(ValueError, match=r"^rtol: "):
+        simulation.simulate(systems.ALPHA, Params(), TN, 150.0, simulation.SolverOptions(rtol=2.0))
+    with pytest.raises(ValueError, match=r"^method: "):
+        lyapunov.largest_exponent(systems.BETA, Params(), 300.0, 100.0, simulation.SolverOptions(method="euler"))
