@@ -19,6 +19,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
 from fistage.params import Params
+from fistage.simulation import SolverOptions
 
 
 @dataclass
@@ -102,34 +103,12 @@ class ClusterConfig:
     jobqueue: Optional[dict[str, Any]] = None
 
 
-@dataclass
-class SolverConfig:
-    """The nonlinear simulations: RODAS4 tolerances, horizon and tail metrics (Section 5)."""
-
-    #: the Rosenbrock method: rodas4 (default) or rodas5 (fistage.integrator.METHODS)
-    method: str = "rodas4"
-    rtol: float = 1.0e-6
-    #: absolute tolerance relative to each state's natural size (f_f,0/k_p, v_r, g(v_r), …)
-    atol: float = 1.0e-6
-    max_steps: int = 400000
-    #: |ε| or |ε̇| beyond this many natural sizes ends a run as diverged
-    divergence: float = 1.0e4
-    #: first step (s)
-    h0: float = 1.0e-7
-    #: horizon in non-dimensional time t_n = ω_n·t (Eq. 30)
-    horizon_tn: float = 300.0
-    #: fraction of the horizon, at its end, over which tail metrics are taken
-    tail: float = 0.5
-    tail_samples: int = 3000
-    #: samples of a kept trajectory over the whole horizon
-    samples: int = 3001
-    #: |v| below this counts as stuck (m/s)
-    stick_velocity: float = 1.0e-4
-    #: Lyapunov exponents: the transient left out (t_n), and the checkpoints of the running estimate
-    lyapunov_transient_tn: float = 200.0
-    lyapunov_checkpoints: int = 20
-    #: Poincaré sections: at most this many crossings kept per trajectory
-    poincare_points: int = 4000
+def solver_schema():
+    """The ``solver`` group's schema: :class:`fistage.simulation.SolverOptions` (its fields, types and
+    defaults: the one place they are declared), as a writable structured config."""
+    node = OmegaConf.structured(SolverOptions)
+    OmegaConf.set_readonly(node, False)
+    return node
 
 
 @dataclass
@@ -155,7 +134,7 @@ class Config:
     params: Params = field(default_factory=Params)
     figure: FigureConfig = field(default_factory=FigureConfig)
     cluster: ClusterConfig = field(default_factory=ClusterConfig)
-    solver: SolverConfig = field(default_factory=SolverConfig)
+    solver: Any = None                    # schema: solver_schema() (SolverOptions)
     identification: IdentificationConfig = field(default_factory=IdentificationConfig)
     paths: PathsConfig = field(default_factory=PathsConfig)
 
@@ -171,7 +150,7 @@ def register() -> None:
     cs.store(group="params", name="params_schema", node=Params)
     cs.store(group="figure", name="figure_schema", node=FigureConfig)
     cs.store(group="cluster", name="cluster_schema", node=ClusterConfig)
-    cs.store(group="solver", name="solver_schema", node=SolverConfig)
+    cs.store(group="solver", name="solver_schema", node=solver_schema())
     cs.store(group="identification", name="identification_schema", node=IdentificationConfig)
     resolvers = {"div": _div, "mul": lambda a, b: float(a) * float(b), "sqrt": lambda a: math.sqrt(float(a))}
     for name, fn in resolvers.items():

@@ -28,14 +28,14 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from fistage import integrator, systems
+from fistage import systems
 from fistage.params import Params, names
 from fistage.simulation import SolverOptions
 
 from . import analyses
 from .analyses.base import Context, OptionError
 from .analyses.simulate import TRAJECTORY_STATES
-from .config import AxisConfig, ClusterConfig, IdentificationConfig, PanelConfig, SolverConfig
+from .config import AxisConfig, ClusterConfig, IdentificationConfig, PanelConfig, solver_schema
 from .dataset import MAIN
 from .grid import ExpressionError, evaluate, parse_expression
 
@@ -203,29 +203,21 @@ def _check_params(params: Params, changes: dict, key: str, derived: dict | None 
 
 
 def _solver(cfg: DictConfig) -> SolverOptions:
+    """The ``solver`` group with the figure's own settings (``figure.solver``) on top, checked."""
     raw = OmegaConf.to_container(cfg.figure.solver, resolve=True)
     for key in raw:
-        _check(key in SolverConfig.__dataclass_fields__, f"figure.solver.{key}", f"unknown solver setting {key!r}")
-    sv = _typed(SolverConfig, {**OmegaConf.to_container(cfg.solver, resolve=True), **raw}, "solver")
-    _check(sv.method in integrator.METHODS, "solver.method",
-           f"unknown method {sv.method!r}; known: {', '.join(integrator.METHODS)}")
-    for name, value in vars(sv).items():
-        if isinstance(value, float):
-            _check(math.isfinite(value), f"solver.{name}", f"must be finite (got {value})")
-    _check(0 < sv.rtol < 1, "solver.rtol", f"must be in (0, 1) (got {sv.rtol})")
-    _check(sv.atol > 0, "solver.atol", f"must be > 0 (got {sv.atol})")
-    _check(sv.max_steps >= 1, "solver.max_steps", f"must be ≥ 1 (got {sv.max_steps})")
-    _check(sv.divergence > 1, "solver.divergence", f"must be > 1 (got {sv.divergence})")
-    _check(sv.h0 > 0, "solver.h0", f"must be > 0 (got {sv.h0})")
-    _check(sv.horizon_tn > 0, "solver.horizon_tn", f"must be > 0 (got {sv.horizon_tn})")
-    _check(0 < sv.tail <= 1, "solver.tail", f"must be in (0, 1] (got {sv.tail})")
-    _check(sv.tail_samples >= 3, "solver.tail_samples", f"must be ≥ 3 (got {sv.tail_samples})")
-    _check(sv.samples >= 2, "solver.samples", f"must be ≥ 2 (got {sv.samples})")
-    _check(sv.stick_velocity >= 0, "solver.stick_velocity", f"must be ≥ 0 (got {sv.stick_velocity})")
-    _check(sv.lyapunov_checkpoints >= 2, "solver.lyapunov_checkpoints",
-           f"must be ≥ 2 (got {sv.lyapunov_checkpoints})")
-    _check(sv.poincare_points >= 1, "solver.poincare_points", f"must be ≥ 1 (got {sv.poincare_points})")
-    return SolverOptions(**vars(sv))
+        _check(key in SolverOptions.__dataclass_fields__, f"figure.solver.{key}", f"unknown solver setting {key!r}")
+    try:
+        merged = OmegaConf.merge(solver_schema(), OmegaConf.to_container(cfg.solver, resolve=True), raw)
+        opts = SolverOptions(**OmegaConf.to_container(merged))
+        opts.check()
+    except OmegaConfBaseException as exc:
+        raise ConfigError(f"solver.{exc.key}" if getattr(exc, "key", None) else "solver",
+                          str(exc.msg).splitlines()[0]) from None
+    except ValueError as exc:
+        name, _, msg = str(exc).partition(": ")
+        raise ConfigError(f"solver.{name}", msg) from None
+    return opts
 
 
 def _cluster(cfg: DictConfig) -> ClusterConfig:

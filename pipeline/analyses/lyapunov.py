@@ -33,11 +33,12 @@ def kernel(system: str, p: Params, o: SolverOptions) -> dict[str, np.ndarray]:
 
 
 def _solver(ctx: Context) -> SolverOptions:
-    o = ctx.solver
-    if not 0 <= o.lyapunov_transient_tn < o.horizon_tn:
-        raise OptionError("solver.lyapunov_transient_tn",
-                          f"must be in [0, horizon_tn) (got {o.lyapunov_transient_tn})")
-    return o
+    try:
+        ctx.solver.check(lyapunov=True)       # the transient must end inside the horizon
+    except ValueError as exc:
+        name, _, msg = str(exc).partition(": ")
+        raise OptionError(f"solver.{name}", msg) from None
+    return ctx.solver
 
 
 LYAPUNOV = Analysis(

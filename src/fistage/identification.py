@@ -103,7 +103,8 @@ def read_csv(path, columns: Sequence[str], *, positive: Iterable[str] = (),
             header, header_line = cells, lineno
             duplicated = sorted({c for c in header if header.count(c) > 1})
             if duplicated:
-                raise MeasurementError(f"{name}: line {lineno}: column(s) {', '.join(duplicated)} appear more than once")
+                raise MeasurementError(f"{name}: line {lineno}: column(s) {', '.join(duplicated)} "
+                                       "appear more than once")
             missing = [c for c in columns if c not in header]
             if missing:
                 raise MeasurementError(

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from . import integrator, kernels
 from .params import Params
@@ -216,8 +217,6 @@ def simulate_reference(system: System, p: Params, tn: np.ndarray, horizon_tn: fl
     Same initial state, horizon, tolerances relative to the natural state sizes and divergence
     bounds as :func:`simulate`; returns the same keys for a single parameter set.
     """
-    from scipy.integrate import solve_ivp
-
     wn = float(system.omega_n(p))
     scales = np.asarray(state_scales(system, p), float)
     y0 = np.asarray(system.initial_state(p), float)
