@@ -151,8 +151,7 @@ def inspect(path: Path) -> State:
             for array in group.array_keys():           # every array's own metadata must be readable
                 group[array].metadata
             whole &= bool(progress.attrs.get(D.whole_attr(panel)))
-            if D.progress_array(panel) in progress:
-                whole &= bool(np.asarray(progress[D.progress_array(panel)][...]).all())
+            whole &= bool(np.asarray(progress[D.progress_array(panel)][...]).all())   # missing: damaged
     except Exception:  # unreadable or half-written metadata
         return State("damaged", {})
     return State("complete" if whole else "partial", attrs)
@@ -296,6 +295,9 @@ def write_whole(path: Path, groups: dict[str, xr.Dataset], root_attrs: dict) -> 
                    zarr_format=ZARR_FORMAT, consolidated=False)
     root = zarr.open_group(str(path), mode="r+")
     progress = root.create_group(D.PROGRESS)
+    for name in groups:                  # one block each, written
+        progress.create_array(D.progress_array(name), shape=(1, 1), dtype="int8", fill_value=1)
+        progress[D.progress_array(name)][...] = 1
     progress.attrs.update({D.whole_attr(name): 1 for name in groups})
     root.attrs.update({**root_attrs, D.COMPLETE: 1, D.PANELS: D.encode_panels(list(groups))})
     zarr.consolidate_metadata(str(path))

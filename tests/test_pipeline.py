@@ -83,7 +83,7 @@ def test_a_store_is_named_by_its_content_not_by_what_was_typed(tmp_path):
     plain = config([out])
     assert identity.store_path(plain).name == "fig03.zarr"
     for same in (["cluster.n_workers=1"], ["params.sigma0=2.2e6"], ["figure.axes.kp.num=241"],
-                 ["figure.caption=another caption", "figure.title=T", "figure.plot=families"]):
+                 ["figure.caption=another caption", "figure.title=T", "figure.chunk_points=7"]):
         assert identity.store_path(config([out, *same])).name == "fig03.zarr", same
     other = config([out, "params.sigma0=1e7"])
     assert identity.store_path(other).name == f"fig03-{identity.digest(other.sweep)}.zarr"
@@ -272,6 +272,6 @@ def test_the_store_identity_covers_the_code_that_fills_it_but_not_its_comments(m
 
 def test_presentation_is_not_part_of_the_identity():
     base = identity.digest(config([]).sweep)
-    for change in ("figure.caption=x", "figure.title=y", "figure.plot=families"):
+    for change in ("figure.caption=x", "figure.title=y", "figure.chunk_points=7"):
         assert identity.digest(config([change]).sweep) == base, change
     assert identity.digest(config(["params.vr=0.02"]).sweep) != base
