@@ -1,25 +1,41 @@
-"""Entry points of the Hydra apps, with start-up checks.
+"""Entry points of the Hydra apps, with start-up checks and one-line failures.
 
 Before Hydra runs a stage, :func:`run` composes the config for every
 combination of the command line's overrides (multirun sweeps included) and
-validates it. Any error — an unknown figure, key or type, a bad value —
+validates it. Any error — an unknown figure, key or type, a bad value, a
+comma sweep without ``-m``, a Hydra directory outside ``paths.outputs`` —
 prints one line naming the key and exits with status 2 before anything is
-computed or written.
+computed or written. While a stage runs, :func:`guarded` turns what a user
+can cause into one line and an exit code (:data:`EXIT_CODES`).
 """
 
 from __future__ import annotations
 
+import errno
 import itertools
 import sys
+from contextlib import contextmanager
+from pathlib import Path
 
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import MissingConfigException
 from omegaconf.errors import OmegaConfBaseException
 
+from .analyses.base import OptionError
+from .cluster import ClusterError
 from .conf import ConfDirError, compose, conf_dir
 from .spec import ConfigError, resolve
+from .store import StoreError
 
 EXIT_BAD_CONFIG = 2
+EXIT_OUTPUTS = 4
+EXIT_INTERRUPTED = 130
+#: What a stage's exit status means.
+EXIT_CODES = {0: "done", EXIT_BAD_CONFIG: "bad input (a config value, a measurement file, a missing store)",
+              EXIT_OUTPUTS: "the outputs cannot be written (disk full, read-only or not permitted)",
+              EXIT_INTERRUPTED: "interrupted (Ctrl-C); rerun the same command to resume"}
+#: Hydra's own directories, which must stay inside paths.outputs.
+HYDRA_DIRS = ("hydra.run.dir", "hydra.sweep.dir")
 
 
 def _overrides(argv: list[str]) -> list[str]:
@@ -57,9 +73,15 @@ def preflight(argv: list[str]) -> None:
     """Compose and validate every config the command line asks for; exit 2 on the first error."""
     overrides = _overrides(argv)
     try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
         combos = _combinations(overrides)
     except Exception as exc:
         fail(f"command line: {describe(exc)}")
+    multirun = any(a in ("-m", "--multirun") for a in argv)
+    for o in parsed:
+        if o.is_sweep_override() and not multirun:
+            fail(f"{o.key_or_group}: a comma list sweeps several values; add -m (multirun) to run each")
+    _check_hydra_dirs(argv, combos)
     for combo in combos:
         try:
             resolve(compose(combo))
@@ -81,9 +103,36 @@ def _config_message(exc: BaseException, combo: list[str]) -> str:
     return describe(exc)
 
 
-def fail(message: str) -> None:
+def _check_hydra_dirs(argv: list[str], combos: list[list[str]]) -> None:
+    """A Hydra run or sweep directory given on the command line must lie inside paths.outputs."""
+    given = {a.split("=", 1)[0].lstrip("+"): a.split("=", 1)[1] for a in argv
+             if "=" in a and a.lstrip("+").split("=", 1)[0] in HYDRA_DIRS}
+    for combo in combos[:1] if given else ():
+        outputs = Path(str(compose(combo).paths.outputs)).resolve()
+        for key, value in given.items():
+            if not Path(value).resolve().is_relative_to(outputs):
+                fail(f"{key}: must be inside paths.outputs ({outputs}); got {value}")
+
+
+def fail(message: str, code: int = EXIT_BAD_CONFIG) -> None:
     print(f"error: {message}", file=sys.stderr)
-    sys.exit(EXIT_BAD_CONFIG)
+    sys.exit(code)
+
+
+@contextmanager
+def guarded():
+    """Run a stage: what a user can cause ends in one line and its exit code, never a traceback."""
+    try:
+        yield
+    except (ConfigError, OptionError, ConfDirError, ClusterError, StoreError) as exc:
+        fail(str(exc))
+    except KeyboardInterrupt:
+        print("\ninterrupted; rerun the same command to resume", file=sys.stderr, flush=True)
+        sys.exit(EXIT_INTERRUPTED)
+    except OSError as exc:
+        if exc.errno in (errno.ENOSPC, errno.EROFS, errno.EACCES, errno.EPERM, errno.EDQUOT):
+            fail(f"{exc.filename or 'outputs'}: {exc.strerror}", EXIT_OUTPUTS)
+        raise
 
 
 def run(hydra_main) -> None:

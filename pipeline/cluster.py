@@ -1,13 +1,46 @@
-"""Where the sweep runs: a dask LocalCluster on this machine, or an existing scheduler."""
+"""Where the sweep runs: a dask LocalCluster on this machine, or an existing scheduler.
+
+A local cluster (worker processes or threads) listens on 127.0.0.1 only — scheduler,
+workers and dashboard — unless ``cluster.host`` / ``cluster.dashboard_address`` say
+otherwise. Joining ``cluster.address`` connects or ends, with one line, within
+``cluster.connect_timeout`` seconds, also when the other side accepts and never answers.
+"""
 
 from __future__ import annotations
 
 import logging
+import threading
 from contextlib import contextmanager
 
 from distributed import Client, LocalCluster
 
 from .config import ClusterConfig
+
+
+class ClusterError(RuntimeError):
+    """The cluster could not be reached or started; ``str()`` is one line."""
+
+
+def _join(address: str, timeout: float) -> Client:
+    """``Client(address)`` with a hard deadline: the connect timeout of distributed does not cover a
+    listener that accepts and never speaks, so the attempt runs in a daemon thread and is abandoned."""
+    box: dict = {}
+
+    def attempt():
+        try:
+            box["client"] = Client(address, timeout=f"{timeout}s")
+        except Exception as exc:   # noqa: BLE001 (reported below as one line)
+            box["error"] = exc
+
+    thread = threading.Thread(target=attempt, daemon=True)
+    thread.start()
+    thread.join(timeout + 5.0)
+    if "client" in box:
+        return box["client"]
+    why = f"{type(box['error']).__name__}: {str(box['error']).splitlines()[0] if str(box['error']) else ''}" \
+        if "error" in box else "no answer"
+    raise ClusterError(f"cluster.address: could not join the dask scheduler at {address} within "
+                       f"{timeout:g} s ({why}); is it running? (cluster.connect_timeout sets the wait)")
 
 
 @contextmanager
@@ -16,7 +49,7 @@ def client(cfg: ClusterConfig):
     for name in ("distributed", "bokeh", "tornado"):
         logging.getLogger(name).setLevel(logging.ERROR)
     if cfg.address:
-        c = Client(cfg.address, timeout="20s")
+        c = _join(cfg.address, float(cfg.connect_timeout))
         print(f"dask: joined scheduler {cfg.address} ({len(c.scheduler_info()['workers'])} workers); "
               f"dashboard: {c.dashboard_link}", flush=True)
         try:
@@ -35,11 +68,15 @@ def client(cfg: ClusterConfig):
             c.close()
             cluster.close()
         return
+    where = {"host": cfg.host} if cfg.processes else {}      # threads talk in-process (inproc://), no port
     cluster = LocalCluster(n_workers=cfg.n_workers, threads_per_worker=cfg.threads_per_worker,
-                           processes=cfg.processes, dashboard_address=":0", silence_logs=logging.ERROR)
+                           processes=cfg.processes, dashboard_address=cfg.dashboard_address,
+                           worker_dashboard_address=f"{cfg.host}:0", silence_logs=logging.ERROR, **where)
     c = Client(cluster)
+    port = c.scheduler_info().get("services", {}).get("dashboard")
+    host = cfg.dashboard_address.rpartition(":")[0] or "0.0.0.0"
     print(f"dask: LocalCluster with {cfg.n_workers} worker(s) × {cfg.threads_per_worker} thread(s); "
-          f"dashboard: {c.dashboard_link}", flush=True)
+          f"dashboard: http://{host}:{port}/status", flush=True)
     try:
         yield c
     finally:

@@ -20,7 +20,8 @@ register()
 
 @hydra.main(config_path=None, config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    run.compute(resolve(cfg))
+    with cli.guarded():
+        run.compute(resolve(cfg))
 
 
 def entry() -> None:

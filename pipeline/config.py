@@ -85,6 +85,8 @@ class FigureConfig:
     chunk_points: int = 20000
     #: If set, the number of points of every start/stop axis (a quick look: figure.resolution=40).
     resolution: Optional[int] = None
+    #: Refuse a sweep of more grid points than this, before any work (every shipped figure has ≥ 10× to spare).
+    max_points: int = 10_000_000
     #: Solver settings this figure needs on top of the ``solver`` group (e.g. a longer horizon).
     solver: dict[str, Any] = field(default_factory=dict)
 
@@ -99,8 +101,15 @@ class ClusterConfig:
     processes: bool = True
     progress: bool = True
     #: A batch-system cluster through dask-jobqueue, e.g. {kind: slurm, jobs: 4, cores: 8, memory: 16GB, …};
-    #: every key but kind and jobs goes to the dask-jobqueue cluster class.
+    #: every key but kind and jobs goes to the dask-jobqueue cluster class (its interface, scheduler_options
+    #: say where the scheduler listens: workers on other nodes must reach it).
     jobqueue: Optional[dict[str, Any]] = None
+    #: Where a local cluster's scheduler, workers and dashboard listen: this machine only, unless told otherwise.
+    host: str = "127.0.0.1"
+    #: The dask dashboard's address (":0" would listen on every interface).
+    dashboard_address: str = "127.0.0.1:0"
+    #: Joining ``address``: connect, or stop with one line, within this many seconds.
+    connect_timeout: float = 30.0
 
 
 def solver_schema():

@@ -45,7 +45,8 @@ register()
 
 @hydra.main(config_path=None, config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    plot(resolve(cfg))
+    with cli.guarded():
+        plot(resolve(cfg))
 
 
 def entry() -> None:

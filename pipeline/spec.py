@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import re
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,6 +42,8 @@ from .dataset import MAIN
 from .grid import ExpressionError, evaluate, parse_expression
 
 ROOT = Path(__file__).resolve().parent.parent
+#: Figure and panel names: they become file and group names, so nothing that leaves a folder.
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 PARAM_NAMES = names()
 SYSTEMS = tuple(systems.SYSTEMS)
 
@@ -168,14 +172,16 @@ def _typed(schema, raw, key: str):
         raise ConfigError(sub, str(exc.msg).splitlines()[0]) from None
 
 
-def _axis(name: str, raw, key: str, resolution: int | None) -> Axis:
+def _axis(name: str, raw, key: str, resolution: int | None, max_points: int) -> Axis:
+    """An axis's values: explicit points (sorted), or ``num`` points from start to stop."""
     ax = _typed(AxisConfig, raw, key)
     _check(name in PARAM_NAMES, key, f"unknown parameter {name!r}; axes are parameters: {', '.join(PARAM_NAMES)}")
     if ax.points is not None:
         _check(len(ax.points) > 0, f"{key}.points", "must not be empty")
+        _check(len(ax.points) <= max_points, f"{key}.points", f"more than figure.max_points = {max_points}")
         _check(all(math.isfinite(v) for v in ax.points), f"{key}.points", "must be finite")
         _check(len(set(ax.points)) == len(ax.points), f"{key}.points", "has a value twice")
-        values = np.asarray(list(ax.points), dtype=float)
+        values = np.sort(np.asarray(list(ax.points), dtype=float))     # a grid axis runs one way
     else:
         for part in ("start", "stop", "num"):
             _check(getattr(ax, part) is not None, f"{key}.{part}", "is required (or give points)")
@@ -183,6 +189,8 @@ def _axis(name: str, raw, key: str, resolution: int | None) -> Axis:
             _check(math.isfinite(getattr(ax, part)), f"{key}.{part}", f"must be finite (got {getattr(ax, part)})")
         num = int(resolution) if resolution is not None else ax.num
         _check(ax.num >= 1, f"{key}.num", f"must be ≥ 1 (got {ax.num})")
+        _check(num <= max_points, f"{key}.num", f"{num} points: more than figure.max_points = {max_points}")
+        _check(num == 1 or ax.start != ax.stop, key, f"start and stop are equal ({ax.start}) for {num} points")
         _check(ax.scale in ("lin", "log"), f"{key}.scale", f"must be 'lin' or 'log' (got {ax.scale!r})")
         if ax.scale == "log":
             _check(ax.start > 0 and ax.stop > 0, key, "a log axis needs start, stop > 0")
@@ -230,6 +238,8 @@ def _cluster(cfg: DictConfig) -> ClusterConfig:
     if cl.address is not None:
         _check(str(cl.address).startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")), "cluster.address",
                f"must look like tcp://HOST:PORT (got {cl.address!r})")
+    _check(math.isfinite(cl.connect_timeout) and cl.connect_timeout > 0, "cluster.connect_timeout",
+           f"must be a positive number of seconds (got {cl.connect_timeout})")
     return cl
 
 
@@ -268,9 +278,13 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
     chunk = int(pc.chunk_points or fig.chunk_points)
     _check(chunk >= 1, f"{key}.chunk_points" if pc.chunk_points else "figure.chunk_points",
            f"must be ≥ 1 (got {chunk})")
-    res = fig.resolution
-    own = {n: _axis(n, a, f"{key}.axes.{n}", res) for n, a in pc.axes.items()}
-    shared = {n: _axis(n, a, f"figure.axes.{n}", res) for n, a in fig.axes.items() if n not in own}
+    res, cap = fig.resolution, int(fig.max_points)
+    own = {n: _axis(n, a, f"{key}.axes.{n}", res, cap) for n, a in pc.axes.items()}
+    shared = {n: _axis(n, a, f"figure.axes.{n}", res, cap) for n, a in fig.axes.items() if n not in own}
+    lengths = [len(a.values) for a in {**own, **shared}.values()] + [len(sys_names)]
+    _check(math.prod(lengths) <= cap, "figure.max_points",
+           f"panel {name!r} has {math.prod(lengths)} grid points ({' × '.join(map(str, lengths))}, the last "
+           f"its systems), more than figure.max_points = {cap}")
     axes = {**own, **shared}
     derived = dict(pc.derived)
     for n, text in derived.items():
@@ -339,9 +353,9 @@ def _axis_key(key: str, name: str, own: dict) -> str:
     return f"{key}.axes.{name}" if name in own else f"figure.axes.{name}"
 
 
-#: Figure keys that say how a figure is drawn or cut into tasks, not what is computed: never part of
-#: its identity, nor of the overrides that tell stores apart.
-PRESENTATION = ("title", "caption", "plot", "chunk_points")
+#: Figure keys that say how a figure is drawn, cut into tasks or limited, not what is computed: never
+#: part of its identity, nor of the overrides that tell stores apart.
+PRESENTATION = ("title", "caption", "plot", "chunk_points", "max_points")
 PANEL_PRESENTATION = ("title", "marks", "show", "chunk_points")
 
 
@@ -360,6 +374,31 @@ def science(cfg: DictConfig, sweep: Sweep) -> dict:
         out[group] = OmegaConf.to_container(cfg[group], resolve=True)
     out.get("identification", {}).pop("write_params", None)     # where a result goes is not what it is
     return out
+
+
+def stored_bytes(spec: PanelSpec) -> int:
+    """Uncompressed bytes of a panel's stored variables (an upper bound of its size on disk)."""
+    kind = spec.kind
+    if kind.whole is not None:
+        return 0
+    grid = math.prod(len(a.values) for a in spec.axes) * max(1, len(spec.cases))
+    extra = {d: len(values) for d, (values, _) in kind.coords(spec.options).items()}
+    total = 0
+    for v in kind.variables(spec.options):
+        n = len(spec.systems) * (grid if v.grid_dims else 1) * math.prod(extra.get(d, 1) for d in v.extra)
+        total += n * np.dtype(v.dtype).itemsize
+    return total
+
+
+def _check_bytes(specs: list[PanelSpec], outputs: Path) -> None:
+    """Refuse a sweep whose store would not fit on the disk that holds ``outputs``."""
+    need = sum(stored_bytes(s) for s in specs)
+    where = outputs.resolve()
+    while not where.exists() and where != where.parent:
+        where = where.parent
+    free = shutil.disk_usage(where).free
+    _check(need < 0.9 * free, "figure.max_points",
+           f"the store needs up to {need / 1e9:.3g} GB, and {where} has {free / 1e9:.3g} GB free")
 
 
 def _check_plot(plot: str, specs: list[PanelSpec], isolated: bool) -> None:
@@ -395,6 +434,8 @@ def _resolve(cfg: DictConfig, check_plot: bool) -> Resolved:
     try:
         params = Params(**OmegaConf.to_container(cfg.params, resolve=True))
         params.check()
+    except OmegaConfBaseException:
+        raise                                   # named by its key in resolve()
     except ValueError as exc:
         name, _, msg = str(exc).partition(": ")
         raise ConfigError(f"params.{name}", msg) from None
@@ -403,6 +444,13 @@ def _resolve(cfg: DictConfig, check_plot: bool) -> Resolved:
     _check(fig.analysis in analyses.REGISTRY, "figure.analysis",
            f"unknown analysis {fig.analysis!r}; known: {', '.join(analyses.REGISTRY)}")
     _check(fig.chunk_points >= 1, "figure.chunk_points", f"must be ≥ 1 (got {fig.chunk_points})")
+    _check(fig.max_points >= 1, "figure.max_points", f"must be ≥ 1 (got {fig.max_points})")
+    _check(bool(NAME.fullmatch(str(fig.name))), "figure.name",
+           f"must be a plain name of letters, digits, - and _ (got {fig.name!r})")
+    for pname in fig.panels or {}:
+        _check(bool(NAME.fullmatch(str(pname))), f"figure.panels.{pname}",
+               "a panel name must be letters, digits, - and _, starting with a letter or digit")
+    _check(str(cfg.paths.outputs).strip() != "", "paths.outputs", "must not be empty")
     _check(fig.resolution is None or fig.resolution >= 2, "figure.resolution", f"must be ≥ 2 (got {fig.resolution})")
     _check(0 < fig.boundary_rtol < 0.1, "figure.boundary_rtol", f"must be in (0, 0.1) (got {fig.boundary_rtol})")
     solver = _solver(cfg)
@@ -418,7 +466,8 @@ def _resolve(cfg: DictConfig, check_plot: bool) -> Resolved:
            f"panels {', '.join(whole)} are computed whole (no grid) and cannot share a figure with grid panels")
     if check_plot:
         _check_plot(str(fig.plot), specs, bool(fig.isolated))
+    outputs = Path(str(cfg.paths.outputs))
+    _check_bytes(specs, outputs)
     sweep = Sweep(str(fig.name), params, tuple(specs))
     view = View(str(fig.name), str(fig.title), str(fig.caption), str(fig.plot), views)
-    outputs = Path(str(cfg.paths.outputs))
     return Resolved(sweep, view, _cluster(cfg), outputs, science(cfg, sweep))

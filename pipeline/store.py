@@ -14,8 +14,10 @@ attribute ``complete`` is set last; readers refuse a store without it.
 from __future__ import annotations
 
 import datetime as _dt
+import errno
 import fcntl
 import json
+import os
 import shutil
 import subprocess
 from contextlib import contextmanager
@@ -48,20 +50,31 @@ class StoreError(RuntimeError):
 def locked(path: Path, label: str = ""):
     """Hold an exclusive lock on a store while it is computed; a second run waits for the first.
 
-    The lock is a ``flock`` on a sibling file, released by the kernel if its holder dies.
+    The lock is a ``flock`` on a sibling file, released by the kernel if its holder dies. The file is
+    opened without following a symbolic link and never truncated, so a lock path that points
+    elsewhere is refused instead of clobbering what it points to.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_name(path.name + ".lock"), "w") as fh:
+    lock = path.with_name(path.name + ".lock")
+    try:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise StoreError(f"{lock}: is a symbolic link; remove it (a lock file is never followed)") from None
+        raise
+    try:
         try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             print(f"{label}: another run is computing {path}; waiting for it", flush=True)
-            fcntl.flock(fh, fcntl.LOCK_EX)
+            fcntl.flock(fd, fcntl.LOCK_EX)
         try:
             yield
         finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+            fcntl.flock(fd, fcntl.LOCK_UN)
+    finally:
+        os.close(fd)
 
 
 def versions() -> dict[str, str]:

@@ -175,6 +175,19 @@ BAD_INPUTS = [
     (["figure.plane=null", "+figure.axes.vr={points: [0.01, 0.02]}"], "figure.plane"),  # 3 axes, none named
     (["figure.fixed.ki=-1"], "figure.fixed.ki"),
     (["figure.colour=red"], "figure.colour"),
+    (["figure.name=../../../x"], "figure.name"),                                   # a path escape
+    (["figure=fig05", "+figure.panels._progress={}"], "figure.panels._progress"),    # a reserved group
+    (["paths.outputs="], "paths.outputs"),
+    (["hydra.run.dir=/tmp/elsewhere"], "hydra.run.dir"),
+    (["params.vr=0.005,0.02"], "params.vr"),                                       # a sweep needs -m
+    (["params.kp=${nope}"], "params.kp"),                                          # interpolation error
+    (["figure.axes.kp.num=100000000"], "figure.axes.kp.num"),                      # size limits
+    (["figure.axes.kp.num=10000000000"], "figure.axes.kp.num"),
+    (["figure.axes.kp.num=4000", "figure.axes.kd.num=4000"], "figure.max_points"),
+    (["figure.axes.kp.start=10", "figure.axes.kp.stop=10"], "figure.axes.kp"),     # a plane axis of one value
+    (["figure.axes.kp.num=1"], "figure.axes.kp"),
+    (["figure.max_points=0"], "figure.max_points"),
+    (["cluster.connect_timeout=0"], "cluster.connect_timeout"),
     (["figure=fig07", "figure.panels.vs.derived.vr=9**9**9"], "figure.panels.vs.derived.vr"),
     (["solver.rtol=2"], "solver.rtol"),
     (["figure=fig13", "figure.solver.horizon_tn=inf"], "solver.horizon_tn"),
