@@ -267,6 +267,26 @@ MALFORMED = [
      "empty file: no header line (expected columns: velocity_m_s, force_N)"),
     ("comments only", ident.read_frf, "# nothing measured yet\n\n#\n", None,
      "empty file: no header line (expected columns: frequency_Hz, magnitude_m_per_N)"),
+    # non-physical, or unable to identify the parameters
+    ("force against its velocity", ident.read_steady_state, "velocity_m_s,force_N\n" + GOOD_STEADY + "-0.05,6.0\n", 8,
+     "line 8: force_N = 6.0 has not the sign of velocity_m_s = -0.05: steady sliding friction "
+     "f_ss(v) = sgn(v)·(f_C + …) + σ2·v with f_C > 0, σ2 ≥ 0 has the sign of v (Eq. 37)"),
+    ("zero force", ident.read_steady_state, "velocity_m_s,force_N\n0.01,0\n" + GOOD_STEADY, 2,
+     "line 2: force_N = 0.0 has not the sign of velocity_m_s = 0.01: steady sliding friction "
+     "f_ss(v) = sgn(v)·(f_C + …) + σ2·v with f_C > 0, σ2 ≥ 0 has the sign of v (Eq. 37)"),
+    ("absurd force", ident.read_steady_state, "velocity_m_s,force_N\n" + GOOD_STEADY + "0.05,1e300\n", 8,
+     "line 8: force_N = 1e300 is absurd: a measured value is 0 or of magnitude 1e-100 … 1e+100 "
+     "(beyond, its square over- or underflows in the fit)"),
+    ("absurdly low frequency", ident.read_frf, "frequency_Hz,magnitude_m_per_N\n" + GOOD_FRF + "1e-300,1e-6\n", 8,
+     "line 8: frequency_Hz = 1e-300 is absurd: a measured value is 0 or of magnitude 1e-100 … 1e+100 "
+     "(beyond, its square over- or underflows in the fit)"),
+    ("one velocity repeated", ident.read_steady_state, "velocity_m_s,force_N\n" + "0.01,6.0\n" * 40, None,
+     "|velocity_m_s| takes 1 distinct value(s); the 4 parameters fC, fS, vs, sigma2 need at least 4"),
+    ("three speeds in both directions", ident.read_steady_state,
+     "velocity_m_s,force_N\n" + "".join(f"{s * v},{s * 6}\n" for v in (1e-3, 2e-3, 4e-3) for s in (1, -1)), None,
+     "|velocity_m_s| takes 3 distinct value(s); the 4 parameters fC, fS, vs, sigma2 need at least 4"),
+    ("one frequency repeated", ident.read_frf, "frequency_Hz,magnitude_m_per_N\n" + "100,1e-6\n" * 10, None,
+     "frequency_Hz takes 1 distinct value(s); the 2 parameters sigma0, sigma1 need at least 2"),
 ]
 
 
@@ -285,6 +305,17 @@ def test_malformed_csv_raises_a_one_line_measurement_error_naming_file_and_line(
     assert text == expected
     if line is not None:
         assert text.startswith(f"{path}: line {line}: ")
+
+
+def test_read_steady_state_takes_runs_in_both_directions_each_force_of_its_velocity_sign(tmp_path):
+    steady, _ = ident.synthetic_measurements(3)
+    v, f = steady["velocity_m_s"], steady["force_N"]
+    flip = np.where(np.arange(v.size) % 3 == 0, -1.0, 1.0)
+    ident.write_csv(tmp_path / "both.csv", {"velocity_m_s": flip * v, "force_N": flip * f})
+    ident.write_csv(tmp_path / "negative.csv", {"velocity_m_s": -v, "force_N": -f})
+    np.testing.assert_array_equal(ident.read_steady_state(tmp_path / "both.csv")[0], flip * v)
+    mirrored = ident.fit_steady_state(*ident.read_steady_state(tmp_path / "negative.csv"))
+    np.testing.assert_allclose(mirrored.values, ident.fit_steady_state(v, f).values, rtol=1e-7)
 
 
 def test_unreadable_file_raises_measurement_error_naming_it(tmp_path):

@@ -27,15 +27,17 @@ first line for ρ(z) = z); stderr = √diag(cov), and the interval is
 value ± t_{(1+c)/2, m−p}·stderr for confidence c.
 
 Measurements are CSV files with a header line (see
-``data/measurements/README.md``); :func:`read_csv` rejects a malformed one with
-a one-line :class:`MeasurementError` naming the file and the line.
+``data/measurements/README.md``); :func:`read_csv` rejects a malformed or
+non-physical one (a non-finite or absurdly large value, a force against its
+velocity, a non-positive frequency or magnitude, too few distinct points)
+with a one-line :class:`MeasurementError` naming the file and the line.
 :func:`write_params_yaml` turns the fits into a ``params`` Hydra config.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,6 +52,10 @@ STEADY_STATE_COLUMNS = ("velocity_m_s", "force_N")
 FRF_COLUMNS = ("frequency_Hz", "magnitude_m_per_N")
 #: Fewest data rows a measurement file must hold.
 MIN_POINTS = 6
+#: Bounds on |value| of every non-zero measured number: beyond them the squares of the values
+#: and residuals overflow (or underflow) double precision (≈ 1e±308) inside the fits.
+MAX_MAGNITUDE = 1e100
+MIN_MAGNITUDE = 1e-100
 #: Losses of :func:`scipy.optimize.least_squares` a fit accepts.
 LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
 
@@ -67,15 +73,18 @@ class MeasurementError(ValueError):
 
 # -- measurement files --------------------------------------------------------
 def read_csv(path, columns: Sequence[str], *, positive: Iterable[str] = (),
-             nonzero: Iterable[str] = (), min_points: int = MIN_POINTS) -> dict[str, np.ndarray]:
+             nonzero: Iterable[str] = (), min_points: int = MIN_POINTS,
+             check: Callable[[dict[str, float]], str | None] | None = None) -> dict[str, np.ndarray]:
     """The named columns of a CSV file as float arrays, checked.
 
     Blank lines and lines starting with ``#`` are skipped; the first other line
     is the header, naming the columns (extra columns are ignored, their order
-    is free). Every requested cell must be a finite number, those of the
-    ``positive`` columns > 0 and of the ``nonzero`` columns ≠ 0, and there must
-    be at least ``min_points`` data rows. Anything else raises
-    :class:`MeasurementError`.
+    is free). Every requested cell must be a finite number, 0 or of magnitude
+    within :data:`MIN_MAGNITUDE` … :data:`MAX_MAGNITUDE`, those of the
+    ``positive`` columns > 0 and of the ``nonzero`` columns ≠ 0; ``check``, if
+    given, is called with each row's values by column and returns a message if
+    the row is not acceptable; and there must be at least ``min_points`` data
+    rows. Anything else raises :class:`MeasurementError`.
     """
     columns = tuple(columns)
     positive, nonzero = frozenset(positive), frozenset(nonzero)
@@ -127,7 +136,15 @@ def read_csv(path, columns: Sequence[str], *, positive: Iterable[str] = (),
                 raise MeasurementError(f"{name}: line {lineno}: {column} must be > 0 (got {cell})")
             if column in nonzero and value == 0:
                 raise MeasurementError(f"{name}: line {lineno}: {column} must be non-zero (got {cell})")
+            if abs(value) > MAX_MAGNITUDE or 0 < abs(value) < MIN_MAGNITUDE:
+                raise MeasurementError(f"{name}: line {lineno}: {column} = {cell} is absurd: a measured "
+                                       f"value is 0 or of magnitude {MIN_MAGNITUDE:g} … {MAX_MAGNITUDE:g} "
+                                       "(beyond, its square over- or underflows in the fit)")
             row.append(value)
+        if check is not None:
+            problem = check(dict(zip(columns, row)))
+            if problem:
+                raise MeasurementError(f"{name}: line {lineno}: {problem}")
         rows.append(row)
 
     if header is None:
@@ -138,15 +155,41 @@ def read_csv(path, columns: Sequence[str], *, positive: Iterable[str] = (),
     return {c: data[:, j].copy() for j, c in enumerate(columns)}
 
 
+def _steady_state_row_problem(row: dict[str, float]) -> str | None:
+    """A steady-state row whose force has not the sign of its velocity, as Eq. 37 gives it."""
+    v, f = row["velocity_m_s"], row["force_N"]
+    if f * v <= 0:
+        return (f"force_N = {f!r} has not the sign of velocity_m_s = {v!r}: steady sliding friction "
+                "f_ss(v) = sgn(v)·(f_C + …) + σ2·v with f_C > 0, σ2 ≥ 0 has the sign of v (Eq. 37)")
+    return None
+
+
+def _check_distinct(path, values: np.ndarray, column: str, parameters: Sequence[str]) -> None:
+    distinct = np.unique(values).size
+    if distinct < len(parameters):
+        raise MeasurementError(f"{path}: {column} takes {distinct} distinct value(s); the {len(parameters)} "
+                               f"parameters {', '.join(parameters)} need at least {len(parameters)}")
+
+
 def read_steady_state(path) -> tuple[np.ndarray, np.ndarray]:
-    """Velocities v (m/s, non-zero) and steady friction forces f_ss (N) of a stage-1 file."""
-    d = read_csv(path, STEADY_STATE_COLUMNS, nonzero=("velocity_m_s",))
+    """Velocities v (m/s, non-zero) and steady friction forces f_ss (N, of the sign of v) of a stage-1 file.
+
+    Eq. 37 is odd in v, so velocities of either sign are taken, each with a
+    force of its own sign (f_ss(v)·v > 0 for f_C > 0, σ2 ≥ 0); the speeds |v|
+    must take at least 4 distinct values, one per parameter (f_C, f_S, v_s, σ2).
+    """
+    d = read_csv(path, STEADY_STATE_COLUMNS, nonzero=("velocity_m_s",), check=_steady_state_row_problem)
+    _check_distinct(path, np.abs(d["velocity_m_s"]), "|velocity_m_s|", STEADY_STATE_NAMES)
     return d["velocity_m_s"], d["force_N"]
 
 
 def read_frf(path) -> tuple[np.ndarray, np.ndarray]:
-    """Frequencies f (Hz, > 0) and magnitudes |G(j·2πf)| (m/N, > 0) of a stage-2 file."""
+    """Frequencies f (Hz, > 0) and magnitudes |G(j·2πf)| (m/N, > 0) of a stage-2 file.
+
+    The frequencies must take at least 2 distinct values, one per parameter (σ0, σ1).
+    """
     d = read_csv(path, FRF_COLUMNS, positive=FRF_COLUMNS)
+    _check_distinct(path, d["frequency_Hz"], "frequency_Hz", FRF_NAMES)
     return d["frequency_Hz"], d["magnitude_m_per_N"]
 
 
