@@ -400,3 +400,93 @@ def test_write_params_yaml_refuses_a_parameter_identified_twice(tmp_path, shippe
     stage1, _ = shipped_fits
     with pytest.raises(ValueError, match="identified by more than one fit"):
         ident.write_params_yaml(tmp_path / "p.yaml", {"a.csv": stage1, "again.csv": stage1})
+
+
+# -- data that cannot identify a parameter -------------------------------------------------
+V40 = np.geomspace(5e-4, 0.1, 40)
+F40 = steady_state_force(V40, TABLE1.fS, TABLE1.fC, TABLE1.vs, TABLE1.sigma2) + 0.03 * np.sin(np.arange(40))
+FAST = np.geomspace(1.0, 2.0, 40)                                 # every run ≫ v_s: no Stribeck drop seen
+
+UNIDENTIFIABLE_STEADY = [
+    # (id, v, f, the parameter named, a fragment of the reason)
+    ("one velocity 40 times", np.full(40, 0.01), F40, None, "the speeds |v| span a single value"),
+    ("one speed, both signs", np.where(np.arange(40) % 2, 0.01, -0.01), np.where(np.arange(40) % 2, F40, -F40),
+     None, "the speeds |v| span a single value"),
+    ("two velocities", np.where(np.arange(40) % 2, 1e-3, 0.05), F40, None, "only 2 distinct values for 4 parameters"),
+    ("three velocities", np.resize([1e-3, 0.01, 0.05], 40), F40, None, "only 3 distinct values for 4 parameters"),
+    ("all far above vs", FAST, 5.1 + 14.2 * FAST + 0.03 * np.sin(np.arange(40)), "fS",
+     "no run is slow enough to show the Stribeck drop"),
+    ("forces against the velocities", -V40, F40, "vs", "Jacobian rank"),
+    ("forces 1e300", V40, np.where(np.arange(40) == 9, 1e300, F40), "fC, fS, vs, sigma2",
+     "non-finite cost at the start: the residuals overflow"),
+    ("zero forces", V40, np.zeros(40), "fC", "standard error nan"),
+]
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("loss", ["linear", "soft_l1"])
+@pytest.mark.parametrize("v, f, parameter, reason", [c[1:] for c in UNIDENTIFIABLE_STEADY],
+                         ids=[c[0] for c in UNIDENTIFIABLE_STEADY])
+def test_steady_state_fit_refuses_data_that_cannot_identify_a_parameter(v, f, parameter, reason, loss):
+    with np.errstate(over="raise", divide="raise", invalid="raise"):   # no overflow leaks out as a warning
+        with pytest.raises(ident.IdentificationError) as err:
+            ident.fit_steady_state(v, f, loss=loss, f_scale=0.1)
+    exc, text = err.value, str(err.value)
+    assert isinstance(exc, ValueError) and "\n" not in text
+    assert text == f"{exc.parameter}: {exc.reason}"
+    assert set(exc.parameter.split(", ")) <= set(ident.STEADY_STATE_NAMES)
+    if parameter is not None:
+        assert exc.parameter == parameter, text
+    assert reason in text, text
+    if "Jacobian rank" in text:
+        assert text.startswith(f"{exc.parameter}: not identifiable from these data (Jacobian rank ")
+
+
+def test_a_single_velocity_leaves_three_of_four_parameters_undetermined():
+    with pytest.raises(ident.IdentificationError, match=r"Jacobian rank 1 of 4 .*are undetermined with it\)$"):
+        ident.fit_steady_state(np.full(40, 0.01), F40)
+
+
+UNIDENTIFIABLE_FRF = [
+    ("one frequency 40 times", np.full(40, 193.0), None, "sigma0", "the frequencies span a single value"),
+    ("magnitudes 1e300", None, np.full(40, 1e300), "sigma1", "Jacobian rank 1 of 2"),
+    ("magnitudes 1e-300", None, np.full(40, 1e-300), "sigma0", "Jacobian rank 0 of 2"),
+]
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("freq, mag, parameter, reason", [c[1:] for c in UNIDENTIFIABLE_FRF],
+                         ids=[c[0] for c in UNIDENTIFIABLE_FRF])
+def test_frf_fit_refuses_data_that_cannot_identify_a_parameter(freq, mag, parameter, reason):
+    _, frf = ident.synthetic_measurements(2024)
+    freq = frf["frequency_Hz"] if freq is None else freq
+    mag = frf["magnitude_m_per_N"] if mag is None else mag
+    with np.errstate(over="raise", divide="raise", invalid="raise"):
+        with pytest.raises(ident.IdentificationError) as err:
+            ident.fit_frf(freq, mag, TABLE1.m_alpha, TABLE1.sigma2)
+    assert err.value.parameter == parameter and reason in str(err.value), str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_four_distinct_velocities_are_enough_and_give_finite_intervals():
+    fit = ident.fit_steady_state(np.resize([1e-3, 0.01, 0.03, 0.1], 40), np.resize(
+        steady_state_force(np.array([1e-3, 0.01, 0.03, 0.1]), 6.5, 5.1, 0.0167, 14.2), 40)
+        + 0.03 * np.sin(np.arange(40)))
+    assert np.all(np.isfinite(fit.stderr)) and np.all(fit.stderr > 0)
+    assert np.all(fit.ci_low < fit.values) and np.all(fit.values < fit.ci_high)
+
+
+def test_noise_free_data_fitted_exactly_keep_an_interval_that_holds_the_value():
+    """Σr² = 0 exactly (nice numbers): standard error 0 is the right estimate, and the
+    interval, rounded outwards, still holds the value and has a width."""
+    m_alpha, sigma0 = 0.5, 0.5 * (2 * np.pi * 40.0) ** 2
+    sigma1 = 2 * 0.125 * np.sqrt(sigma0 * m_alpha) - 1.0
+    freq = np.geomspace(20.0, 2000.0, 40)
+    fit = ident.fit_frf(freq, ident.frf_magnitude(freq, m_alpha, sigma0, sigma1, 1.0), m_alpha, 1.0)
+    assert fit.residual_rms == 0.0 and np.all(fit.stderr == 0)
+    assert np.all(fit.ci_low < fit.values) and np.all(fit.values < fit.ci_high)
+
+
+def test_too_few_points_is_an_identification_error_naming_the_parameters():
+    with pytest.raises(ident.IdentificationError, match=r"^sigma0, sigma1: 2 points cannot determine 2 parameters"):
+        ident.fit_frf([10.0, 20.0], [1e-6, 1e-6], 1.5, 14.2)

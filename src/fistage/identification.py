@@ -26,6 +26,13 @@ K = 1 + (p/m)·var ψ'/(mean ψ')² (Huber's M-estimator covariance, which is th
 first line for ρ(z) = z); stderr = √diag(cov), and the interval is
 value ± t_{(1+c)/2, m−p}·stderr for confidence c.
 
+Data that cannot identify a parameter are refused, not "identified" with
+infinite intervals: a fit raises a one-line :class:`IdentificationError`
+naming the parameter and the reason when least squares fails or ends at a
+non-finite cost, when J is rank-deficient at the solution (e.g. a single
+velocity cannot separate f_C, f_S, v_s and σ2), or when a standard error or
+interval is not finite.
+
 Measurements are CSV files with a header line (see
 ``data/measurements/README.md``); :func:`read_csv` rejects a malformed or
 non-physical one (a non-finite or absurdly large value, a force against its
@@ -69,6 +76,19 @@ SYNTHETIC_MAGNITUDE_NOISE = 0.02               # standard deviation of log(magni
 
 class MeasurementError(ValueError):
     """A measurement file that cannot be used; the message is one line naming the file (and line)."""
+
+
+class IdentificationError(ValueError):
+    """Data from which a fit cannot identify a parameter: one line, ``"<parameter>: <reason>"``.
+
+    ``parameter`` names the parameter that is not identified (or, when the
+    whole fit fails, all of them, comma-separated); ``reason`` says why.
+    """
+
+    def __init__(self, parameter: str, reason: str):
+        super().__init__(f"{parameter}: {reason}")
+        self.parameter = parameter
+        self.reason = reason
 
 
 # -- measurement files --------------------------------------------------------
@@ -249,12 +269,13 @@ def _check_fit_options(loss: str, f_scale: float, confidence: float) -> None:
         raise ValueError(f"confidence must lie in (0, 1) (got {confidence!r})")
 
 
-def _as_data(x, y, xname: str, yname: str, n_parameters: int) -> tuple[np.ndarray, np.ndarray]:
+def _as_data(x, y, xname: str, yname: str, parameters: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     if x.ndim != 1 or x.shape != y.shape:
         raise ValueError(f"{xname} and {yname} must be 1-D arrays of one length (got shapes {x.shape}, {y.shape})")
-    if x.size <= n_parameters:
-        raise ValueError(f"{x.size} points cannot determine {n_parameters} parameters with an error estimate")
+    if x.size <= len(parameters):
+        raise IdentificationError(", ".join(parameters), f"{x.size} points cannot determine {len(parameters)} "
+                                  "parameters with an error estimate")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         raise ValueError(f"{xname} and {yname} must be finite")
     return x, y
@@ -271,49 +292,126 @@ _LOSS_DERIVATIVES = {
 }
 
 
-def _least_squares(model, labels, residual, jacobian, starts, q_lower, A, loss, f_scale, confidence, fixed) -> Fit:
+def _identifiability_hint(what: str, abscissae: np.ndarray, p: int) -> str:
+    """What about the data's spread explains a parameter left undetermined ('' if nothing does)."""
+    distinct = np.unique(abscissae).size
+    if distinct == 1:
+        return f"the {what} span a single value"
+    if distinct < p:
+        return f"the {what} take only {distinct} distinct values for {p} parameters"
+    return ""
+
+
+def _least_squares(model, labels, residual, jacobian, starts, q_lower, A, loss, f_scale, confidence, fixed,
+                   q_labels, spread, explain=lambda x: "") -> Fit:
     """Fit the parameters x = A·q, with q ≥ q_lower, from each start q; keep the lowest cost.
 
     ``residual(x)`` and ``jacobian(x)`` = ∂residual/∂x are in the physical
     parameters x. The solver works on u = q/q0, q0 the first start, so that all
     unknowns are of order one even when the parameters differ by orders of
-    magnitude (σ0 ≈ 10⁶, v_s ≈ 10⁻²).
+    magnitude (σ0 ≈ 10⁶, v_s ≈ 10⁻²). ``q_labels`` name the unknowns q (for a
+    bound in a message); ``spread`` = (what, abscissae), e.g. ``("speeds |v|", |v|)``;
+    ``explain(x)`` says what of the model leaves a parameter undetermined at x ('' if nothing).
+
+    Raises :class:`IdentificationError` when the data do not identify the
+    parameters: least squares fails from every start or ends at a non-finite
+    cost (a singular fit); the Jacobian at the solution is rank-deficient (the
+    parameter named is the one with the largest share of its null space); or a
+    standard error or interval is not finite, or a standard error not > 0
+    (= 0 is taken only when every residual is exactly 0: noise-free data). The
+    interval is rounded outwards, so it holds the value and has a width even
+    when its half-width is below the value's floating-point resolution.
     """
+    everything = ", ".join(labels)
+    hint = _identifiability_hint(*spread, len(labels))
     starts = np.atleast_2d(np.asarray(starts, dtype=float))
     q0 = starts[0]
+    if not (np.all(np.isfinite(starts)) and np.all(q0 > 0)):
+        raise IdentificationError(everything, f"singular fit of the {model}: the data give no finite, positive "
+                                  f"start ({', '.join(q_labels)} = {', '.join(f'{q:.3g}' for q in q0)})"
+                                  + (f" ({hint})" if hint else ""))
     T = np.asarray(A, dtype=float) * q0                        # x = T·u,  T = A·diag(q0)
-    results = [optimize.least_squares(
-        lambda u: residual(T @ u), start / q0, jac=lambda u: jacobian(T @ u) @ T,
-        bounds=(np.asarray(q_lower, dtype=float) / q0, np.inf), loss=loss, f_scale=f_scale,
-        ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=2000) for start in starts]
-    converged = [res for res in results if res.success]
-    if not converged:
-        raise RuntimeError(f"{model}: least squares did not converge ({results[0].message})")
-    result = min(converged, key=lambda res: res.cost)
+    results, failures = [], []
+    # Overflow is judged by the finiteness checks below, not reported as warnings.
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+        for start in starts:
+            r0 = residual(T @ (start / q0))
+            if not (np.all(np.isfinite(r0)) and np.isfinite(r0 @ r0)):
+                failures.append("non-finite cost at the start: the residuals overflow")
+                continue
+            try:
+                res = optimize.least_squares(
+                    lambda u: residual(T @ u), start / q0, jac=lambda u: jacobian(T @ u) @ T,
+                    bounds=(np.asarray(q_lower, dtype=float) / q0, np.inf), loss=loss, f_scale=f_scale,
+                    ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=2000)
+            except (ValueError, np.linalg.LinAlgError) as exc:   # non-finite values inside the solver
+                failures.append(f"least squares failed: {str(exc).splitlines()[0]}")
+                continue
+            if not res.success:
+                failures.append(f"least squares did not converge: {res.message}")
+            elif not (np.isfinite(res.cost) and np.all(np.isfinite(res.x))):
+                failures.append("non-finite cost at the solution")
+            else:
+                results.append(res)
+        if not results:
+            raise IdentificationError(everything, f"singular fit of the {model}: {failures[0]}"
+                                      + (f" ({hint})" if hint else ""))
+        result = min(results, key=lambda res: res.cost)
 
-    x = T @ result.x
-    r = residual(x)
-    J = jacobian(x) @ T                                        # plain ∂r/∂u (not loss-weighted)
-    m, p = r.size, x.size
-    dof = m - p
-    # Huber's M-estimator covariance, cov_u = K²·[Σψ²/(m − p)] / [mean ψ']² · (JᵀJ)⁻¹ with
-    # ψ = ρ'(z)·r, ψ' = ρ'(z) + 2z·ρ''(z), z = (r/f_scale)², K = 1 + (p/m)·var ψ'/(mean ψ')².
-    # For the linear loss ψ = r, ψ' = 1, K = 1: s² = Σr²/(m − p) = 2·cost/(m − p).
-    d1, d2 = _LOSS_DERIVATIVES[loss]((r / f_scale) ** 2)
-    psi, dpsi = d1 * r, d1 + 2.0 * (r / f_scale) ** 2 * d2
-    mean_dpsi = float(np.mean(dpsi))
-    # (JᵀJ)⁻¹ from the SVD J = U·S·Vᵀ: V·S⁻²·Vᵀ; a (numerically) rank-deficient J
-    # leaves some combination undetermined, reported as infinite errors.
-    _, sv, vt = np.linalg.svd(J, full_matrices=False)
-    if mean_dpsi <= 0 or sv[-1] <= sv[0] * np.sqrt(np.finfo(float).eps) * max(m, p):
-        cov_x = np.full((p, p), np.inf)
-    else:
-        K = 1.0 + p / m * float(np.var(dpsi)) / mean_dpsi**2
-        s2 = K**2 * float(np.sum(psi**2)) / dof / mean_dpsi**2
+        x = T @ result.x
+        r = residual(x)
+        J = jacobian(x) @ T                                    # plain ∂r/∂u (not loss-weighted)
+        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(J)) and np.isfinite(r @ r)):
+            raise IdentificationError(everything, f"singular fit of the {model}: non-finite residuals or "
+                                      "Jacobian at the solution" + (f" ({hint})" if hint else ""))
+        m, p = r.size, x.size
+        dof = m - p
+        # (JᵀJ)⁻¹ from the SVD J = U·S·Vᵀ: V·S⁻²·Vᵀ. A (numerically) rank-deficient J leaves the
+        # combinations of parameters along its null space undetermined by the data.
+        _, sv, vt = np.linalg.svd(J, full_matrices=False)
+        rank = int(np.sum(sv > sv[0] * np.sqrt(np.finfo(float).eps) * max(m, p))) if sv[0] > 0 else 0
+        if rank < p:
+            # Null directions in x, each parameter relative to its scale (its row of T): the
+            # parameters with a share of them are undetermined, the largest share first.
+            # (Maxima, not norms: squares of the scales could overflow.)
+            null_x = (vt[rank:] @ T.T) / np.abs(T).max(axis=1)
+            share = np.nan_to_num(np.abs(null_x).max(axis=0))
+            order = [i for i in np.argsort(-share, kind="stable") if share[i] > 1e-3 * share.max()] or range(p)
+            at_bound = [f"{q_labels[i]} at its lower bound" for i in np.nonzero(result.active_mask)[0]]
+            reasons = [s for s in (hint or explain(x), *at_bound) if s]   # too few points say it all
+            others = [labels[i] for i in order[1:]]
+            raise IdentificationError(
+                labels[order[0]], f"not identifiable from these data (Jacobian rank {rank} of {p} at the solution"
+                + "".join(f"; {s}" for s in reasons)
+                + (f"; {', '.join(others)} {'is' if len(others) == 1 else 'are'} undetermined with it" if others
+                   else "") + ")")
+        # Huber's M-estimator covariance, cov_u = K²·[Σψ²/(m − p)] / [mean ψ']² · (JᵀJ)⁻¹ with
+        # ψ = ρ'(z)·r, ψ' = ρ'(z) + 2z·ρ''(z), z = (r/f_scale)², K = 1 + (p/m)·var ψ'/(mean ψ')².
+        # For the linear loss ψ = r, ψ' = 1, K = 1: s² = Σr²/(m − p) = 2·cost/(m − p).
+        d1, d2 = _LOSS_DERIVATIVES[loss]((r / f_scale) ** 2)
+        psi, dpsi = d1 * r, d1 + 2.0 * (r / f_scale) ** 2 * d2
+        mean_dpsi = np.mean(dpsi)                             # numpy floats: an overflow gives inf, not an error
+        if not mean_dpsi > 0:
+            raise IdentificationError(everything, f"no error estimate: the {loss} loss with f_scale={f_scale:g} "
+                                      f"treats (nearly) every point as an outlier (mean ψ' = {mean_dpsi:.3g} ≤ 0)")
+        K = 1.0 + p / m * np.var(dpsi) / mean_dpsi**2
+        s2 = K**2 * np.sum(psi**2) / dof / mean_dpsi**2
         cov_u = s2 * (vt.T / sv**2) @ vt                       # cov_u = s²·(JᵀJ)⁻¹
         cov_x = T @ cov_u @ T.T                                # cov_x = T·cov_u·Tᵀ
-    stderr = np.sqrt(np.diag(cov_x))
-    half = stats.t.ppf(0.5 + confidence / 2, dof) * stderr     # t_{(1+c)/2, m−p}·stderr
+        stderr = np.sqrt(np.diag(cov_x))
+        half = stats.t.ppf(0.5 + confidence / 2, dof) * stderr     # t_{(1+c)/2, m−p}·stderr
+        # Rounded outwards, so that a half-width below the resolution of x (noise-free data)
+        # still gives an interval that holds x and has a width.
+        low = np.minimum(x - half, np.nextafter(x, -np.inf))
+        high = np.maximum(x + half, np.nextafter(x, np.inf))
+    # A standard error of 0 is the estimate only of data the model fits exactly (noise-free, Σr² = 0).
+    exact = not np.any(r)
+    for i, name in enumerate(labels):
+        if not (np.isfinite(x[i]) and np.isfinite(stderr[i]) and (stderr[i] > 0 or (exact and stderr[i] == 0))
+                and np.isfinite(low[i]) and np.isfinite(high[i])):
+            raise IdentificationError(
+                name, f"not identifiable from these data (standard error {stderr[i]:.3g}, "
+                f"{100 * confidence:g} % interval {low[i]:.6g} … {high[i]:.6g}" + (f"; {hint}" if hint else "") + ")")
 
     def frozen(a):
         a = np.array(a, dtype=float)
@@ -321,7 +419,7 @@ def _least_squares(model, labels, residual, jacobian, starts, q_lower, A, loss, 
         return a
 
     return Fit(model=model, names=tuple(labels), values=frozen(x), stderr=frozen(stderr),
-               ci_low=frozen(x - half), ci_high=frozen(x + half),
+               ci_low=frozen(low), ci_high=frozen(high),
                residual_rms=float(np.sqrt(np.mean(r**2))), n_points=int(m),
                loss=loss, f_scale=float(f_scale), confidence=float(confidence), fixed=dict(fixed))
 
@@ -374,10 +472,12 @@ def fit_steady_state(v, f, loss: str = "linear", f_scale: float = 1.0, confidenc
     residual beyond which a robust loss down-weights a point) go to
     :func:`scipy.optimize.least_squares`. The fit keeps f_C > 0, v_s > 0,
     f_S ≥ f_C and σ2 ≥ 0 (it solves for f_S − f_C ≥ 0). Velocities of either
-    sign may be mixed; v = 0 is not a sliding state and is rejected.
+    sign may be mixed; v = 0 is not a sliding state and is rejected. Data that
+    do not identify the four parameters (fewer than four distinct speeds |v|,
+    no Stribeck drop, …) raise :class:`IdentificationError`.
     """
     _check_fit_options(loss, f_scale, confidence)
-    v, f = _as_data(v, f, "v", "f", len(STEADY_STATE_NAMES))
+    v, f = _as_data(v, f, "v", "f", STEADY_STATE_NAMES)
     if np.any(v == 0):
         raise ValueError("v: steady sliding needs non-zero velocities (Eq. 37 is discontinuous at v = 0)")
     s = np.sign(v)
@@ -397,11 +497,26 @@ def fit_steady_state(v, f, loss: str = "linear", f_scale: float = 1.0, confidenc
         ])
 
     # Unknowns q = (f_C, f_S − f_C, v_s, σ2) ≥ (≈0⁺, 0, ≈0⁺, 0); x = A·q = (f_C, f_S, v_s, σ2).
-    starts = _steady_state_starts(v, f)
+    def explain(x):                                            # why J lost rank at x
+        fC, fS, vs, _ = x
+        E = np.exp(-((v / vs) ** 2))
+        if fS - fC <= 1e-9 * fC:
+            return "fS = fC: the data show no Stribeck drop, so vs has no effect"
+        if E.max() < 0.01:
+            return (f"e^(-(v/vs)^2) < 0.01 at every velocity (all >> vs = {vs:.3g} m/s): "
+                    "no run is slow enough to show the Stribeck drop")
+        if E.min() > 0.99:
+            return (f"e^(-(v/vs)^2) > 0.99 at every velocity (all << vs = {vs:.3g} m/s): "
+                    "no run is fast enough to leave the Stribeck drop")
+        return ""
+
+    with np.errstate(all="ignore"):                            # extreme data: judged by _least_squares
+        starts = _steady_state_starts(v, f)
     A = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
     q_lower = np.array([1e-9, 0.0, 1e-9, 0.0]) * starts[0]
     return _least_squares(STEADY_STATE_MODEL, STEADY_STATE_NAMES, residual, jacobian, starts, q_lower, A,
-                          loss, f_scale, confidence, fixed={})
+                          loss, f_scale, confidence, fixed={}, q_labels=("fC", "fS - fC", "vs", "sigma2"),
+                          spread=("speeds |v|", np.abs(v)), explain=explain)
 
 
 # -- stage 2: pre-motion frequency response (Eq. 40) ----------------------------------
@@ -422,10 +537,11 @@ def fit_frf(freq_hz, magnitude, m_alpha, sigma2, loss: str = "linear", f_scale: 
     Residuals are log|G| − log(magnitude), so ``f_scale`` is a relative error
     (0.1: a robust loss down-weights points more than ≈10 % off). The fit
     keeps σ0 > 0 and σ1 ≥ 0. ``sigma2`` should be the stage-1 value, as in the
-    Appendix; both fixed inputs are recorded in :attr:`Fit.fixed`.
+    Appendix; both fixed inputs are recorded in :attr:`Fit.fixed`. Data that do
+    not identify σ0 and σ1 (e.g. a single frequency) raise :class:`IdentificationError`.
     """
     _check_fit_options(loss, f_scale, confidence)
-    freq, mag = _as_data(freq_hz, magnitude, "freq_hz", "magnitude", len(FRF_NAMES))
+    freq, mag = _as_data(freq_hz, magnitude, "freq_hz", "magnitude", FRF_NAMES)
     if np.any(freq <= 0) or np.any(mag <= 0):
         raise ValueError("freq_hz and magnitude must be > 0")
     if not (np.isfinite(m_alpha) and m_alpha > 0 and np.isfinite(sigma2) and sigma2 >= 0):
@@ -447,14 +563,16 @@ def fit_frf(freq_hz, magnitude, m_alpha, sigma2, loss: str = "linear", f_scale: 
     # Starts: the highest point of the running-median magnitude (a single outlier
     # cannot make it), then the highest raw point, taken as the resonance ω_p,
     # where σ0 ≈ m_α·ω_p² and |G| ≈ 1/((σ1 + σ2)·ω_p).
-    smooth = np.exp(_running_median3(log_mag))
     starts = []
-    for k in dict.fromkeys((int(np.argmax(smooth)), int(np.argmax(mag)))):
-        c0 = 1.0 / (smooth[k] * w[k])
-        starts.append([m_alpha * w[k] ** 2, max(c0 - sigma2, 0.05 * c0)])
+    with np.errstate(all="ignore"):                            # extreme data: judged by _least_squares
+        smooth = np.exp(_running_median3(log_mag))
+        for k in dict.fromkeys((int(np.argmax(smooth)), int(np.argmax(mag)))):
+            c0 = 1.0 / (smooth[k] * w[k])
+            starts.append([m_alpha * w[k] ** 2, max(c0 - sigma2, 0.05 * c0)])
     q_lower = np.array([1e-9, 0.0]) * starts[0]
     return _least_squares(FRF_MODEL, FRF_NAMES, residual, jacobian, starts, q_lower, np.eye(2),
-                          loss, f_scale, confidence, fixed={"m_alpha": float(m_alpha), "sigma2": float(sigma2)})
+                          loss, f_scale, confidence, fixed={"m_alpha": float(m_alpha), "sigma2": float(sigma2)},
+                          q_labels=FRF_NAMES, spread=("frequencies", freq))
 
 
 # -- synthetic data ---------------------------------------------------------------
