@@ -490,3 +490,23 @@ def test_noise_free_data_fitted_exactly_keep_an_interval_that_holds_the_value():
 def test_too_few_points_is_an_identification_error_naming_the_parameters():
     with pytest.raises(ident.IdentificationError, match=r"^sigma0, sigma1: 2 points cannot determine 2 parameters"):
         ident.fit_frf([10.0, 20.0], [1e-6, 1e-6], 1.5, 14.2)
+
+
+def test_write_params_yaml_replaces_the_file_at_once_and_a_failed_write_leaves_the_old_one(tmp_path, shipped_fits,
+                                                                                           monkeypatch):
+    out = tmp_path / "identified.yaml"
+    out.write_text("# the previous identification\n")
+    ident.write_params_yaml(out, list(shipped_fits))
+    assert yaml.safe_load(out.read_text())["fS"] == shipped_fits[0].as_dict()["fS"]
+    assert [p.name for p in tmp_path.iterdir()] == ["identified.yaml"]       # no temporary file left
+    before = out.read_text()
+
+    def fail(src, dst):
+        assert Path(src).parent == out.parent and Path(src).read_text().startswith("# Identified")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(ident.os, "replace", fail)
+    with pytest.raises(OSError, match="No space left"):
+        ident.write_params_yaml(out, list(shipped_fits), base=Params(kp=1.0))
+    assert out.read_text() == before                                       # not half-written, not changed
+    assert [p.name for p in tmp_path.iterdir()] == ["identified.yaml"]

@@ -44,6 +44,8 @@ with a one-line :class:`MeasurementError` naming the file and the line.
 from __future__ import annotations
 
 import math
+import os
+import secrets
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -620,7 +622,9 @@ def write_params_yaml(path, fits: Mapping[str, Fit] | Sequence[Fit], base: Param
     fixed inputs; each identified line carries its standard error and interval.
     Values are written at ``repr`` precision. Refuses (ValueError) a parameter
     identified twice, a fit whose fixed inputs (m_α, σ2) disagree with the
-    written set, or a set that fails :meth:`Params.check`. Returns the set written.
+    written set, or a set that fails :meth:`Params.check`, before writing
+    anything; the file is replaced at once (written beside it, then renamed),
+    so a failed write leaves the previous one. Returns the set written.
     """
     if not isinstance(fits, Mapping):
         fits = {f"(fit {i + 1}: data file not given)": fit for i, fit in enumerate(fits)}
@@ -659,5 +663,21 @@ def write_params_yaml(path, fits: Mapping[str, Fit] | Sequence[Fit], base: Param
             comment += (f"; identified ± {fit.stderr[i]:.3g} ({100 * fit.confidence:g} % interval "
                         f"{fit.ci_low[i]:.6g} … {fit.ci_high[i]:.6g})")
         lines.append(f"{n + ': ' + _yaml_float(value):<16} # {comment}")
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    _write_atomically(Path(path), "\n".join(lines) + "\n")
     return params
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary file beside ``path``, then rename it over ``path``.
+
+    A reader sees the old file or the whole new one, never half of it; if the
+    writing fails, ``path`` is left as it was and the temporary file is removed.
+    """
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    try:
+        with open(tmp, "x", encoding="utf-8") as out:     # a new file, with the usual permissions
+            out.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
