@@ -12,15 +12,19 @@ import hydra
 from omegaconf import DictConfig
 
 from . import cli, run
+from .analyses.base import OptionError
 from .config import register
-from .spec import resolve
+from .spec import ConfigError, resolve
 
 register()
 
 
 @hydra.main(config_path=None, config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    run.compute(resolve(cfg))
+    try:
+        run.compute(resolve(cfg))
+    except (ConfigError, OptionError) as exc:       # e.g. data the identification cannot fit: one line, exit 2
+        cli.fail(str(exc))
 
 
 def entry() -> None:
