@@ -5,9 +5,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pytest
 import yaml
 
+from fistage import identification
 from fistage.params import Params
+from pipeline.analyses.base import OptionError
+from pipeline.analyses.identification import IdentificationOptions, after, whole
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -52,3 +57,110 @@ def test_a_malformed_measurement_file_stops_with_one_line_naming_file_and_line(t
     (line,) = proc.stderr.strip().splitlines()
     assert "identification.steady_state_csv" in line and "bad.csv" in line and "line 12" in line, line
     assert not (tmp_path / "data").exists() and not (tmp_path / "p.yaml").exists()
+
+
+# -- data the identification cannot use: one line, exit 2, nothing written --------------------
+SHIPPED_V, SHIPPED_F = identification.read_steady_state(ROOT / "data" / "measurements" / "steady_state_friction.csv")
+SHIPPED_HZ, SHIPPED_MAG = identification.read_frf(ROOT / "data" / "measurements" / "frf.csv")
+N = SHIPPED_V.size
+FAST = np.geomspace(1.0, 2.0, N)                         # every run far above v_s
+
+
+def steady(v=SHIPPED_V, f=SHIPPED_F):
+    return "steady_state_csv", {"velocity_m_s": v, "force_N": f}
+
+
+def frf(hz=SHIPPED_HZ, mag=SHIPPED_MAG):
+    return "frf_csv", {"frequency_Hz": hz, "magnitude_m_per_N": mag}
+
+
+def nan_at(x, i):
+    x = x.copy()
+    x[i] = np.nan
+    return x
+
+
+# (id, the bad file, what the line must also say). write_csv writes the header on line 1, so row i is line i + 2.
+EDGE_CASES = [
+    ("one velocity 40 times", steady(v=np.full(N, 0.01)),
+     ["|velocity_m_s| takes 1 distinct value(s)", "fC, fS, vs, sigma2 need at least 4"]),
+    ("all-negative velocities", steady(v=-SHIPPED_V), ["line 2: force_N = ", "has not the sign of velocity_m_s"]),
+    ("forces 1e300", steady(f=np.where(np.arange(N) == 9, 1e300, SHIPPED_F)), ["line 11: force_N = 1e+300 is absurd"]),
+    ("a NaN", steady(f=nan_at(SHIPPED_F, 20)), ["line 22: 'nan' in column force_N is not finite"]),
+    ("a magnitude of 0", frf(mag=np.where(np.arange(N) == 5, 0.0, SHIPPED_MAG)),
+     ["line 7: magnitude_m_per_N must be > 0 (got 0.0)"]),
+    ("two distinct velocities", steady(v=np.where(np.arange(N) % 2, 1e-3, 0.05)),
+     ["|velocity_m_s| takes 2 distinct value(s)"]),
+    ("one frequency repeated", frf(hz=np.full(N, 193.0)),
+     ["frequency_Hz takes 1 distinct value(s); the 2 parameters sigma0, sigma1 need at least 2"]),
+    # passes the readers, refused by the fit (in the compute stage, after validation)
+    ("every velocity far above vs", steady(v=FAST, f=5.1 + 14.2 * FAST + 0.03 * np.sin(np.arange(N))),
+     ["fS: not identifiable from these data (Jacobian rank 3 of 4", "no run is slow enough"]),
+]
+
+
+@pytest.mark.parametrize("bad, says", [c[1:] for c in EDGE_CASES], ids=[c[0] for c in EDGE_CASES])
+def test_data_that_cannot_be_identified_stop_with_one_line_and_write_nothing(tmp_path, bad, says):
+    key, columns = bad
+    csv = tmp_path / "bad.csv"
+    identification.write_csv(csv, columns)
+    params_out = tmp_path / "identified.yaml"
+    params_out.write_text("# the previous identification\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "pipeline.compute", "figure=fig18", f"paths.outputs={tmp_path / 'out'}",
+         f"identification.{key}={csv}", f"identification.write_params={params_out}", "cluster=threads"],
+        cwd=ROOT, capture_output=True, text=True, timeout=300)               # warnings not silenced: none may leak
+    assert proc.returncode == 2, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert line.startswith(f"error: identification.{key}: {csv}: "), line
+    for fragment in says:
+        assert fragment in line, line
+    assert not list((tmp_path / "out").rglob("*.zarr")), "a store was written"
+    assert params_out.read_text() == "# the previous identification\n", "the params config was written"
+
+
+# -- the analysis itself ----------------------------------------------------------------------
+def options(tmp_path, steady_csv, write_params=None):
+    frf_csv = ROOT / "data" / "measurements" / "frf.csv"
+    return IdentificationOptions(str(steady_csv), str(frf_csv), Path(steady_csv), frf_csv, "soft_l1", 0.1, 0.1,
+                                 0.95, ("", ""), write_params)
+
+
+def test_velocities_all_negative_with_forces_of_their_sign_identify_like_their_mirror_image(tmp_path):
+    shipped = ROOT / "data" / "measurements" / "steady_state_friction.csv"
+    mirrored = tmp_path / "mirrored.csv"
+    identification.write_csv(mirrored, {"velocity_m_s": -SHIPPED_V, "force_N": -SHIPPED_F})
+    a, b = whole(Params(), options(tmp_path, shipped)), whole(Params(), options(tmp_path, mirrored))
+    np.testing.assert_allclose(b.groups["steady_state"].estimate, a.groups["steady_state"].estimate, rtol=1e-6)
+    curve = b.groups["steady_state"].velocity_curve.values
+    assert curve.min() > 0 and curve.max() > SHIPPED_V.max()              # the v > 0 side, over the speeds measured
+    np.testing.assert_allclose(b.groups["steady_state"].force_model, a.groups["steady_state"].force_model, rtol=1e-6)
+
+
+def test_a_fit_that_cannot_identify_is_an_option_error_on_the_file_key(tmp_path):
+    bad = tmp_path / "fast.csv"
+    identification.write_csv(bad, {"velocity_m_s": FAST, "force_N": 5.1 + 14.2 * FAST + 0.03 * np.sin(np.arange(N))})
+    with pytest.raises(OptionError) as err:
+        whole(Params(), options(tmp_path, bad))
+    assert err.value.key == "identification.steady_state_csv"
+    assert err.value.message.startswith(f"{bad}: fS: not identifiable from these data")
+
+
+def test_a_params_config_that_cannot_be_written_is_an_option_error_and_leaves_no_file(tmp_path):
+    shipped = ROOT / "data" / "measurements" / "steady_state_friction.csv"
+    result = whole(Params(), options(tmp_path, shipped))
+    target = tmp_path / "taken"
+    target.mkdir()                                                       # a directory: the rename fails
+    with pytest.raises(OptionError) as err:
+        after(result, Params(), options(tmp_path, shipped, write_params=target))
+    assert err.value.key == "identification.write_params" and str(target) in err.value.message
+    assert list(tmp_path.iterdir()) == [target] and not list(target.iterdir())
+
+
+def test_a_params_config_in_a_missing_directory_is_refused_before_any_work(tmp_path):
+    proc = run("pipeline.compute", "figure=fig18", f"paths.outputs={tmp_path}",
+               f"identification.write_params={tmp_path / 'no' / 'such' / 'p.yaml'}")
+    assert proc.returncode == 2
+    (line,) = proc.stderr.strip().splitlines()
+    assert line == f"error: identification.write_params: no such directory: {tmp_path / 'no' / 'such'}", line
+    assert not (tmp_path / "data").exists()

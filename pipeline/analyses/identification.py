@@ -7,6 +7,11 @@ two groups (roles ``steady_state`` and ``frf``: the data, the fitted curve and
 the estimates with their intervals); the compute stage then writes the
 identified params config that any sweep can use (``params=identified``).
 Its identity includes the measurement files' contents.
+
+Malformed or non-physical measurements are refused when the options are
+built, before any work; data that pass but cannot identify a parameter are
+refused by the fit (:class:`OptionError` naming the file's key, the file and
+the parameter), before anything is stored or the params config is written.
 """
 
 from __future__ import annotations
@@ -65,6 +70,8 @@ def _options(ctx: Context) -> IdentificationOptions:
     write = Path(ic.write_params) if ic.write_params else None
     if write is not None and not write.is_absolute():
         write = Path(ctx.root) / write
+    if write is not None and not write.parent.is_dir():
+        raise OptionError("identification.write_params", f"no such directory: {write.parent}")
     return IdentificationOptions(str(ic.steady_state_csv), str(ic.frf_csv), paths[0], paths[1], str(ic.loss),
                                  float(ic.f_scale_force), float(ic.f_scale_frf), float(ic.confidence),
                                  tuple(digests), write)
@@ -101,16 +108,26 @@ class Identified:
     fits: dict
 
 
+def _fit(key: str, path: Path, fit, *args, **kwargs) -> identification.Fit:
+    """``fit(*args, **kwargs)``; data it cannot identify from: OptionError naming the file's key and the file."""
+    try:
+        return fit(*args, **kwargs)
+    except identification.IdentificationError as exc:
+        raise OptionError(f"identification.{key}", f"{path}: {exc}") from None
+
+
 def whole(prior: Params, o: IdentificationOptions) -> Identified:
-    """Fit both stages; the stored groups by role."""
+    """Fit both stages; the stored groups by role. Data that cannot identify a parameter: :class:`OptionError`."""
     v, f = identification.read_steady_state(o.steady_state_path)
-    fit1 = identification.fit_steady_state(v, f, loss=o.loss, f_scale=o.f_scale_force, confidence=o.confidence)
+    fit1 = _fit("steady_state_csv", o.steady_state_path, identification.fit_steady_state, v, f,
+                loss=o.loss, f_scale=o.f_scale_force, confidence=o.confidence)
     p1 = fit1.as_dict()
     hz, mag = identification.read_frf(o.frf_path)
-    fit2 = identification.fit_frf(hz, mag, prior.m_alpha, p1["sigma2"], loss=o.loss, f_scale=o.f_scale_frf,
-                                  confidence=o.confidence)
+    fit2 = _fit("frf_csv", o.frf_path, identification.fit_frf, hz, mag, prior.m_alpha, p1["sigma2"],
+                loss=o.loss, f_scale=o.f_scale_frf, confidence=o.confidence)
     p2 = fit2.as_dict()
-    v_curve = np.logspace(np.log10(v[v > 0].min() / 2), np.log10(v.max() * 1.5), 400)
+    speed = np.abs(v)                # the curve for v > 0 (Eq. 37 is odd: the side the log axis shows)
+    v_curve = np.logspace(np.log10(speed.min() / 2), np.log10(speed.max() * 1.5), 400)
     hz_curve = np.logspace(np.log10(hz.min() / 1.5), np.log10(hz.max() * 1.5), 600)
     ss = xr.Dataset(
         {"force": ("sample", f, {"units": "N", "long_name": "measured steady-state friction force"}),
@@ -134,10 +151,19 @@ def whole(prior: Params, o: IdentificationOptions) -> Identified:
 
 
 def after(result: Identified, prior: Params, o: IdentificationOptions) -> str | None:
-    """Write the identified params config (``params=identified``); a line saying what was written."""
+    """Write the identified params config (``params=identified``); a line saying what was written.
+
+    The file is replaced at once or not at all; a failure is an :class:`OptionError` on ``write_params``.
+    """
     if o.write_params is None:
         return None
-    written = identification.write_params_yaml(o.write_params, result.fits, base=prior)
+    try:
+        written = identification.write_params_yaml(o.write_params, result.fits, base=prior)
+    except OSError as exc:
+        raise OptionError("identification.write_params",
+                          f"cannot write {o.write_params} ({exc.strerror or exc.__class__.__name__})") from None
+    except ValueError as exc:
+        raise OptionError("identification.write_params", f"{o.write_params} not written: {exc}") from None
     names = [n for fit in result.fits.values() for n in fit.names]
     return (f"identified parameters written to {o.write_params} (use params={o.write_params.stem}): "
             + ", ".join(f"{k}={getattr(written, k):.6g}" for k in names))
