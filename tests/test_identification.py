@@ -267,6 +267,26 @@ MALFORMED = [
      "empty file: no header line (expected columns: velocity_m_s, force_N)"),
     ("comments only", ident.read_frf, "# nothing measured yet\n\n#\n", None,
      "empty file: no header line (expected columns: frequency_Hz, magnitude_m_per_N)"),
+    # non-physical, or unable to identify the parameters
+    ("force against its velocity", ident.read_steady_state, "velocity_m_s,force_N\n" + GOOD_STEADY + "-0.05,6.0\n", 8,
+     "line 8: force_N = 6.0 has not the sign of velocity_m_s = -0.05: steady sliding friction "
+     "f_ss(v) = sgn(v)·(f_C + …) + σ2·v with f_C > 0, σ2 ≥ 0 has the sign of v (Eq. 37)"),
+    ("zero force", ident.read_steady_state, "velocity_m_s,force_N\n0.01,0\n" + GOOD_STEADY, 2,
+     "line 2: force_N = 0.0 has not the sign of velocity_m_s = 0.01: steady sliding friction "
+     "f_ss(v) = sgn(v)·(f_C + …) + σ2·v with f_C > 0, σ2 ≥ 0 has the sign of v (Eq. 37)"),
+    ("absurd force", ident.read_steady_state, "velocity_m_s,force_N\n" + GOOD_STEADY + "0.05,1e300\n", 8,
+     "line 8: force_N = 1e300 is absurd: a measured value is 0 or of magnitude 1e-100 … 1e+100 "
+     "(beyond, its square over- or underflows in the fit)"),
+    ("absurdly low frequency", ident.read_frf, "frequency_Hz,magnitude_m_per_N\n" + GOOD_FRF + "1e-300,1e-6\n", 8,
+     "line 8: frequency_Hz = 1e-300 is absurd: a measured value is 0 or of magnitude 1e-100 … 1e+100 "
+     "(beyond, its square over- or underflows in the fit)"),
+    ("one velocity repeated", ident.read_steady_state, "velocity_m_s,force_N\n" + "0.01,6.0\n" * 40, None,
+     "|velocity_m_s| takes 1 distinct value(s); the 4 parameters fC, fS, vs, sigma2 need at least 4"),
+    ("three speeds in both directions", ident.read_steady_state,
+     "velocity_m_s,force_N\n" + "".join(f"{s * v},{s * 6}\n" for v in (1e-3, 2e-3, 4e-3) for s in (1, -1)), None,
+     "|velocity_m_s| takes 3 distinct value(s); the 4 parameters fC, fS, vs, sigma2 need at least 4"),
+    ("one frequency repeated", ident.read_frf, "frequency_Hz,magnitude_m_per_N\n" + "100,1e-6\n" * 10, None,
+     "frequency_Hz takes 1 distinct value(s); the 2 parameters sigma0, sigma1 need at least 2"),
 ]
 
 
@@ -285,6 +305,17 @@ def test_malformed_csv_raises_a_one_line_measurement_error_naming_file_and_line(
     assert text == expected
     if line is not None:
         assert text.startswith(f"{path}: line {line}: ")
+
+
+def test_read_steady_state_takes_runs_in_both_directions_each_force_of_its_velocity_sign(tmp_path):
+    steady, _ = ident.synthetic_measurements(3)
+    v, f = steady["velocity_m_s"], steady["force_N"]
+    flip = np.where(np.arange(v.size) % 3 == 0, -1.0, 1.0)
+    ident.write_csv(tmp_path / "both.csv", {"velocity_m_s": flip * v, "force_N": flip * f})
+    ident.write_csv(tmp_path / "negative.csv", {"velocity_m_s": -v, "force_N": -f})
+    np.testing.assert_array_equal(ident.read_steady_state(tmp_path / "both.csv")[0], flip * v)
+    mirrored = ident.fit_steady_state(*ident.read_steady_state(tmp_path / "negative.csv"))
+    np.testing.assert_allclose(mirrored.values, ident.fit_steady_state(v, f).values, rtol=1e-7)
 
 
 def test_unreadable_file_raises_measurement_error_naming_it(tmp_path):
@@ -369,3 +400,113 @@ def test_write_params_yaml_refuses_a_parameter_identified_twice(tmp_path, shippe
     stage1, _ = shipped_fits
     with pytest.raises(ValueError, match="identified by more than one fit"):
         ident.write_params_yaml(tmp_path / "p.yaml", {"a.csv": stage1, "again.csv": stage1})
+
+
+# -- data that cannot identify a parameter -------------------------------------------------
+V40 = np.geomspace(5e-4, 0.1, 40)
+F40 = steady_state_force(V40, TABLE1.fS, TABLE1.fC, TABLE1.vs, TABLE1.sigma2) + 0.03 * np.sin(np.arange(40))
+FAST = np.geomspace(1.0, 2.0, 40)                                 # every run ≫ v_s: no Stribeck drop seen
+
+UNIDENTIFIABLE_STEADY = [
+    # (id, v, f, the parameter named, a fragment of the reason)
+    ("one velocity 40 times", np.full(40, 0.01), F40, None, "the speeds |v| span a single value"),
+    ("one speed, both signs", np.where(np.arange(40) % 2, 0.01, -0.01), np.where(np.arange(40) % 2, F40, -F40),
+     None, "the speeds |v| span a single value"),
+    ("two velocities", np.where(np.arange(40) % 2, 1e-3, 0.05), F40, None, "only 2 distinct values for 4 parameters"),
+    ("three velocities", np.resize([1e-3, 0.01, 0.05], 40), F40, None, "only 3 distinct values for 4 parameters"),
+    ("all far above vs", FAST, 5.1 + 14.2 * FAST + 0.03 * np.sin(np.arange(40)), "fS",
+     "no run is slow enough to show the Stribeck drop"),
+    ("forces against the velocities", -V40, F40, "vs", "Jacobian rank"),
+    ("forces 1e300", V40, np.where(np.arange(40) == 9, 1e300, F40), "fC, fS, vs, sigma2",
+     "non-finite cost at the start: the residuals overflow"),
+    ("zero forces", V40, np.zeros(40), "fC", "standard error nan"),
+]
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("loss", ["linear", "soft_l1"])
+@pytest.mark.parametrize("v, f, parameter, reason", [c[1:] for c in UNIDENTIFIABLE_STEADY],
+                         ids=[c[0] for c in UNIDENTIFIABLE_STEADY])
+def test_steady_state_fit_refuses_data_that_cannot_identify_a_parameter(v, f, parameter, reason, loss):
+    with np.errstate(over="raise", divide="raise", invalid="raise"):   # no overflow leaks out as a warning
+        with pytest.raises(ident.IdentificationError) as err:
+            ident.fit_steady_state(v, f, loss=loss, f_scale=0.1)
+    exc, text = err.value, str(err.value)
+    assert isinstance(exc, ValueError) and "\n" not in text
+    assert text == f"{exc.parameter}: {exc.reason}"
+    assert set(exc.parameter.split(", ")) <= set(ident.STEADY_STATE_NAMES)
+    if parameter is not None:
+        assert exc.parameter == parameter, text
+    assert reason in text, text
+    if "Jacobian rank" in text:
+        assert text.startswith(f"{exc.parameter}: not identifiable from these data (Jacobian rank ")
+
+
+def test_a_single_velocity_leaves_three_of_four_parameters_undetermined():
+    with pytest.raises(ident.IdentificationError, match=r"Jacobian rank 1 of 4 .*are undetermined with it\)$"):
+        ident.fit_steady_state(np.full(40, 0.01), F40)
+
+
+UNIDENTIFIABLE_FRF = [
+    ("one frequency 40 times", np.full(40, 193.0), None, "sigma0", "the frequencies span a single value"),
+    ("magnitudes 1e300", None, np.full(40, 1e300), "sigma1", "Jacobian rank 1 of 2"),
+    ("magnitudes 1e-300", None, np.full(40, 1e-300), "sigma0", "Jacobian rank 0 of 2"),
+]
+
+
+@pytest.mark.filterwarnings("error")
+@pytest.mark.parametrize("freq, mag, parameter, reason", [c[1:] for c in UNIDENTIFIABLE_FRF],
+                         ids=[c[0] for c in UNIDENTIFIABLE_FRF])
+def test_frf_fit_refuses_data_that_cannot_identify_a_parameter(freq, mag, parameter, reason):
+    _, frf = ident.synthetic_measurements(2024)
+    freq = frf["frequency_Hz"] if freq is None else freq
+    mag = frf["magnitude_m_per_N"] if mag is None else mag
+    with np.errstate(over="raise", divide="raise", invalid="raise"):
+        with pytest.raises(ident.IdentificationError) as err:
+            ident.fit_frf(freq, mag, TABLE1.m_alpha, TABLE1.sigma2)
+    assert err.value.parameter == parameter and reason in str(err.value), str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_four_distinct_velocities_are_enough_and_give_finite_intervals():
+    fit = ident.fit_steady_state(np.resize([1e-3, 0.01, 0.03, 0.1], 40), np.resize(
+        steady_state_force(np.array([1e-3, 0.01, 0.03, 0.1]), 6.5, 5.1, 0.0167, 14.2), 40)
+        + 0.03 * np.sin(np.arange(40)))
+    assert np.all(np.isfinite(fit.stderr)) and np.all(fit.stderr > 0)
+    assert np.all(fit.ci_low < fit.values) and np.all(fit.values < fit.ci_high)
+
+
+def test_noise_free_data_fitted_exactly_keep_an_interval_that_holds_the_value():
+    """Σr² = 0 exactly (nice numbers): standard error 0 is the right estimate, and the
+    interval, rounded outwards, still holds the value and has a width."""
+    m_alpha, sigma0 = 0.5, 0.5 * (2 * np.pi * 40.0) ** 2
+    sigma1 = 2 * 0.125 * np.sqrt(sigma0 * m_alpha) - 1.0
+    freq = np.geomspace(20.0, 2000.0, 40)
+    fit = ident.fit_frf(freq, ident.frf_magnitude(freq, m_alpha, sigma0, sigma1, 1.0), m_alpha, 1.0)
+    assert fit.residual_rms == 0.0 and np.all(fit.stderr == 0)
+    assert np.all(fit.ci_low < fit.values) and np.all(fit.values < fit.ci_high)
+
+
+def test_too_few_points_is_an_identification_error_naming_the_parameters():
+    with pytest.raises(ident.IdentificationError, match=r"^sigma0, sigma1: 2 points cannot determine 2 parameters"):
+        ident.fit_frf([10.0, 20.0], [1e-6, 1e-6], 1.5, 14.2)
+
+
+def test_write_params_yaml_replaces_the_file_at_once_and_a_failed_write_leaves_the_old_one(tmp_path, shipped_fits,
+                                                                                           monkeypatch):
+    out = tmp_path / "identified.yaml"
+    out.write_text("# the previous identification\n")
+    ident.write_params_yaml(out, list(shipped_fits))
+    assert yaml.safe_load(out.read_text())["fS"] == shipped_fits[0].as_dict()["fS"]
+    assert [p.name for p in tmp_path.iterdir()] == ["identified.yaml"]       # no temporary file left
+    before = out.read_text()
+
+    def fail(src, dst):
+        assert Path(src).parent == out.parent and Path(src).read_text().startswith("# Identified")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(ident.os, "replace", fail)
+    with pytest.raises(OSError, match="No space left"):
+        ident.write_params_yaml(out, list(shipped_fits), base=Params(kp=1.0))
+    assert out.read_text() == before                                       # not half-written, not changed
+    assert [p.name for p in tmp_path.iterdir()] == ["identified.yaml"]
