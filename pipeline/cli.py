@@ -4,7 +4,7 @@ Before Hydra runs a stage, :func:`run` composes the config for every
 combination of the command line's overrides (multirun sweeps included) and
 validates it. Any error — an unknown figure, key or type, a bad value —
 prints one line naming the key and exits with status 2 before anything is
-computed or written.
+computed or written. A damaged store that could not be repaired exits 3.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from .conf import ConfDirError, compose, conf_dir
 from .spec import ConfigError, resolve
 
 EXIT_BAD_CONFIG = 2
+EXIT_DAMAGED_STORE = 3      # a store that does not read back as written (pipeline.store.DamagedStore)
 
 
 def _overrides(argv: list[str]) -> list[str]:
@@ -81,9 +82,9 @@ def _config_message(exc: BaseException, combo: list[str]) -> str:
     return describe(exc)
 
 
-def fail(message: str) -> None:
+def fail(message: str, code: int = EXIT_BAD_CONFIG) -> None:
     print(f"error: {message}", file=sys.stderr)
-    sys.exit(EXIT_BAD_CONFIG)
+    sys.exit(code)
 
 
 def run(hydra_main) -> None:

@@ -14,13 +14,17 @@ from omegaconf import DictConfig
 from . import cli, run
 from .config import register
 from .spec import resolve
+from .store import DamagedStore
 
 register()
 
 
 @hydra.main(config_path=None, config_name="config", version_base=None)
 def main(cfg: DictConfig) -> None:
-    run.compute(resolve(cfg))
+    try:
+        run.compute(resolve(cfg))
+    except DamagedStore as exc:       # written, but it does not read back as written
+        cli.fail(str(exc), cli.EXIT_DAMAGED_STORE)
 
 
 def entry() -> None:

@@ -4,7 +4,9 @@ written (encode) and how it is read back (decode), in one place.
 A store is one zarr group per panel (the root group for a figure whose only
 panel is ``main``) holding science only — variables, coordinates and what
 they mean — and one bookkeeping group, ``_progress``, with what resuming
-needs (which blocks are written, which panels are whole). Plots, claims, the
+needs (which blocks are written, which panels are whole) and what checking
+needs (a checksum of every block, of every derived result and of every array
+written whole, and which variables a block writes). Plots, claims, the
 report and the catalog read through this module and parse nothing themselves.
 """
 
@@ -20,7 +22,7 @@ import yaml
 from fistage.params import LONG_NAMES, UNITS, Params
 
 #: Bumped when the layout of a stored dataset changes; part of every store's identity.
-DATASET_VERSION = 4
+DATASET_VERSION = 5         # 5: checksums of blocks, derived results and whole arrays in _progress
 MAIN = "main"
 PROGRESS = "_progress"
 SYSTEM = "system"
@@ -87,6 +89,42 @@ def progress_array(panel: str) -> str:
 def whole_attr(panel: str) -> str:
     """The ``_progress`` attribute set once a panel is whole (derived results included)."""
     return f"whole_{panel}"
+
+
+# -- checksums (bookkeeping, in the ``_progress`` group) -------------------------------------------
+
+#: How every checksum is made: CRC-32 over the bytes of the arrays as zarr reads them back
+#: (C order, little-endian, every NaN as NumPy's NaN).
+CHECKSUM = "crc32"
+#: A block of a checksum array with nothing recorded (a CRC-32 is never negative).
+NO_CHECKSUM = -1
+#: A block writes its region of a variable along the first axis (``BLOCK``) or, for a variable
+#: without the grid's axes, the system's whole row (``SYSTEM_ROW``).
+BLOCK, SYSTEM_ROW = "block", "system"
+
+
+def checksum_array(panel: str) -> str:
+    """The CRC-32 of what each block of a panel wrote (system × block; :data:`NO_CHECKSUM` if none),
+    over every variable of :func:`layout_attr` in its order, in the ``_progress`` group."""
+    return f"checksum_{panel}"
+
+
+def layout_attr(panel: str) -> str:
+    """The ``_progress`` attribute saying what a block of a panel writes:
+    ``{"rows": first-axis indices per block, "variables": [[name, BLOCK | SYSTEM_ROW], …]}``."""
+    return f"blocks_{panel}"
+
+
+def checksums_attr(panel: str) -> str:
+    """The ``_progress`` attribute ``{array: CRC-32}`` of a panel's arrays written whole, once
+    (coordinates; every array of a store written whole)."""
+    return f"checksums_{panel}"
+
+
+def derived_checksums_attr(panel: str) -> str:
+    """The ``_progress`` attribute ``{array: CRC-32}`` of a panel's derived results (e.g. refined
+    boundaries), written once its grid is whole."""
+    return f"checksums_derived_{panel}"
 
 
 # -- encode --------------------------------------------------------------------------------------------

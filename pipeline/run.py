@@ -20,7 +20,7 @@ from .cluster import client
 from .grid import Grid
 from .progress import bar
 from .spec import PanelSpec, Resolved, Sweep
-from .store import Store, cached_whole, locked, provenance, template, write_whole
+from .store import DamagedStore, Store, StoreError, describe, locked, open_complete, provenance, template, write_whole
 
 
 def grids(sweep: Sweep) -> dict[str, Grid]:
@@ -53,9 +53,15 @@ def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path) -> P
     """Analyses computed at once in this process (identification): no grid, no cluster."""
     name = resolved.sweep.figure
     digest = identity.digest(resolved.sweep)
-    if cached_whole(path, digest):
-        print(f"{name}: cached, {path}", flush=True)
-        return path
+    try:
+        if next(iter(open_complete(path).values())).attrs.get(D.HASH) == digest:   # every array checked
+            print(f"{name}: cached, {path}", flush=True)
+            return path
+    except DamagedStore as exc:
+        if exc.damage:
+            print(f"{name}: {path}: {describe(exc.damage)}; recomputing it", flush=True)
+    except StoreError:
+        pass
     groups, after = {}, []
     for p in panels:
         result = p.kind.whole(resolved.sweep.params, p.options)
@@ -63,7 +69,7 @@ def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path) -> P
             groups[role] = ds.assign_attrs(D.panel_attrs(role, role, p.analysis, (), {}, {}))
         if p.kind.after is not None:
             after.append((p, result))
-    write_whole(path, groups, root_attrs(resolved, digest))
+    _moved_aside(name, path, write_whole(path, groups, root_attrs(resolved, digest)))
     for p, result in after:
         line = p.kind.after(result, resolved.sweep.params, p.options)
         if line:
@@ -79,17 +85,23 @@ def _compute_grid(resolved: Resolved, path: Path) -> Path:
     gs = grids(sweep)
     variables = {p.name: p.kind.variables(p.options) for p in sweep.panels}
     store = Store(path, gs, variables)
-    state = store.status(digest)
+    state = store.status(digest)              # the data of every completed block are checked
     if state == "complete":
         print(f"{name}: cached, {path}", flush=True)
         return path
     if state == "stale":
-        print(f"{name}: {path} was made by another config or is unreadable; recomputing", flush=True)
-    if state in ("missing", "stale"):
-        store.create({p.name: _panel_template(p, gs[p.name]) for p in sweep.panels}, root_attrs(resolved, digest))
+        print(f"{name}: {path} was made by another config or code version; recomputing", flush=True)
+    elif state == "damaged":
+        print(f"{name}: {path}: {describe(store.damaged)}; recomputing the whole store", flush=True)
+    elif store.damaged:                       # partial: the damaged blocks are marked to be recomputed
+        print(f"{name}: {path}: {describe(store.damaged)}; recomputing "
+              f"{'it' if len(store.damaged) == 1 else 'them'}", flush=True)
+    if state in ("missing", "stale", "unreadable", "damaged"):
+        templates = {p.name: _panel_template(p, gs[p.name]) for p in sweep.panels}
+        _moved_aside(name, path, store.create(templates, root_attrs(resolved, digest)))
     todo = store.missing()
     total = store.n_blocks()
-    if state == "partial":
+    if state == "partial" and not store.damaged:
         print(f"{name}: resuming, {total - len(todo)} of {total} blocks already stored", flush=True)
     n_points = sum((b.stop - b.start) * math.prod(gs[b.panel].shape[2:]) for b in todo)
     print(f"{name}: {n_points} grid points in {len(todo)} blocks → {path}", flush=True)
@@ -106,6 +118,12 @@ def _compute_grid(resolved: Resolved, path: Path) -> Path:
     store.finalize()
     print(f"{name}: done, {path}", flush=True)
     return path
+
+
+def _moved_aside(name: str, path: Path, aside: Path | None) -> None:
+    if aside is not None:
+        print(f"{name}: {path} is not a readable store made here (unreadable, not a store, or a link); "
+              f"moved it aside to {aside}; recomputing", flush=True)
 
 
 def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progress: bool) -> None:
@@ -129,8 +147,11 @@ def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progre
 
 
 def _derive(c, sweep: Sweep, gs: dict[str, Grid], store: Store, progress: bool) -> None:
-    """Results that need a panel's whole grid (e.g. refined boundaries), then the panel is whole."""
+    """Results that need a panel's whole grid (e.g. refined boundaries), then the panel is whole; a panel
+    already whole (none of its blocks recomputed, its derived results not damaged) is left as it is."""
     for p in sweep.panels:
+        if store.is_whole(p.name):
+            continue
         if p.kind.derive is not None and p.plane:
             def run(fn, tasks, desc):
                 return _map(c, fn, tasks, f"{sweep.figure} {desc}", progress)
