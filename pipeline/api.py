@@ -42,7 +42,8 @@ def run(figure: str, overrides: list[str] | tuple[str, ...] = ()) -> xr.Dataset 
 
 def open(figure: str, overrides: list[str] | tuple[str, ...] = ()) -> xr.Dataset | xr.DataTree:  # noqa: A001
     """The stored data of this config; :class:`pipeline.store.StoreError` if it is not computed, or
-    was computed by other code (the same refusal as the plot stage's)."""
+    was computed by other code, :class:`pipeline.store.DamagedStore` if it does not read back as
+    written (the same refusals as the plot stage's)."""
     resolved = resolve(figure, overrides)
     where = identity.store_path(resolved)
     stored = open_complete(where)

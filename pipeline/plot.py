@@ -4,7 +4,9 @@
 
 The overrides select the same store the compute stage wrote; titles, captions,
 colours and marks come from the config as it is now, so editing them redraws
-without recomputing.
+without recomputing. A store whose data do not read back as written is refused
+in one line naming it and what is damaged, with exit status 3 (the compute
+stage repairs it).
 """
 
 from __future__ import annotations
@@ -18,13 +20,15 @@ from . import cli, identity, plots
 from . import dataset as D
 from .config import register
 from .spec import Resolved, resolve
-from .store import StoreError, open_complete
+from .store import DamagedStore, StoreError, open_complete
 
 
 def plot(resolved: Resolved) -> Path:
     path = identity.store_path(resolved)
     try:
-        panels = open_complete(path)
+        panels = open_complete(path)        # every block, derived result and coordinate checked
+    except DamagedStore as exc:
+        cli.fail(str(exc), cli.EXIT_DAMAGED_STORE)
     except StoreError as exc:
         cli.fail(str(exc))
     expected = identity.digest(resolved.sweep)
