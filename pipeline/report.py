@@ -3,7 +3,9 @@
 Every figure with its caption, the config that made it and its dataset's path,
 and the paper's claims (pipeline/claims.py) each evaluated from the stored
 datasets: the claim, the evidence (a number), pass or fail. Reads only stored
-datasets and figures; computes nothing.
+datasets and figures; computes nothing. A store that is incomplete, made by
+another config or code version, or damaged (its data do not read back as
+written) is left out with the reason, and its claims are not evaluated.
 
     python -m pipeline.report [--outputs outputs]
 """
@@ -21,7 +23,7 @@ import yaml
 from . import dataset as D
 from . import identity
 from .claims import CLAIMS
-from .store import StoreError, open_complete
+from .store import DamagedStore, StoreError, describe, open_complete
 
 BEYOND = {"fig20", "fig21"}
 
@@ -32,30 +34,37 @@ def expected_hash(figure: str) -> str | None:
     return None if shipped is None else identity.digest(shipped.sweep)
 
 
-def load_stores(outputs: Path, check_current: bool = True) -> tuple[dict, list[str]]:
-    """The complete stores of the figures' own configs; those made by another config or code are left out
-    (and listed as stale) so no claim is judged on them."""
-    stores, stale = {}, []
+def load_stores(outputs: Path, check_current: bool = True) -> tuple[dict, dict[str, str]]:
+    """The complete, undamaged stores of the figures' own configs (every array read back and checked),
+    and those left out, ``{figure: why}``: incomplete, damaged, or made by another config or code, so
+    that no claim is judged on them."""
+    stores, left_out = {}, {}
     for path in sorted((outputs / "data").glob("fig[0-9][0-9].zarr")):
         try:
             panels = open_complete(path)
+        except DamagedStore as exc:
+            left_out[path.stem] = describe(exc.damage) if exc.damage else "unreadable"
+            continue
         except StoreError:
-            stale.append(path.stem)
+            left_out[path.stem] = "incomplete"
             continue
         found = next(iter(panels.values())).attrs.get(D.HASH)
         if check_current and found != expected_hash(path.stem):
-            stale.append(path.stem)
+            left_out[path.stem] = "made by another config or code version"
             continue
         stores[path.stem] = panels
-    return stores, stale
+    return stores, left_out
 
 
-def evaluate(stores: dict) -> list[tuple]:
+def evaluate(stores: dict, left_out: dict[str, str] | None = None) -> list[tuple]:
+    left_out = left_out or {}
     rows = []
     for claim in CLAIMS:
         missing = [f for f in claim.figures if f not in stores]
         if missing:
-            rows.append((claim, None, f"not evaluated: no dataset for {', '.join(missing)}"))
+            why = "; ".join(f"{f} left out ({left_out[f]})" if f in left_out else f"no dataset for {f}"
+                            for f in missing)
+            rows.append((claim, None, f"not evaluated: {why}"))
             continue
         try:
             rows.append((claim, claim.evaluate(stores), ""))
@@ -72,8 +81,13 @@ def _latex_to_text(s: str) -> str:
     return re.sub(r"\$([^$]*)\$", lambda m: m.group(1).replace("\\", ""), s)
 
 
-def render(stores: dict, outputs: Path, stale: list[str] = ()) -> str:
-    rows = evaluate(stores)
+def _left_out_text(left_out: dict[str, str]) -> str:
+    return ", ".join(f"{f} ({why})" for f, why in left_out.items())
+
+
+def render(stores: dict, outputs: Path, left_out: dict[str, str] | None = None) -> str:
+    left_out = left_out or {}
+    rows = evaluate(stores, left_out)
     n_pass = sum(1 for _, v, _ in rows if v is not None and v.holds)
     parts = [f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8">
@@ -93,8 +107,8 @@ details pre {{ background: #f6f8fa; padding: 0.8em; overflow-x: auto; font-size:
 <p>Generated {_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")} from the stored datasets in
 <span class="path">{html.escape(str(outputs / "data"))}</span>. {len(stores)} figure datasets;
 <strong id="summary">{n_pass} of {len(rows)} claims hold</strong>.</p>
-{"<p class='fail'>Left out as incomplete or made by another config or code version (run make figures): "
- + html.escape(", ".join(stale)) + "</p>" if stale else ""}
+{"<p class='fail' id='left-out'>Left out, no claim judged on them (run make figures): "
+ + html.escape(_left_out_text(left_out)) + "</p>" if left_out else ""}
 <h2>The paper's claims</h2>
 <table id="claims"><thead><tr><th>claim</th><th>evidence</th><th>what the number is</th><th>verdict</th>
 </tr></thead><tbody>"""]
@@ -132,13 +146,13 @@ def main(argv=None) -> Path:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--outputs", type=Path, default=Path("outputs"))
     args = ap.parse_args(argv)
-    stores, stale = load_stores(args.outputs)
+    stores, left_out = load_stores(args.outputs)
     out = args.outputs / "report" / "index.html"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(render(stores, args.outputs, stale), encoding="utf-8")
-    if stale:
-        print(f"left out (incomplete or stale): {', '.join(stale)}")
-    rows = evaluate(stores)
+    out.write_text(render(stores, args.outputs, left_out), encoding="utf-8")
+    if left_out:
+        print(f"left out: {_left_out_text(left_out)}")
+    rows = evaluate(stores, left_out)
     for claim, verdict, note in rows:
         status = "n/a " if verdict is None else ("pass" if verdict.holds else "FAIL")
         evidence = "" if verdict is None else f"{verdict.evidence:.4g}"

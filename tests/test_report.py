@@ -83,5 +83,5 @@ def test_a_store_made_by_another_config_is_left_out_of_the_report(tmp_path):
 
     ds = pd_store(0.6, 0.1)["fig03"]["main"]
     write_whole(tmp_path / "data" / "fig03.zarr", {"main": ds}, {dataset.HASH: "not-the-current-one"})
-    stores, stale = report.load_stores(tmp_path)
-    assert stores == {} and stale == ["fig03"]
+    stores, left_out = report.load_stores(tmp_path)
+    assert stores == {} and left_out == {"fig03": "made by another config or code version"}
