@@ -9,7 +9,11 @@ that distinguish it from its figure's shipped config. Status:
 * ``complete`` — finished, and what the current configs and code would compute for those overrides;
 * ``partial`` — interrupted; the same command resumes it;
 * ``stale`` — made by another version of the configs or code: rerunning its overrides would recompute;
-* ``damaged`` — unreadable (truncated metadata, not a store);
+* ``damaged`` — unreadable (truncated metadata, not a store), or its data do not read back as
+  written (a block's, a derived result's or a coordinate's checksum fails); the compute stage
+  repairs it;
+* ``moved aside`` — ``<store>.damaged-<UTC time>``: what the compute stage found at a store's path
+  and could not read as a store, renamed rather than deleted; look at it, then delete it yourself;
 * ``unknown`` — its overrides no longer make a valid config here (e.g. a measurement file that
   is gone, a figure config that was removed), so whether it is current cannot be told.
 
@@ -29,7 +33,7 @@ from . import identity
 from .cli import fail
 from .conf import ConfDirError, compose, conf_dir
 from .spec import resolve
-from .store import inspect
+from .store import inspect, verify
 
 
 @dataclass(frozen=True)
@@ -43,7 +47,9 @@ class Entry:
 
 
 def _size(path: Path) -> int:
-    return sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) if path.is_dir() else path.stat().st_size
+    if path.is_dir():
+        return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+    return path.lstat().st_size                      # a file, or a symlink (dangling or not)
 
 
 def _current_hash(figure: str, overrides: list[str]) -> str | None:
@@ -57,10 +63,16 @@ def _current_hash(figure: str, overrides: list[str]) -> str | None:
         return None
 
 
+def _figure_of(path: Path) -> str:
+    return path.name.split(".zarr")[0].split("-")[0]
+
+
 def entry(path: Path) -> Entry:
+    if ".zarr.damaged-" in path.name:
+        return Entry(_figure_of(path), path, "moved aside", _size(path), "", ())
     state = inspect(path)
     if state.status == "damaged" or D.HASH not in state.attrs:
-        return Entry(path.name.split("-")[0].removesuffix(".zarr"), path, "damaged", _size(path), "", ())
+        return Entry(_figure_of(path), path, "damaged", _size(path), "", ())
     attrs = state.attrs
     figure, overrides = str(attrs[D.FIGURE]), D.overrides(attrs)
     current = _current_hash(figure, overrides)
@@ -69,12 +81,13 @@ def entry(path: Path) -> Entry:
     elif current != attrs[D.HASH]:
         status = "stale"
     else:
-        status = state.status
+        status = "damaged" if verify(path) else state.status
     return Entry(figure, path, status, _size(path), str(attrs.get(D.CREATED, "")), tuple(overrides))
 
 
 def catalog(outputs: Path) -> list[Entry]:
-    return [entry(p) for p in sorted((Path(outputs) / "data").glob("*.zarr"))]
+    data = Path(outputs) / "data"
+    return [entry(p) for p in sorted([*data.glob("*.zarr"), *data.glob("*.zarr.damaged-*")])]
 
 
 def _human(n: int) -> str:
