@@ -25,13 +25,15 @@ from .analyses.base import OptionError
 from .cluster import ClusterError
 from .conf import ConfDirError, compose, conf_dir
 from .spec import ConfigError, resolve
-from .store import StoreError
+from .store import DamagedStore, StoreError
 
 EXIT_BAD_CONFIG = 2
+EXIT_DAMAGED_STORE = 3      # a store that does not read back as written (pipeline.store.DamagedStore)
 EXIT_OUTPUTS = 4
 EXIT_INTERRUPTED = 130
 #: What a stage's exit status means.
 EXIT_CODES = {0: "done", EXIT_BAD_CONFIG: "bad input (a config value, a measurement file, a missing store)",
+              EXIT_DAMAGED_STORE: "a damaged store that could not be repaired (its data do not read back as written)",
               EXIT_OUTPUTS: "the outputs cannot be written (disk full, read-only or not permitted)",
               EXIT_INTERRUPTED: "interrupted (Ctrl-C); rerun the same command to resume"}
 #: Hydra's own directories, which must stay inside paths.outputs.
@@ -124,6 +126,8 @@ def guarded():
     """Run a stage: what a user can cause ends in one line and its exit code, never a traceback."""
     try:
         yield
+    except DamagedStore as exc:       # written, but it does not read back as written
+        fail(str(exc), EXIT_DAMAGED_STORE)
     except (ConfigError, OptionError, ConfDirError, ClusterError, StoreError) as exc:
         fail(str(exc))
     except KeyboardInterrupt:
