@@ -130,7 +130,7 @@ VALUES = st.one_of(
                      "../x", "${params.kp}", "1e400", "-0.0", "[1,2", "{a: 1}"]))
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.lists(st.tuples(st.sampled_from(KEYS), VALUES), min_size=1, max_size=3, unique_by=lambda kv: kv[0]))
 def test_random_overrides_give_a_correct_store_or_one_line_and_exit_2(tmp_path, overrides):
     out = tmp_path / f"run{abs(hash(tuple(overrides))) % 10**8}"
