@@ -199,6 +199,9 @@ BAD_INPUTS = [
     (["figure=fig07", "+figure.panels.vs.cases=[{vr: 0.02}]"], "figure.panels.vs.cases.0.vr"),
     (["figure=fig18", "identification.loss=l3"], "identification.loss"),
     (["figure=fig18", "identification.frf_csv=/nonexistent.csv"], "identification.frf_csv"),
+    (["figure=fig18", "identification.write_params=conf/params/default.yaml"], "identification.write_params"),
+    (["figure=fig18", "identification.write_params=/etc/fistage.yaml"], "identification.write_params"),
+    (["figure=fig18", "identification.write_params=conf/figure/fig03.yaml"], "identification.write_params"),
 ]
 
 

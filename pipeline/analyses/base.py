@@ -30,6 +30,7 @@ class Context:
     solver: Any                  # fistage.simulation.SolverOptions
     identification: Any          # pipeline.config.IdentificationConfig as a plain object
     root: Any                    # the project directory (relative measurement paths resolve against it)
+    outputs: Any = None          # paths.outputs: where every written file must stay (a Path)
 
 
 @dataclass(frozen=True)

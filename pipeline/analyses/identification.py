@@ -29,6 +29,9 @@ from fistage.params import LONG_NAMES, UNITS, Params
 
 from .base import Analysis, Context, OptionError
 
+#: Hand-written params configs that an identification never overwrites.
+SHIPPED_PARAMS = ("default.yaml",)
+
 
 @dataclass(frozen=True)
 class IdentificationOptions:
@@ -70,6 +73,14 @@ def _options(ctx: Context) -> IdentificationOptions:
     write = Path(ic.write_params) if ic.write_params else None
     if write is not None and not write.is_absolute():
         write = Path(ctx.root) / write
+    if write is not None:
+        params_dir = (Path(ctx.root) / "conf" / "params").resolve()
+        inside_params = write.resolve().parent == params_dir and write.name not in SHIPPED_PARAMS
+        inside_outputs = ctx.outputs is not None and write.resolve().is_relative_to(Path(ctx.outputs).resolve())
+        if not (inside_params or inside_outputs) or write.suffix != ".yaml":
+            raise OptionError("identification.write_params",
+                              f"must be a .yaml file in conf/params/ (not {', '.join(SHIPPED_PARAMS)}) or inside "
+                              f"paths.outputs; got {ic.write_params}")
     if write is not None and not write.parent.is_dir():
         raise OptionError("identification.write_params", f"no such directory: {write.parent}")
     return IdentificationOptions(str(ic.steady_state_csv), str(ic.frf_csv), paths[0], paths[1], str(ic.loss),
