@@ -104,7 +104,8 @@ def test_data_that_cannot_be_identified_stop_with_one_line_and_write_nothing(tmp
     key, columns = bad
     csv = tmp_path / "bad.csv"
     identification.write_csv(csv, columns)
-    params_out = tmp_path / "identified.yaml"
+    params_out = tmp_path / "out" / "identified.yaml"       # inside paths.outputs, as written params must be
+    params_out.parent.mkdir()
     params_out.write_text("# the previous identification\n")
     proc = subprocess.run(
         [sys.executable, "-m", "pipeline.compute", "figure=fig18", f"paths.outputs={tmp_path / 'out'}",
