@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import errno
 import itertools
+import signal
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -142,6 +143,9 @@ def guarded():
 def run(hydra_main) -> None:
     """Validate the command line, then hand it to the Hydra app ``hydra_main`` (which finds its
     configs where :func:`pipeline.conf.conf_dir` says)."""
+    # Ctrl-C must stop a stage even when it was started with SIGINT ignored (inherited, e.g. from a
+    # parent that ran a dask LocalCluster, or a background job): restore Python's handler
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     argv = sys.argv[1:]
     try:
         where = str(conf_dir())
