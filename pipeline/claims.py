@@ -152,6 +152,48 @@ def fig12_agreement(stores) -> Verdict:
                    share == 1.0)
 
 
+def _branches(stores, panel=None):
+    """The stored limit-cycle branches of Fig. 23 (of one panel: it and its doubled branches)."""
+    return {name: ds for name, ds in stores["fig23"].items() if ds.attrs.get(D.ROLE) == "cycles"
+            and (panel is None or name.split("-pd")[0] == panel)}
+
+
+def fig23_trivial_multiplier(stores) -> Verdict:
+    worst = 0.0
+    for ds in _branches(stores).values():
+        smooth = ~ds.sticking.values                  # before the onset of sticking: a smooth vector field
+        if smooth.any():
+            worst = max(worst, float(ds.trivial_error.values[smooth].max()))
+    return Verdict(worst, "largest |trivial Floquet multiplier − 1| over the branch points before sticking",
+                   worst < 1e-6)
+
+
+def fig23_starts_at_hopf(stores) -> Verdict:
+    worst = 0.0
+    for name, ds in _branches(stores).items():
+        if "-pd" in name:
+            continue
+        kinds = list(ds.special_kind.values)
+        if kinds[0] != "hopf":
+            return Verdict(np.nan, f"branch {name} does not start at a Hopf point", False)
+        omega = float(ds.special_multiplier_imag.values[0])           # the eigenvalue iω there
+        par = str(ds.attrs["parameter"])
+        gap = abs(float(ds[par].values[0]) / float(ds[f"special_{par}"].values[0]) - 1)
+        period = abs(float(ds.period.values[0]) * omega / (2 * np.pi) - 1)
+        small = float(ds.amp_deps.values[0]) / float(ds.amp_deps.values.max())
+        worst = max(worst, gap, period, small)
+    return Verdict(worst, "largest of: first orbit's parameter and period (× ω/2π) off the Hopf point (relative), "
+                          "its amplitude over the branch's largest", worst < 0.05)
+
+
+def fig23_period_doubling_below_chaos(stores) -> Verdict:
+    pds = [float(v) for ds in _branches(stores, "a").values()
+           for v, k in zip(ds[f"special_{ds.attrs['parameter']}"].values, ds.special_kind.values)
+           if k == "period_doubling"]
+    lowest = min(pds) if pds else np.nan
+    return Verdict(lowest, "lowest k_i of a period doubling on branch (a) (N/(m·s))", bool(pds) and lowest < 8e6)
+
+
 CLAIMS = [
     Claim("Adding the FI shrinks the stable PD gain region (Fig. 3).", ("fig03",), fi_shrinks_pd),
     Claim("Adding the FI shrinks the stable PID gain region (Fig. 5).", ("fig05",), fi_shrinks_pid),
@@ -167,4 +209,10 @@ CLAIMS = [
     Claim("Fig. 15: β's limit cycle in (2) is much smaller than α's in (1).", ("fig15",), fig15_cycle_ratio),
     Claim("Fig. 15 (3) is chaotic (Poincaré section, Fig. 20).", ("fig20",), fig15_chaos),
     Claim("The linear boundary and the simulated amplitude map agree (Fig. 12).", ("fig12",), fig12_agreement),
+    Claim("Fig. 23: the trivial Floquet multiplier of every stored cycle is 1 within 1e-6 (before sticking).",
+          ("fig23",), fig23_trivial_multiplier),
+    Claim("Fig. 23: each limit-cycle branch starts at the equilibrium's Hopf point (period 2π/ω, amplitude → 0).",
+          ("fig23",), fig23_starts_at_hopf),
+    Claim("Fig. 23: along k_i the cycle period-doubles below k_i = 8e6, the chaotic case of Fig. 15 (3).",
+          ("fig23",), fig23_period_doubling_below_chaos),
 ]

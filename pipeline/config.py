@@ -57,6 +57,8 @@ class PanelConfig:
     show: list[str] = field(default_factory=list)
     #: Grid points per dask task in this panel; null: the figure's.
     chunk_points: Optional[int] = None
+    #: A continuation's settings (analysis ``cycles``: parameter, start, stop, …), over the figure's.
+    continuation: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -89,6 +91,8 @@ class FigureConfig:
     max_points: int = 10_000_000
     #: Solver settings this figure needs on top of the ``solver`` group (e.g. a longer horizon).
     solver: dict[str, Any] = field(default_factory=dict)
+    #: Continuation settings shared by every panel (analysis ``cycles``; see fistage.cycles.CycleOptions).
+    continuation: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass

@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.colors import ListedColormap, LogNorm, TwoSlopeNorm  # noqa: E402
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
 
 from fistage.params import DEFAULTS  # noqa: E402
 
@@ -497,9 +498,107 @@ def frf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     return fig
 
 
+# -- limit-cycle branches (beyond the paper) --------------------------------------------------------------
+
+SPECIAL_MARKS = {"hopf": ("H", "o", "k"), "sticking": ("S", "s", "#2ca02c"), "period_doubling": ("PD", "D", "#d62728"),
+                 "fold": ("F", "v", "#9467bd"), "torus": ("NS", "^", "#ff7f0e")}
+BRANCH_COLOURS = ("#1f4e9c", "#d62728", "#2ca02c", "#9467bd", "#8c564b")
+
+
+def _branch_line(ds: xr.Dataset, par: str):
+    """The points of a branch (parameter, amplitude of ε̇ in mm/s) with its located stability changes (period
+    doubling, torus, fold) inserted where they lie, and the stability of each segment between consecutive points."""
+    x, amp = list(ds[par].values), list(1e3 * ds.amp_deps.values)
+    stable = [bool(v) for v in ds.stable.values]
+    joints = [False] * len(x)
+    inserts = [(int(ds.special_index.values[q]), q) for q, k in enumerate(ds.special_kind.values)
+               if str(k) in ("period_doubling", "torus", "fold") and int(ds.special_index.values[q]) > 0]
+    for where, q in sorted(inserts, reverse=True):          # from the back, so earlier indices stay valid
+        x.insert(where, float(ds[f"special_{par}"].values[q]))
+        amp.insert(where, 1e3 * float(ds.special_amplitude.values[q]))
+        stable.insert(where, stable[where - 1])
+        joints.insert(where, True)
+    seg = [stable[i + 1] if joints[i] else stable[i] for i in range(len(x) - 1)]
+    return np.array(x), np.array(amp), seg
+
+
+def _style_runs(seg):
+    """[i, j] point ranges over which the segments share one stability (consecutive runs share a point)."""
+    out, start = [], 0
+    for i in range(1, len(seg) + 1):
+        if i == len(seg) or seg[i] != seg[start]:
+            out.append((start, i, seg[start]))
+            start = i
+    return out
+
+
+def _plain_log_ticks(axis):
+    """A log axis labelled with plain numbers at 1, 2, 5 × 10^k (a narrow range has no decade to label)."""
+    axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.3g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def branches(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Limit-cycle branches: amplitude of ε̇ against the continued parameter (top) and the largest nontrivial
+    Floquet multiplier modulus (bottom); stable solid, unstable dashed; special points marked and labelled."""
+    found = {name: ds for name, ds in panels.items() if ds.attrs.get(D.ROLE) == "cycles"}
+    by_panel: dict[str, list[str]] = {}
+    for name in found:                      # doubled branches (<panel>-pdK) are drawn with their panel
+        by_panel.setdefault(name.split("-pd")[0], []).append(name)
+    cols = list(by_panel)
+    fig, axes = plt.subplots(2, len(cols), figsize=(4.6 * len(cols), 6.2), squeeze=False, sharex="col",
+                             constrained_layout=True, gridspec_kw={"height_ratios": [1.6, 1]})
+    for c, pname in enumerate(cols):
+        top, bottom = axes[0, c], axes[1, c]
+        for k, name in enumerate(sorted(by_panel[pname])):
+            ds = found[name]
+            par = str(ds.attrs["parameter"])
+            colour = BRANCH_COLOURS[k % len(BRANCH_COLOURS)]
+            x, amp, seg = _branch_line(ds, par)
+            label = "period-1 branch" if k == 0 else f"period-{2 ** k} branch"
+            for i, j, st in _style_runs(seg):
+                top.plot(x[i:j + 1], amp[i:j + 1], color=colour, lw=1.5 if st else 1.1, ls="-" if st else "--",
+                         label=label if i == 0 else None)
+            xp = ds[par].values
+            mod = np.hypot(ds.multiplier_real.values[:, 1:], ds.multiplier_imag.values[:, 1:]).max(axis=1)
+            for i, j, st in _style_runs(list(ds.stable.values[:-1])):
+                bottom.plot(xp[i:j + 1], mod[i:j + 1], color=colour, lw=1.5 if st else 1.1, ls="-" if st else "--")
+            kinds = ds.special_kind.values
+            for q, kind in enumerate(kinds):
+                if k > 0 and q == 0:
+                    continue                     # a doubled branch starts at its parent's period doubling
+                text, marker, mc = SPECIAL_MARKS.get(str(kind), ("?", "x", "k"))
+                xv, yv = float(ds[f"special_{par}"].values[q]), 1e3 * float(ds.special_amplitude.values[q])
+                top.plot(xv, yv, marker=marker, ms=6, mfc=mc, mec="k", mew=0.6, ls="none", zorder=6)
+                top.annotate(text, (xv, yv), textcoords="offset points", xytext=(3, 5 if q % 2 else -10), fontsize=7,
+                             color=mc)
+                bottom.axvline(xv, color=mc, lw=0.5, alpha=0.6)
+            if ds[par].attrs.get("scale") == "log":
+                top.set_xscale("log")
+                _plain_log_ticks(top.xaxis)
+        for kind, (text, marker, mc) in SPECIAL_MARKS.items():
+            if any(kind in found[n].special_kind.values for n in by_panel[pname]):
+                top.plot([], [], marker=marker, mfc=mc, mec="k", mew=0.6, ls="none",
+                         label=f"{text}: {kind.replace('_', ' ')}" + (" (v = 0)" if kind == "sticking" else ""))
+        top.plot([], [], color="0.3", ls="--", lw=1.1, label="unstable")
+        top.legend(loc="best", fontsize=6.5, ncol=2)
+        top.set_ylabel(r"amplitude of $\dot\varepsilon$ (mm/s)")
+        top.set_title(view.panels[pname].title if pname in view.panels else pname)
+        bottom.axhline(1.0, color="0.4", lw=0.8)
+        bottom.set_yscale("log")
+        _plain_log_ticks(bottom.yaxis)
+        bottom.set_ylabel(r"max nontrivial $|m|$")
+        first = found[sorted(by_panel[pname])[0]]
+        par = str(first.attrs["parameter"])
+        bottom.set_xlabel(axis_label(first[par]))
+    fig.suptitle(view.title)
+    return fig
+
+
 KINDS = {"region": region, "families": families, "classes": classes, "locus": locus, "simmap": simmap,
          "timeseries": timeseries, "phase": phase, "cycles": cycles, "section": section, "lyapmap": lyapmap,
-         "stribeck": stribeck, "frf": frf}
+         "stribeck": stribeck, "frf": frf, "branches": branches}
 
 
 def draw(view: View, panels: dict[str, xr.Dataset]) -> plt.Figure:

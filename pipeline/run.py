@@ -65,8 +65,9 @@ def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path) -> P
     groups, after = {}, []
     for p in panels:
         result = p.kind.whole(resolved.sweep.params, p.options)
-        for role, ds in result.groups.items():
-            groups[role] = ds.assign_attrs(D.panel_attrs(role, role, p.analysis, (), {}, {}))
+        for group, ds in result.groups.items():
+            role = str(ds.attrs.get(D.ROLE, group))
+            groups[group] = ds.assign_attrs(D.panel_attrs(group, role, p.analysis, (), {}, {}))
         if p.kind.after is not None:
             after.append((p, result))
     _moved_aside(name, path, write_whole(path, groups, root_attrs(resolved, digest)))

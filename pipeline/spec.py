@@ -18,6 +18,7 @@ subplot, per value. A figure without ``panels`` has one panel, ``main``.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import math
 import re
@@ -35,7 +36,7 @@ from fistage.params import Params, names
 from fistage.simulation import SolverOptions
 
 from . import analyses
-from .analyses.base import Context, OptionError
+from .analyses.base import Context, OptionError, PanelContext
 from .analyses.simulate import TRAJECTORY_STATES
 from .config import AxisConfig, ClusterConfig, IdentificationConfig, PanelConfig, solver_schema
 from .dataset import MAIN
@@ -66,6 +67,7 @@ PLOTS: dict[str, PlotKind] = {
     "phase": PlotKind(frozenset({"trajectories"})), "cycles": PlotKind(frozenset({"trajectories"})),
     "section": PlotKind(frozenset({"poincare"})), "lyapmap": PlotKind(frozenset({"linear", "lyapunov"})),
     "stribeck": PlotKind(frozenset({"steady_state"})), "frf": PlotKind(frozenset({"frf"})),
+    "branches": PlotKind(frozenset({"cycles"})),
 }
 
 
@@ -260,10 +262,6 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
     _check(analysis in analyses.REGISTRY, f"{key}.analysis" if pc.analysis else "figure.analysis",
            f"unknown analysis {analysis!r}; known: {', '.join(analyses.REGISTRY)}")
     kind = analyses.get(analysis)
-    try:
-        options = kind.options(ctx)
-    except OptionError as exc:
-        raise ConfigError(exc.key, exc.message) from None
     sys_names = tuple(pc.systems or fig.systems)
     _check(len(sys_names) > 0, f"{key}.systems", "needs at least one system")
     for s in sys_names:
@@ -275,6 +273,15 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
         where = f"{key}.fixed.{n}" if n in pc.fixed else f"figure.fixed.{n}"
         _check(n in PARAM_NAMES, where, f"unknown parameter {n!r}")
         _check_params(params, {n: fixed[n]}, where)
+    shared_cont = OmegaConf.to_container(fig.continuation, resolve=True)
+    continuation = {**shared_cont, **pc.continuation}
+    cont_keys = {k: f"{key}.continuation.{k}" if k in pc.continuation else f"figure.continuation.{k}"
+                 for k in continuation}
+    panel_ctx = PanelContext(name, key, sys_names, dict(fixed), continuation, cont_keys)
+    try:
+        options = kind.options(dataclasses.replace(ctx, panel=panel_ctx))
+    except OptionError as exc:
+        raise ConfigError(exc.key, exc.message) from None
     chunk = int(pc.chunk_points or fig.chunk_points)
     _check(chunk >= 1, f"{key}.chunk_points" if pc.chunk_points else "figure.chunk_points",
            f"must be ≥ 1 (got {chunk})")

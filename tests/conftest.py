@@ -15,7 +15,11 @@ def defaults():
 
 RESOLUTION = {"fig08": 161, "fig12": 12, "fig21": 6}
 #: Extra overrides that keep a figure's test computation short.
-QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=300001")}
+QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=300001"),
+         # branch (a) just past the onset of sticking and its first period doubling, (b) a short way from its Hopf point
+         "fig23": ("figure.panels.a.continuation.stop=1.81e6", "figure.panels.a.continuation.doublings=0",
+                   "figure.panels.b.continuation.stop=120", "figure.continuation.max_points=30",
+                   "figure.continuation.samples=400")}
 
 
 @pytest.fixture(scope="session")

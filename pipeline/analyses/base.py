@@ -22,6 +22,19 @@ class OptionError(ValueError):
 
 
 @dataclass(frozen=True)
+class PanelContext:
+    """The panel an analysis's options are built for (a whole analysis needs its system and fixed values)."""
+
+    name: str
+    key: str                     # where it is configured: figure, or figure.panels.NAME
+    systems: tuple[str, ...]
+    fixed: dict
+    #: the continuation settings, figure-wide merged with the panel's, and the key each one came from
+    continuation: dict
+    continuation_keys: dict
+
+
+@dataclass(frozen=True)
 class Context:
     """What an analysis may take its options from: typed values resolved from the config."""
 
@@ -31,6 +44,7 @@ class Context:
     identification: Any          # pipeline.config.IdentificationConfig as a plain object
     root: Any                    # the project directory (relative measurement paths resolve against it)
     outputs: Any = None          # paths.outputs: where every written file must stay (a Path)
+    panel: PanelContext | None = None
 
 
 @dataclass(frozen=True)
@@ -42,7 +56,8 @@ class Analysis:
     ``whole_first_axis``: one block spans the first axis (a root locus is tracked along it).
     ``derive(run, grid, plane, options, read)``: results that need a panel's whole grid (e.g.
     refined boundaries), given ``run(fn, args_list, desc)`` that maps tasks over the cluster.
-    ``whole(sweep_panel, params, options)``: an analysis computed at once in the client (no grid).
+    ``whole(params, options)``: an analysis computed at once in the client (no grid); its result's
+    ``groups`` are stored by name, each with the role in its ``role`` attribute (default: its name).
     """
 
     name: str

@@ -470,6 +470,52 @@ def integrate_tangent(system, P, y0, d0, scale, t_transient, t_end, ts, out, ato
 
 
 @njit(cache=True)
+def flow(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
+         D0, scale, A, C, B, E, gamma):
+    """The flow map x(t_end; y0) and its derivative applied to the columns of ``D0``, Φ(t_end)·D0, for
+    periodic orbits (:mod:`fistage.cycles`: Φ(T) is the monodromy matrix).
+
+    Column j is one :func:`integrate` of the pair (x, δ) from (y0, D0[:, j]) without δ in the step
+    control, so every column takes exactly the state's steps (those of a plain run) and the columns
+    are the internal derivative of one and the same discrete flow. ``integrate`` renormalises δ after
+    every step and, with a negative transient, sums log‖δ‖ over all of them: the propagated vector
+    is exp(Σ log‖δ‖)·δ_final. x is sampled at ``ts`` into ``out`` on the first run. With no columns,
+    one plain run. Returns (status, accepted steps, rejected steps, x(t_end), Φ·D0); NaN unless finished.
+    """
+    n = y0.shape[0]
+    m = D0.shape[1]
+    y_end = np.full(n, np.nan)
+    phi = np.full((n, m), np.nan)
+    none = np.empty(0)
+    no_out = np.empty((0, n))
+    if m == 0:
+        ws = workspace(n, B.shape[0], False)
+        st, acc, rej, _, _ = integrate(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, i_deps,
+                                       eps_bound, deps_bound, A, C, B, E, gamma, False, False, none, none, 0.0, none,
+                                       none, ws)
+        if st == FINISHED:
+            for i in range(n):
+                y_end[i] = ws[0][i]
+        return st, acc, rej, y_end, phi
+    ws = workspace(n, B.shape[0], True)
+    st, acc, rej = FINISHED, 0, 0
+    for j in range(m):
+        d = D0[:, j].copy()
+        st, acc, rej, _, log_sum = integrate(system, P, y0, t_end, ts if j == 0 else none, out if j == 0 else no_out,
+                                             atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
+                                             A, C, B, E, gamma, True, False, d, scale, -1.0, none, none, ws)
+        if st != FINISHED:
+            return st, acc, rej, y_end, phi
+        if j == 0:
+            for i in range(n):
+                y_end[i] = ws[0][i]
+        grow = np.exp(log_sum)
+        for i in range(n):
+            phi[i, j] = grow * d[i]
+    return st, acc, rej, y_end, phi
+
+
+@njit(cache=True)
 def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
                    A, C, B, E, gamma):
     """An ensemble: row m of P, y0, t_end, ts, atol, h0, hmax, eps_bound, deps_bound is trajectory m;

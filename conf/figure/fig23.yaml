@@ -1,0 +1,46 @@
+# Beyond the paper — limit-cycle branches of System β by shooting continuation
+# (fistage.cycles): (a) along ki at Fig. 15 (3)'s other gains (kp = 2e4, kd = 2e2),
+# from the Hopf point at ki ≈ 1.63e6 toward 1e7, with the period-doubling cascade
+# toward the chaos of Fig. 15 (3); (b) along kd under PD (ki = 0, kp = 2e4, Fig. 3's
+# β boundary), from the Hopf point at the lower end of the stable kd range.
+defaults:
+  - figure_schema
+  - _self_
+
+name: fig23
+title: Limit-cycle branches of System β (shooting continuation, Floquet multipliers)
+caption: >-
+  Limit-cycle branches of System β continued from the Hopf points of the slipping
+  equilibrium by single shooting (RODAS4 with its variational equations for the
+  monodromy matrix): amplitude of the velocity error ε̇ (top) and the largest
+  nontrivial Floquet multiplier modulus (bottom) against the continued gain; stable
+  cycles solid, unstable dashed, the period-doubled branches of the cascade in
+  other colours. Marked: Hopf (H), onset of sticking (S: the orbit first reaches
+  v = 0), period doubling (PD), fold (F), torus (NS). (a) along k_i at k_p = 2e4,
+  k_d = 2e2 (Fig. 15 (3) is chaotic at k_i = 8e6); (b) along k_d under PD
+  control (k_i = 0, k_p = 2e4).
+analysis: cycles
+plot: branches
+systems: [beta]
+continuation:
+  rtol: 1.0e-10
+  atol: 1.0e-10
+  max_points: 160
+  samples: 2000      # orbit samples per period (amplitudes, minimum sliding speed)
+panels:
+  a:
+    title: (a) along $k_i$, $k_p$ = 2e4, $k_d$ = 2e2
+    continuation:
+      parameter: ki
+      start: 1.0e6
+      stop: 1.0e7
+      scale: log
+      doublings: 1
+  b:
+    title: (b) along $k_d$, PD ($k_i$ = 0), $k_p$ = 2e4
+    fixed: {ki: 0.0}
+    continuation:
+      parameter: kd
+      start: 200.0
+      stop: 20.0
+      scale: log

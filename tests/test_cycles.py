@@ -1,0 +1,122 @@
+"""Limit-cycle branches by shooting continuation (fistage.cycles, Fig. 23): the trivial multiplier, the
+monodromy matrix against finite differences, period and amplitude against a direct simulation, the start
+at the Hopf point, a period doubling on branch (a), refused input, and Fig. 23 through the pipeline."""
+
+import math
+
+import numpy as np
+import pytest
+
+from fistage import cycles, simulation, stability, systems
+from fistage.params import Params
+from fistage.simulation import SolverOptions
+
+#: Branch (a) from its Hopf point (ki ≈ 1.633e6) just past the onset of sticking and the first period doubling.
+A = cycles.CycleOptions(parameter="ki", start=1e6, stop=1.81e6, max_points=30, samples=400)
+
+
+@pytest.fixture(scope="module")
+def branch_a():
+    return cycles.branches(systems.BETA, Params(), A)[0]
+
+
+def test_the_trivial_multiplier_is_one_and_the_branch_starts_at_the_hopf_point(branch_a):
+    smooth = [orb for orb in branch_a.points if orb.min_v > 0]
+    assert len(smooth) >= 5
+    assert max(orb.trivial_error for orb in smooth) < 1e-6
+    hopf = branch_a.special[0]
+    assert hopf.kind == cycles.HOPF
+    assert float(stability.margin(systems.BETA, Params(ki=hopf.value * (1 - 1e-6)))) < 0
+    assert float(stability.margin(systems.BETA, Params(ki=hopf.value * (1 + 1e-6)))) > 0
+    first, later = branch_a.points[0], branch_a.points[4]
+    t_hopf = 2 * math.pi / hopf.multiplier.imag
+    # toward the Hopf point the period tends to 2π/ω and the amplitude to 0 (supercritical: μ − μ_H ∝ a²)
+    assert abs(first.period / t_hopf - 1) < abs(later.period / t_hopf - 1) and abs(first.period / t_hopf - 1) < 1e-4
+    assert first.amplitudes["deps"] < 0.1 * later.amplitudes["deps"]
+    ratio = (later.value - hopf.value) / (first.value - hopf.value)
+    assert ratio == pytest.approx((later.amplitudes["deps"] / first.amplitudes["deps"]) ** 2, rel=0.3)
+
+
+def test_a_period_doubling_is_detected_with_a_multiplier_at_minus_one(branch_a):
+    kinds = [s.kind for s in branch_a.special]
+    assert cycles.STICKING in kinds and cycles.PERIOD_DOUBLING in kinds
+    pd = next(s for s in branch_a.special if s.kind == cycles.PERIOD_DOUBLING)
+    assert abs(pd.multiplier + 1) < 1e-3 and abs(pd.multiplier.imag) < 1e-9
+    assert 1.63e6 < pd.value < 1.81e6
+    before, after = branch_a.points[pd.index - 1], branch_a.points[pd.index]
+    assert before.stable and not after.stable     # the cycle loses stability there
+
+
+def test_the_monodromy_matrix_matches_finite_differences(branch_a):
+    orb = branch_a.points[5]
+    assert orb.min_v > 0                          # before sticking: a smooth vector field
+    hopf = branch_a.special[0]
+    prob = cycles._Problem(systems.BETA, Params(), A, SolverOptions(), 2 * math.pi / hopf.multiplier.imag)
+    x0, T, mu = prob.unpack(orb.u)
+    _, M, _ = prob.flow(x0, T, mu, True)
+    fd = np.zeros_like(M)
+    for j, i in enumerate(prob.free):
+        h = 1e-5 * prob.scale_all[i]
+        ends = []
+        for sign in (1, -1):
+            x = x0.copy()
+            x[i] += sign * h
+            ends.append(prob.flow(x, T, mu, False)[0][prob.free])
+        fd[:, j] = (ends[0] - ends[1]) / (2 * h)
+    scaled = (M - fd) * prob.scale[None, :] / prob.scale[:, None]
+    assert np.abs(scaled).max() < 1e-6 * np.abs(M * prob.scale[None, :] / prob.scale[:, None]).max()
+
+
+def test_period_and_amplitude_match_a_long_simulation(branch_a):
+    orb = branch_a.points[6]
+    assert orb.stable and orb.min_v > 0
+    p = Params(ki=orb.value)
+    wn = float(systems.BETA.omega_n(p))
+    horizon = 3000.0
+    tn = np.linspace(horizon - 60 * orb.period * wn, horizon, 60001)
+    r = simulation.simulate(systems.BETA, p, tn, horizon, SolverOptions(rtol=1e-10, atol=1e-10, max_steps=2_000_000))
+    assert int(r["status"]) == 0
+    de = r["x"][:, systems.BETA.index("deps")]
+    up = np.flatnonzero((de[:-1] < 0) & (de[1:] >= 0))
+    t_up = (tn[up] - de[up] * (tn[up + 1] - tn[up]) / (de[up + 1] - de[up])) / wn
+    period = (t_up[-1] - t_up[0]) / (len(t_up) - 1)
+    assert period == pytest.approx(orb.period, rel=1e-3)
+    amplitude = 0.5 * (de.max() - de.min())
+    assert amplitude == pytest.approx(orb.amplitudes["deps"], rel=1e-3)
+
+
+@pytest.mark.parametrize("change, field", [
+    ({"parameter": "mass"}, "parameter"), ({"scale": "cubic"}, "scale"), ({"ds": 1.0}, "ds"),
+    ({"tol": -1.0}, "tol"), ({"start": 0.0}, "start"), ({"stop": 1e6}, "stop"), ({"samples": 2.5}, "samples"),
+    ({"past_sticking": "maybe"}, "past_sticking"), ({"rtol": float("nan")}, "rtol"),
+])
+def test_bad_options_are_refused_naming_the_field(change, field):
+    with pytest.raises(ValueError, match=f"^{field}: "):
+        cycles.CycleOptions(**{**A.__dict__, **change}).check()
+
+
+def test_no_hopf_point_in_the_range_and_ki_from_pd_are_refused():
+    with pytest.raises(cycles.ContinuationError, match="does not change sign"):
+        cycles.branches(systems.BETA, Params(), cycles.CycleOptions(start=1e5, stop=1e6))
+    with pytest.raises(ValueError, match="^parameter: ki cannot be continued"):
+        cycles.branches(systems.BETA, Params(ki=0.0), cycles.CycleOptions(start=1e5, stop=1e6))
+
+
+def test_fig23_through_the_pipeline(figure):
+    panels = figure("fig23")
+    a, b = panels["a"], panels["b"]
+    for ds in (a, b):
+        assert ds.attrs["role"] == "cycles" and str(ds.special_kind.values[0]) == "hopf"
+        smooth = ~ds.sticking.values
+        assert smooth.sum() >= 3 and float(ds.trivial_error.values[smooth].max()) < 1e-6
+        assert ds.multiplier_real.sizes["multiplier"] == (6 if ds is a else 5)    # PD: ε_i's multiplier left out
+        assert np.all(np.diff(np.hypot(ds.multiplier_real, ds.multiplier_imag).values[:, 1:], axis=1) <= 1e-12)
+    # (b): the Hopf point is the lower end of Fig. 3's stable kd range of β under PD, born supercritical
+    kd_h = float(b.special_kd.values[0])
+    assert 150 < kd_h < 165
+    assert float(stability.margin(systems.BETA, Params(ki=0.0, kd=kd_h * 1.001))) < 0
+    assert np.all(b.kd.values < kd_h) and bool(b.stable.values[0])
+    kinds = list(a.special_kind.values)
+    assert "period_doubling" in kinds and "sticking" in kinds
+    pd = kinds.index("period_doubling")
+    assert abs(float(a.special_multiplier_real.values[pd]) + 1) < 1e-3
