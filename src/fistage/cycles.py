@@ -50,8 +50,13 @@ reduction, rejected steps): the trivial multiplier's distance from 1 (stored, ``
 measures how far the computed orbit and M can still be trusted. ``past_sticking="stop"`` ends the
 branch at the onset instead.
 
-After a period doubling the cascade can be followed: a new branch of period 2T starts at the located
-point with x0 moved along the eigenvector of the multiplier −1 (the same start as at a Hopf point).
+After a period doubling the cascade can be followed (``doublings``): a new branch of period 2T starts at
+the located point with x0 moved along the eigenvector of the multiplier −1 (the same start as at a Hopf
+point), from the branch's last period doubling at which the cycle loses stability (the earlier ones it
+regains stability from bound period-2 bubbles). At a period doubling the doubled branch and the old
+cycle traversed twice cross; the start along the eigenvector is meant to pick the former, but nothing
+checks that it did — a doubled branch whose multipliers are the squares of its parent's is the double
+cover.
 """
 
 from __future__ import annotations
