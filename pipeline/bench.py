@@ -18,8 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from fistage import simulation, stability, systems
+from fistage import boundary, hopf, simulation, stability, systems
 from fistage.params import Params
+
+from .analyses.hopf import vertex_distance
 
 
 def _best_rate(fn, n_points: int, repeats: int = 3) -> float:
@@ -128,6 +130,50 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
     return results
 
 
+def run_hopf(n_side: int = 241) -> list[dict]:
+    """Hopf curves of Fig. 3's plane (PD, kp–kd): the project's grid + bisection route (margin on the
+    n×n grid of conf/figure/fig03.yaml, then boundary.refine at rtol 1e-6) against a bisection seed
+    along kd at kp = 2e4 and pseudo-arclength continuation (with l1 at every point), same process."""
+    box = (1e3, 1e7, 1.0, 1e4)
+    kp, kd = np.geomspace(box[0], box[1], n_side), np.geomspace(box[2], box[3], n_side)
+    base = Params(ki=0.0)
+    results = []
+    for system in (systems.ALPHA, systems.BETA):
+        pl = hopf.plane(system, base, "kp", "kd", box)
+
+        def grid_route():
+            m = stability.margin(system, pl.at(kp[:, None], kd[None, :]))
+            return boundary.refine(m, kp, kd, lambda a, b: stability.margin(system, pl.at(a, b)),
+                                   log_x=True, log_y=True, rtol=1e-6)
+
+        def continuation(l1=True):
+            return hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 2e4), l1=l1)
+
+        continuation()                                # compile (or load the cache) outside the timing
+        t0 = time.perf_counter()
+        bx, by = grid_route()
+        base_time = time.perf_counter() - t0
+        ok = np.isfinite(bx)
+        for l1 in (False, True):
+            ours = min(_timed(lambda: continuation(l1)) for _ in range(5))
+            d = vertex_distance(continuation(l1), bx, by, kp)
+            what = "curve (x, y, ω), special points but l1" if not l1 else "curve with l1 and every special point"
+            results.append({
+                "name": f"{system.name}: Hopf {what} by continuation (Fig. 3 plane, PD)", "unit": "curves/s",
+                "rate": 1.0 / ours, "baseline": f"{n_side}×{n_side} margin grid + boundary.refine (rtol 1e-6)",
+                "baseline_rate": 1.0 / base_time, "ratio": base_time / ours,
+                "agreement": float(np.mean(d[ok] <= 1e-6)),
+                "agreement_of": "refined grid-boundary vertices within 1e-6 relative of the continued curve",
+                "points": int(ok.sum())})
+    return results
+
+
+def _timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=1_000_000, help="grid points for the fast path")
@@ -135,11 +181,14 @@ def main(argv=None) -> None:
     ap.add_argument("--sim-points", type=int, default=96, help="Fig. 12 points for the integrator")
     ap.add_argument("--sim-baseline-points", type=int, default=16,
                     help="of those, points for the scipy loop (and the ratio)")
+    ap.add_argument("--hopf-side", type=int, default=241, help="grid side of the Hopf baseline (0: skip)")
     ap.add_argument("--out", type=Path, default=Path("outputs/bench/results.json"))
     args = ap.parse_args(argv)
     results = run(args.points, args.baseline_points)
     if args.sim_points > 0:
         results += run_simulation(args.sim_points, min(args.sim_baseline_points, args.sim_points))
+    if args.hopf_side > 0:
+        results += run_hopf(args.hopf_side)
     width = max(len(r["name"]) for r in results)
     print(f"{'benchmark':<{width}}  {'rate/s':>12}  {'baseline/s':>11}  {'ratio':>8}  agreement")
     for r in results:

@@ -168,3 +168,31 @@ CLAIMS = [
     Claim("Fig. 15 (3) is chaotic (Poincaré section, Fig. 20).", ("fig20",), fig15_chaos),
     Claim("The linear boundary and the simulated amplitude map agree (Fig. 12).", ("fig12",), fig12_agreement),
 ]
+
+
+def fig22_curves_match_boundary(stores) -> Verdict:
+    worst = 0.0
+    for ds in stores["fig22"].values():
+        d = ds.boundary_hopf_distance.values
+        worst = max(worst, float(np.nanmax(np.where(np.isnan(d), 0.0, d))))
+    return Verdict(worst, "largest relative distance of a refined grid-boundary vertex from the continued Hopf curve",
+                   worst <= 1e-6)
+
+
+def fig22_boundary_supercritical(stores) -> Verdict:
+    sub, total = 0, 0
+    for ds in stores["fig22"].values():
+        onb = ds.hopf_on_boundary.values
+        sub += int(((ds.hopf_criticality.values == 1) & onb).sum())
+        total += int((onb & (ds.hopf_criticality.values != 0)).sum())
+    return Verdict(float(sub), f"Hopf points on the stability boundary with l1 > 0 (of {total})",
+                   total > 0 and sub == 0)
+
+
+CLAIMS += [
+    Claim("Fig. 22: the continued Hopf curves pass through every refined grid-boundary vertex to 1e-6 relative.",
+          ("fig22",), fig22_curves_match_boundary),
+    Claim("Fig. 22: at the default parameters the stability boundary of Figs. 3 and 5's planes is supercritical "
+          "everywhere (l1 < 0): no linearly stable point there coexists with a large cycle born at the boundary.",
+          ("fig22",), fig22_boundary_supercritical),
+]

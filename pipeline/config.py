@@ -89,6 +89,8 @@ class FigureConfig:
     max_points: int = 10_000_000
     #: Solver settings this figure needs on top of the ``solver`` group (e.g. a longer horizon).
     solver: dict[str, Any] = field(default_factory=dict)
+    #: Settings of a Hopf continuation (analysis ``hopf``; fields of fistage.hopf.ContinuationOptions).
+    continuation: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass

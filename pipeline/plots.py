@@ -451,6 +451,72 @@ def lyapmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     return fig
 
 
+HOPF_COLOURS = {-1: "#1f5fb4", 1: "#d62728", 0: "0.5"}       # supercritical, subcritical, undetermined
+SPECIAL_MARKS = {"bogdanov_takens": ("s", "#2ca02c", "Bogdanov–Takens"), "zero_hopf": ("D", "#8c564b", "zero–Hopf"),
+                 "double_hopf": ("X", "k", "double Hopf"),
+                 "generalized_hopf": ("*", "#e377c2", "generalized Hopf (l1 = 0)")}
+
+
+def _hopf_runs(sub: xr.Dataset):
+    """Runs of consecutive curve points with one criticality and one boundary flag (each run extended by
+    the next point of its curve, so the coloured pieces join)."""
+    x, y = sub["hopf_x"].values, sub["hopf_y"].values
+    crit, onb, idx = sub["hopf_criticality"].values, sub["hopf_on_boundary"].values, sub["hopf_curve_index"].values
+    start = 0
+    for i in range(1, len(x) + 1):
+        if i == len(x) or idx[i] != idx[start] or crit[i] != crit[start] or onb[i] != onb[start]:
+            if idx[start] >= 0:
+                stop = i + 1 if i < len(x) and idx[i] == idx[start] else i
+                yield x[start:stop], y[start:stop], int(crit[start]), bool(onb[start])
+            start = i
+
+
+def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Hopf curves from continuation coloured by the sign of l1, solid on the stability boundary,
+    special points marked, over the linear stable region; a subplot per panel and system."""
+    fig, cells = _layout(panels, width=3.6, height=3.1)
+    kinds = [k for k in SPECIAL_MARKS]
+    for (pname, system, _), ax in cells:
+        ds = panels[pname]
+        sub = ds.sel(system=system)
+        _, xname, yname = _plane(ds)
+        stable = sub["stable"].transpose(yname, xname).values.astype(float)
+        ax.contourf(ds[xname].values, ds[yname].values, stable, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
+        for xs, ys, crit, onb in _hopf_runs(sub):
+            ax.plot(xs, ys, color=HOPF_COLOURS[crit], lw=1.9 if onb else 0.8, ls="-" if onb else "--",
+                    zorder=3 if onb else 2)
+        code = sub["special_kind"].values
+        for k, kind in enumerate(kinds):
+            at = code == k
+            if at.any():
+                marker, colour, _ = SPECIAL_MARKS[kind]
+                ax.plot(sub["special_x"].values[at], sub["special_y"].values[at], marker=marker, color=colour,
+                        mec="k", mew=0.5, ms=8 if marker == "*" else 6, ls="none", zorder=5)
+        _setup(ax, ds, xname, yname)
+        _mark_default(ax, ds, xname, yname)
+        ax.set_title(_title(view, pname, system, len(panels)))
+    handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"),
+               plt.Line2D([], [], color=HOPF_COLOURS[-1], lw=1.9), plt.Line2D([], [], color=HOPF_COLOURS[1], lw=1.9),
+               plt.Line2D([], [], color="0.3", lw=0.8, ls="--")]
+    found = {int(c) for ds in panels.values() for c in np.unique(ds["hopf_criticality"].values)}
+    labels = ["linearly stable", "supercritical Hopf (l1 < 0)" + ("" if -1 in found else ": none here"),
+              "subcritical Hopf (l1 > 0)" + ("" if 1 in found else ": none here"),
+              "Hopf curve inside the unstable region"]
+    present = {int(c) for ds in panels.values() for c in np.unique(ds["special_kind"].values) if c >= 0}
+    for k, kind in enumerate(kinds):
+        if k in present:
+            marker, colour, label = SPECIAL_MARKS[kind]
+            handles.append(plt.Line2D([], [], marker=marker, color=colour, mec="k", mew=0.5, ls="none",
+                                      ms=8 if marker == "*" else 6))
+            labels.append(label)
+    handles.append(plt.Line2D([], [], marker="*", ms=9, mfc="gold", mec="k", ls="none"))
+    labels.append("default parameters")
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, frameon=False)
+    vr = float(D.params(next(iter(panels.values()))).vr)
+    fig.suptitle(f"{view.title}   ($v_r$ = {_fmt(vr, 'vr')})")
+    return fig
+
+
 # -- friction identification (appendix) ------------------------------------------------------------
 
 def _estimate_table(ax, ds, corner="upper left"):
@@ -499,7 +565,7 @@ def frf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
 
 KINDS = {"region": region, "families": families, "classes": classes, "locus": locus, "simmap": simmap,
          "timeseries": timeseries, "phase": phase, "cycles": cycles, "section": section, "lyapmap": lyapmap,
-         "stribeck": stribeck, "frf": frf}
+         "stribeck": stribeck, "frf": frf, "hopf": hopf}
 
 
 def draw(view: View, panels: dict[str, xr.Dataset]) -> plt.Figure:

@@ -66,6 +66,7 @@ PLOTS: dict[str, PlotKind] = {
     "phase": PlotKind(frozenset({"trajectories"})), "cycles": PlotKind(frozenset({"trajectories"})),
     "section": PlotKind(frozenset({"poincare"})), "lyapmap": PlotKind(frozenset({"linear", "lyapunov"})),
     "stribeck": PlotKind(frozenset({"steady_state"})), "frf": PlotKind(frozenset({"frf"})),
+    "hopf": PlotKind(frozenset({"hopf"})),
 }
 
 
@@ -455,7 +456,8 @@ def _resolve(cfg: DictConfig, check_plot: bool) -> Resolved:
     _check(0 < fig.boundary_rtol < 0.1, "figure.boundary_rtol", f"must be in (0, 0.1) (got {fig.boundary_rtol})")
     solver = _solver(cfg)
     ident = _typed(IdentificationConfig, cfg.identification, "identification")
-    ctx = Context(bool(fig.isolated), float(fig.boundary_rtol), solver, ident, ROOT, Path(str(cfg.paths.outputs)))
+    ctx = Context(bool(fig.isolated), float(fig.boundary_rtol), solver, ident, ROOT, Path(str(cfg.paths.outputs)),
+                  OmegaConf.to_container(fig.continuation, resolve=True))
     specs, views = [], {}
     for name, key, pc in _panel_configs(fig):
         spec, view = _panel(cfg, params, name, key, pc, ctx)

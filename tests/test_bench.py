@@ -8,10 +8,11 @@ from pipeline import bench
 def test_bench_records_rate_baseline_ratio_and_agreement_per_benchmark(tmp_path, capsys):
     out = tmp_path / "results.json"
     bench.main(["--points", "10000", "--baseline-points", "400", "--sim-points", "4", "--sim-baseline-points", "2",
-                "--out", str(out)])
+                "--hopf-side", "61", "--out", str(out)])
     record = json.loads(out.read_text())
     names = [r["name"] for r in record["results"]]
-    assert len(names) == 8 and any("beta: Routh" in n for n in names) and any("RODAS5" in n for n in names)
+    assert len(names) == 12 and any("beta: Routh" in n for n in names) and any("RODAS5" in n for n in names)
+    assert sum("Hopf" in n for n in names) == 4
     for r in record["results"]:
         assert r["rate"] > 0 and r["baseline_rate"] > 0
         assert abs(r["ratio"] - r["rate"] / r["baseline_rate"]) < 1e-9 * r["ratio"]

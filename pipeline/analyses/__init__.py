@@ -15,12 +15,14 @@ no code outside it branches on an analysis name.
 * ``trajectories`` — nonlinear simulations kept whole on a time grid (Figs. 13–16);
 * ``lyapunov`` — the largest Lyapunov exponent per grid point (Fig. 21);
 * ``poincare`` — Poincaré sections of long trajectories (Fig. 20);
-* ``identification`` — friction parameters fitted to measurements (Figs. 18–19).
+* ``identification`` — friction parameters fitted to measurements (Figs. 18–19);
+* ``hopf`` — Hopf curves continued from the linear boundary, with l1 and special points (Fig. 22).
 """
 
 from __future__ import annotations
 
 from .base import Analysis, Context, run_block
+from .hopf import HOPF
 from .identification import IDENTIFICATION
 from .linear import LINEAR
 from .locus import LOCUS
@@ -29,7 +31,7 @@ from .poincare import POINCARE
 from .simulate import MAP, TRAJECTORIES
 
 REGISTRY: dict[str, Analysis] = {a.name: a for a in (LINEAR, LOCUS, MAP, TRAJECTORIES, LYAPUNOV, POINCARE,
-                                                       IDENTIFICATION)}
+                                                       IDENTIFICATION, HOPF)}
 
 __all__ = ["REGISTRY", "Analysis", "Context", "get", "run_block"]
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
@@ -31,6 +31,7 @@ class Context:
     identification: Any          # pipeline.config.IdentificationConfig as a plain object
     root: Any                    # the project directory (relative measurement paths resolve against it)
     outputs: Any = None          # paths.outputs: where every written file must stay (a Path)
+    continuation: dict = field(default_factory=dict)   # figure.continuation: settings of a Hopf continuation
 
 
 @dataclass(frozen=True)

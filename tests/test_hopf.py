@@ -1,0 +1,313 @@
+"""Hopf curves by continuation and the first Lyapunov coefficient (fistage.hopf), checked against
+independent routes: the bisection-refined grid boundary, eigenvalues, finite differences of the
+right-hand side, and simulations with the stiff integrator."""
+
+import dataclasses
+import itertools
+
+import numpy as np
+import pytest
+
+from fistage import boundary, friction, hopf, integrator, kernels, simulation, stability, systems
+from fistage.params import Params
+from pipeline.analyses.hopf import vertex_distance
+
+
+def random_params(rng, pid: bool) -> Params:
+    """A random physical parameter set spanning orders of magnitude around Table 1 (as tests/strategies.py)."""
+    def lu(lo, hi):
+        return float(10 ** rng.uniform(np.log10(lo), np.log10(hi)))
+    fC = lu(0.5, 20.0)
+    return Params(mt=lu(0.1, 10), mb=lu(0.1, 10), fC=fC, fS=fC * rng.uniform(1.0, 2.0), kfi=lu(1e3, 1e6),
+                  cfi=lu(1e-2, 1e2), vs=lu(1e-3, 0.1), sigma0=lu(1e4, 1e8), sigma1=lu(1e-1, 1e3),
+                  sigma2=lu(1e-1, 1e2), ki=lu(1e3, 1e8) if pid else 0.0, kp=lu(1e3, 1e7), kd=lu(1.0, 1e4),
+                  vr=lu(1e-4, 0.1) * rng.choice([-1.0, 1.0]), uk=lu(0.1, 10), uc=lu(0.1, 10), ut=lu(0.5, 2),
+                  ub=lu(0.5, 2))
+
+
+# -- the compiled characteristic polynomial --------------------------------------------------------------
+
+@pytest.mark.parametrize("system", [systems.ALPHA, systems.BETA])
+@pytest.mark.parametrize("pid", [True, False])
+def test_compiled_charpoly_equals_systems_charpoly(system, pid):
+    rng = np.random.default_rng(11)
+    c = np.zeros(8)
+    for _ in range(50):
+        p = random_params(rng, pid)
+        n = hopf.charpoly(kernels.SYSTEM_ID[system.name], pid, kernels.pack(p), c)
+        ref = system.charpoly(p, pid=pid)
+        assert n == system.n - (0 if pid else 1)
+        np.testing.assert_allclose(c[: n + 1], ref, rtol=1e-12, atol=0)
+
+
+# -- agreement with the bisection-refined grid boundary ------------------------------------------------------
+
+PLANES = [  # Fig. 3 (PD) and Fig. 5 (PID) planes, as their configs span them
+    ("alpha", "kp", "kd", (1e3, 1e7, 1.0, 1e4), 0.0), ("beta", "kp", "kd", (1e3, 1e7, 1.0, 1e4), 0.0),
+    ("alpha", "kp", "ki", (1e3, 1e7, 1e3, 1e9), None), ("beta", "kp", "ki", (1e3, 1e7, 1e3, 1e9), None),
+    ("alpha", "kd", "ki", (1.0, 1e4, 1e3, 1e9), None), ("beta", "kd", "ki", (1.0, 1e4, 1e3, 1e9), None),
+]
+
+
+def refined_boundary(pl, n=41):
+    xs = np.geomspace(pl.box[0], pl.box[1], n)
+    ys = np.geomspace(pl.box[2], pl.box[3], n)
+    m = stability.margin(pl.system, pl.at(xs[:, None], ys[None, :]))
+
+    def evaluate(a, b):
+        return stability.margin(pl.system, pl.at(a, b))
+
+    return (*boundary.refine(m, xs, ys, evaluate, log_x=True, log_y=True, rtol=1e-6), xs)
+
+
+@pytest.mark.parametrize("system,x,y,box,ki", PLANES)
+def test_continuation_passes_through_every_refined_boundary_vertex(system, x, y, box, ki):
+    base = Params() if ki is None else Params(ki=ki)
+    pl = hopf.plane(system, base, x, y, box)
+    bx, by, xs = refined_boundary(pl)
+    ok = np.isfinite(bx)
+    result = hopf.continue_hopf(pl, list(zip(bx[ok], by[ok])), l1=False)
+    d = vertex_distance(result, bx, by, xs)
+    assert np.nanmax(d) <= 1e-6, np.nanmax(d)
+    assert ok.sum() > 20 and result.skipped >= ok.sum() - len(result.curves)   # one trace per component
+    for c in result.curves:
+        assert c.ends == ("left_box", "left_box")
+        for k in (0, -1):                                   # the end points lie exactly on an edge
+            assert (c.x[k] in box[:2]) or (c.y[k] in box[2:])
+
+
+@pytest.mark.parametrize("system,x,y,box,ki", PLANES[:4])
+def test_omega_along_the_curve_is_the_imaginary_part_of_the_pair_on_the_axis(system, x, y, box, ki):
+    base = Params() if ki is None else Params(ki=ki)
+    pl = hopf.plane(system, base, x, y, box)
+    seeds = hopf.seeds_by_bisection(pl, y, 2e4)
+    result = hopf.continue_hopf(pl, seeds, l1=False)
+    for c in result.curves:
+        lam = np.linalg.eigvals(pl.system.jacobian(pl.at(c.x, c.y), pid=pl.pid))
+        gap = np.min(np.abs(lam - 1j * c.omega[:, None]), axis=1)
+        assert np.all(gap <= 1e-7 * c.omega), gap.max()
+        # the curve is the stability boundary where every other eigenvalue is stable
+        pair = np.abs(np.abs(lam.imag) - c.omega[:, None]) + np.abs(lam.real) <= 1e-7 * c.omega[:, None]
+        assert np.all(pair.sum(axis=1) >= 2)
+        others = np.where(pair, -np.inf, lam.real)
+        np.testing.assert_array_equal(c.boundary, np.all(others < 0, axis=1))
+
+
+# -- B, C and l1 against finite differences ---------------------------------------------------------------
+
+def fd_forms(system, p, pid):
+    """B and C by central differences of the analytic Jacobian at any state (systems.jacobian_at, itself
+    tested against differences of systems.rhs) around the equilibrium: B(a, b) = (J(x0 + hb) −
+    J(x0 − hb))a/2h, C(a, b, c) the mixed second difference in b, c applied to a; real directions,
+    extended multilinearly to complex ones, in the state space of the Jacobian (ε_i dropped under PD)."""
+    x0 = system.equilibrium(p, pid=pid)
+    off = 0 if pid else 1
+    keep = slice(off, None)
+    iv = system.index(system.velocity_state())
+    vs = float(p.vs)
+
+    def jac(dx):
+        full = np.zeros(system.n)
+        full[keep] = dx
+        return system.jacobian_at(x0 + full, p)[keep, keep]
+
+    def scale(d, h):
+        return h * vs / max(abs(d[iv - off]), abs(d[system.index("z") - off]) * 1e3, 1e-300)
+
+    def richardson(form):        # central differences are O(h²): one Richardson step makes them O(h⁴)
+        def both(*args):
+            return (4 * form(*args, h=5e-3) - form(*args, h=1e-2)) / 3
+        return both
+
+    def b_real(a, b, h):
+        sb = scale(b, h)
+        return (jac(sb * b) - jac(-sb * b)) @ a / (2 * sb)
+
+    def c_real(a, b, c, h):
+        sb, sc = scale(b, h), scale(c, h)
+        b, c = sb * b, sc * c
+        return (jac(b + c) - jac(b - c) - jac(-b + c) + jac(-b - c)) @ a / (4 * sb * sc)
+
+    def complex_form(real_form):
+        def form(*args):
+            out = 0
+            for parts in itertools.product((0, 1), repeat=len(args)):
+                vecs = [np.real(a) if k == 0 else np.imag(a) for a, k in zip(args, parts)]
+                if any(not np.any(v) for v in vecs):
+                    continue
+                out = out + (1j ** sum(parts)) * real_form(*vecs)
+            return out
+        return form
+
+    return complex_form(richardson(b_real)), complex_form(richardson(c_real))
+
+
+@pytest.mark.parametrize("system", [systems.ALPHA, systems.BETA])
+@pytest.mark.parametrize("pid", [True, False])
+def test_analytic_second_and_third_derivatives_equal_finite_differences(system, pid):
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        p = random_params(rng, pid)
+        # where the Stribeck curve bends (|v_r| ≲ 3v_s): far beyond it a_z is linear in v and C vanishes
+        p = p.replace(vr=float(np.sign(p.vr) * p.vs * 10 ** rng.uniform(-1, 0.5)))
+        nl = hopf.nonlinearity(system, p, pid)
+        B, C = fd_forms(system, p, pid)
+        n = system.n - (0 if pid else 1)
+        scales = np.asarray(systems.state_scales(system, p))[(0 if pid else 1):]
+        for _ in range(3):
+            a, b, c = (rng.normal(size=n) * scales for _ in range(3))
+            ref_b, ref_c = B(a, b).real, C(a, b, c).real
+            ours_b, ours_c = hopf.bilinear(nl, a, b), hopf.trilinear(nl, a, b, c)
+            # the ż row, where the nonlinearity lives: tight (the mixed second difference loses more digits)
+            assert ours_b[nl.iz] == pytest.approx(ref_b[nl.iz], rel=1e-5)
+            assert ours_c[nl.iz] == pytest.approx(ref_c[nl.iz], rel=2e-4)
+            # the sliding mass's row (σ1·ż/m): its differences of J cancel in σ0 − σ1·a_z, which costs digits
+            assert ours_b[nl.iv] == pytest.approx(ref_b[nl.iv], rel=1e-3, abs=1e-6 * abs(ref_b[nl.iz]))
+            assert ours_c[nl.iv] == pytest.approx(ref_c[nl.iv], rel=3e-2, abs=1e-2 * abs(ref_c[nl.iz]))
+            others = [k for k in range(n) if k not in (nl.iv, nl.iz)]
+            assert np.all(ours_b[others] == 0) and np.all(ours_c[others] == 0)
+            assert np.all(np.abs(ref_b[others]) <= 1e-6 * np.abs(ref_b).max())
+
+
+def test_taylor_coefficients_of_az_match_finite_differences():
+    p = Params(vr=0.013)
+    a = hopf.az_taylor(p)
+    h = 1e-4 * p.vs
+
+    def az(v):
+        return friction.a_z(v, **p.friction)
+
+    v = p.vr
+    d1 = (az(v + h) - az(v - h)) / (2 * h)
+    d2 = (az(v + h) - 2 * az(v) + az(v - h)) / h**2
+    d3 = (az(v + 2 * h) - 2 * az(v + h) + 2 * az(v - h) - az(v - 2 * h)) / (2 * h**3)
+    np.testing.assert_allclose([a[0], a[1], 2 * a[2], 6 * a[3]], [az(v), d1, d2, d3], rtol=1e-4)
+    assert a[1] == pytest.approx(float(friction.da_z_dv(v, **p.friction)), rel=1e-12)
+
+
+def independent_l1(system, p, omega, pid):
+    """l1 from finite-difference B and C, eigenvectors from numpy.linalg.eig with an arbitrary phase."""
+    a = system.jacobian(p, pid=pid)
+    lam, vec = np.linalg.eig(a)
+    i = int(np.argmin(np.abs(lam - 1j * omega)))
+    q = vec[:, i] * np.exp(0.7j)
+    q /= np.linalg.norm(q)
+    lam_l, vec_l = np.linalg.eig(a.T)
+    pv = vec_l[:, int(np.argmin(np.abs(lam_l + 1j * omega)))]
+    pv = pv / np.conj(np.vdot(pv, q))
+    B, C = fd_forms(system, p, pid)
+    n = a.shape[0]
+    h11 = np.linalg.solve(a, B(q, np.conj(q)))
+    h20 = np.linalg.solve(2j * omega * np.eye(n) - a, B(q, q))
+    g = np.vdot(pv, C(q, q, np.conj(q))) - 2 * np.vdot(pv, B(q, h11)) + np.vdot(pv, B(np.conj(q), h20))
+    return g.real / (2 * omega)
+
+
+@pytest.mark.parametrize("system,x,y,box,ki", [PLANES[1], PLANES[3], PLANES[5]])
+def test_l1_equals_an_independent_finite_difference_l1(system, x, y, box, ki):
+    base = Params() if ki is None else Params(ki=ki)
+    pl = hopf.plane(system, base, x, y, box)
+    seeds = hopf.seeds_by_bisection(pl, y, 2e4 if x == "kp" else 200.0, num=61)
+    result = hopf.continue_hopf(pl, seeds)
+    c = result.curves[0]
+    for k in np.linspace(0, len(c.x) - 1, 5).astype(int):
+        p = pl.at(c.x[k], c.y[k])
+        ref = independent_l1(pl.system, p, c.omega[k], pl.pid)
+        assert c.l1[k] == pytest.approx(ref, rel=1e-3), (k, c.l1[k], ref)
+
+
+# -- l1 against simulation -------------------------------------------------------------------------------------
+
+def simulate_from(system, p, y0, horizon_tn, rtol=1e-9, tail=0.1):
+    """The velocity ε̇_(b) over the last ``tail`` of a run from state ``y0`` (the RODAS4 kernel)."""
+    opts = simulation.SolverOptions(rtol=rtol, atol=rtol, max_steps=3_000_000)
+    k = simulation.run_inputs(system, p, horizon_tn, opts)
+    k = dataclasses.replace(k, y0=np.ascontiguousarray(np.broadcast_to(y0, k.y0.shape)))
+    tn = np.linspace(horizon_tn * (1 - tail), horizon_tn, 4000)
+    ts = np.ascontiguousarray(tn[None, :] / k.wn[:, None])
+    x, status, _, _ = integrator.integrate_many(k.system_id, k.P, k.y0, k.t_end, ts, k.atol, k.rtol, k.h0, k.hmax,
+                                                k.max_steps, k.i_eps, k.i_deps, k.eps_bound, k.deps_bound, *k.tableau)
+    assert status[0] == integrator.FINISHED
+    return x[0, :, system.index(system.velocity_state())]
+
+
+def test_supercritical_cycle_amplitude_grows_as_root_mu_and_matches_the_normal_form():
+    system, base = systems.ALPHA, Params(ki=0.0)
+    pl = hopf.plane(system, base, "kp", "kd", (1e3, 1e7, 1.0, 1e4))
+    result = hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 2e4))
+    _, kd_c, om = hopf.crossing(result, 0, 0, 2e4)
+    l1 = float(hopf.l1_at(pl, 2e4, kd_c, om))
+    assert l1 < 0                                    # supercritical
+    amps = []
+    for mu in (0.01, 0.03):                          # past the crossing: kd below kd_c is unstable
+        p = base.replace(kd=kd_c * (1 - mu))
+        a = system.jacobian(p, pid=False)
+        lam = np.linalg.eigvals(a)
+        lam = lam[np.argmax(lam.real)]
+        assert lam.real > 0
+        q, _ = hopf.eigenvectors(a, lam.imag)
+        r = np.sqrt(-lam.real / (lam.imag * l1))     # normal form: ṙ = μ̃r + ω·l1·r³
+        y0 = system.equilibrium(p, pid=False)
+        y0[1:] += 2 * r * q.real                     # start on the predicted cycle: a short transient
+        v = simulate_from(system, p, y0, 3000.0, rtol=1e-8)
+        amp = (v.max() - v.min()) / 2
+        assert amp == pytest.approx(2 * r * abs(q[1]), rel=0.1)       # the normal form's amplitude
+        amps.append(amp)
+    assert amps[1] / amps[0] == pytest.approx(np.sqrt(3), rel=0.05)
+
+
+def test_subcritical_stable_equilibrium_coexists_with_a_large_cycle():
+    # β under PD at v_r = 20 mm/s (the Fig. 4 plane): the boundary near kp = 5e4 is subcritical
+    system, base = systems.BETA, Params(ki=0.0, vr=0.02)
+    pl = hopf.plane(system, base, "kp", "kd", (1e3, 1e7, 1.0, 1e4))
+    result = hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 5e4))
+    hits = [hopf.crossing(result, i, 0, 5e4) for i in range(len(result.curves))]
+    kp, kd_c, om = min((h for h in hits if h is not None), key=lambda h: h[1])
+    assert float(hopf.l1_at(pl, kp, kd_c, om)) > 0
+    p = base.replace(kp=5e4, kd=1.01 * kd_c)         # the linearly stable side, 1 % from the boundary
+    assert stability.margin(system, p) < 0
+    eq = system.equilibrium(p, pid=False)
+    iv = system.index("deps_b")
+    near = eq.copy()
+    near[iv] += 1e-3 * p.vr
+    v_near = simulate_from(system, p, near, 3000.0)
+    v_rest = simulate_from(system, p, system.initial_state(p), 3000.0)   # from rest: ε̇ = ε̇_b = −v_r
+    assert (v_near.max() - v_near.min()) / 2 < 0.5 * 1e-3 * p.vr       # settles
+    assert (v_rest.max() - v_rest.min()) / 2 > 0.5 * p.vr               # a large oscillation
+
+
+# -- special points ---------------------------------------------------------------------------------------------
+
+def test_double_hopf_and_generalized_hopf_points_are_located_and_typed():
+    pl = hopf.plane("beta", Params(), "kd", "ki", (1.0, 1e4, 1e3, 1e9))
+    result = hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "ki", 200.0, num=61) +
+                                hopf.seeds_by_bisection(pl, "ki", 600.0, num=61))
+    kinds = [s.kind for s in result.special]
+    assert kinds.count("double_hopf") >= 2 and kinds.count("generalized_hopf") >= 1
+    for s in result.special:
+        lam = np.linalg.eigvals(pl.system.jacobian(pl.at(s.x, s.y)))
+        on_axis = np.abs(lam.real) < 1e-7 * np.abs(lam)
+        if s.kind == "double_hopf":
+            assert on_axis.sum() == 4
+        elif s.kind == "generalized_hopf":
+            assert on_axis.sum() == 2
+            assert abs(float(hopf.l1_at(pl, s.x, s.y, s.omega))) < 1e-6 * np.abs(result.curves[s.curve].l1).max()
+
+
+# -- bad input --------------------------------------------------------------------------------------------------
+
+def test_bad_input_is_refused_with_a_clear_value_error():
+    p = Params(ki=0.0)
+    with pytest.raises(ValueError, match="unknown parameter 'kq'"):
+        hopf.plane("beta", p, "kq", "kd", (1e3, 1e7, 1, 1e4))
+    with pytest.raises(ValueError, match="log axis needs positive bounds"):
+        hopf.plane("beta", p, "kp", "kd", (0.0, 1e7, 1, 1e4))
+    with pytest.raises(ValueError, match="x_min < x_max"):
+        hopf.plane("beta", p, "kp", "kd", (1e7, 1e3, 1, 1e4))
+    pl = hopf.plane("beta", p, "kp", "kd", (1e3, 1e7, 1, 1e4))
+    with pytest.raises(ValueError, match="no seed inside the box"):
+        hopf.continue_hopf(pl, [(1e8, 100.0)])
+    with pytest.raises(ValueError, match="outside the box"):
+        hopf.seeds_by_bisection(pl, "kd", 1e9)
+    with pytest.raises(ValueError, match="h0: must lie in"):
+        hopf.continue_hopf(pl, [(2e4, 158.4)], hopf.ContinuationOptions(h0=1.0))
