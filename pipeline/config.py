@@ -91,7 +91,8 @@ class FigureConfig:
     max_points: int = 10_000_000
     #: Solver settings this figure needs on top of the ``solver`` group (e.g. a longer horizon).
     solver: dict[str, Any] = field(default_factory=dict)
-    #: Continuation settings shared by every panel (analysis ``cycles``; see fistage.cycles.CycleOptions).
+    #: Continuation settings shared by every panel (analysis ``hopf``: fistage.hopf.ContinuationOptions;
+    #: analysis ``cycles``: fistage.cycles.CycleOptions); a panel's own ``continuation`` goes over them.
     continuation: dict[str, Any] = field(default_factory=dict)
 
 

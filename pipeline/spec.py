@@ -67,6 +67,7 @@ PLOTS: dict[str, PlotKind] = {
     "phase": PlotKind(frozenset({"trajectories"})), "cycles": PlotKind(frozenset({"trajectories"})),
     "section": PlotKind(frozenset({"poincare"})), "lyapmap": PlotKind(frozenset({"linear", "lyapunov"})),
     "stribeck": PlotKind(frozenset({"steady_state"})), "frf": PlotKind(frozenset({"frf"})),
+    "hopf": PlotKind(frozenset({"hopf"})),
     "branches": PlotKind(frozenset({"cycles"})),
 }
 

@@ -16,6 +16,7 @@ no code outside it branches on an analysis name.
 * ``lyapunov`` — the largest Lyapunov exponent per grid point (Fig. 21);
 * ``poincare`` — Poincaré sections of long trajectories (Fig. 20);
 * ``identification`` — friction parameters fitted to measurements (Figs. 18–19);
+* ``hopf`` — Hopf curves continued from the linear boundary, with l1 and special points (Fig. 22).
 * ``cycles`` — limit-cycle branches by shooting continuation, with Floquet multipliers (Fig. 23).
 """
 
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 from .base import Analysis, Context, run_block
 from .cycles import CYCLES
+from .hopf import HOPF
 from .identification import IDENTIFICATION
 from .linear import LINEAR
 from .locus import LOCUS
@@ -31,7 +33,7 @@ from .poincare import POINCARE
 from .simulate import MAP, TRAJECTORIES
 
 REGISTRY: dict[str, Analysis] = {a.name: a for a in (LINEAR, LOCUS, MAP, TRAJECTORIES, LYAPUNOV, POINCARE,
-                                                       IDENTIFICATION, CYCLES)}
+                                                       IDENTIFICATION, HOPF, CYCLES)}
 
 __all__ = ["REGISTRY", "Analysis", "Context", "get", "run_block"]
 
