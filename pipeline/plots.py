@@ -453,9 +453,10 @@ def lyapmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
 
 
 HOPF_COLOURS = {-1: "#1f5fb4", 1: "#d62728", 0: "0.5"}       # supercritical, subcritical, undetermined
-SPECIAL_MARKS = {"bogdanov_takens": ("s", "#2ca02c", "Bogdanov–Takens"), "zero_hopf": ("D", "#8c564b", "zero–Hopf"),
-                 "double_hopf": ("X", "k", "double Hopf"),
-                 "generalized_hopf": ("*", "#e377c2", "generalized Hopf (l1 = 0)")}
+HOPF_SPECIAL_MARKS = {"bogdanov_takens": ("s", "#2ca02c", "Bogdanov–Takens"),
+                      "zero_hopf": ("D", "#8c564b", "zero–Hopf"),
+                      "double_hopf": ("X", "k", "double Hopf"),
+                      "generalized_hopf": ("*", "#e377c2", "generalized Hopf (l1 = 0)")}
 
 
 def _hopf_runs(sub: xr.Dataset):
@@ -476,7 +477,7 @@ def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Hopf curves from continuation coloured by the sign of l1, solid on the stability boundary,
     special points marked, over the linear stable region; a subplot per panel and system."""
     fig, cells = _layout(panels, width=3.6, height=3.1)
-    kinds = [k for k in SPECIAL_MARKS]
+    kinds = [k for k in HOPF_SPECIAL_MARKS]
     for (pname, system, _), ax in cells:
         ds = panels[pname]
         sub = ds.sel(system=system)
@@ -490,7 +491,7 @@ def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         for k, kind in enumerate(kinds):
             at = code == k
             if at.any():
-                marker, colour, _ = SPECIAL_MARKS[kind]
+                marker, colour, _ = HOPF_SPECIAL_MARKS[kind]
                 ax.plot(sub["special_x"].values[at], sub["special_y"].values[at], marker=marker, color=colour,
                         mec="k", mew=0.5, ms=8 if marker == "*" else 6, ls="none", zorder=5)
         _setup(ax, ds, xname, yname)
@@ -506,7 +507,7 @@ def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     present = {int(c) for ds in panels.values() for c in np.unique(ds["special_kind"].values) if c >= 0}
     for k, kind in enumerate(kinds):
         if k in present:
-            marker, colour, label = SPECIAL_MARKS[kind]
+            marker, colour, label = HOPF_SPECIAL_MARKS[kind]
             handles.append(plt.Line2D([], [], marker=marker, color=colour, mec="k", mew=0.5, ls="none",
                                       ms=8 if marker == "*" else 6))
             labels.append(label)
@@ -566,8 +567,9 @@ def frf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
 
 # -- limit-cycle branches (beyond the paper) --------------------------------------------------------------
 
-SPECIAL_MARKS = {"hopf": ("H", "o", "k"), "sticking": ("S", "s", "#2ca02c"), "period_doubling": ("PD", "D", "#d62728"),
-                 "fold": ("F", "v", "#9467bd"), "torus": ("NS", "^", "#ff7f0e")}
+CYCLE_SPECIAL_MARKS = {"hopf": ("H", "o", "k"), "sticking": ("S", "s", "#2ca02c"),
+                       "period_doubling": ("PD", "D", "#d62728"),
+                       "fold": ("F", "v", "#9467bd"), "torus": ("NS", "^", "#ff7f0e")}
 BRANCH_COLOURS = ("#1f4e9c", "#d62728", "#2ca02c", "#9467bd", "#8c564b")
 
 
@@ -634,7 +636,7 @@ def branches(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
             for q, kind in enumerate(kinds):
                 if k > 0 and q == 0:
                     continue                     # a doubled branch starts at its parent's period doubling
-                text, marker, mc = SPECIAL_MARKS.get(str(kind), ("?", "x", "k"))
+                text, marker, mc = CYCLE_SPECIAL_MARKS.get(str(kind), ("?", "x", "k"))
                 xv, yv = float(ds[f"special_{par}"].values[q]), 1e3 * float(ds.special_amplitude.values[q])
                 top.plot(xv, yv, marker=marker, ms=6, mfc=mc, mec="k", mew=0.6, ls="none", zorder=6)
                 top.annotate(text, (xv, yv), textcoords="offset points", xytext=(3, 5 if q % 2 else -10), fontsize=7,
@@ -643,7 +645,7 @@ def branches(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
             if ds[par].attrs.get("scale") == "log":
                 top.set_xscale("log")
                 _plain_log_ticks(top.xaxis)
-        for kind, (text, marker, mc) in SPECIAL_MARKS.items():
+        for kind, (text, marker, mc) in CYCLE_SPECIAL_MARKS.items():
             if any(kind in found[n].special_kind.values for n in by_panel[pname]):
                 top.plot([], [], marker=marker, mfc=mc, mec="k", mew=0.6, ls="none",
                          label=f"{text}: {kind.replace('_', ' ')}" + (" (v = 0)" if kind == "sticking" else ""))
