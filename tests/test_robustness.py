@@ -81,13 +81,23 @@ def test_sigkill_then_rerun_computes_only_what_was_missing_and_matches_bit_for_b
         np.testing.assert_array_equal(result[name].values, uninterrupted[name].values)
 
 
+def _signal_state(pid: int) -> dict:
+    """The blocked, ignored and caught signal masks of a process (Linux /proc), for failure messages."""
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except OSError:
+        return {}
+    return dict(ln.split(":\t", 1) for ln in lines if ln.startswith(("SigBlk", "SigIgn", "SigCgt")))
+
+
 def test_ctrl_c_stops_cleanly_keeps_a_readable_store_and_says_how_to_resume(tmp_path):
     args = [*LONG, f"paths.outputs={tmp_path}"]          # the default LocalCluster: worker processes
     proc = start(*args, start_new_session=True)
     wait_for_blocks(tmp_path, proc, 5)
+    signals = _signal_state(proc.pid)               # if Ctrl-C is ever lost, say what the process had set
     os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, (out, err)
+    assert proc.returncode == 130, (signals, out[-2000:], err[-2000:])
     assert "interrupted" in err and "rerun the same command to resume" in err
     group = zarr.open_group(str(store_of(tmp_path)), mode="r")
     record = progress(store_of(tmp_path))
