@@ -13,10 +13,14 @@ from typing import Callable
 
 import numpy as np
 
+from fistage.sections import at_crossings, distinct_counts, upward_crossings
+
 from . import dataset as D
 
 OSCILLATING = 1e-4   # m/s: tail amplitude of ε̇ of a sustained oscillation at v_r = 10 mm/s
 SETTLED = 1e-5       # m/s
+SECTION_TOL = 1e-3   # × |v_r|: section values closer than this are one point of an orbit (Fig. 24)
+CHAOTIC = 0.01       # λ_max/ω_n above this is chaos; limit cycles measure |λ_max/ω_n| < 1e-3 (Fig. 24)
 
 
 @dataclass(frozen=True)
@@ -152,6 +156,79 @@ def fig12_agreement(stores) -> Verdict:
                    share == 1.0)
 
 
+def _orbit(stores):
+    """Fig. 24 along k_i: (k_i, distinct section points, λ_max/ω_n, the linear (Hopf) k_i values)."""
+    panels = stores["fig24"]
+    sec = D.role(panels, "poincare").sel(system="beta")
+    lyap = D.role(panels, "lyapunov").sel(system="beta")
+    lin = D.role(panels, "linear").sel(system="beta")
+    tol = SECTION_TOL * abs(float(D.params(sec).vr))
+    counts = distinct_counts(sec.section_deps.values, tol, tol)
+    up, w = upward_crossings(lin.margin.values)
+    hopf = np.exp(at_crossings(np.log(lin.ki.values), np.flatnonzero(up), w))
+    return sec.ki.values, counts, lyap.lyapunov_n.values, hopf
+
+
+def period_runs(stores) -> list[tuple[int, float, float]]:
+    """Fig. 24 along k_i: runs of equal counts of distinct section points, (count, first k_i, last k_i)."""
+    ki, counts, _, _ = _orbit(stores)
+    edges = [0, *(np.flatnonzero(np.diff(counts)) + 1), len(ki)]
+    return [(int(counts[a]), float(ki[a]), float(ki[b - 1])) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def period_changes(stores) -> dict[str, float]:
+    """Fig. 24: the first k_i of the runs of 1, 2 and 4 section points that lead into chaos (the last such runs
+    before the first λ_max/ω_n > CHAOTIC), and that first chaotic k_i."""
+    ki, counts, lam, _ = _orbit(stores)
+    chaos = float(ki[np.argmax(lam > CHAOTIC)]) if (lam > CHAOTIC).any() else np.inf
+    out = {f"period {m}": np.nan for m in (1, 2, 4)}
+    for m, first, _ in period_runs(stores):
+        if first < chaos and m in (1, 2, 4):
+            out[f"period {m}"] = first
+    out["chaos"] = chaos
+    return out
+
+
+def fig24_exponents(stores) -> Verdict:
+    ki, counts, lam, _ = _orbit(stores)
+    chaos = float(lam[np.argmin(np.abs(np.log(ki / 8e6)))])
+    cycle = float(lam[np.argmin(np.abs(np.log(ki / 3e6)))])
+    return Verdict(chaos, f"λ_max/ω_n at k_i = 8e6 (at 3e6, on the period-1 cycle: {cycle:.2g})",
+                   chaos > CHAOTIC and abs(cycle) < 0.1 * CHAOTIC and counts[np.argmin(np.abs(np.log(ki / 3e6)))] == 1)
+
+
+def fig24_branches(stores) -> Verdict:
+    ki, counts, lam, hopf = _orbit(stores)
+    above = ki >= 1.1 * hopf[0] if len(hopf) else np.zeros_like(ki, bool)
+    single = bool(above.any()) and counts[np.argmax(above)] == 1
+    band = int(counts[lam > CHAOTIC].max()) if (lam > CHAOTIC).any() else 0
+    return Verdict(float(band), "most distinct section points where λ_max > 0 (one branch at 1.1 × the Hopf k_i)",
+                   single and band > 8)
+
+
+def fig24_route(stores) -> Verdict:
+    f = period_changes(stores)
+    return Verdict(f["chaos"], "k_i where chaos (λ_max/ω_n > 0.01) begins, after period 1, 2, 4 "
+                   f"(first at {f['period 1']:.3g}, {f['period 2']:.3g}, {f['period 4']:.3g})",
+                   bool(f["period 1"] < f["period 2"] < f["period 4"] < f["chaos"]))
+
+
+def fig25_coexistence(stores) -> Verdict:
+    co = D.role(stores["fig25"], "coexistence").sel(system="beta")
+    x, y = D.plane(co)
+    both = co.coexist.transpose(x, y).values
+    stable = co.linear_stable.transpose(x, y).values
+    pad = np.pad(stable, 1, mode="edge")
+    near = np.zeros_like(stable)                      # a grid neighbour (diagonals too) of the other linear verdict
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            near |= pad[1 + dx: pad.shape[0] - 1 + dx, 1 + dy: pad.shape[1] - 1 + dy] != stable
+    n_stable = int((both & stable).sum())
+    return Verdict(float(n_stable), "linearly stable grid points where end states coexist (every coexisting point "
+                   f"next to the linear boundary: {bool((~both | near).all())})",
+                   n_stable >= 1 and bool((~both | near).all()))
+
+
 CLAIMS = [
     Claim("Adding the FI shrinks the stable PD gain region (Fig. 3).", ("fig03",), fi_shrinks_pd),
     Claim("Adding the FI shrinks the stable PID gain region (Fig. 5).", ("fig05",), fi_shrinks_pid),
@@ -167,4 +244,12 @@ CLAIMS = [
     Claim("Fig. 15: β's limit cycle in (2) is much smaller than α's in (1).", ("fig15",), fig15_cycle_ratio),
     Claim("Fig. 15 (3) is chaotic (Poincaré section, Fig. 20).", ("fig20",), fig15_chaos),
     Claim("The linear boundary and the simulated amplitude map agree (Fig. 12).", ("fig12",), fig12_agreement),
+    Claim("Fig. 24: λ_max > 0 at k_i = 8e6 (chaos) and ≈ 0 on the period-1 cycle at k_i = 3e6.", ("fig24",),
+          fig24_exponents),
+    Claim("Fig. 24: one branch just above the Hopf k_i; more than 8 distinct section points in the chaotic band.",
+          ("fig24",), fig24_branches),
+    Claim("Fig. 24: the route to chaos along k_i is period doubling: 1, 2, 4 points, then λ_max > 0.", ("fig24",),
+          fig24_route),
+    Claim("Fig. 25: end states coexist only next to the linear boundary, on its stable side too "
+          "(there the linear map is optimistic).", ("fig25",), fig25_coexistence),
 ]

@@ -89,6 +89,9 @@ class FigureConfig:
     max_points: int = 10_000_000
     #: Solver settings this figure needs on top of the ``solver`` group (e.g. a longer horizon).
     solver: dict[str, Any] = field(default_factory=dict)
+    #: An analysis kind's own settings, by kind (pipeline.analyses.SETTINGS holds their schemas), e.g.
+    #: {poincare: {section: eps}}; each is checked against its schema in pipeline.spec.
+    options: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass

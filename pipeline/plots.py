@@ -17,6 +17,7 @@ import xarray as xr  # noqa: E402
 from matplotlib.colors import ListedColormap, LogNorm, TwoSlopeNorm  # noqa: E402
 
 from fistage.params import DEFAULTS  # noqa: E402
+from fistage.sections import at_crossings, distinct_counts, upward_crossings  # noqa: E402
 
 from . import dataset as D  # noqa: E402
 from .spec import View  # noqa: E402
@@ -497,9 +498,136 @@ def frf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     return fig
 
 
+# -- orbits and coexisting attractors (beyond the paper) ---------------------------------------------
+
+#: Section values closer than this many |v_r| are one point of an orbit (period counting, Fig. 24).
+SECTION_TOL = 1e-3
+
+
+def _line_axis(ds: xr.Dataset) -> str:
+    """The one grid axis of a panel computed along a line."""
+    return next(d for d in ds["status"].dims if d != D.SYSTEM)
+
+
+def hopf_crossings(lin: xr.Dataset, name: str) -> list[float]:
+    """Where the stored margin along ``name`` changes sign from stable to unstable (interpolated, log axis)."""
+    x = lin[name].values
+    log = lin[name].attrs.get("scale") == "log"
+    up, w = upward_crossings(lin["margin"].values)
+    c = at_crossings(np.log(x) if log else x, np.flatnonzero(up), w)
+    return [float(v) for v in (np.exp(c) if log else c)]
+
+
+def orbit(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Fig. 24: the orbit diagram (section values after the transient) along one parameter, the number of
+    distinct section points, and the largest Lyapunov exponent beneath; the linear (Hopf) limit dashed."""
+    sec, lyap = D.role(panels, "poincare"), D.role(panels, "lyapunov")
+    lin = next((ds for ds in panels.values() if ds.attrs.get(D.ROLE) == "linear"), None)
+    system = str(sec["system"].values[0])
+    sec, lyap = sec.sel(system=system), lyap.sel(system=system)
+    name = _line_axis(sec)
+    state = "deps" if "section_deps" in sec else next(v[len("section_"):] for v in sec.data_vars
+                                                        if v.startswith("section_"))
+    vr = abs(float(D.params(sec).vr))
+    fig, (a0, a1, a2) = plt.subplots(3, 1, figsize=(7.4, 7.0), sharex=True, constrained_layout=True,
+                                     gridspec_kw={"height_ratios": [3.0, 1.0, 1.6]})
+    x = sec[name].values
+    vals = sec[f"section_{state}"].values
+    scale = 1e3 if state.startswith("deps") else 1.0
+    xx = np.broadcast_to(x[:, None], vals.shape)
+    keep = np.isfinite(vals)
+    a0.plot(xx[keep], scale * vals[keep], ",", color="k", alpha=0.6, rasterized=True)
+    a0.plot(xx[keep], scale * vals[keep], ".", ms=0.8, color="k", alpha=0.35, rasterized=True)
+    a0.set_ylabel(f"{STATE_LABELS[state].split(' (')[0]} on the section" + (" (mm/s)" if scale != 1 else ""))
+    a0.set_title(view.panels[sec.attrs[D.PANEL]].title or "Poincaré section", fontsize=8.5)
+    counts = distinct_counts(vals, SECTION_TOL * vr, SECTION_TOL * vr)
+    a1.step(x, np.maximum(counts, 0.7), where="mid", color="#3b6fb6", lw=1.0)
+    a1.set_yscale("log")
+    a1.set_yticks([1, 2, 4, 8, 100])
+    a1.set_yticklabels(["1", "2", "4", "8", "100"])
+    a1.set_ylim(0.7, max(200, counts.max() * 1.5))
+    a1.set_ylabel("distinct\npoints")
+    lam = lyap["lyapunov_n"].values
+    a2.plot(lyap[name].values, lam, ".-", ms=2.0, lw=0.6, color=BOUNDARY_COLOUR)
+    a2.axhline(0.0, color="k", lw=0.8)
+    a2.set_ylabel(r"$\lambda_{max}/\omega_n$")
+    a2.set_xlabel(axis_label(sec[name]))
+    if sec[name].attrs.get("scale") == "log":
+        a2.set_xscale("log")
+    a2.set_xlim(float(x.min()), float(x.max()))
+    for h in hopf_crossings(lin.sel(system=system), name) if lin is not None else []:
+        for ax in (a0, a1, a2):
+            ax.axvline(h, color="#555555", ls="--", lw=0.9)
+        a0.annotate(f"Hopf (linear)\n{SYMBOLS.get(name, name)} = {h:.3g}", (h, 0.97),
+                    xycoords=("data", "axes fraction"), xytext=(4, 0), textcoords="offset points", va="top",
+                    fontsize=7.5, color="#333333")
+    _suptitle(fig, panels, view)
+    return fig
+
+
+END_STATE_COLOURS = ("#bbbbbb", "#cfe3f5", "#f39c34", "#d62728", "#7b1fa2")
+END_STATE_LABELS = ("none reached by the horizon", "one end state", "two coexisting", "three coexisting",
+                    "four or more")
+
+
+def coexistence(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Fig. 25: the number of distinct end states from several initial states over a plane, beside the largest
+    tail amplitude of ε̇ among them; the linear boundary over both, the default gains starred."""
+    lin, co = D.role(panels, "linear"), D.role(panels, "coexistence")
+    _, xname, yname = _plane(co)
+    systems = list(co["system"].values)
+    fig, axes = plt.subplots(len(systems), 2, figsize=(9.0, 3.8 * len(systems)), squeeze=False,
+                             constrained_layout=True)
+    cmap = ListedColormap(END_STATE_COLOURS)
+    amp = co["amp_deps"].max("initial").values
+    finite = amp[np.isfinite(amp) & (amp > 0)]
+    norm = LogNorm(vmin=max(float(finite.min()), float(finite.max()) * 1e-3) if finite.size else 1e-9,
+                   vmax=float(finite.max()) if finite.size else 1.0)
+    mesh = None
+    labels = ", ".join(str(v) for v in co["initial"].values)
+    for r, system in enumerate(systems):
+        a0, a1 = axes[r]
+        sub, l_sub = co.sel(system=system), lin.sel(system=system)
+        n = np.clip(sub["n_end_states"].transpose(yname, xname).values, 0, len(END_STATE_COLOURS) - 1)
+        a0.pcolormesh(co[xname].values, co[yname].values, n, cmap=cmap, vmin=-0.5,
+                      vmax=len(END_STATE_COLOURS) - 0.5, shading="nearest", rasterized=True)
+        both = (sub["coexist"] & sub["linear_stable"]).transpose(yname, xname).values
+        yy, xx = np.meshgrid(co[yname].values, co[xname].values, indexing="ij")
+        if both.any():
+            a0.plot(xx[both], yy[both], "s", mfc="none", mec="k", ms=4.5, mew=0.8, ls="none",
+                    label="coexisting, linearly stable")
+        present = sorted(set(np.unique(n).tolist()))
+        handles = [plt.Rectangle((0, 0), 1, 1, fc=END_STATE_COLOURS[i], ec="0.5", lw=0.5) for i in present]
+        leg = [END_STATE_LABELS[i] for i in present]
+        if both.any():
+            handles.append(a0.lines[-1])
+            leg.append("coexisting, linearly stable")
+        handles.append(plt.Rectangle((0, 0), 1, 1, fc="none", ec="k", lw=0.5, hatch="////"))
+        leg.append("linearly stable")
+        handles.append(plt.Line2D([], [], color="k", lw=1.2))
+        leg.append("linear stability boundary")
+        a0.legend(handles, leg, loc="lower left", fontsize=6.5, framealpha=0.9)
+        stable = l_sub["stable"].transpose(yname, xname).values.astype(float)
+        a0.contourf(lin[xname].values, lin[yname].values, stable, levels=[0.5, 1.5], colors="none", hatches=["////"])
+        _boundary(a0, l_sub, colour="k", lw=1.2)
+        a0.set_title(f"{SYSTEM_TITLES.get(system, system)}: distinct end states from {labels}", fontsize=8.5)
+        z = np.clip(sub["amp_deps"].max("initial").transpose(yname, xname).values, norm.vmin, None)
+        mesh = a1.pcolormesh(co[xname].values, co[yname].values, z, norm=norm, cmap="magma", shading="nearest",
+                             rasterized=True)
+        _boundary(a1, l_sub, colour="#1f9bff", lw=1.3)
+        a1.set_title(f"{SYSTEM_TITLES.get(system, system)}: largest tail amplitude of " + r"$\dot\varepsilon$",
+                     fontsize=8.5)
+        for ax in (a0, a1):
+            _setup(ax, co, xname, yname)
+            _mark_default(ax, co, xname, yname)
+        fig.colorbar(mesh, ax=a1, label=r"max over initial states of amp $\dot\varepsilon$ (m/s)")
+    _suptitle(fig, panels, view)
+    return fig
+
+
 KINDS = {"region": region, "families": families, "classes": classes, "locus": locus, "simmap": simmap,
          "timeseries": timeseries, "phase": phase, "cycles": cycles, "section": section, "lyapmap": lyapmap,
-         "stribeck": stribeck, "frf": frf}
+         "stribeck": stribeck, "frf": frf, "orbit": orbit, "coexistence": coexistence}
 
 
 def draw(view: View, panels: dict[str, xr.Dataset]) -> plt.Figure:

@@ -25,7 +25,7 @@ from . import identity
 from .claims import CLAIMS
 from .store import DamagedStore, StoreError, describe, open_complete
 
-BEYOND = {"fig20", "fig21"}
+BEYOND = {"fig20", "fig21", "fig24", "fig25"}
 
 
 def expected_hash(figure: str) -> str | None:

@@ -57,6 +57,8 @@ class PlotKind:
     roles: frozenset
     families: int | None = 0
     isolated: bool = False
+    #: it draws every panel along one axis (no plane): an analysis that spans a plane runs along a line
+    line: bool = False
 
 
 PLOTS: dict[str, PlotKind] = {
@@ -66,6 +68,8 @@ PLOTS: dict[str, PlotKind] = {
     "phase": PlotKind(frozenset({"trajectories"})), "cycles": PlotKind(frozenset({"trajectories"})),
     "section": PlotKind(frozenset({"poincare"})), "lyapmap": PlotKind(frozenset({"linear", "lyapunov"})),
     "stribeck": PlotKind(frozenset({"steady_state"})), "frf": PlotKind(frozenset({"frf"})),
+    "orbit": PlotKind(frozenset({"poincare", "lyapunov"}), line=True),
+    "coexistence": PlotKind(frozenset({"linear", "coexistence"})),
 }
 
 
@@ -260,8 +264,13 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
     _check(analysis in analyses.REGISTRY, f"{key}.analysis" if pc.analysis else "figure.analysis",
            f"unknown analysis {analysis!r}; known: {', '.join(analyses.REGISTRY)}")
     kind = analyses.get(analysis)
+    schema = analyses.SETTINGS.get(analysis)
     try:
-        options = kind.options(ctx)
+        if schema is None:
+            options = kind.options(ctx)
+        else:           # the kind's own settings, figure.options.<kind>, checked against its schema
+            raw = (fig.options or {}).get(analysis)
+            options = kind.options(ctx, _typed(schema, {} if raw is None else raw, f"figure.options.{analysis}"))
     except OptionError as exc:
         raise ConfigError(exc.key, exc.message) from None
     sys_names = tuple(pc.systems or fig.systems)
@@ -319,7 +328,12 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
     declared = pc.plane if pc.plane is not None else fig.plane
     plane_key = f"{key}.plane" if pc.plane is not None else "figure.plane"
     plane: tuple[str, ...] = ()
-    if kind.plane:
+    if fig.plot in PLOTS and PLOTS[fig.plot].line:
+        _check(len(axes) == 1 and not cases, f"{key}.axes",
+               f"plot {fig.plot!r} draws every panel along one axis (panel {name!r} has "
+               f"{len(axes)}{' and cases' if cases else ''})")
+        _check(declared is None, plane_key, f"plot {fig.plot!r} draws along one axis, without a plane")
+    elif kind.plane:
         _check(len(axes) >= 2, f"{key}.axes", f"a {analysis} panel needs two axes to span its plane")
         _check(declared is not None or len(axes) == 2, "figure.plane",
                f"panel {name!r} has {len(axes)} axes ({', '.join(axes)}): name the two of its plane, "
@@ -409,8 +423,10 @@ def _check_plot(plot: str, specs: list[PanelSpec], isolated: bool) -> None:
            f"plot {plot!r} draws {', '.join(sorted(kind.roles))}; this figure computes {', '.join(sorted(roles))}")
     _check(not kind.isolated or isolated, "figure.plot", f"plot {plot!r} needs figure.isolated=true")
     for s in specs:
-        # a root locus runs along its one axis; any other axis, or any beside a plane, is a family
-        families = [a.name for a in s.axes if a.name not in s.plane][1 if s.kind.whole_first_axis else 0:]
+        # a root locus, or a panel a line plot draws, runs along its one axis; any other axis, or any beside a
+        # plane, is a family
+        along = s.kind.whole_first_axis or kind.line
+        families = [a.name for a in s.axes if a.name not in s.plane][1 if along else 0:]
         if kind.families is not None and s.kind.name in kind.roles:
             hint = "; figure.plot=region draws one subplot per member" if s.kind.plane else ""
             _check(len(families) == kind.families, "figure.plot",
@@ -454,6 +470,11 @@ def _resolve(cfg: DictConfig, check_plot: bool) -> Resolved:
     _check(fig.resolution is None or fig.resolution >= 2, "figure.resolution", f"must be ≥ 2 (got {fig.resolution})")
     _check(0 < fig.boundary_rtol < 0.1, "figure.boundary_rtol", f"must be in (0, 0.1) (got {fig.boundary_rtol})")
     solver = _solver(cfg)
+    used = {str(pc.analysis or fig.analysis) for _, _, pc in _panel_configs(fig)}
+    for kind_name in fig.options or {}:
+        _check(kind_name in analyses.SETTINGS, f"figure.options.{kind_name}",
+               f"no analysis takes options by that name; known: {', '.join(analyses.SETTINGS) or 'none'}")
+        _check(kind_name in used, f"figure.options.{kind_name}", f"no panel of this figure runs {kind_name!r}")
     ident = _typed(IdentificationConfig, cfg.identification, "identification")
     ctx = Context(bool(fig.isolated), float(fig.boundary_rtol), solver, ident, ROOT, Path(str(cfg.paths.outputs)))
     specs, views = [], {}

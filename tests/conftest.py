@@ -13,9 +13,12 @@ def defaults():
     return Params()
 
 
-RESOLUTION = {"fig08": 161, "fig12": 12, "fig21": 6}
+RESOLUTION = {"fig08": 161, "fig12": 12, "fig21": 6, "fig24": 8, "fig25": 4}
 #: Extra overrides that keep a figure's test computation short.
-QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=300001")}
+QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=300001"),
+         "fig24": ("figure.solver.horizon_tn=800", "figure.solver.samples=40001",
+                   "figure.solver.lyapunov_transient_tn=300"),
+         "fig25": ("figure.solver.horizon_tn=2000", "figure.solver.tail_samples=1000")}
 
 
 @pytest.fixture(scope="session")

@@ -14,13 +14,19 @@ no code outside it branches on an analysis name.
 * ``map`` — a nonlinear simulation per grid point, reduced to tail metrics (Fig. 12);
 * ``trajectories`` — nonlinear simulations kept whole on a time grid (Figs. 13–16);
 * ``lyapunov`` — the largest Lyapunov exponent per grid point (Fig. 21);
-* ``poincare`` — Poincaré sections of long trajectories (Fig. 20);
-* ``identification`` — friction parameters fitted to measurements (Figs. 18–19).
+* ``poincare`` — Poincaré sections of long trajectories (Figs. 20, 24);
+* ``identification`` — friction parameters fitted to measurements (Figs. 18–19);
+* ``coexistence`` — several initial states per grid point, their end states compared (Fig. 25).
+
+A kind with settings of its own (``figure.options.<kind>``) names their schema in :data:`SETTINGS`;
+its ``options`` callable then takes ``(context, settings)``.
 """
 
 from __future__ import annotations
 
+from . import coexistence, poincare
 from .base import Analysis, Context, run_block
+from .coexistence import COEXISTENCE
 from .identification import IDENTIFICATION
 from .linear import LINEAR
 from .locus import LOCUS
@@ -29,9 +35,11 @@ from .poincare import POINCARE
 from .simulate import MAP, TRAJECTORIES
 
 REGISTRY: dict[str, Analysis] = {a.name: a for a in (LINEAR, LOCUS, MAP, TRAJECTORIES, LYAPUNOV, POINCARE,
-                                                       IDENTIFICATION)}
+                                                       IDENTIFICATION, COEXISTENCE)}
+#: kind → the schema of its ``figure.options.<kind>`` (a dataclass)
+SETTINGS: dict[str, type] = {POINCARE.name: poincare.Settings, COEXISTENCE.name: coexistence.Settings}
 
-__all__ = ["REGISTRY", "Analysis", "Context", "get", "run_block"]
+__all__ = ["REGISTRY", "SETTINGS", "Analysis", "Context", "get", "run_block"]
 
 
 def get(name: str) -> Analysis:
