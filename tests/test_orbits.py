@@ -123,10 +123,9 @@ def test_fig24_stores_the_section_on_eps_and_the_exponents_on_one_ki_axis(figure
     sec, lyap = panels["orbit"].sel(system="beta"), panels["lyapunov"].sel(system="beta")
     np.testing.assert_array_equal(sec.ki.values, lyap.ki.values)
     assert "section_deps" in sec and "section_eps" not in sec
-    assert int(sec.n_crossings.isel(ki=-1)) > 10 and int(sec.n_crossings.isel(ki=0)) < 10
-    assert float(lyap.lyapunov_n.isel(ki=0)) < 0           # ki = 1e6: the equilibrium attracts
-    ki = sec.ki.values
-    hopf = claims._orbit({"fig24": panels})[3]
+    ki, counts, lam, hopf = claims._orbit({"fig24": panels})
+    assert int(sec.n_crossings.isel(ki=-1)) > 10 and counts[-1] >= 1          # ki = 1e7: an orbit
+    assert counts[0] == 0 and lam[0] < 0                   # ki = 1e6: the equilibrium attracts
     assert len(hopf) == 1 and 1.4e6 < hopf[0] < 1.8e6 and ki[0] < hopf[0] < ki[-1]
 
 

@@ -21,8 +21,10 @@ title: Coexisting attractors over the $k_p$–$k_d$ plane
 caption: >-
   System β at k_i = 1e6 N/(m·s), v_r = 2 mm/s, each grid point simulated from rest, from near the
   slipping equilibrium and from a large velocity kick (5 v_r). Colour: the number of distinct end
-  states (settled on the equilibrium, or oscillations of different amplitude); outlined: points where
-  they coexist. Black: the linear stability boundary (stable inside); star: the default gains.
+  states (settled on the equilibrium, or oscillations of different amplitude); squares: coexisting
+  where the equilibrium is linearly stable (hatched), so the linear map is optimistic there. Black:
+  the linear stability boundary. Right: the largest tail amplitude of ε̇ among the three runs. The
+  default gains (k_p = 2e4, k_d = 2e2) lie outside this window.
 analysis: linear
 plot: coexistence
 systems: [beta]
