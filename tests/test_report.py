@@ -50,9 +50,9 @@ def test_the_page_lists_every_claim_with_its_verdict_and_marks_missing_data(tmp_
     assert page.count("n/a") == len(claims.CLAIMS) - 1
     assert "Region of stable PD gain" in page                 # the caption, from fig03's config
     assert "not evaluated: no dataset for fig05" in page
-    assert "1 of 11 claims hold" in page
+    assert f"1 of {len(claims.CLAIMS)} claims hold" in page
     flipped = report.render(pd_store(0.1, 0.6), tmp_path)
-    assert flipped.count("class='fail verdict'") == 1 and "0 of 11 claims hold" in flipped
+    assert flipped.count("class='fail verdict'") == 1 and f"0 of {len(claims.CLAIMS)} claims hold" in flipped
 
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -70,7 +70,7 @@ def test_the_report_renders_in_headless_chromium(tmp_path):
     dom = subprocess.run([CHROMIUM, *flags, "--dump-dom", page.as_uri()], capture_output=True, text=True,
                          timeout=120).stdout
     assert '<table id="claims">' in dom and dom.count("<tr>") == len(claims.CLAIMS) + 1
-    assert "1 of 11 claims hold" in dom
+    assert f"1 of {len(claims.CLAIMS)} claims hold" in dom
     shot = tmp_path / "shot.png"
     subprocess.run([CHROMIUM, *flags, f"--screenshot={shot}", "--window-size=1200,900", page.as_uri()],
                    capture_output=True, timeout=120)
