@@ -606,7 +606,7 @@ def coexistence(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         leg.append("linearly stable")
         handles.append(plt.Line2D([], [], color="k", lw=1.2))
         leg.append("linear stability boundary")
-        a0.legend(handles, leg, loc="lower left", fontsize=6.5, framealpha=0.9)
+        a0.legend(handles, leg, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=3, fontsize=6.5, frameon=False)
         stable = l_sub["stable"].transpose(yname, xname).values.astype(float)
         a0.contourf(lin[xname].values, lin[yname].values, stable, levels=[0.5, 1.5], colors="none", hatches=["////"])
         _boundary(a0, l_sub, colour="k", lw=1.2)
