@@ -94,6 +94,9 @@ class FigureConfig:
     #: Continuation settings shared by every panel (analysis ``hopf``: fistage.hopf.ContinuationOptions;
     #: analysis ``cycles``: fistage.cycles.CycleOptions); a panel's own ``continuation`` goes over them.
     continuation: dict[str, Any] = field(default_factory=dict)
+    #: An analysis kind's own settings, by kind (pipeline.analyses.SETTINGS holds their schemas), e.g.
+    #: {poincare: {section: eps}}; each is checked against its schema in pipeline.spec.
+    options: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass

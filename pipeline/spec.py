@@ -58,6 +58,8 @@ class PlotKind:
     roles: frozenset
     families: int | None = 0
     isolated: bool = False
+    #: it draws every panel along one axis (no plane): an analysis that spans a plane runs along a line
+    line: bool = False
 
 
 PLOTS: dict[str, PlotKind] = {
@@ -69,6 +71,8 @@ PLOTS: dict[str, PlotKind] = {
     "stribeck": PlotKind(frozenset({"steady_state"})), "frf": PlotKind(frozenset({"frf"})),
     "hopf": PlotKind(frozenset({"hopf"})),
     "branches": PlotKind(frozenset({"cycles"})),
+    "orbit": PlotKind(frozenset({"poincare", "lyapunov"}), line=True),
+    "coexistence": PlotKind(frozenset({"linear", "coexistence"})),
 }
 
 
@@ -278,9 +282,14 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
     continuation = {**shared_cont, **pc.continuation}
     cont_keys = {k: f"{key}.continuation.{k}" if k in pc.continuation else f"figure.continuation.{k}"
                  for k in continuation}
-    panel_ctx = PanelContext(name, key, sys_names, dict(fixed), continuation, cont_keys)
+    panel_ctx = dataclasses.replace(ctx, panel=PanelContext(name, key, sys_names, dict(fixed), continuation, cont_keys))
+    schema = analyses.SETTINGS.get(analysis)
     try:
-        options = kind.options(dataclasses.replace(ctx, panel=panel_ctx))
+        if schema is None:
+            options = kind.options(panel_ctx)
+        else:           # the kind's own settings, figure.options.<kind>, checked against its schema
+            raw = (fig.options or {}).get(analysis)
+            options = kind.options(panel_ctx, _typed(schema, {} if raw is None else raw, f"figure.options.{analysis}"))
     except OptionError as exc:
         raise ConfigError(exc.key, exc.message) from None
     chunk = int(pc.chunk_points or fig.chunk_points)
@@ -327,7 +336,12 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
     declared = pc.plane if pc.plane is not None else fig.plane
     plane_key = f"{key}.plane" if pc.plane is not None else "figure.plane"
     plane: tuple[str, ...] = ()
-    if kind.plane:
+    if fig.plot in PLOTS and PLOTS[fig.plot].line:
+        _check(len(axes) == 1 and not cases, f"{key}.axes",
+               f"plot {fig.plot!r} draws every panel along one axis (panel {name!r} has "
+               f"{len(axes)}{' and cases' if cases else ''})")
+        _check(declared is None, plane_key, f"plot {fig.plot!r} draws along one axis, without a plane")
+    elif kind.plane:
         _check(len(axes) >= 2, f"{key}.axes", f"a {analysis} panel needs two axes to span its plane")
         _check(declared is not None or len(axes) == 2, "figure.plane",
                f"panel {name!r} has {len(axes)} axes ({', '.join(axes)}): name the two of its plane, "
@@ -417,8 +431,10 @@ def _check_plot(plot: str, specs: list[PanelSpec], isolated: bool) -> None:
            f"plot {plot!r} draws {', '.join(sorted(kind.roles))}; this figure computes {', '.join(sorted(roles))}")
     _check(not kind.isolated or isolated, "figure.plot", f"plot {plot!r} needs figure.isolated=true")
     for s in specs:
-        # a root locus runs along its one axis; any other axis, or any beside a plane, is a family
-        families = [a.name for a in s.axes if a.name not in s.plane][1 if s.kind.whole_first_axis else 0:]
+        # a root locus, or a panel a line plot draws, runs along its one axis; any other axis, or any beside a
+        # plane, is a family
+        along = s.kind.whole_first_axis or kind.line
+        families = [a.name for a in s.axes if a.name not in s.plane][1 if along else 0:]
         if kind.families is not None and s.kind.name in kind.roles:
             hint = "; figure.plot=region draws one subplot per member" if s.kind.plane else ""
             _check(len(families) == kind.families, "figure.plot",
@@ -462,6 +478,11 @@ def _resolve(cfg: DictConfig, check_plot: bool) -> Resolved:
     _check(fig.resolution is None or fig.resolution >= 2, "figure.resolution", f"must be ≥ 2 (got {fig.resolution})")
     _check(0 < fig.boundary_rtol < 0.1, "figure.boundary_rtol", f"must be in (0, 0.1) (got {fig.boundary_rtol})")
     solver = _solver(cfg)
+    used = {str(pc.analysis or fig.analysis) for _, _, pc in _panel_configs(fig)}
+    for kind_name in fig.options or {}:
+        _check(kind_name in analyses.SETTINGS, f"figure.options.{kind_name}",
+               f"no analysis takes options by that name; known: {', '.join(analyses.SETTINGS) or 'none'}")
+        _check(kind_name in used, f"figure.options.{kind_name}", f"no panel of this figure runs {kind_name!r}")
     ident = _typed(IdentificationConfig, cfg.identification, "identification")
     ctx = Context(bool(fig.isolated), float(fig.boundary_rtol), solver, ident, ROOT, Path(str(cfg.paths.outputs)))
     specs, views = [], {}
