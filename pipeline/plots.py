@@ -662,6 +662,7 @@ def branches(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         par = str(first.attrs["parameter"])
         bottom.set_xlabel(axis_label(first[par]))
     fig.suptitle(view.title)
+    return fig
 
 
 # -- orbits and coexisting attractors (beyond the paper) ---------------------------------------------
