@@ -295,6 +295,41 @@ CLAIMS = [
 ]
 
 
+def cascade_doublings(stores) -> list[float]:
+    """Fig. 23: the k_i of every period doubling on branch (a) and its doubled branches at which the branch
+    changes stability (a doubling on an already unstable branch cannot show in an orbit diagram)."""
+    out = []
+    for ds in _branches(stores, "a").values():
+        par, stable = str(ds.attrs["parameter"]), ds.stable.values
+        for kind, index, value in zip(ds.special_kind.values, ds.special_index.values, ds[f"special_{par}"].values):
+            if str(kind) == "period_doubling" and 0 < int(index) < len(stable) and stable[index - 1] != stable[index]:
+                out.append(float(value))
+    return sorted(set(out))
+
+
+def doublings_off_splits(doublings, ki, counts, lam) -> tuple[float, list[float]]:
+    """How far (in grid steps of the log-spaced ``ki``) each period doubling on the route to chaos lies from
+    the nearest change of the orbit diagram's number of distinct section points ``counts``; returns the
+    largest distance and the doublings judged: those inside the diagram before its first λ_max/ω_n >
+    CHAOTIC (``lam``) and at least a grid step from every other one (the diagram can resolve them). NaN if none."""
+    ki, counts, lam = np.asarray(ki, float), np.asarray(counts), np.asarray(lam, float)
+    chaos = float(ki[np.argmax(lam > CHAOTIC)]) if (lam > CHAOTIC).any() else np.inf
+    step = float(np.median(np.diff(np.log(ki))))
+    changes = np.sqrt(ki[:-1] * ki[1:])[np.diff(counts) != 0]
+    pds = [x for x in doublings if ki[0] < x < chaos]
+    judged = [x for i, x in enumerate(pds) if all(abs(np.log(x / y)) >= step for j, y in enumerate(pds) if j != i)]
+    if not judged or not changes.size:
+        return np.nan, judged
+    return max(float(np.min(np.abs(np.log(x / changes)))) / step for x in judged), judged
+
+
+def fig23_doublings_split_fig24(stores) -> Verdict:
+    ki, counts, lam, _ = _orbit(stores)
+    worst, judged = doublings_off_splits(cascade_doublings(stores), ki, counts, lam)
+    where = ", ".join(f"{x:.4g}" for x in judged) or "none"
+    return Verdict(worst, f"largest distance, in Fig. 24 grid steps, from a period doubling continued in Fig. 23 "
+                          f"(k_i = {where}) to a change in the number of section points", bool(worst <= 1.0))
+
 def fig22_curves_match_boundary(stores) -> Verdict:
     worst = 0.0
     for ds in stores["fig22"].values():
@@ -328,4 +363,6 @@ CLAIMS += [
           fig24_route),
     Claim("Fig. 25: end states coexist only next to the linear boundary, on its stable side too "
           "(there the linear map is optimistic).", ("fig25",), fig25_coexistence),
+    Claim("Figs. 23–24: every period doubling continued on the route to chaos sits where the orbit diagram's "
+          "branches split (within one of its grid steps).", ("fig23", "fig24"), fig23_doublings_split_fig24),
 ]

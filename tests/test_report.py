@@ -85,3 +85,16 @@ def test_a_store_made_by_another_config_is_left_out_of_the_report(tmp_path):
     write_whole(tmp_path / "data" / "fig03.zarr", {"main": ds}, {dataset.HASH: "not-the-current-one"})
     stores, left_out = report.load_stores(tmp_path)
     assert stores == {} and left_out == {"fig03": "made by another config or code version"}
+
+
+def test_a_continued_period_doubling_must_sit_where_the_orbit_diagram_splits():
+    ki = np.geomspace(1e6, 1e7, 401)
+    counts = np.where(ki < 5.57e6, 1, np.where(ki < 6.40e6, 2, 4))
+    lam = np.where(ki < 6.6e6, 0.0, 0.05)
+    worst, judged = claims.doublings_off_splits([5.575e6, 6.405e6], ki, counts, lam)
+    assert judged == [5.575e6, 6.405e6] and worst <= 1.0
+    shifted, _ = claims.doublings_off_splits([5.575e6 * 1.03, 6.405e6], ki, counts, lam)   # ≈ 5 grid steps off
+    assert shifted > 4
+    # a doubling past the onset of chaos, or closer than a grid step to another, is not judged
+    _, judged = claims.doublings_off_splits([1.8027e6, 1.8044e6, 7e6], ki, counts, lam)
+    assert judged == []
