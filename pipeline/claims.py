@@ -330,6 +330,30 @@ def fig23_doublings_split_fig24(stores) -> Verdict:
     return Verdict(worst, f"largest distance, in Fig. 24 grid steps, from a period doubling continued in Fig. 23 "
                           f"(k_i = {where}) to a change in the number of section points", bool(worst <= 1.0))
 
+def coexistence_on_subcritical(kp_coexisting, kp_curve, criticality) -> tuple[float, int]:
+    """The share of ``kp_coexisting`` (plane-x values of linearly stable points with coexisting end states)
+    whose nearest point (in log x) of the stability boundary's Hopf curve (``kp_curve``, with ``criticality``
+    +1 subcritical, −1 supercritical) is subcritical; and how many points were judged."""
+    x = np.asarray(kp_coexisting, float)
+    curve, crit = np.asarray(kp_curve, float), np.asarray(criticality)
+    if not x.size or not curve.size:
+        return np.nan, int(x.size)
+    nearest = np.argmin(np.abs(np.log(x[:, None] / curve[None, :])), axis=1)
+    return float(np.mean(crit[nearest] == 1)), int(x.size)
+
+
+def fig25_coexistence_is_subcritical(stores) -> Verdict:
+    co = D.role(stores["fig25"], "coexistence").sel(system="beta")
+    hp = D.role(stores["fig25"], "hopf").sel(system="beta")
+    xname, yname = D.plane(co)
+    both = (co.coexist & co.linear_stable).transpose(xname, yname).values
+    xs = np.broadcast_to(co[xname].values[:, None], both.shape)[both]
+    onb = hp.hopf_on_boundary.values & np.isfinite(hp.hopf_x.values)
+    share, n = coexistence_on_subcritical(xs, hp.hopf_x.values[onb], hp.hopf_criticality.values[onb])
+    return Verdict(share, f"share of the {n} linearly stable coexisting points of Fig. 25 beside a subcritical "
+                          "(l1 > 0) stretch of the continued Hopf boundary", bool(n >= 1 and share == 1.0))
+
+
 def fig22_curves_match_boundary(stores) -> Verdict:
     worst = 0.0
     for ds in stores["fig22"].values():
@@ -365,4 +389,7 @@ CLAIMS += [
           "(there the linear map is optimistic).", ("fig25",), fig25_coexistence),
     Claim("Figs. 23–24: every period doubling continued on the route to chaos sits where the orbit diagram's "
           "branches split (within one of its grid steps).", ("fig23", "fig24"), fig23_doublings_split_fig24),
+    Claim("Figs. 22 and 25: a linearly stable point has a coexisting hunting cycle only beside a subcritical "
+          "stretch of the Hopf boundary (l1 > 0) — the normal form predicts where the linear map is optimistic.",
+          ("fig25",), fig25_coexistence_is_subcritical),
 ]

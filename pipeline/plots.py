@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.colors import ListedColormap, LogNorm, TwoSlopeNorm  # noqa: E402
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
+from matplotlib.ticker import FixedLocator, FuncFormatter, LogLocator, MaxNLocator, NullFormatter  # noqa: E402
 
 from fistage.params import DEFAULTS  # noqa: E402
 from fistage.sections import at_crossings, distinct_counts, upward_crossings  # noqa: E402
@@ -732,15 +732,31 @@ def orbit(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     return fig
 
 
-END_STATE_COLOURS = ("#bbbbbb", "#cfe3f5", "#f39c34", "#d62728", "#7b1fa2")
+END_STATE_COLOURS = ("#bbbbbb", "#cfe3f5", "#f39c34", "#7b1fa2", "#2b0a3d")   # none of them a boundary colour
 END_STATE_LABELS = ("none reached by the horizon", "one end state", "two coexisting", "three coexisting",
                     "four or more")
 
 
+def _narrow_log_ticks(axis, lo: float, hi: float) -> None:
+    """A log axis spanning less than a decade: four or five plain labels instead of crowded 10^k multiples."""
+    ticks = [t for t in MaxNLocator(5, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+             if lo * (1 - 1e-9) <= t <= hi * (1 + 1e-9)]
+
+    def label(v, _):
+        k = int(np.floor(np.log10(abs(v)))) if v else 0
+        return f"{v / 10 ** k:.3g}e{k}" if abs(k) >= 3 else f"{v:.3g}"
+
+    axis.set_major_locator(FixedLocator(ticks))
+    axis.set_major_formatter(FuncFormatter(label))
+    axis.set_minor_formatter(NullFormatter())
+
+
 def coexistence(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Fig. 25: the number of distinct end states from several initial states over a plane, beside the largest
-    tail amplitude of ε̇ among them; the linear boundary over both, the default gains starred."""
-    lin, co = D.role(panels, "linear"), D.role(panels, "coexistence")
+    tail amplitude of ε̇ among them; the stability boundary over both — on the left the continued Hopf curve
+    coloured by the sign of l1 (subcritical stretches are where the linear map can be optimistic), generalized
+    Hopf points starred — and the default gains starred."""
+    lin, co = D.role(panels, "hopf"), D.role(panels, "coexistence")
     _, xname, yname = _plane(co)
     systems = list(co["system"].values)
     fig, axes = plt.subplots(len(systems), 2, figsize=(9.0, 3.8 * len(systems)), squeeze=False,
@@ -771,12 +787,24 @@ def coexistence(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
             leg.append("coexisting, linearly stable")
         handles.append(plt.Rectangle((0, 0), 1, 1, fc="none", ec="k", lw=0.5, hatch="////"))
         leg.append("linearly stable")
-        handles.append(plt.Line2D([], [], color="k", lw=1.2))
-        leg.append("linear stability boundary")
+        crit = set(np.unique(l_sub["hopf_criticality"].values[l_sub["hopf_on_boundary"].values]).tolist())
+        for code, text in ((-1, "boundary: supercritical Hopf (l1 < 0)"), (1, "boundary: subcritical Hopf (l1 > 0)")):
+            if code in crit:
+                handles.append(plt.Line2D([], [], color=HOPF_COLOURS[code], lw=1.9))
+                leg.append(text)
+        gh = l_sub["special_kind"].values == list(HOPF_SPECIAL_MARKS).index("generalized_hopf")
+        if gh.any():
+            marker, colour, text = HOPF_SPECIAL_MARKS["generalized_hopf"]
+            a0.plot(l_sub["special_x"].values[gh], l_sub["special_y"].values[gh], marker=marker, color=colour,
+                    mec="k", mew=0.5, ms=9, ls="none", zorder=6)
+            handles.append(plt.Line2D([], [], marker=marker, color=colour, mec="k", mew=0.5, ms=9, ls="none"))
+            leg.append(text)
         a0.legend(handles, leg, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=3, fontsize=6.5, frameon=False)
         stable = l_sub["stable"].transpose(yname, xname).values.astype(float)
         a0.contourf(lin[xname].values, lin[yname].values, stable, levels=[0.5, 1.5], colors="none", hatches=["////"])
-        _boundary(a0, l_sub, colour="k", lw=1.2)
+        for xs, ys, c, onb in _hopf_runs(l_sub):
+            if onb:
+                a0.plot(xs, ys, color=HOPF_COLOURS[c], lw=1.9, zorder=4)
         a0.set_title(f"{SYSTEM_TITLES.get(system, system)}: distinct end states from {labels}", fontsize=8.5)
         z = np.clip(sub["amp_deps"].max("initial").transpose(yname, xname).values, norm.vmin, None)
         mesh = a1.pcolormesh(co[xname].values, co[yname].values, z, norm=norm, cmap="magma", shading="nearest",
@@ -787,6 +815,10 @@ def coexistence(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         for ax in (a0, a1):
             _setup(ax, co, xname, yname)
             _mark_default(ax, co, xname, yname)
+            for axis, name in ((ax.xaxis, xname), (ax.yaxis, yname)):
+                values = co[name].values
+                if co[name].attrs.get("scale") == "log" and values.max() / values.min() < 10:
+                    _narrow_log_ticks(axis, values.min(), values.max())
         fig.colorbar(mesh, ax=a1, label=r"max over initial states of amp $\dot\varepsilon$ (m/s)")
     _suptitle(fig, panels, view)
     return fig

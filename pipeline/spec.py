@@ -72,7 +72,7 @@ PLOTS: dict[str, PlotKind] = {
     "hopf": PlotKind(frozenset({"hopf"})),
     "branches": PlotKind(frozenset({"cycles"})),
     "orbit": PlotKind(frozenset({"poincare", "lyapunov"}), line=True),
-    "coexistence": PlotKind(frozenset({"linear", "coexistence"})),
+    "coexistence": PlotKind(frozenset({"hopf", "coexistence"})),
 }
 
 

@@ -98,3 +98,12 @@ def test_a_continued_period_doubling_must_sit_where_the_orbit_diagram_splits():
     # a doubling past the onset of chaos, or closer than a grid step to another, is not judged
     _, judged = claims.doublings_off_splits([1.8027e6, 1.8044e6, 7e6], ki, counts, lam)
     assert judged == []
+
+
+def test_coexistence_beside_a_supercritical_boundary_fails_the_subcritical_claim():
+    curve = np.geomspace(6e4, 1.2e5, 50)
+    crit = np.where((curve > 7.0e4) & (curve < 8.8e4), 1, -1)
+    share, n = claims.coexistence_on_subcritical([7.5e4, 8.0e4], curve, crit)
+    assert (share, n) == (1.0, 2)
+    share, _ = claims.coexistence_on_subcritical([7.5e4, 1.1e5], curve, crit)     # one beside the blue stretch
+    assert share == 0.5

@@ -1,7 +1,7 @@
 # Beyond the paper — coexisting attractors of System β over the kp–kd plane (ki = 1e6) at vr = 2 mm/s,
 # zoomed on the low-kd edge of the stable region: every grid point is run from rest (the paper's
 # start), from near the slipping equilibrium and from a large kick, and marked where the end states
-# differ; the linear stability boundary is drawn over the map.
+# differ; the stability boundary is drawn over the map, coloured by the sign of l1 (its Hopf criticality).
 #
 # Why this plane: at v_r = 10 mm/s no coexistence was found on the stable side of the boundary in the
 # kp–ki, kd–ki or kp–kd planes (edge points of 60 × 60 grids, 6 initial states, runs to 20000 t_n:
@@ -22,8 +22,9 @@ caption: >-
   System β at k_i = 1e6 N/(m·s), v_r = 2 mm/s, each grid point simulated from rest, from near the
   slipping equilibrium and from a large velocity kick (5 v_r). Colour: the number of distinct end
   states (settled on the equilibrium, or oscillations of different amplitude); squares: coexisting
-  where the equilibrium is linearly stable (hatched), so the linear map is optimistic there. Black:
-  the linear stability boundary. Right: the largest tail amplitude of ε̇ among the three runs. The
+  where the equilibrium is linearly stable (hatched), so the linear map is optimistic there. The
+  stability boundary is the continued Hopf curve: blue where it is supercritical (l1 < 0), red where
+  subcritical (l1 > 0), the generalized Hopf points (l1 = 0) starred. Right: the largest tail amplitude of ε̇ among the three runs. The
   default gains (k_p = 2e4, k_d = 2e2) lie outside this window.
 analysis: linear
 plot: coexistence
@@ -49,8 +50,10 @@ axes:
   kp: {scale: log, start: 6.0e4, stop: 1.2e5, num: 30}
   kd: {scale: lin, start: 39.5, stop: 45.5, num: 30}
 panels:
-  linear:
-    title: linear analysis
+  # the boundary: the linear grid seeds the Hopf curve, continued with l1 along it (analysis hopf, Fig. 22)
+  hopf:
+    title: linear analysis and Hopf criticality
+    analysis: hopf
     axes:
       kp: {scale: log, start: 6.0e4, stop: 1.2e5, num: 201}
       kd: {scale: lin, start: 39.5, stop: 45.5, num: 201}
