@@ -721,6 +721,9 @@ def orbit(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     a2.set_xlabel(axis_label(sec[name]))
     if sec[name].attrs.get("scale") == "log":
         a2.set_xscale("log")
+        a2.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        a2.xaxis.set_major_formatter(FuncFormatter(_short_number))
+        a2.xaxis.set_minor_formatter(NullFormatter())
     a2.set_xlim(float(x.min()), float(x.max()))
     for h in hopf_crossings(lin.sel(system=system), name) if lin is not None else []:
         for ax in (a0, a1, a2):
@@ -737,17 +740,18 @@ END_STATE_LABELS = ("none reached by the horizon", "one end state", "two coexist
                     "four or more")
 
 
+def _short_number(v: float, _=None) -> str:
+    """A tick label: 2e6, 1.2e5, 45, 0.5 (no "e+06")."""
+    k = int(np.floor(np.log10(abs(v)))) if v else 0
+    return f"{v / 10 ** k:.3g}e{k}" if abs(k) >= 3 else f"{v:.3g}"
+
+
 def _narrow_log_ticks(axis, lo: float, hi: float) -> None:
     """A log axis spanning less than a decade: four or five plain labels instead of crowded 10^k multiples."""
     ticks = [t for t in MaxNLocator(5, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
              if lo * (1 - 1e-9) <= t <= hi * (1 + 1e-9)]
-
-    def label(v, _):
-        k = int(np.floor(np.log10(abs(v)))) if v else 0
-        return f"{v / 10 ** k:.3g}e{k}" if abs(k) >= 3 else f"{v:.3g}"
-
     axis.set_major_locator(FixedLocator(ticks))
-    axis.set_major_formatter(FuncFormatter(label))
+    axis.set_major_formatter(FuncFormatter(_short_number))
     axis.set_minor_formatter(NullFormatter())
 
 

@@ -16,7 +16,7 @@ defaults:
   - _self_
 
 name: fig24
-title: Orbit diagram of System β along $k_i$, with the largest Lyapunov exponent
+title: Orbit diagram along $k_i$, with the largest Lyapunov exponent
 caption: >-
   System β at k_p = 2e4 N/m, k_d = 2e2 N·s/m, v_r = 10 mm/s, from rest, along k_i. Top: ε̇ where
   ε crosses 0 upwards (Poincaré section), after a transient of 1000 t_n — one branch on a period-1
