@@ -13,6 +13,9 @@ from fistage.simulation import SolverOptions
 
 #: Branch (a) from its Hopf point (ki ≈ 1.633e6) just past the onset of sticking and the first period doubling.
 A = cycles.CycleOptions(parameter="ki", start=1e6, stop=1.81e6, max_points=30, samples=400)
+#: Branch (b) under PD along kd from its Hopf point (kd ≈ 158) past its period doubling at kd ≈ 97, and the
+#: period-2 branch born there.
+B = cycles.CycleOptions(parameter="kd", start=200.0, stop=90.0, max_points=14, samples=400, doublings=1)
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +48,26 @@ def test_a_period_doubling_is_detected_with_a_multiplier_at_minus_one(branch_a):
     assert 1.63e6 < pd.value < 1.81e6
     before, after = branch_a.points[pd.index - 1], branch_a.points[pd.index]
     assert before.stable and not after.stable     # the cycle loses stability there
+
+
+def test_the_switch_at_a_period_doubling_finds_the_doubled_cycle_not_the_old_one_twice():
+    p = Params(ki=0.0)
+    parent, child = cycles.branches(systems.BETA, p, B, name="b")
+    assert child.level == 1 and parent.switches[-1] == (child.special[0].value, f"followed: {child.name}")
+    at = next(s for s in parent.special if s.kind == cycles.PERIOD_DOUBLING and s.value == child.special[0].value)
+    assert at in cycles.losses(parent) and abs(at.multiplier + 1) < 1e-3
+    first = child.points[0]
+    assert abs(first.value / at.value - 1) < 0.02
+    assert first.period == pytest.approx(2 * at.period, rel=2e-3)      # twice the parent's period at the switch
+    assert first.min_v < 0 and first.trivial_error < 1e-4     # past the onset of sticking: the kinks cost accuracy
+    prob = cycles._Problem(systems.BETA, p, B, SolverOptions(), 2 * math.pi / parent.special[0].multiplier.imag)
+    # the parent traversed twice closes after half its period; the doubled cycle does not
+    twice = prob.pack_u(at.orbit.x0, 2 * at.orbit.period, at.orbit.u[-1])
+    assert cycles.half_closure(prob, twice) < cycles.DOUBLE_COVER
+    assert cycles.half_closure(prob, first.u) > 100 * cycles.DOUBLE_COVER
+    assert child.half_closure == pytest.approx(cycles.half_closure(prob, first.u), rel=1e-6)
+    # and farther along, the doubled cycle moves away from its parent: a real period-2 orbit
+    assert cycles.half_closure(prob, child.points[-1].u) > cycles.half_closure(prob, first.u)
 
 
 def test_the_monodromy_matrix_matches_finite_differences(branch_a):
@@ -120,3 +143,11 @@ def test_fig23_through_the_pipeline(figure):
     assert "period_doubling" in kinds and "sticking" in kinds
     pd = kinds.index("period_doubling")
     assert abs(float(a.special_multiplier_real.values[pd]) + 1) < 1e-3
+    # the stability intervals and the losses of stability, as a cross-check reads them
+    assert a.attrs["level"] == 0 and a.attrs["period_multiple"] == 1
+    assert float(a.stable_from.values[0]) == float(a.special_ki.values[0])        # stable from the Hopf point
+    loses = (a.special_kind.values == "period_doubling") & (a.special_unstable_after.values
+                                                            > a.special_unstable_before.values)
+    assert float(a.stable_to.values[0]) == float(a.special_ki.values[loses][0])  # … to the first loss
+    inside = (a.ki.values >= float(a.stable_from.values[0])) & (a.ki.values <= float(a.stable_to.values[0]))
+    assert np.all(a.stable.values[inside])

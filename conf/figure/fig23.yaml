@@ -35,7 +35,7 @@ panels:
       start: 1.0e6
       stop: 1.0e7
       scale: log
-      doublings: 1
+      doublings: 3
   b:
     title: (b) along $k_d$, PD ($k_i$ = 0), $k_p$ = 2e4
     fixed: {ki: 0.0}

@@ -4,12 +4,35 @@ A whole analysis, computed in the client (no grid): each panel continues the per
 the first Hopf point of the equilibrium in the range of its continuation parameter
 (``continuation.parameter``, ``start``, ``stop``, …: :class:`fistage.cycles.CycleOptions`), for its
 one system, at the params config with the panel's fixed values; with ``continuation.doublings`` also
-the period-doubled branches of the cascade. Every branch is one stored group (role ``cycles``,
-named after the panel, ``<panel>-pd1`` … for the doubled ones): along ``branch_point`` the parameter,
-period, amplitudes, minimum sliding speed, Floquet multipliers (``multiplier``: the trivial one first)
-and stability; along ``special`` the Hopf point, folds, period doublings, torus bifurcations and the
-onset of sticking, located on the branch. Its identity is the continuation settings, the system, the
-fixed values and the solver settings it uses (method, step budget, divergence bound, first step).
+the period-doubled branches of the cascade. Every branch is one stored group (role ``cycles``, named
+after the panel, ``<panel>-pd1`` … for the doubled ones). Its identity is the continuation settings, the
+system, the fixed values and the solver settings it uses (method, step budget, divergence bound, first
+step). What a group holds (P stands for the continued parameter's name, e.g. ``ki``):
+
+* along ``branch_point``: the coordinate ``P``, ``period``, ``amp_<state>`` (amplitude (max − min)/2 of
+  eps, deps, eps_b, deps_b), ``min_v`` and ``min_speed``, the Floquet multipliers ``multiplier_real`` /
+  ``multiplier_imag`` (dimension ``multiplier``, the trivial one first), ``trivial_error``, ``iterations``,
+  and the flags ``stable`` (every nontrivial |m| < 1) and ``sticking`` (past the onset of sticking);
+* along ``special``: the located special points in branch order — ``special_kind`` (hopf, sticking,
+  period_doubling, fold, torus), the coordinate ``special_P``, ``special_period``, ``special_amplitude``,
+  ``special_multiplier_real`` / ``_imag``, ``special_index`` (between branch points index − 1 and index)
+  and ``special_unstable_before`` / ``special_unstable_after`` (multipliers outside the unit circle at
+  those two points: a period doubling with after > before is where the cycle loses stability, the
+  other way round where it regains it); a doubled branch's first special point is the period doubling of
+  its parent it starts from;
+* along ``stable_interval``: ``stable_from`` and ``stable_to`` (in P's units, in branch order), the
+  parameter intervals over which the branch's cycle is stable, bounded by the located special points
+  (Hopf or period doubling at the start, period doubling, fold or torus where stability changes; the
+  last point's value where the branch ends stable, the midpoint of two points where no special point
+  was located between them);
+* attributes: ``branch``, ``parameter``, ``level`` (period doublings from the Hopf branch) and
+  ``period_multiple`` (2^level), ``origin``, ``end`` (how the branch ended), on a doubled branch
+  ``half_closure`` (‖x(T/2) − x0‖ of its first orbit, scaled: it is not its parent traversed twice), and
+  ``switches`` (JSON list of [P, outcome] of every attempt to switch from this branch to a doubled one).
+
+So "the period doublings along k_i" are ``special_ki`` where ``special_kind == "period_doubling"`` over
+the groups of the panel, and "the attracting cycle at k_i has period multiple 2^level" wherever k_i lies
+in a ``[stable_from, stable_to]`` interval of the group of that level.
 """
 
 from __future__ import annotations
@@ -127,6 +150,20 @@ def dataset(br: cycles.Branch, system: systems.System, p: Params, o: CyclesOptio
                                     {"units": "1", "long_name": "the critical multiplier, imaginary part"}),
         "special_index": ("special", np.array([s.index for s in sp], np.int64),
                           {"units": "1", "long_name": "between branch points index − 1 and index"}),
+        "special_unstable_before": ("special", np.array([_unstable(pts, s.index - 1) for s in sp], np.int64),
+                                    {"units": "1", "long_name": "multipliers outside the unit circle at branch point "
+                                                               "index − 1 (−1: none)"}),
+        "special_unstable_after": ("special", np.array([_unstable(pts, s.index) for s in sp], np.int64),
+                                   {"units": "1", "long_name": "multipliers outside the unit circle at branch point "
+                                                              "index (−1: none)"}),
+    })
+    intervals = np.array(cycles.stable_intervals(br), float).reshape(-1, 2)
+    unit = {"units": UNITS[par]}
+    data.update({
+        "stable_from": ("stable_interval", intervals[:, 0],
+                        {**unit, "long_name": f"{LONG_NAMES[par]} where a stable part of the branch begins"}),
+        "stable_to": ("stable_interval", intervals[:, 1],
+                      {**unit, "long_name": f"{LONG_NAMES[par]} where a stable part of the branch ends"}),
     })
     coords = {par: ("branch_point", np.array([orb.value for orb in pts]),
                     {"units": UNITS[par], "long_name": LONG_NAMES[par], "scale": o.cycle.scale}),
@@ -134,7 +171,14 @@ def dataset(br: cycles.Branch, system: systems.System, p: Params, o: CyclesOptio
                                  {"units": UNITS[par], "long_name": f"{LONG_NAMES[par]} at the special point"})}
     return xr.Dataset(data, coords=coords, attrs={
         "role": ROLE, "branch": br.name, "system": br.system, "parameter": par, "origin": br.origin, "end": br.end,
-        "fixed": json.dumps(dict(o.fixed)), "params": json.dumps({k: float(v) for k, v in p.as_dict().items()})})
+        "level": br.level, "period_multiple": 2 ** br.level,
+        "switches": json.dumps([[float(v), outcome] for v, outcome in br.switches]),
+        "fixed": json.dumps(dict(o.fixed)), "params": json.dumps({k: float(v) for k, v in p.as_dict().items()}),
+        **({"half_closure": float(br.half_closure)} if br.level else {})})
+
+
+def _unstable(pts: list, i: int) -> int:
+    return cycles.unstable_count(pts[i]) if 0 <= i < len(pts) else -1
 
 
 def whole(params: Params, o: CyclesOptions) -> Continued:
@@ -155,6 +199,9 @@ def after(result: Continued, params: Params, o: CyclesOptions) -> str | None:
                         + (f", m={s.multiplier.real:+.4f}{s.multiplier.imag:+.4f}j)" if s.kind != cycles.HOPF
                            and np.isfinite(s.multiplier.real) else ")") for s in br.special)
         lines.append(f"branch {br.name} ({len(br.points)} points, ended: {br.end}): {pts}")
+        stable = ", ".join(f"[{a:.6g}, {b:.6g}]" for a, b in cycles.stable_intervals(br))
+        lines.append(f"  stable over {br.parameter} in {stable or 'no interval'}")
+        lines += [f"  switch at {br.parameter}={v:.6g}: {outcome}" for v, outcome in br.switches]
     return "\n  ".join(lines)
 
 

@@ -50,13 +50,20 @@ reduction, rejected steps): the trivial multiplier's distance from 1 (stored, ``
 measures how far the computed orbit and M can still be trusted. ``past_sticking="stop"`` ends the
 branch at the onset instead.
 
-After a period doubling the cascade can be followed (``doublings``): a new branch of period 2T starts at
-the located point with x0 moved along the eigenvector of the multiplier −1 (the same start as at a Hopf
-point), from the branch's last period doubling at which the cycle loses stability (the earlier ones it
-regains stability from bound period-2 bubbles). At a period doubling the doubled branch and the old
-cycle traversed twice cross; the start along the eigenvector is meant to pick the former, but nothing
-checks that it did — a doubled branch whose multipliers are the squares of its parent's is the double
-cover.
+After a period doubling the cascade can be followed (``doublings``: how many levels). The doubled branch
+is sought at the branch's period doublings where the cycle loses stability, in branch order, and the
+first that gives a doubled cycle is the next level (:func:`switch`): unknowns (x0, 2T, μ) at the located
+point, the predictor along the eigenvector w of the multiplier −1 (moved onto the section along f(x0),
+which keeps it in the null space of M² − I). At a period doubling two branches of the 2T system cross:
+the doubled cycle, which leaves along w, and the old cycle traversed twice, which leaves along the old
+branch's tangent t_p. The first corrector therefore works in the hyperplane normal to w orthogonalised
+against t_p, which does not cut the old cycle traversed twice (to first order); and a first orbit that
+closes after half its period (‖x(T/2) − x0‖ ≤ :data:`DOUBLE_COVER`, scaled) is refused as the old cycle
+traversed twice. A period doubling whose switch fails (Newton does not converge, or only the old cycle
+twice is found) is passed over and the next one tried; every attempt and its outcome is kept
+(:attr:`Branch.switches`). Along k_i (Fig. 23 (a)) the period doublings in the grazing region just past
+the onset of sticking are passed over this way, and the cascade goes on from the last loss of stability
+of the period-1 cycle and from the first of each doubled one.
 """
 
 from __future__ import annotations
@@ -79,6 +86,8 @@ KINDS = (HOPF, FOLD, PERIOD_DOUBLING, TORUS, STICKING)
 ENDS = ("left the range", "max_points", "step underflow", "onset of sticking (past_sticking=stop)")
 #: The step in μ of the central difference ∂x(T)/∂μ (μ is O(1): ln of the parameter, or it over its size).
 DMU = 1e-4
+#: A doubled branch's point that closes after half its period to within this (scaled) is its parent twice.
+DOUBLE_COVER = 1e-5
 
 
 @dataclass(frozen=True)
@@ -208,6 +217,9 @@ class Branch:
     special: list = field(default_factory=list)      # Special
     end: str = ""
     origin: str = ""                                  # "hopf" or "period_doubling of <branch>"
+    level: int = 0                                    # period doublings from the Hopf branch (period ≈ 2^level T)
+    half_closure: float = math.nan                    # of a doubled branch's first orbit: ‖x(T/2) − x0‖ (scaled)
+    switches: list = field(default_factory=list)     # (value, outcome) of each attempt to switch to a doubled branch
 
 
 class ContinuationError(ValueError):
@@ -447,6 +459,9 @@ def _locate(prob: _Problem, kind: str, prev: Orbit, ds: float, f_prev: float, f_
         if not (min(a, b) < s < max(a, b)):
             s = 0.5 * (a + b)
         orb = prob.correct(prev.u + s * prev.tangent, prev.tangent, max(s, ds - s))
+        if orb is None and s != 0.5 * (a + b):                 # a secant trial that fails: bisect instead
+            s = 0.5 * (a + b)
+            orb = prob.correct(prev.u + s * prev.tangent, prev.tangent, max(s, ds - s))
         if orb is None:
             return best
         fs = _tests(prob, orb)[kind]
@@ -466,25 +481,33 @@ def _locate(prob: _Problem, kind: str, prev: Orbit, ds: float, f_prev: float, f_
     return best
 
 
-def continue_branch(prob: _Problem, name: str, u0: np.ndarray, t0: np.ndarray, first: Special, origin: str,
+def first_orbit(prob: _Problem, name: str, u0: np.ndarray, t0: np.ndarray, first: Special,
+                normal: np.ndarray | None = None) -> Orbit:
+    """The first orbit of a branch off the point u0 (a Hopf or doubling point): the predictor u0 + ds·t0 corrected
+    in the hyperplane normal to ``normal`` (default t0) through it, ds from ``start_amplitude`` halved down to
+    ``ds_min`` until Newton converges. With a ``normal`` other than t0 the corrected point lies up to 2·ds from the
+    predictor (the branch leaves u0 along t0 only to first order, and the hyperplane is tilted). ContinuationError
+    if no step converges."""
+    o = prob.o
+    ds = o.start_amplitude
+    while ds >= o.ds_min:
+        orb = prob.correct(u0 + ds * t0, t0 if normal is None else normal, ds if normal is None else 2 * ds)
+        if orb is not None:
+            return orb
+        ds *= 0.5
+    raise ContinuationError(f"{name}: the first orbit off the {first.kind.replace('_', ' ')} at {o.parameter} = "
+                            f"{first.value:.6g} does not converge")
+
+
+def continue_branch(prob: _Problem, name: str, orb: Orbit, first: Special, origin: str,
                     range_mu: tuple[float, float], log=None) -> Branch:
-    """Follow one branch from the point u0 (a Hopf or doubling point, not itself an orbit of the branch) along
-    ``t0``; see the module docstring. ``log(line)``, if given, hears of every step."""
+    """Follow one branch from its first orbit ``orb`` (off the special point ``first``, a Hopf or doubling point);
+    see the module docstring. ``log(line)``, if given, hears of every step."""
     log = log or (lambda line: None)
     o = prob.o
     br = Branch(name, prob.system.name, o.parameter, origin=origin)
     br.special.append(first)
     lo, hi = min(range_mu), max(range_mu)
-    ds = o.start_amplitude
-    orb = None
-    while ds >= o.ds_min:
-        orb = prob.correct(u0 + ds * t0, t0, ds)
-        if orb is not None:
-            break
-        ds *= 0.5
-    if orb is None:
-        raise ContinuationError(f"{name}: the first orbit off the {first.kind} point at {o.parameter} = "
-                                f"{first.value:.6g} does not converge")
     br.points.append(orb)
     ds = o.ds
     stick_seen = orb.min_v <= 0
@@ -528,22 +551,90 @@ def continue_branch(prob: _Problem, name: str, u0: np.ndarray, t0: np.ndarray, f
     return br
 
 
-def _cascade_start(br: Branch) -> Special | None:
-    """Where the cascade goes on from a branch: its last period doubling at which the cycle loses stability (more
-    multipliers outside the unit circle after it than before) — earlier ones that it regains stability from
-    bound period-2 bubbles; the last loss of stability is the way into the cascade."""
-    def unstable(orb):
-        return int(np.sum(np.abs(orb.nontrivial) > 1.0))
+def half_closure(prob: _Problem, u: np.ndarray) -> float:
+    """‖x(T/2; x0) − x0‖ over the free states (scaled) for the unknowns u = (x0, T, μ): about the corrector's
+    tolerance for a cycle of period T/2 traversed twice, of the order of the doubled cycle's distance from its
+    parent for a genuine one."""
+    x0, T, mu = prob.unpack(u)
+    y, _, _ = prob.flow(x0, 0.5 * T, mu, False)
+    if y is None:
+        return math.nan
+    return float(np.linalg.norm((y[prob.free] - x0[prob.free]) / prob.scale))
 
-    losses = [s for s in br.special if s.kind == PERIOD_DOUBLING and s.orbit is not None and 0 < s.index
-              and unstable(br.points[s.index]) > unstable(br.points[s.index - 1])]
-    return losses[-1] if losses else None
+
+def switch(prob: _Problem, parent: Branch, at: Special, name: str, range_mu: tuple[float, float],
+           log=None) -> Branch:
+    """The period-doubled branch born at the period doubling ``at`` of ``parent``: unknowns (x0, 2T, μ) at the
+    located point, first tangent along the eigenvector w of the multiplier −1 — moved onto the section along
+    f(x0) (M f(x0) = f(x0), so w + c·f stays in the null space of M² − I) and orthogonalised against the parent's
+    own tangent, so the corrector's hyperplane does not cut the parent traversed twice (the other branch
+    through the point). ContinuationError if the first orbit does not converge or is the parent traversed
+    twice."""
+    orb = at.orbit
+    S = prob.scale
+    w = np.real(orb.eigvecs[:, 1 + int(np.argmin(np.abs(orb.nontrivial + 1.0)))])
+    f = prob.rhs(orb.x0, orb.u[-1])[prob.free] / S
+    w = w - w[prob.k_sec] / f[prob.k_sec] * f
+    u0 = prob.pack_u(orb.x0, 2 * orb.period, orb.u[-1])
+    t0 = np.concatenate([w / np.linalg.norm(w), [0.0, 0.0]])
+    tp = orb.tangent.copy()
+    tp[-2] *= 2.0                                  # the parent's tangent in the unknowns of period 2T
+    tp /= np.linalg.norm(tp)
+    normal = t0 - (t0 @ tp) * tp
+    normal /= np.linalg.norm(normal)
+    first = Special(PERIOD_DOUBLING, at.value, 2 * orb.period, at.amplitude, at.multiplier, 0, orb)
+    start = first_orbit(prob, name, u0, t0, first, normal)
+    closure = half_closure(prob, start.u)
+    if not closure > DOUBLE_COVER:
+        raise ContinuationError(f"{name}: the orbit off the period doubling of {parent.name} at {prob.o.parameter} = "
+                                f"{at.value:.6g} closes after half its period (‖x(T/2) − x0‖ = {closure:.2g}): it is "
+                                f"{parent.name} traversed twice, not a doubled cycle")
+    br = continue_branch(prob, name, start, first, f"period doubling of {parent.name} at {prob.o.parameter} = "
+                         f"{at.value:.6g}", range_mu, log)
+    br.half_closure, br.level = closure, parent.level + 1
+    return br
+
+
+def unstable_count(orb: Orbit) -> int:
+    """How many nontrivial multipliers lie outside the unit circle."""
+    return int(np.sum(np.abs(orb.nontrivial) > 1.0))
+
+
+def losses(br: Branch) -> list[Special]:
+    """The period doublings at which the branch's cycle loses stability (more multipliers outside the unit circle
+    after them than before), in branch order (a doubled branch's own start left out)."""
+    return [s for s in br.special if s.kind == PERIOD_DOUBLING and s.orbit is not None and 0 < s.index
+            and unstable_count(br.points[s.index]) > unstable_count(br.points[s.index - 1])]
+
+
+def stable_intervals(br: Branch) -> list[tuple[float, float]]:
+    """The parameter intervals (from, to), in branch order, over which the branch's cycle is stable: bounded by
+    its first special point (Hopf or the parent's period doubling) where the first orbit is stable, by the located
+    period doubling, fold or torus in a gap where the stability flag changes (the midpoint of the two points'
+    values if none was located there), and by the last point where the branch ends stable."""
+    pts = br.points
+    if not pts:
+        return []
+    out, start = [], (br.special[0].value if pts[0].stable else None)
+    for i in range(1, len(pts)):
+        if pts[i].stable == pts[i - 1].stable:
+            continue
+        here = [s.value for s in br.special if s.index == i and s.kind in (PERIOD_DOUBLING, FOLD, TORUS)]
+        if pts[i].stable:
+            start = here[-1] if here else 0.5 * (pts[i - 1].value + pts[i].value)
+        else:
+            out.append((start, here[0] if here else 0.5 * (pts[i - 1].value + pts[i].value)))
+            start = None
+    if start is not None:
+        out.append((start, pts[-1].value))
+    return out
 
 
 def branches(system: System, p: Params, o: CycleOptions, solver: SolverOptions = SolverOptions(),
              name: str = "branch", log=None) -> list[Branch]:
-    """The limit-cycle branch born at the first Hopf point in [start, stop] (and, with ``o.doublings``, the
-    period-doubled branches after it, each from the first doubling of the one before)."""
+    """The limit-cycle branch born at the first Hopf point in [start, stop] and, with ``o.doublings``, the
+    period-doubled branches of the cascade after it, each from the first period doubling of the one before at
+    which the cycle loses stability and the switch finds a doubled cycle (see the module docstring)."""
     o.check()
     solver.check()
     pid = float(np.asarray(p.ki)) != 0.0
@@ -562,23 +653,18 @@ def branches(system: System, p: Params, o: CycleOptions, solver: SolverOptions =
     t0 = _start_tangent(prob, direction)
     hopf = Special(HOPF, value, t_ref, 0.0, complex(0.0, omega), 0)
     range_mu = (prob.mu(o.start), prob.mu(o.stop))
-    out = [continue_branch(prob, name, u0, t0, hopf, "hopf", range_mu, log)]
+    out = [continue_branch(prob, name, first_orbit(prob, name, u0, t0, hopf), hopf, "hopf", range_mu, log)]
     for k in range(int(o.doublings)):
-        at = _cascade_start(out[-1])
-        if at is None:
+        parent, child = out[-1], None
+        for at in losses(parent):
+            try:
+                child = switch(prob, parent, at, f"{name}-pd{k + 1}", range_mu, log)
+            except ContinuationError as exc:
+                parent.switches.append((at.value, str(exc).partition(": ")[2]))
+                continue
+            parent.switches.append((at.value, f"followed: {child.name}"))
             break
-        orb = at.orbit
-        w = orb.eigvecs[:, 1 + int(np.argmin(np.abs(orb.nontrivial + 1.0)))]
-        u0 = prob.pack_u(orb.x0, 2 * orb.period, orb.u[-1])
-        t0 = np.zeros_like(u0)
-        t0[:-2] = np.real(w)
-        t0[prob.k_sec] = 0.0
-        t0 /= np.linalg.norm(t0)
-        first = Special(PERIOD_DOUBLING, at.value, 2 * orb.period, at.amplitude, at.multiplier, 0, orb)
-        try:
-            out.append(continue_branch(prob, f"{name}-pd{k + 1}", u0, t0, first,
-                                       f"period doubling of {out[-1].name} at {o.parameter} = {at.value:.6g}",
-                                       range_mu, log))
-        except ContinuationError:
+        if child is None:
             break
+        out.append(child)
     return out
