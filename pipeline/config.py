@@ -59,6 +59,9 @@ class PanelConfig:
     chunk_points: Optional[int] = None
     #: A continuation's settings (analysis ``cycles``: parameter, start, stop, …), over the figure's.
     continuation: dict[str, Any] = field(default_factory=dict)
+    #: Windows of the continued parameter drawn enlarged in insets of a branches plot, each
+    #: {window: [lo, hi], at: [x0, y0, width, height]} (``at`` in fractions of the panel's upper axes).
+    zoom: list[Any] = field(default_factory=list)
 
 
 @dataclass

@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import xarray as xr  # noqa: E402
 from matplotlib.colors import ListedColormap, LogNorm, TwoSlopeNorm  # noqa: E402
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
+from matplotlib.ticker import FixedLocator, FuncFormatter, LogLocator, MaxNLocator, NullFormatter  # noqa: E402
 
 from fistage.params import DEFAULTS  # noqa: E402
 
@@ -600,66 +600,216 @@ def _style_runs(seg):
     return out
 
 
-def _plain_log_ticks(axis):
-    """A log axis labelled with plain numbers at 1, 2, 5 × 10^k (a narrow range has no decade to label)."""
-    axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
-    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.3g}"))
+def _tick_text(v: float) -> str:
+    """A tick label: plain between 0.01 and 10^4, else a × 10^n (10^n for a = 1)."""
+    if v == 0 or 0.01 <= abs(v) < 1e4:
+        return f"{v:g}"
+    e = int(math.floor(math.log10(abs(v)) + 1e-9))
+    m = v / 10.0 ** e
+    return f"$10^{{{e}}}$" if abs(m - 1) < 1e-9 else f"${m:.3g}\\times10^{{{e}}}$"
+
+
+def _log_ticks(axis, lo: float, hi: float) -> None:
+    """Major ticks of a log axis over [lo, hi] at 1, 2, 5 × 10^k (or every digit, if that leaves fewer than three;
+    or decades, if it gives more than seven), labelled by :func:`_tick_text`; unlabelled minor ticks."""
+    lo, hi = min(lo, hi), max(lo, hi)
+    decades = range(int(math.floor(math.log10(lo))) - 1, int(math.ceil(math.log10(hi))) + 1)
+    ticks = []
+    for subs in ((1, 2, 5), tuple(range(1, 10))):
+        ticks = [d * 10.0 ** k for k in decades for d in subs if lo <= d * 10.0 ** k <= hi]
+        if len(ticks) >= 3:
+            break
+    if len(ticks) > 7:
+        ticks = [10.0 ** k for k in decades if lo <= 10.0 ** k <= hi] or ticks
+    axis.set_major_locator(FixedLocator(ticks))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: _tick_text(v)))
+    axis.set_minor_locator(LogLocator(subs=tuple(range(2, 10))))
     axis.set_minor_formatter(NullFormatter())
+
+
+def _lin_ticks(axis, n: int = 3) -> None:
+    axis.set_major_locator(MaxNLocator(n))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: _tick_text(v)))
+
+
+def _branch_groups(panels: dict[str, xr.Dataset]) -> dict[str, list[xr.Dataset]]:
+    """The stored branches by panel, each panel's in the order of the cascade (period 1, 2, 4, …)."""
+    by_panel: dict[str, list[xr.Dataset]] = {}
+    for name, ds in panels.items():
+        if ds.attrs.get(D.ROLE) == "cycles":
+            by_panel.setdefault(name.split("-pd")[0], []).append(ds)
+    for group in by_panel.values():
+        group.sort(key=lambda ds: int(ds.attrs.get("level", 0)))
+    return by_panel
+
+
+def _draw_amplitudes(ax, group: list[xr.Dataset], par: str, window=None, legend: bool = True) -> list:
+    """The branches' amplitude of ε̇ against the parameter on ``ax`` (stable solid, unstable dashed) and their special
+    points' markers; the special points inside ``window`` (or all) returned as (x, y, text, colour)."""
+    labels = []
+    for k, ds in enumerate(group):
+        colour = BRANCH_COLOURS[k % len(BRANCH_COLOURS)]
+        x, amp, seg = _branch_line(ds, par)
+        multiple = int(ds.attrs.get("period_multiple", 2 ** k))
+        for i, j, st in _style_runs(seg):
+            ax.plot(x[i:j + 1], amp[i:j + 1], color=colour, lw=1.5 if st else 1.1, ls="-" if st else "--",
+                    label=f"period-{multiple} branch" if legend and i == 0 else None)
+        for q, kind in enumerate(ds.special_kind.values):
+            if k > 0 and q == 0:
+                continue                     # a doubled branch starts at its parent's period doubling
+            text, marker, mc = CYCLE_SPECIAL_MARKS.get(str(kind), ("?", "x", "k"))
+            xv, yv = float(ds[f"special_{par}"].values[q]), 1e3 * float(ds.special_amplitude.values[q])
+            ax.plot(xv, yv, marker=marker, ms=6 if window is None else 5, mfc=mc, mec="k", mew=0.6, ls="none",
+                    zorder=6 if kind != "sticking" else 7)
+            if window is None or window[0] <= xv <= window[1]:
+                labels.append((xv, yv, text, mc))
+    return labels
+
+
+def _place_labels(ax, items: list, fontsize: float = 7.0) -> None:
+    """Labels beside their points without overlapping each other: for each point (in order of x) the first of a few
+    offsets whose box is clear of the labels placed so far and of the other points; a thin leader line where the
+    label sits away from its point."""
+    fig = ax.figure
+    fig.canvas.draw_idle()
+    to_px = ax.transData.transform
+    pts = np.array([to_px((x, y)) for x, y, _, _ in items]) if items else np.empty((0, 2))
+    char_w, h = 0.62 * fontsize * fig.dpi / 72, 1.05 * fontsize * fig.dpi / 72
+    unit = fontsize * fig.dpi / 72
+    offsets = [(0.5, 0.6), (0.5, -1.6), (-1.0, 0.6), (-1.0, -1.6), (0.5, 1.9), (0.5, -2.9), (-1.0, 1.9),
+               (-1.0, -2.9), (1.9, 0.6), (1.9, -1.6), (0.5, 3.2), (0.5, -4.2), (-1.0, 3.2), (-1.0, -4.2)]
+    placed: list[tuple[float, float, float, float]] = []
+    for n in np.argsort(pts[:, 0], kind="stable"):
+        x, y, text, colour = items[n]
+        w = char_w * len(text)
+        px, py = pts[n]
+        choice = None
+        for ox, oy in offsets:
+            dx = ox * unit if ox > 0 else ox * unit - w + unit
+            box = (px + dx, py + oy * unit, px + dx + w, py + oy * unit + h)
+            clear = all(box[2] < b[0] or box[0] > b[2] or box[3] < b[1] or box[1] > b[3] for b in placed)
+            clear = clear and all(not (box[0] - 3 < qx < box[2] + 3 and box[1] - 3 < qy < box[3] + 3)
+                                  for m, (qx, qy) in enumerate(pts) if m != n)
+            if clear:
+                choice = (dx, oy * unit, box)
+                break
+        if choice is None:
+            dx, dy = offsets[0][0] * unit, offsets[0][1] * unit
+            box = (px + dx, py + dy, px + dx + w, py + dy + h)
+        else:
+            dx, dy, box = choice
+        placed.append(box)
+        far = abs(dy) > 1.5 * unit or dx < -w
+        ax.annotate(text, (x, y), xytext=(dx * 72 / fig.dpi, dy * 72 / fig.dpi), textcoords="offset points",
+                    fontsize=fontsize, color=colour, ha="left", va="bottom", zorder=8,
+                    arrowprops={"arrowstyle": "-", "color": colour, "lw": 0.5, "shrinkA": 0, "shrinkB": 3}
+                    if far else None)
+
+
+def _zoom_inset(top, group: list[xr.Dataset], par: str, window: tuple, at: tuple) -> None:
+    """An inset of ``top`` showing the branches over the parameter window enlarged, its special points labelled."""
+    ins = top.inset_axes(at)
+    items = _draw_amplitudes(ins, group, par, window, legend=False)
+    def inside(ds):          # a branch with a special point of its own in the window sets the inset's height
+        return any(window[0] <= float(v) <= window[1] for v in ds[f"special_{par}"].values[1:])
+
+    ys = [1e3 * float(v) for ds in group if inside(ds) for v, x in zip(ds.amp_deps.values, ds[par].values)
+          if window[0] <= x <= window[1]] + [y for _, y, _, _ in items]
+    if ys:
+        pad = 0.12 * (max(ys) - min(ys)) + 1e-3 * max(abs(v) for v in ys)
+        ins.set_ylim(min(ys) - pad, max(ys) + 2.2 * pad)
+    ins.set_xlim(*window)
+    _lin_ticks(ins.xaxis, 3)
+    ins.yaxis.set_major_locator(MaxNLocator(4))
+    ins.tick_params(labelsize=6, length=2, pad=1.5)
+    ins.set_facecolor("white")
+    top.indicate_inset_zoom(ins, edgecolor="0.35", lw=0.6)
+    _place_labels(ins, items, 6.5)
+
+
+def _cascade_table(ax, group: list[xr.Dataset], par: str) -> None:
+    """The period doublings of the cascade (each doubled branch's start, and the first loss of stability of the last
+    branch) with the ratios of successive intervals, in a box at the upper right; nothing without a doubled branch."""
+    rows = []
+    for ds in group[1:]:
+        m = int(ds.attrs.get("period_multiple", 2))
+        rows.append((m // 2, m, float(ds[f"special_{par}"].values[0])))
+    if not rows:
+        return
+    last = group[-1]
+    loses = (last.special_kind.values == "period_doubling") & (last.special_unstable_after.values
+                                                               > last.special_unstable_before.values)
+    loses[0] = False
+    if loses.any():
+        m = int(last.attrs.get("period_multiple", 1))
+        rows.append((m, 2 * m, float(last[f"special_{par}"].values[np.flatnonzero(loses)[0]])))
+    scale = 10.0 ** math.floor(math.log10(max(abs(v) for _, _, v in rows)))
+    unit = _tick_text(scale)
+    lines = [f"period doublings, {SYMBOLS.get(par, par)} ({unit if scale != 1 else ''}"
+             f"{' ' if scale != 1 else ''}{group[0][par].attrs.get('units', '')}):"]
+    lines += [f"  {a} → {b}:  {v / scale:.5f}" for a, b, v in rows]
+    values = [v for _, _, v in rows]
+    ratios = [(values[i + 1] - values[i]) / (values[i + 2] - values[i + 1]) for i in range(len(values) - 2)]
+    if ratios:
+        lines.append("  interval ratios: " + ", ".join(f"{r:.2f}" for r in ratios))
+    ax.text(0.985, 0.975, "\n".join(lines), transform=ax.transAxes, ha="right", va="top", fontsize=6.5,
+            family="DejaVu Sans", bbox={"boxstyle": "round,pad=0.35", "fc": "white", "ec": "0.6", "lw": 0.6})
 
 
 def branches(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Limit-cycle branches: amplitude of ε̇ against the continued parameter (top) and the largest nontrivial
-    Floquet multiplier modulus (bottom); stable solid, unstable dashed; special points marked and labelled."""
-    found = {name: ds for name, ds in panels.items() if ds.attrs.get(D.ROLE) == "cycles"}
-    by_panel: dict[str, list[str]] = {}
-    for name in found:                      # doubled branches (<panel>-pdK) are drawn with their panel
-        by_panel.setdefault(name.split("-pd")[0], []).append(name)
+    Floquet multiplier modulus (bottom); stable solid, unstable dashed; special points marked and labelled, the
+    crowded ones in insets (the panel's ``zoom`` windows) and the cascade's branches in colours by period."""
+    by_panel = _branch_groups(panels)
     cols = list(by_panel)
-    fig, axes = plt.subplots(2, len(cols), figsize=(4.6 * len(cols), 6.2), squeeze=False, sharex="col",
-                             constrained_layout=True, gridspec_kw={"height_ratios": [1.6, 1]})
+    fig, axes = plt.subplots(2, len(cols), figsize=(5.6 * len(cols), 7.0), squeeze=False, sharex="col",
+                             constrained_layout=True, gridspec_kw={"height_ratios": [1.7, 1]})
     for c, pname in enumerate(cols):
         top, bottom = axes[0, c], axes[1, c]
-        for k, name in enumerate(sorted(by_panel[pname])):
-            ds = found[name]
-            par = str(ds.attrs["parameter"])
+        group = by_panel[pname]
+        par = str(group[0].attrs["parameter"])
+        pview = view.panels.get(pname)
+        zooms = tuple(pview.zoom) if pview is not None else ()
+        items = _draw_amplitudes(top, group, par)
+        for k, ds in enumerate(group):
             colour = BRANCH_COLOURS[k % len(BRANCH_COLOURS)]
-            x, amp, seg = _branch_line(ds, par)
-            label = "period-1 branch" if k == 0 else f"period-{2 ** k} branch"
-            for i, j, st in _style_runs(seg):
-                top.plot(x[i:j + 1], amp[i:j + 1], color=colour, lw=1.5 if st else 1.1, ls="-" if st else "--",
-                         label=label if i == 0 else None)
             xp = ds[par].values
             mod = np.hypot(ds.multiplier_real.values[:, 1:], ds.multiplier_imag.values[:, 1:]).max(axis=1)
             for i, j, st in _style_runs(list(ds.stable.values[:-1])):
                 bottom.plot(xp[i:j + 1], mod[i:j + 1], color=colour, lw=1.5 if st else 1.1, ls="-" if st else "--")
-            kinds = ds.special_kind.values
-            for q, kind in enumerate(kinds):
-                if k > 0 and q == 0:
-                    continue                     # a doubled branch starts at its parent's period doubling
-                text, marker, mc = CYCLE_SPECIAL_MARKS.get(str(kind), ("?", "x", "k"))
-                xv, yv = float(ds[f"special_{par}"].values[q]), 1e3 * float(ds.special_amplitude.values[q])
-                top.plot(xv, yv, marker=marker, ms=6, mfc=mc, mec="k", mew=0.6, ls="none", zorder=6)
-                top.annotate(text, (xv, yv), textcoords="offset points", xytext=(3, 5 if q % 2 else -10), fontsize=7,
-                             color=mc)
-                bottom.axvline(xv, color=mc, lw=0.5, alpha=0.6)
-            if ds[par].attrs.get("scale") == "log":
-                top.set_xscale("log")
-                _plain_log_ticks(top.xaxis)
+            for q, kind in enumerate(ds.special_kind.values):
+                if not (k > 0 and q == 0):
+                    mc = CYCLE_SPECIAL_MARKS.get(str(kind), ("?", "x", "k"))[2]
+                    bottom.axvline(float(ds[f"special_{par}"].values[q]), color=mc, lw=0.5, alpha=0.6)
         for kind, (text, marker, mc) in CYCLE_SPECIAL_MARKS.items():
-            if any(kind in found[n].special_kind.values for n in by_panel[pname]):
+            if any(kind in ds.special_kind.values for ds in group):
                 top.plot([], [], marker=marker, mfc=mc, mec="k", mew=0.6, ls="none",
                          label=f"{text}: {kind.replace('_', ' ')}" + (" (v = 0)" if kind == "sticking" else ""))
         top.plot([], [], color="0.3", ls="--", lw=1.1, label="unstable")
-        top.legend(loc="best", fontsize=6.5, ncol=2)
+        top.legend(loc="upper left", fontsize=6.5, ncol=2, framealpha=0.9)
         top.set_ylabel(r"amplitude of $\dot\varepsilon$ (mm/s)")
-        top.set_title(view.panels[pname].title if pname in view.panels else pname)
+        top.set_title(pview.title if pview is not None else pname)
+        log_x = group[0][par].attrs.get("scale") == "log"
+        if log_x:
+            top.set_xscale("log")
+        lo = min(min(float(ds[par].min()), float(ds[f"special_{par}"].min())) for ds in group)
+        hi = max(max(float(ds[par].max()), float(ds[f"special_{par}"].max())) for ds in group)
+        span = (hi / lo) ** 0.03 if log_x else None
+        top.set_xlim(*((lo / span, hi * span) if log_x else (lo - 0.03 * (hi - lo), hi + 0.03 * (hi - lo))))
+        ytop = top.get_ylim()
+        top.set_ylim(ytop[0], ytop[1] + 0.32 * (ytop[1] - ytop[0]))        # room for the legend above the branches
+        if log_x:
+            _log_ticks(top.xaxis, *top.get_xlim())
         bottom.axhline(1.0, color="0.4", lw=0.8)
         bottom.set_yscale("log")
-        _plain_log_ticks(bottom.yaxis)
-        bottom.set_ylabel(r"max nontrivial $|m|$")
-        first = found[sorted(by_panel[pname])[0]]
-        par = str(first.attrs["parameter"])
-        bottom.set_xlabel(axis_label(first[par]))
+        _log_ticks(bottom.yaxis, *bottom.get_ylim())
+        bottom.set_ylabel(r"max nontrivial $|m|$ (Floquet)")
+        bottom.set_xlabel(axis_label(group[0][par]))
+        _cascade_table(top, group, par)
+        zoomed = [it for it in items if not any(w[0] <= it[0] <= w[1] for w, _ in zooms)]
+        _place_labels(top, zoomed)
+        for window, at in zooms:
+            _zoom_inset(top, group, par, window, at)
     fig.suptitle(view.title)
     return fig
 

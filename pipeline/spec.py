@@ -131,6 +131,7 @@ class PanelView:
     marks: dict                     # colour → family value to highlight
     show: tuple[str, ...]           # states a trajectory plot shows
     case_labels: tuple[str, ...]
+    zoom: tuple = ()                # ((lo, hi), (x0, y0, width, height)): insets of a branches plot
 
 
 @dataclass(frozen=True)
@@ -349,12 +350,26 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
         _check(math.isfinite(value), f"{key}.marks.{colour}", "must be finite")
     for state in pc.show:
         _check(state in TRAJECTORY_STATES, f"{key}.show", f"unknown state {state!r}")
+    zoom = tuple(_zoom(z, f"{key}.zoom.{i}") for i, z in enumerate(pc.zoom))
     ordered = [axes[n] for n in axes if n not in plane] + [axes[n] for n in plane]
     spec = PanelSpec(name, analysis, sys_names, tuple(ordered), plane, fixed, derived, tuple(cases), chunk,
                      options, key)
     view = PanelView(str(pc.title if not implicit else fig.title), dict(pc.marks), tuple(pc.show),
-                     tuple(c.label for c in cases))
+                     tuple(c.label for c in cases), zoom)
     return spec, view
+
+
+def _zoom(z, key: str) -> tuple:
+    """One inset of a branches plot: ((lo, hi), (x0, y0, width, height)), checked."""
+    _check(hasattr(z, "keys") and set(z.keys()) == {"window", "at"}, key, "must be {window: [lo, hi], at: [x0, y0, "
+           "width, height]}")
+    window, at = ([*v] if hasattr(v, "__len__") and not isinstance(v, str) else [v] for v in (z["window"], z["at"]))
+    nums = all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in window + at)
+    _check(nums and len(window) == 2 and window[0] < window[1], f"{key}.window", f"must be [lo, hi], lo < hi (got "
+           f"{window})")
+    _check(nums and len(at) == 4 and all(0 <= v <= 1 for v in at) and at[2] > 0 and at[3] > 0, f"{key}.at",
+           f"must be [x0, y0, width, height] in [0, 1] (got {at})")
+    return (float(window[0]), float(window[1])), tuple(float(v) for v in at)
 
 
 def _axis_key(key: str, name: str, own: dict) -> str:
@@ -364,7 +379,7 @@ def _axis_key(key: str, name: str, own: dict) -> str:
 #: Figure keys that say how a figure is drawn, cut into tasks or limited, not what is computed: never
 #: part of its identity, nor of the overrides that tell stores apart.
 PRESENTATION = ("title", "caption", "plot", "chunk_points", "max_points")
-PANEL_PRESENTATION = ("title", "marks", "show", "chunk_points")
+PANEL_PRESENTATION = ("title", "marks", "show", "chunk_points", "zoom")
 
 
 def science(cfg: DictConfig, sweep: Sweep) -> dict:

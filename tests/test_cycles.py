@@ -10,6 +10,8 @@ import pytest
 from fistage import cycles, simulation, stability, systems
 from fistage.params import Params
 from fistage.simulation import SolverOptions
+from pipeline import api
+from pipeline.spec import ConfigError
 
 #: Branch (a) from its Hopf point (ki ≈ 1.633e6) just past the onset of sticking and the first period doubling.
 A = cycles.CycleOptions(parameter="ki", start=1e6, stop=1.81e6, max_points=30, samples=400)
@@ -123,6 +125,14 @@ def test_no_hopf_point_in_the_range_and_ki_from_pd_are_refused():
         cycles.branches(systems.BETA, Params(), cycles.CycleOptions(start=1e5, stop=1e6))
     with pytest.raises(ValueError, match="^parameter: ki cannot be continued"):
         cycles.branches(systems.BETA, Params(ki=0.0), cycles.CycleOptions(start=1e5, stop=1e6))
+
+
+def test_fig23_zoom_windows_are_checked_by_name():
+    assert api.resolve("fig23").view.panels["b"].zoom[0][0][0] < 100
+    with pytest.raises(ConfigError, match=r"figure.panels.a.zoom.0.window: must be \[lo, hi\], lo < hi"):
+        api.resolve("fig23", ["figure.panels.a.zoom=[{window: [2e6, 1e6], at: [0, 0, 0.3, 0.3]}]"])
+    with pytest.raises(ConfigError, match="figure.panels.b.zoom.0.at: must be"):
+        api.resolve("fig23", ["figure.panels.b.zoom=[{window: [90, 99], at: [0, 0, 1.3, 0.3]}]"])
 
 
 def test_fig23_through_the_pipeline(figure):
