@@ -131,9 +131,15 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
 
 
 def run_hopf(n_side: int = 241) -> list[dict]:
-    """Hopf curves of Fig. 3's plane (PD, kp–kd): the project's grid + bisection route (margin on the
-    n×n grid of conf/figure/fig03.yaml, then boundary.refine at rtol 1e-6) against a bisection seed
-    along kd at kp = 2e4 and pseudo-arclength continuation (with l1 at every point), same process."""
+    """Hopf curves of Fig. 3's plane (PD, kp–kd): the project's grid + bisection route against a
+    bisection seed along kd at kp = 2e4 and pseudo-arclength continuation, same process.
+
+    The baseline is that route in its fastest form: the Routh–Hurwitz flag (stability.is_stable, the
+    NumPy fast path) on the n×n grid of conf/figure/fig03.yaml, then boundary.refine at rtol
+    1e-6 bisecting on the same flag (bisection reads only the sign of what it is given). Its margin
+    forms (margin grid and margin bisection, as linear panels do; flag grid with margin bisection)
+    are timed beside it, must give the very same vertices, and are recorded. Every time is the best of
+    repeated runs (at least 3, for at least 0.2 s), the route's and the continuation's alike."""
     box = (1e3, 1e7, 1.0, 1e4)
     kp, kd = np.geomspace(box[0], box[1], n_side), np.geomspace(box[2], box[3], n_side)
     base = Params(ki=0.0)
@@ -141,37 +147,58 @@ def run_hopf(n_side: int = 241) -> list[dict]:
     for system in (systems.ALPHA, systems.BETA):
         pl = hopf.plane(system, base, "kp", "kd", box)
 
-        def grid_route():
-            m = stability.margin(system, pl.at(kp[:, None], kd[None, :]))
-            return boundary.refine(m, kp, kd, lambda a, b: stability.margin(system, pl.at(a, b)),
-                                   log_x=True, log_y=True, rtol=1e-6)
+        def flag(a, b):
+            return np.where(stability.is_stable(system, pl.at(a, b)), -1.0, 1.0)
+
+        def margin(a, b):
+            return stability.margin(system, pl.at(a, b))
+
+        def grid_route(grid=flag, bisect=flag):
+            m = grid(kp[:, None], kd[None, :])
+            return boundary.refine(m, kp, kd, bisect, log_x=True, log_y=True, rtol=1e-6)
+
+        routes = {"Routh flag grid and bisection": (flag, flag), "Routh flag grid, margin bisection": (flag, margin),
+                  "margin grid and bisection": (margin, margin)}
+        times, vertices = {}, {}
+        for name, (g, b) in routes.items():
+            times[name] = _best_time(lambda: grid_route(g, b))
+            vertices[name] = grid_route(g, b)
+        fastest = min(times, key=times.get)
+        bx, by = vertices[fastest]
+        same = all(np.array_equal(v[0], bx, equal_nan=True) and np.array_equal(v[1], by, equal_nan=True)
+                   for v in vertices.values())
+        ok = np.isfinite(bx)
 
         def continuation(l1=True):
             return hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 2e4), l1=l1)
 
         continuation()                                # compile (or load the cache) outside the timing
-        t0 = time.perf_counter()
-        bx, by = grid_route()
-        base_time = time.perf_counter() - t0
-        ok = np.isfinite(bx)
         for l1 in (False, True):
-            ours = min(_timed(lambda: continuation(l1)) for _ in range(5))
+            ours = _best_time(lambda: continuation(l1))
             d = vertex_distance(continuation(l1), bx, by, kp)
             what = "curve (x, y, ω), special points but l1" if not l1 else "curve with l1 and every special point"
             results.append({
                 "name": f"{system.name}: Hopf {what} by continuation (Fig. 3 plane, PD)", "unit": "curves/s",
-                "rate": 1.0 / ours, "baseline": f"{n_side}×{n_side} margin grid + boundary.refine (rtol 1e-6)",
-                "baseline_rate": 1.0 / base_time, "ratio": base_time / ours,
-                "agreement": float(np.mean(d[ok] <= 1e-6)),
-                "agreement_of": "refined grid-boundary vertices within 1e-6 relative of the continued curve",
+                "rate": 1.0 / ours,
+                "baseline": f"{n_side}×{n_side} grid + boundary.refine (rtol 1e-6), fastest form: {fastest}",
+                "baseline_rate": 1.0 / times[fastest], "ratio": times[fastest] / ours,
+                "baseline_forms_s": times, "ratio_by_form": {k: v / ours for k, v in times.items()},
+                "agreement": float(np.mean(d[ok] <= 1e-6)) if same else 0.0,
+                "agreement_of": "refined grid-boundary vertices within 1e-6 relative of the continued curve "
+                                "(and every form of the route giving the same vertices)",
                 "points": int(ok.sum())})
     return results
 
 
-def _timed(fn) -> float:
-    t0 = time.perf_counter()
-    fn()
-    return time.perf_counter() - t0
+def _best_time(fn, min_runs: int = 3, budget: float = 0.2) -> float:
+    """The fastest of repeated runs of ``fn`` (s): at least ``min_runs``, and more until ``budget`` seconds."""
+    best, spent, runs = np.inf, 0.0, 0
+    while runs < min_runs or spent < budget:
+        t0 = time.perf_counter()
+        fn()
+        dt = time.perf_counter() - t0
+        best, spent, runs = min(best, dt), spent + dt, runs + 1
+    return best
 
 
 def main(argv=None) -> None:
@@ -194,6 +221,9 @@ def main(argv=None) -> None:
     for r in results:
         print(f"{r['name']:<{width}}  {r['rate']:>12.3e}  {r['baseline_rate']:>11.3e}  {r['ratio']:>7.0f}×  "
               f"{100 * r['agreement']:.2f}%")
+        for form, ratio in r.get("ratio_by_form", {}).items():
+            print(f"{'    against ' + form:<{width}}  {'':>12}  {1 / r['baseline_forms_s'][form]:>11.3e}  "
+                  f"{ratio:>7.0f}×")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     record = {"when": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "machine": platform.node(),
               "python": platform.python_version(), "single_process": True, "results": results}

@@ -78,6 +78,10 @@ SLOTS = {
 }
 W_SCALE = 10.0          # W = asinh(ω/ω_ref)/W_SCALE
 W_REF = 1e-3            # ω_ref = W_REF·ω at the first seed
+#: slots of the float geometry vector gf (Plane.packed)
+G_WREF, G_LX, G_LY, G_FRICTION = 8, 9, 10, 11
+#: slots of the packed parameters the friction's linearisation at the equilibrium depends on
+FRICTION_SLOTS = {kernels.FS, kernels.FC, kernels.VS, kernels.S0, kernels.S1, kernels.S2, kernels.VR}
 
 
 @dataclass(frozen=True)
@@ -126,15 +130,29 @@ class Plane:
     log: tuple[bool, bool]
     pid: bool
 
-    # numba-side description: floats [xmin, xmax, ymin, ymax, logx, logy, fx, fy, wref], ints [sys, pid, ix, iy]
-    def geometry(self, wref: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    #: the numba-side description, packed once: floats [x_min, x_max, y_min, y_max, log_x, log_y, f_x, f_y,
+    #: ω_ref, ln(x_max/x_min), ln(y_max/y_min), a_z, a_{z,v}, ∂f_f/∂z, ∂f_f/∂v], ints [system, pid, slot_x,
+    #: slot_y, friction fixed over the plane], the packed parameters
+    packed: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
         p0 = kernels.pack(self.params).astype(float)
         (ix, ox), (iy, oy) = SLOTS[self.x], SLOTS[self.y]
         d = self.params.as_dict()
         fx = float(d[ox]) if ox is not None and ox != self.y else 1.0
         fy = float(d[oy]) if oy is not None and oy != self.x else 1.0
-        gf = np.array([*self.box, float(self.log[0]), float(self.log[1]), fx, fy, wref])
-        gi = np.array([kernels.SYSTEM_ID[self.system.name], int(self.pid), ix, iy], dtype=np.int64)
+        lx = math.log(self.box[1] / self.box[0]) if self.log[0] else 0.0
+        ly = math.log(self.box[3] / self.box[2]) if self.log[1] else 0.0
+        fixed = not ({ix, iy} & FRICTION_SLOTS)          # the friction's linearisation is the plane's
+        gf = np.array([*self.box, float(self.log[0]), float(self.log[1]), fx, fy, 0.0, lx, ly, *_sliding(p0)[:4]])
+        gi = np.array([kernels.SYSTEM_ID[self.system.name], int(self.pid), ix, iy, int(fixed)], dtype=np.int64)
+        object.__setattr__(self, "packed", (gf, gi, p0))
+
+    def geometry(self, wref: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(gf, gi, p0) for the compiled kernels, with ω_ref = ``wref``."""
+        gf, gi, p0 = self.packed
+        gf = gf.copy()
+        gf[G_WREF] = wref
         return gf, gi, p0
 
     def to_internal(self, x, y):
@@ -187,101 +205,78 @@ def plane(system: systems.System | str, params: Params, x: str, y: str, box, log
 
 
 # -- compiled characteristic polynomial and defining equations -------------------------------------
+#
+# Everything the continuation does per point runs in these numba functions on preallocated work
+# arrays: the polynomial, the residual and its Jacobian (the ω column analytic, the X and Y columns
+# central differences of the coefficients), the corrector, the stepping, the test functions, l1
+# and the location of the special points. Python only sets up a plane and wraps the results.
 
-@njit(cache=True)
-def _mul(a, na, b, nb, out):
-    """out[0:na+nb-1] = a[0:na]·b[0:nb], coefficients highest power first."""
-    for k in range(na + nb - 1):
-        out[k] = 0.0
-    for i in range(na):
-        for j in range(nb):
-            out[i + j] += a[i] * b[j]
-    return na + nb - 1
-
-
-@njit(cache=True)
-def _set(w, *values):
-    for k in range(len(values)):
-        w[k] = values[k]
-    return w[: len(values)]
-
-
-@njit(cache=True)
-def charpoly(system, pid, P, c):
-    """Monic characteristic polynomial of the Jacobian at the slipping equilibrium into ``c``
-    (highest power first); returns its degree. The transfer-function forms of
-    :meth:`fistage.systems.System.charpoly` on the packed vector P."""
-    return _charpoly(system, pid, P, c, np.empty(64))
-
-
-@njit(cache=True)
-def _charpoly(system, pid, P, c, w):
-    """:func:`charpoly` with a work array ``w`` (64 floats): no allocation in the corrector's loop."""
+@njit(cache=True, inline="always")
+def _sliding(P):
+    """a_z, a_{z,v}, ∂f_f/∂z, ∂f_f/∂v at the slipping equilibrium (Eq. 23–25, 27) and f_k(v_r)."""
     fs, fc, vs, s0, s1, s2, vr = P[kernels.FS], P[kernels.FC], P[kernels.VS], P[kernels.S0], \
         P[kernels.S1], P[kernels.S2], P[kernels.VR]
     e = np.exp(-(vr / vs) ** 2)
     fk = fc + (fs - fc) * e
     az = abs(vr) * s0 / fk
     azv = -2.0 * (fs - fc) * e / fk * vr * vr / (vs * vs)      # −ρ_f·v_r²/v_s² (Eq. 25)
-    dffdv = s2 + s1 * azv
-    nf = _set(w[0:2], dffdv, s0 * azv + s2 * az)
-    lag = _set(w[2:4], 1.0, az)
-    t1, t2, t3 = w[8:16], w[16:24], w[24:32]
-    if system == kernels.ALPHA:
-        m = P[kernels.MT] + P[kernels.MB]
-        if pid:
-            n1 = _mul(lag, 2, _set(w[32:36], m, P[kernels.KD], P[kernels.KP], P[kernels.KI]), 4, t1)
-            n2 = _mul(_set(w[36:39], 1.0, 0.0, 0.0), 3, nf, 2, t2)
-        else:
-            n1 = _mul(lag, 2, _set(w[32:35], m, P[kernels.KD], P[kernels.KP]), 3, t1)
-            n2 = _mul(_set(w[36:38], 1.0, 0.0), 2, nf, 2, t2)
-        n = n1
-        for k in range(n1):
-            c[k] = t1[k]
-        for k in range(n2):
-            c[n1 - n2 + k] += t2[k]
-    else:
-        mt, mb, kf, cf = P[kernels.MT], P[kernels.MB], P[kernels.KFI], P[kernels.CFI]
-        bearing = w[40:44]
-        nb = _mul(_set(w[32:35], mb, cf, kf), 3, lag, 2, bearing)
-        s_ = _set(w[36:38], 1.0, 0.0)
-        _mul(s_, 2, nf, 2, t2)
-        for k in range(3):
-            bearing[nb - 3 + k] += t2[k]
-        k2 = w[44:47]
-        ck = _set(w[48:50], cf, kf)
-        _mul(ck, 2, ck, 2, k2)
-        if pid:
-            n1 = _mul(_set(w[52:56], mt, P[kernels.KD] + cf, P[kernels.KP] + kf, P[kernels.KI]), 4, bearing, 4, t1)
-            nl = _mul(s_, 2, lag, 2, t3)
-            n2 = _mul(t3, nl, k2, 3, t2)
-        else:
-            n1 = _mul(_set(w[52:55], mt, P[kernels.KD] + cf, P[kernels.KP] + kf), 3, bearing, 4, t1)
-            n2 = _mul(lag, 2, k2, 3, t2)
-        n = n1
-        for k in range(n1):
-            c[k] = t1[k]
-        for k in range(n2):
-            c[n1 - n2 + k] -= t2[k]
-    lead = c[0]
-    for k in range(n):
-        c[k] /= lead
-    return n - 1
+    return az, azv, s0 - s1 * az, s2 + s1 * azv, fk
 
 
 @njit(cache=True)
-def _params_at(u, gf, gi, p0, P):
-    """The packed parameters at internal point u = (X, Y, W)."""
+def charpoly(system, pid, P, c):
+    """Monic characteristic polynomial of the Jacobian at the slipping equilibrium into ``c``
+    (highest power first); returns its degree. The transfer-function forms of
+    :meth:`fistage.systems.System.charpoly` on the packed vector P, expanded:
+
+        α: (s + a_z)(m_α s² + k_d s + k_p) + s·N_f(s)             (PD; PID: ·s + k_i, s²·N_f)
+        β: (m_t s² + (k_d + c) s + k_p + k) B(s) − (s + a_z)(c s + k)²   (PID: ·s + k_i, s(s + a_z))
+           B(s) = (m_b s² + c s + k)(s + a_z) + s·N_f(s),  N_f = ∂f_f/∂v·s + σ0·a_{z,v} + σ2·a_z."""
+    az, azv, _, dffdv, _ = _sliding(P)
+    return _poly(system, pid, P, c, az, azv, dffdv)
+
+
+@njit(cache=True, inline="always")
+def _poly(system, pid, P, c, az, azv, dffdv):
+    """:func:`charpoly` given the friction's a_z, a_{z,v} and ∂f_f/∂v at the equilibrium."""
+    n0 = P[kernels.S0] * azv + P[kernels.S2] * az
+    kp, kd, ki = P[kernels.KP], P[kernels.KD], P[kernels.KI]
+    if system == kernels.ALPHA:
+        m = P[kernels.MT] + P[kernels.MB]
+        im = 1.0 / m
+        c[0] = 1.0
+        c[1] = (kd + az * m + dffdv) * im
+        c[2] = (kp + az * kd + n0) * im
+        if pid:
+            c[3] = (ki + az * kp) * im
+            c[4] = az * ki * im
+            return 4
+        c[3] = az * kp * im
+        return 3
+    mt, mb, kf, cf = P[kernels.MT], P[kernels.MB], P[kernels.KFI], P[kernels.CFI]
+    b0, b1, b2, b3 = mb, cf + az * mb + dffdv, kf + az * cf + n0, az * kf           # B(s)
+    g0, g1, g2, g3 = mt, kd + cf, kp + kf, (ki if pid else 0.0)
+    inv = 1.0 / (g0 * b0)
+    c[0] = 1.0
+    c[1] = (g0 * b1 + g1 * b0) * inv
+    # minus (s + a_z)(cs + k)² (PD) or s(s + a_z)(cs + k)² (PID), aligned at s^(n−2)
+    c[2] = (g0 * b2 + g1 * b1 + g2 * b0 - cf * cf) * inv
+    c[3] = (g0 * b3 + g1 * b2 + g2 * b1 + g3 * b0 - 2.0 * cf * kf - az * cf * cf) * inv
+    c[4] = (g1 * b3 + g2 * b2 + g3 * b1 - kf * kf - 2.0 * az * cf * kf) * inv
+    c[5] = (g2 * b3 + g3 * b2 - az * kf * kf) * inv
+    if pid:
+        c[6] = g3 * b3 * inv
+        return 6
+    return 5
+
+
+@njit(cache=True, inline="always")
+def _params_at(X, Y, gf, gi, p0, P):
+    """The packed parameters at internal point (X, Y) into P."""
     for k in range(p0.shape[0]):
         P[k] = p0[k]
-    if gf[4] > 0.5:
-        x = gf[0] * np.exp(u[0] * np.log(gf[1] / gf[0]))
-    else:
-        x = gf[0] + u[0] * (gf[1] - gf[0])
-    if gf[5] > 0.5:
-        y = gf[2] * np.exp(u[1] * np.log(gf[3] / gf[2]))
-    else:
-        y = gf[2] + u[1] * (gf[3] - gf[2])
+    x = gf[0] * np.exp(X * gf[G_LX]) if gf[4] > 0.5 else gf[0] + X * (gf[1] - gf[0])
+    y = gf[2] * np.exp(Y * gf[G_LY]) if gf[5] > 0.5 else gf[2] + Y * (gf[3] - gf[2])
     ix, iy = gi[2], gi[3]
     P[ix] = gf[6] * x
     if iy == ix:
@@ -290,97 +285,137 @@ def _params_at(u, gf, gi, p0, P):
         P[iy] = gf[7] * y
 
 
+@njit(cache=True, inline="always")
+def _coeffs(X, Y, gf, gi, p0, P, c):
+    """The characteristic polynomial at internal point (X, Y) into c (P: the packed parameters there);
+    returns its degree. The friction's part is taken from the plane (gf[G_FRICTION:]) when neither
+    axis moves it (gi[4])."""
+    _params_at(X, Y, gf, gi, p0, P)
+    if gi[4]:
+        return _poly(gi[0], gi[1] != 0, P, c, gf[G_FRICTION], gf[G_FRICTION + 1], gf[G_FRICTION + 3])
+    return charpoly(gi[0], gi[1] != 0, P, c)
+
+
 @njit(cache=True)
 def omega_of(w, gf):
-    return gf[8] * np.sinh(W_SCALE * w)
+    return gf[G_WREF] * np.sinh(W_SCALE * w)
+
+
+@njit(cache=True, inline="always")
+def _scaled(c, n, om, deriv):
+    """Scaled (Re p(iω), Im p(iω)/ω) of the coefficients c (degree n) and, with ``deriv``, their
+    derivatives in ω (else 0): (F0, F1, dF0/dω, dF1/dω)."""
+    r, sr, im, si = 0.0, 0.0, 0.0, 0.0
+    dr, dsr, dim, dsi = 0.0, 0.0, 0.0, 0.0
+    pw = 1.0                       # ω^(j − 1) before the update of term j, ω^j after
+    prev = 0.0                     # ω^(j − 2)
+    for j in range(n + 1):
+        cj = c[n - j]
+        if j % 2 == 0:             # Re: (−1)^(j/2) c_j ω^j
+            sign = 1.0 if (j // 2) % 2 == 0 else -1.0
+            wj = pw * om if j > 0 else 1.0
+            r += sign * cj * wj
+            sr += abs(cj) * wj
+            if deriv and j > 0:
+                dr += sign * cj * j * pw
+                dsr += abs(cj) * j * pw
+        else:                      # Im/ω: (−1)^((j−1)/2) c_j ω^(j−1)
+            sign = 1.0 if ((j - 1) // 2) % 2 == 0 else -1.0
+            wj = pw * om           # ω^j
+            im += sign * cj * pw
+            si += abs(cj) * pw
+            if deriv and j > 1:
+                dim += sign * cj * (j - 1) * prev
+                dsi += abs(cj) * (j - 1) * prev
+        prev = pw
+        pw = wj if j > 0 else 1.0
+    f0, f1 = r / sr, im / si
+    if deriv:
+        return f0, f1, (dr - f0 * dsr) / sr, (dim - f1 * dsi) / si
+    return f0, f1, 0.0, 0.0
 
 
 @njit(cache=True)
 def _residual(u, gf, gi, p0, P, c, F):
-    """Scaled (Re p(iω), Im p(iω)/ω) at u into F[0:2]; ``c`` holds 8 coefficients and a 64-float work area."""
-    _params_at(u, gf, gi, p0, P)
-    n = _charpoly(gi[0], gi[1] != 0, P, c, c[8:])
-    om = omega_of(u[2], gf)
-    k = om * om
-    r, sr, im, si = 0.0, 0.0, 0.0, 0.0
-    kp = 1.0                      # κ^{⌊j/2⌋}
-    for j in range(n + 1):
-        cj = c[n - j]
-        if j % 2 == 0:
-            if j > 0:
-                kp *= k
-            sign = 1.0 if (j // 2) % 2 == 0 else -1.0
-            r += sign * cj * kp
-            sr += abs(cj) * kp
-        else:
-            sign = 1.0 if ((j - 1) // 2) % 2 == 0 else -1.0
-            im += sign * cj * kp
-            si += abs(cj) * kp
-    F[0] = r / sr
-    F[1] = im / si
+    """Scaled (Re p(iω), Im p(iω)/ω) at u = (X, Y, W) into F[0:2] (``c``: 16 floats of work)."""
+    n = _coeffs(u[0], u[1], gf, gi, p0, P, c)
+    F[0], F[1], _, _ = _scaled(c, n, omega_of(u[2], gf), False)
 
 
 @njit(cache=True)
 def _jacobian(u, gf, gi, p0, P, c, F, Ju):
-    """F at u into F and the 2×3 F_u by central differences into Ju."""
-    Fp = c[72:74]
-    Fm = c[74:76]
-    v = c[76:79]
-    for k in range(3):
-        v[k] = u[k]
-    for k in range(3):
-        h = 1e-6 * min(max(abs(u[k]), 1e-3), 1.0)     # relative near 0: the curve's ends (kp → 0, ω → 0)
-        v[k] = u[k] + h
-        _residual(v, gf, gi, p0, P, c, Fp)
-        v[k] = u[k] - h
-        _residual(v, gf, gi, p0, P, c, Fm)
-        v[k] = u[k]
-        Ju[0, k] = (Fp[0] - Fm[0]) / (2 * h)
-        Ju[1, k] = (Fp[1] - Fm[1]) / (2 * h)
-    _residual(u, gf, gi, p0, P, c, F)
+    """F at u into F and the 2×3 F_u into Ju: ∂/∂W analytic, ∂/∂X and ∂/∂Y by forward differences of
+    the coefficients (the residual is polynomial in ω, not in the parameters; a relative error of
+    ~10⁻⁶ in a column costs Newton nothing and the tangent no more than that)."""
+    om = omega_of(u[2], gf)
+    f0, f1, d0, d1 = _scaled(c, _coeffs(u[0], u[1], gf, gi, p0, P, c), om, True)
+    F[0], F[1] = f0, f1
+    dom = gf[G_WREF] * W_SCALE * np.cosh(W_SCALE * u[2])
+    Ju[0, 2] = d0 * dom
+    Ju[1, 2] = d1 * dom
+    for k in range(2):
+        h = 1e-6 * min(max(abs(u[k]), 1e-3), 1.0)     # relative near 0: the curve's ends (kp → 0)
+        n = _coeffs(u[0] + h, u[1], gf, gi, p0, P, c) if k == 0 else _coeffs(u[0], u[1] + h, gf, gi, p0, P, c)
+        g0, g1, _, _ = _scaled(c, n, om, False)
+        Ju[0, k] = (g0 - f0) / h
+        Ju[1, k] = (g1 - f1) / h
 
 
 @njit(cache=True)
 def _solve3(A, b, x):
-    """3×3 linear solve by Gaussian elimination with partial pivoting; False if singular."""
-    M = A.copy()
-    r = b.copy()
+    """3×3 linear solve by Gaussian elimination with partial pivoting, A and b overwritten; False if singular."""
     for col in range(3):
         piv = col
         for row in range(col + 1, 3):
-            if abs(M[row, col]) > abs(M[piv, col]):
+            if abs(A[row, col]) > abs(A[piv, col]):
                 piv = row
-        if M[piv, col] == 0.0:
+        if A[piv, col] == 0.0:
             return False
         if piv != col:
             for k in range(3):
-                M[col, k], M[piv, k] = M[piv, k], M[col, k]
-            r[col], r[piv] = r[piv], r[col]
+                A[col, k], A[piv, k] = A[piv, k], A[col, k]
+            b[col], b[piv] = b[piv], b[col]
         for row in range(col + 1, 3):
-            f = M[row, col] / M[col, col]
+            f = A[row, col] / A[col, col]
             for k in range(col, 3):
-                M[row, k] -= f * M[col, k]
-            r[row] -= f * r[col]
+                A[row, k] -= f * A[col, k]
+            b[row] -= f * b[col]
     for row in range(2, -1, -1):
-        s = r[row]
+        s = b[row]
         for k in range(row + 1, 3):
-            s -= M[row, k] * x[k]
-        x[row] = s / M[row, row]
+            s -= A[row, k] * x[k]
+        x[row] = s / A[row, row]
     return True
 
 
+@njit(cache=True, inline="always")
+def _cross(Ju, out):
+    """Unit null vector of the 2×3 Ju (the cross product of its rows)."""
+    out[0] = Ju[0, 1] * Ju[1, 2] - Ju[0, 2] * Ju[1, 1]
+    out[1] = Ju[0, 2] * Ju[1, 0] - Ju[0, 0] * Ju[1, 2]
+    out[2] = Ju[0, 0] * Ju[1, 1] - Ju[0, 1] * Ju[1, 0]
+    norm = np.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2)
+    for k in range(3):
+        out[k] /= norm
+
+
 @njit(cache=True)
-def correct(u, a, d, gf, gi, p0, tol, max_newton, out):
-    """Newton on F(u) = 0, a·u = d from u into ``out``; returns the iterations used, or −1."""
-    P = np.empty(p0.shape[0])
-    c = np.zeros(80)
-    F = np.empty(2)
-    Ju = np.empty((2, 3))
-    A = np.empty((3, 3))
-    b = np.empty(3)
-    du = np.empty(3)
+def _work(n_params):
+    """The corrector's work arrays: P (packed parameters), c (16 floats: coefficients and the
+    Jacobian's scratch), F (2), Ju (2×3), A (3×3), b, du (3)."""
+    return (np.empty(n_params), np.zeros(16), np.empty(2), np.empty((2, 3)), np.empty((3, 3)), np.empty(3),
+            np.empty(3))
+
+
+@njit(cache=True)
+def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
+    """Newton on F(u) = 0, a·u = d from u into ``out``; returns the iterations used, or −1. On
+    success wk's Ju holds F_u at the last iterate, within the last (tiny) step of ``out``: the
+    tangent there."""
+    P, c, F, Ju, A, b, du = wk
     for k in range(3):
         out[k] = u[k]
+    last = np.inf
     for it in range(1, max_newton + 1):
         _jacobian(out, gf, gi, p0, P, c, F, Ju)
         for k in range(3):
@@ -398,27 +433,28 @@ def correct(u, a, d, gf, gi, p0, tol, max_newton, out):
             step = max(step, abs(du[k]))
         if not np.isfinite(step):
             return -1
-        if step < tol:
+        # converged: this step below tol, or (quadratic convergence, e_{k+1} ≈ C·e_k² with C from the
+        # last two steps) the next one would be
+        if step < tol or (it > 1 and step < 1e-4 and step**3 < tol * last**2):
             _residual(out, gf, gi, p0, P, c, F)
             if abs(F[0]) < 1e3 * tol and abs(F[1]) < 1e3 * tol:
                 return it
+        last = step
     return -1
 
 
 @njit(cache=True)
+def correct(u, a, d, gf, gi, p0, tol, max_newton, out):
+    """Newton on F(u) = 0, a·u = d from u into ``out``; returns the iterations used, or −1."""
+    return _correct(u, a, d, gf, gi, p0, tol, max_newton, out, _work(p0.shape[0]))
+
+
+@njit(cache=True)
 def tangent(u, gf, gi, p0, out):
-    """Unit null vector of F_u at u (the cross product of its two rows)."""
-    P = np.empty(p0.shape[0])
-    c = np.zeros(80)
-    F = np.empty(2)
-    Ju = np.empty((2, 3))
-    _jacobian(u, gf, gi, p0, P, c, F, Ju)
-    out[0] = Ju[0, 1] * Ju[1, 2] - Ju[0, 2] * Ju[1, 1]
-    out[1] = Ju[0, 2] * Ju[1, 0] - Ju[0, 0] * Ju[1, 2]
-    out[2] = Ju[0, 0] * Ju[1, 1] - Ju[0, 1] * Ju[1, 0]
-    norm = np.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2)
-    for k in range(3):
-        out[k] /= norm
+    """Unit null vector of F_u at u."""
+    wk = _work(p0.shape[0])
+    _jacobian(u, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
+    _cross(wk[3], out)
 
 
 # end codes of a traced direction
@@ -426,12 +462,16 @@ MAX_POINTS, LEFT_BOX, CLOSED, STEP_FAILED, OMEGA_ZERO, JOINS = 0, 1, 2, 3, 4, 5
 
 
 @njit(cache=True)
-def _trace(u0, t0, gf, gi, p0, h0, h_min, h_max, grow, easy, max_newton, tol, max_turn, max_points,
-           others, us, ts, outside):
-    """Pseudo-arclength continuation from u0 along t0; points into us, tangents into ts.
+def _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk):
+    """Pseudo-arclength continuation from u0 along t0 (a second-order predictor, Newton's corrector on
+    the hyperplane through it normal to the last tangent); points into us, tangents into ts.
+    fo = [h0, h_min, h_max, grow, tol, max_turn], io = [easy, max_newton, max_points].
     Returns (number of points, end code); on LEFT_BOX the first corrected point outside the
     box is in ``outside``, on OMEGA_ZERO the first point with W < 0 is. A point within half a
     step of a point of ``others`` (earlier curves) ends it with JOINS."""
+    h0, h_min, h_max, grow, tol, max_turn = fo[0], fo[1], fo[2], fo[3], fo[4], fo[5]
+    easy, max_newton, max_points = io[0], io[1], io[2]
+    Ju = wk[3]
     t = np.empty(3)
     tn = np.empty(3)
     pred = np.empty(3)
@@ -444,14 +484,21 @@ def _trace(u0, t0, gf, gi, p0, h0, h_min, h_max, grow, easy, max_newton, tol, ma
     travelled = 0.0
     cos_turn = np.cos(max_turn)
     while count < max_points:
+        # predictor: the tangent line, bent by the curvature (t_k − t_{k−1})/s_k of the last step
+        s_prev = 0.0
+        if count >= 2:
+            for k in range(3):
+                s_prev += (us[count - 1, k] - us[count - 2, k]) ** 2
+            s_prev = np.sqrt(s_prev)
         for k in range(3):
             t[k] = ts[count - 1, k]
-            pred[k] = us[count - 1, k] + h * t[k]
+            bend = 0.5 * h * h * (t[k] - ts[count - 2, k]) / s_prev if s_prev > 0 else 0.0
+            pred[k] = us[count - 1, k] + h * t[k] + bend
         d = t[0] * pred[0] + t[1] * pred[1] + t[2] * pred[2]
-        it = correct(pred, t, d, gf, gi, p0, tol, max_newton, new)
+        it = _correct(pred, t, d, gf, gi, p0, tol, max_newton, new, wk)
         ok = it > 0
         if ok:
-            tangent(new, gf, gi, p0, tn)
+            _cross(Ju, tn)
             dot = tn[0] * t[0] + tn[1] * t[1] + tn[2] * t[2]
             if dot < 0:
                 for k in range(3):
@@ -484,18 +531,15 @@ def _trace(u0, t0, gf, gi, p0, h0, h_min, h_max, grow, easy, max_newton, tol, ma
         travelled += h
         # back at the start: the step passes within half a step of u0
         if travelled > 4 * h_max and count > 4:
-            a0 = us[count - 1]
-            seg = np.empty(3)
-            rel = np.empty(3)
+            ss, sr = 0.0, 0.0
             for k in range(3):
-                seg[k] = new[k] - a0[k]
-                rel[k] = u0[k] - a0[k]
-            ss = seg[0] ** 2 + seg[1] ** 2 + seg[2] ** 2
-            s = (seg[0] * rel[0] + seg[1] * rel[1] + seg[2] * rel[2]) / ss
+                ss += (new[k] - us[count - 1, k]) ** 2
+                sr += (new[k] - us[count - 1, k]) * (u0[k] - us[count - 1, k])
+            s = sr / ss
             if 0.0 <= s <= 1.0:
                 dd = 0.0
                 for k in range(3):
-                    dd += (rel[k] - s * seg[k]) ** 2
+                    dd += (u0[k] - us[count - 1, k] - s * (new[k] - us[count - 1, k])) ** 2
                 if np.sqrt(dd) < 0.25 * np.sqrt(ss):
                     for k in range(3):
                         us[count, k] = u0[k]
@@ -513,16 +557,14 @@ def _trace(u0, t0, gf, gi, p0, h0, h_min, h_max, grow, easy, max_newton, tol, ma
 # -- test functions along a curve ------------------------------------------------------------------
 
 @njit(cache=True)
-def _hurwitz_det(b, m, order):
-    """Hurwitz determinant Δ_order of b (degree m, highest first, b[0] = 1)."""
+def _hurwitz_det(b, m, order, H):
+    """Hurwitz determinant Δ_order of b (degree m, highest first, b[0] = 1); H: (≥ order)² work."""
     if order <= 0:
         return 1.0
-    H = np.zeros((order, order))
     for i in range(order):
         for j in range(order):
             k = 2 * (j + 1) - (i + 1)       # H_ij = b_{2j−i} (1-based)
-            if 0 <= k <= m:
-                H[i, j] = b[k]
+            H[i, j] = b[k] if 0 <= k <= m else 0.0
     det = 1.0
     for col in range(order):
         piv = col
@@ -544,40 +586,60 @@ def _hurwitz_det(b, m, order):
 
 
 @njit(cache=True)
-def _routh(b, m):
-    """Every root of b (degree m, b[0] > 0) has Re < 0: all Hurwitz determinants positive."""
+def _routh(b, m, rw):
+    """Every root of b (degree m ≤ 8, b[0] > 0) has Re < 0: all coefficients and the first column of
+    the Routh array positive (equivalently all Hurwitz determinants; as :func:`fistage.stability.routh_stable`).
+    rw: ≥ 10 floats of work, the current row pair (s^k: b0 b2 b4 … at rw[0:5], s^(k−1): b1 b3 … at rw[5:10])."""
     for k in range(1, m + 1):
         if b[k] <= 0:
             return False
-    for order in range(1, m + 1):
-        if _hurwitz_det(b, m, order) <= 0:
+    nu, nl = m // 2 + 1, (m + 1) // 2
+    for j in range(5):
+        rw[j] = b[2 * j] if j < nu else 0.0
+        rw[5 + j] = b[2 * j + 1] if j < nl else 0.0
+    for _ in range(m):
+        pivot = rw[5]
+        if not pivot > 0:
             return False
+        ratio = rw[0] / pivot
+        # next row r_j = u_{j+1} − u_0·l_{j+1}/l_0; then upper ← lower, lower ← next
+        for j in range(5):
+            nxt = rw[j + 1] - ratio * rw[6 + j] if j < 4 else 0.0
+            rw[j] = rw[5 + j]
+            rw[5 + j] = nxt
     return True
 
 
 @njit(cache=True)
+def _test_point(u, gf, gi, p0, P, c, q, H, out):
+    """At curve point u: out[0] = q(0) (zero–Hopf), out[1] = Δ_{m−1}(q) (a second pair with λ1 + λ2 = 0),
+    both scaled by the size of q's terms, q = p/(s² + ω²); returns whether every root of q has Re < 0.
+    Work: q (8 floats), H (8×8; its last row serves the Routh array)."""
+    n = _coeffs(u[0], u[1], gf, gi, p0, P, c)
+    om = omega_of(u[2], gf)
+    k = om * om
+    m = n - 2                           # q, highest first, by synthetic division
+    for j in range(m + 1):
+        q[j] = c[j] - (k * q[j - 2] if j >= 2 else 0.0)
+    scale = 0.0
+    for j in range(m + 1):
+        scale += abs(q[j]) * om ** (m - j)
+    out[0] = q[m] / scale
+    # Δ_{m−1} has weight ω^{m(m−1)/2} in the scaled variable s/ω
+    out[1] = _hurwitz_det(q, m, m - 1, H) / max(om, 1e-300) ** ((m * (m - 1)) // 2) if m >= 2 else 1.0
+    return _routh(q, m, H[7])
+
+
+@njit(cache=True)
 def tests(us, gf, gi, p0, out, stable_rest):
-    """Per point: out[:, 0] = q(0) (zero–Hopf), out[:, 1] = Δ_{m−1}(q) (a second pair with
-    λ1 + λ2 = 0), both scaled by the size of q's terms; ``stable_rest``: every other root of p
-    has Re < 0 (the curve is the stability boundary there)."""
+    """Per point: out[:, 0] = q(0), out[:, 1] = Δ_{m−1}(q) (see :func:`_test_point`); ``stable_rest``:
+    every other root of p has Re < 0 (the curve is the stability boundary there)."""
     P = np.empty(p0.shape[0])
     c = np.zeros(8)
     q = np.zeros(8)
+    H = np.zeros((8, 8))
     for i in range(us.shape[0]):
-        _params_at(us[i], gf, gi, p0, P)
-        n = charpoly(gi[0], gi[1] != 0, P, c)
-        om = omega_of(us[i, 2], gf)
-        k = om * om
-        m = n - 2                           # q = p/(s² + ω²), highest first, synthetic division
-        for j in range(m + 1):
-            q[j] = c[j] - (k * q[j - 2] if j >= 2 else 0.0)
-        scale = 0.0
-        for j in range(m + 1):
-            scale += abs(q[j]) * om ** (m - j)
-        out[i, 0] = q[m] / scale
-        # Δ_{m−1} has weight ω^{m(m−1)/2} in the scaled variable s/ω
-        out[i, 1] = _hurwitz_det(q, m, m - 1) / max(om, 1e-300) ** ((m * (m - 1)) // 2) if m >= 2 else 1.0
-        stable_rest[i] = _routh(q, m)
+        stable_rest[i] = _test_point(us[i], gf, gi, p0, P, c, q, H, out[i])
 
 
 @njit(cache=True)
@@ -585,12 +647,256 @@ def stable_at(us, gf, gi, p0, out):
     """Routh–Hurwitz stability flag of p(s) at internal points us[:, :2] (the compiled fast path)."""
     P = np.empty(p0.shape[0])
     c = np.zeros(8)
+    rw = np.zeros(10)
     for i in range(us.shape[0]):
-        _params_at(us[i], gf, gi, p0, P)
-        n = charpoly(gi[0], gi[1] != 0, P, c)
-        out[i] = _routh(c, n)
+        out[i] = _routh(c, _coeffs(us[i, 0], us[i, 1], gf, gi, p0, P, c), rw)
 
 
+@njit(cache=True, inline="always")
+def _stable_on_line(k, v, fixed, gf, gi, p0, P, c, rw):
+    n = _coeffs(v, fixed, gf, gi, p0, P, c) if k == 0 else _coeffs(fixed, v, gf, gi, p0, P, c)
+    return _routh(c, n, rw)
+
+
+@njit(cache=True)
+def _bisect_line(k, fixed, num, span, rtol, gf, gi, p0, out):
+    """The stability flag's sign changes along internal axis k (the other at ``fixed``): ``num``
+    samples on [0, 1], each change bisected until its bracket times ``span`` is ≤ rtol; the bracket
+    midpoints into ``out``, their number returned."""
+    P = np.empty(p0.shape[0])
+    c = np.zeros(8)
+    rw = np.zeros(10)
+    found = 0
+    prev = _stable_on_line(k, 0.0, fixed, gf, gi, p0, P, c, rw)
+    for i in range(1, num):
+        a, b = (i - 1) / (num - 1), i / (num - 1)
+        s = _stable_on_line(k, b, fixed, gf, gi, p0, P, c, rw)
+        if s != prev:
+            while (b - a) * span > rtol:
+                m = 0.5 * (a + b)
+                if _stable_on_line(k, m, fixed, gf, gi, p0, P, c, rw) == prev:
+                    a = m
+                else:
+                    b = m
+            out[found] = 0.5 * (a + b)
+            found += 1
+        prev = s
+    return found
+
+
+# -- compiled first Lyapunov coefficient ----------------------------------------------------------------
+
+@njit(cache=True)
+def _eq_jacobian(system, pid, P, A):
+    """The Jacobian at the slipping equilibrium (systems.jacobian: Eq. 22, 26–29) into A (zeroed here; ε_i's
+    row and column dropped under PD); returns (n, index of the sliding velocity, index of z, the sliding
+    mass) in A's state order."""
+    az, azv, dffdz, dffdv, _ = _sliding(P)
+    o = 0 if pid else 1
+    n = (4 if system == kernels.ALPHA else 6) - o
+    for i in range(n):
+        for j in range(n):
+            A[i, j] = 0.0
+    if system == kernels.ALPHA:
+        m = P[kernels.MT] + P[kernels.MB]
+        if pid:
+            A[0, 1] = P[kernels.KI]
+            A[2, 0] = -1.0 / m
+        A[1 - o, 2 - o] = 1.0
+        A[2 - o, 1 - o] = -P[kernels.KP] / m
+        A[2 - o, 2 - o] = -(P[kernels.KD] + dffdv) / m
+        A[2 - o, 3 - o] = -dffdz / m
+        A[3 - o, 2 - o] = azv
+        A[3 - o, 3 - o] = -az
+        return n, 2 - o, 3 - o, m
+    mt, mb, k, cc = P[kernels.MT], P[kernels.MB], P[kernels.KFI], P[kernels.CFI]
+    if pid:
+        A[0, 1] = P[kernels.KI]
+        A[3, 0] = -1.0 / mt
+    A[1 - o, 3 - o] = 1.0
+    A[2 - o, 4 - o] = 1.0
+    A[3 - o, 1 - o] = -(k + P[kernels.KP]) / mt
+    A[3 - o, 2 - o] = k / mt
+    A[3 - o, 3 - o] = -(cc + P[kernels.KD]) / mt
+    A[3 - o, 4 - o] = cc / mt
+    A[4 - o, 1 - o] = k / mb
+    A[4 - o, 2 - o] = -k / mb
+    A[4 - o, 3 - o] = cc / mb
+    A[4 - o, 4 - o] = -(cc + dffdv) / mb
+    A[4 - o, 5 - o] = -dffdz / mb
+    A[5 - o, 4 - o] = azv
+    A[5 - o, 5 - o] = -az
+    return n, 4 - o, 5 - o, mb
+
+
+@njit(cache=True)
+def _cabs1(z):
+    return abs(z.real) + abs(z.imag)
+
+
+@njit(cache=True)
+def _cinv(z):
+    """1/z by one real division (numba's complex division scales and branches)."""
+    d = 1.0 / (z.real * z.real + z.imag * z.imag)
+    return complex(z.real * d, -z.imag * d)
+
+
+@njit(cache=True)
+def _lu(M, n, perm):
+    """In-place LU with partial pivoting of the complex M[:n, :n]: row i of the factors is row perm[i]
+    of M (LAPACK's getrf with |Re| + |Im| as the pivot size)."""
+    for i in range(n):
+        perm[i] = i
+    for col in range(n):
+        piv = col
+        big = _cabs1(M[col, col])
+        for row in range(col + 1, n):
+            a = _cabs1(M[row, col])
+            if a > big:
+                piv, big = row, a
+        if piv != col:
+            for k in range(n):
+                M[col, k], M[piv, k] = M[piv, k], M[col, k]
+            perm[col], perm[piv] = perm[piv], perm[col]
+        if big == 0:
+            continue
+        inv = _cinv(M[col, col])
+        for row in range(col + 1, n):
+            f = M[row, col] * inv
+            M[row, col] = f
+            for k in range(col + 1, n):
+                M[row, k] -= f * M[col, k]
+
+
+@njit(cache=True)
+def _lu_solve(M, n, perm, b, x):
+    """x = M⁻¹b from :func:`_lu`'s factors (x and b may not alias)."""
+    for i in range(n):
+        s = b[perm[i]]
+        for k in range(i):
+            s -= M[i, k] * x[k]
+        x[i] = s
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= M[i, k] * x[k]
+        x[i] = s * _cinv(M[i, i])
+
+
+@njit(cache=True)
+def _lu_solve_adjoint(M, n, perm, b, x, w):
+    """x = (Mᴴ)⁻¹b from :func:`_lu`'s factors of M (PM = LU, so Mᴴ = UᴴLᴴP); w: work."""
+    for i in range(n):                       # Uᴴ v = b (lower triangular)
+        s = b[i]
+        for k in range(i):
+            s -= np.conj(M[k, i]) * w[k]
+        w[i] = s * np.conj(_cinv(M[i, i]))
+    for i in range(n - 1, -1, -1):           # Lᴴ (Px) = v (unit upper triangular)
+        s = w[i]
+        for k in range(i + 1, n):
+            s -= np.conj(M[k, i]) * w[k]
+        w[i] = s
+    for i in range(n):
+        x[perm[i]] = w[i]
+
+
+@njit(cache=True)
+def _az_series(P):
+    """Taylor coefficients a_1, a_2, a_3 of a_z(v_r + δ) = σ0|v|/f_k(v) in δ (as :func:`az_taylor`):
+    exp of the series −(v_r + δ)²/v_s², then the quotient of σ0·sgn(v_r)(v_r + δ) by f_k's series."""
+    fs, fc, vs, s0, vr = P[kernels.FS], P[kernels.FC], P[kernels.VS], P[kernels.S0], P[kernels.VR]
+    u1, u2 = -2.0 * vr / vs**2, -1.0 / vs**2
+    e0 = np.exp(-(vr / vs) ** 2)
+    e1 = u1 * e0
+    e2 = (u1 * e1 + 2 * u2 * e0) / 2
+    e3 = (u1 * e2 + 2 * u2 * e1) / 3
+    d0, d1, d2, d3 = fc + (fs - fc) * e0, (fs - fc) * e1, (fs - fc) * e2, (fs - fc) * e3
+    sgn = 1.0 if vr > 0 else (-1.0 if vr < 0 else 0.0)
+    a0 = sgn * vr * s0 / d0
+    a1 = (sgn * s0 - d1 * a0) / d0
+    a2 = -(d1 * a1 + d2 * a0) / d0
+    a3 = -(d1 * a2 + d2 * a1 + d3 * a0) / d0
+    return a1, a2, a3
+
+
+@njit(cache=True)
+def _l1(system, pid, P, om):
+    """Kuznetsov's l1 (module docstring) at packed parameters P with Hopf frequency ω, in closed form.
+
+    The Jacobian's chain structure (ε̇ rows, the ż row) gives, for λ = iω, the right eigenvector q
+    (Aq = λq, ε = 1: ε_i = k_i/λ, ε̇ = λ, and for β ε_b = D_t(λ)/(k + cλ), ε̇_b = λε_b,
+    D_t(s) = m_t s² + (c + k_d)s + k + k_p + k_i/s; z = a_{z,v}·v/(λ + a_z), v the sliding velocity),
+    normalised ⟨q, q⟩ = 1, and the left one w (wA = λw, so p̄ = w/(w·q); w_ε̇ = 1) by back
+    substitution. B and C live in the ż and sliding-velocity rows only: B(x, y) = B_N(x, y)·ρ with
+    ρ_v = σ1/m, ρ_z = −1, so h11 = A⁻¹B(q, q̄) = B_N(q, q̄)·(0, …, 1/a_z) (a static deflection of z
+    alone) and h20 = (2λI − A)⁻¹B(q, q) = B_N(q, q)·x(2λ), x(s) = (sI − A)⁻¹ρ, whose sliding-velocity
+    and z components are (α: v = ε̇, β: v = ε̇_b)
+
+        v(s) = s·(σ1 + ∂f_f/∂z/(s + a_z))/D(s),   z(s) = (a_{z,v}·v(s) − 1)/(s + a_z),
+        α: D = m_α s² + (k_d + ∂f_f/∂v)s + k_p + k_i/s + ∂f_f/∂z·a_{z,v}s/(s + a_z),
+        β: D = s·[m_b s² + (c + ∂f_f/∂v)s + k − (k + cs)²/D_t(s) + ∂f_f/∂z·a_{z,v}s/(s + a_z)]/s.
+
+    :func:`first_lyapunov` (general linear algebra, no structure) checks it."""
+    az, azv, dffdz, dffdv, fk = _sliding(P)
+    s0, s1, vr = P[kernels.S0], P[kernels.S1], P[kernels.VR]
+    kp, kd, ki = P[kernels.KP], P[kernels.KD], (P[kernels.KI] if pid else 0.0)
+    a1, a2, a3 = _az_series(P)
+    z0 = (1.0 if vr > 0 else (-1.0 if vr < 0 else 0.0)) * fk / s0       # h(v_r) = v_r/a_z(v_r)
+    lam = 1j * om
+    s2 = 2.0 * lam
+    if system == kernels.ALPHA:
+        m = P[kernels.MT] + P[kernels.MB]
+        # q = (ε_i, ε, ε̇, z) with ε = 1
+        qi, qe, qv = ki / lam, 1.0 + 0j, lam
+        qz = azv * qv / (lam + az)
+        nrm = np.sqrt(abs(qe) ** 2 + abs(qv) ** 2 + abs(qz) ** 2 + (abs(qi) ** 2 if pid else 0.0))
+        # w with w_ε̇ = 1: columns z, ε_i, ε of wA = λw
+        wv = 1.0 + 0j
+        wz = -dffdz / (m * (lam + az))
+        wi = -1.0 / (m * lam)
+        we = (ki * wi - kp / m) / lam
+        wq = we * qe + wv * qv + wz * qz + (wi * qi if pid else 0.0)
+        mass = m
+        d = m * s2 * s2 + (kd + dffdv) * s2 + kp + ki / s2 + dffdz * azv * s2 / (s2 + az)
+    else:
+        mt, mb, k, c = P[kernels.MT], P[kernels.MB], P[kernels.KFI], P[kernels.CFI]
+        # q = (ε_i, ε, ε_b, ε̇, ε̇_b, z) with ε = 1
+        qi, qe = ki / lam, 1.0 + 0j
+        qb = (mt * lam * lam + (c + kd) * lam + k + kp + ki / lam) / (k + c * lam)
+        qd, qv = lam, lam * qb
+        qz = azv * qv / (lam + az)
+        nrm = np.sqrt(abs(qe) ** 2 + abs(qb) ** 2 + abs(qd) ** 2 + abs(qv) ** 2 + abs(qz) ** 2
+                      + (abs(qi) ** 2 if pid else 0.0))
+        # w with w_ε̇ = 1: columns ε_i, e (for w_ε̇b), ε̇, ε_b, z of wA = λw
+        wd = 1.0 + 0j
+        wi = -1.0 / (mt * lam)
+        wv = mb * (lam * lam + lam * (c + kd) / mt + (k + kp) / mt + ki / (mt * lam)) / (k + c * lam)
+        we = lam + (c + kd) / mt - c * wv / mb
+        wb = (k / mt - k * wv / mb) / lam
+        wz = -dffdz * wv / (mb * (lam + az))
+        wq = we * qe + wb * qb + wd * qd + wv * qv + wz * qz + (wi * qi if pid else 0.0)
+        mass = mb
+        dt = mt * s2 * s2 + (c + kd) * s2 + k + kp + ki / s2
+        d = mb * s2 * s2 + (c + dffdv) * s2 + k - (k + c * s2) ** 2 / dt + dffdz * azv * s2 / (s2 + az)
+    qv, qz, wq = qv / nrm, qz / nrm, wq / nrm
+    qbv, qbz = np.conj(qv), np.conj(qz)
+    xv = s2 * (s1 + dffdz / (s2 + az)) / d          # x(2λ) = (2λI − A)⁻¹ρ
+    xz = (azv * xv - 1.0) / (s2 + az)
+    b11 = 2 * a2 * z0 * qv * qbv + a1 * (qv * qbz + qz * qbv)
+    b20 = 2 * a2 * z0 * qv * qv + a1 * (qv * qz + qz * qv)
+    hz = b11 / az                                   # h11 = (0, …, 0, b11/a_z): its v component is 0
+    gv, gz = b20 * xv, b20 * xz                     # h20
+    cn = 6 * a3 * z0 * qv * qv * qbv + 2 * a2 * (qv * qv * qbz + qv * qz * qbv + qz * qv * qbv)
+    g = cn - 2 * (a1 * qv * hz) + (2 * a2 * z0 * qbv * gv + a1 * (qbv * gz + qbz * gv))
+    wp = (wv * s1 / mass - wz) / wq                 # ⟨p, B⟩ = B_N·(p̄_v σ1/m − p̄_z), p̄ = w/(w·q)
+    return (wp * g).real / (2 * om)
+
+
+@njit(cache=True)
+def l1_points(system, pid, Ps, omega, out):
+    """l1 at packed parameter rows Ps[i] with frequencies omega[i] into out (compiled)."""
+    for i in range(Ps.shape[0]):
+        out[i] = _l1(system, pid, Ps[i], omega[i])
 # -- the first Lyapunov coefficient -------------------------------------------------------------------
 
 def _series_exp(u):
@@ -773,7 +1079,300 @@ class HopfResult:
     skipped: int             # seeds already on a traced curve (or not converging)
 
 
+# -- the compiled driver: one seed to one curve, one curve to its test functions and special points ---
+
+ZERO_HOPF, DOUBLE_HOPF, GENERALIZED_HOPF, BT_TEST = 1, 2, 3, 4     # test functions of _g (1–3: KINDS)
+
+
+@njit(cache=True)
+def _xyw(u, gf, out):
+    """The plane's (x, y, ω) at internal u, exactly on an edge when u is (as from_internal)."""
+    for k in range(2):
+        lo, hi = gf[2 * k], gf[2 * k + 1]
+        if u[k] == 0.0:
+            out[k] = lo
+        elif u[k] == 1.0:
+            out[k] = hi
+        elif gf[4 + k] > 0.5:
+            out[k] = lo * np.exp(u[k] * gf[G_LX + k])
+        else:
+            out[k] = lo + u[k] * (hi - lo)
+    out[2] = omega_of(u[2], gf)
+
+
+@njit(cache=True)
+def _eigenvalues(X, Y, gf, gi, p0):
+    P = np.empty(p0.shape[0])
+    A = np.empty((6, 6), np.complex128)
+    _params_at(X, Y, gf, gi, p0, P)
+    n, _, _, _ = _eq_jacobian(gi[0], gi[1] != 0, P, A)
+    return np.linalg.eigvals(np.ascontiguousarray(A[:n, :n]))
+
+
+@njit(cache=True)
+def _seed_omega(X, Y, gf, gi, p0):
+    """The frequency of the eigenvalue pair nearest the imaginary axis at (X, Y) (rad/s), −1 if none."""
+    best, dist = -1.0, np.inf
+    for lam in _eigenvalues(X, Y, gf, gi, p0):
+        if lam.imag > 0 and abs(lam.real) < dist:
+            best, dist = lam.imag, abs(lam.real)
+    return best
+
+
+@njit(cache=True)
+def _second_pair(u, gf, gi, p0):
+    """At a zero of Δ_{m−1}(q) (q = p/(s² + ω²)), q has a root pair λ1 + λ2 = 0, a factor s² + β whose
+    β is the ratio of the entries of the Routh array's s² row (its auxiliary polynomial). β > 0: the
+    pair ±i√β is on the imaginary axis too (a double Hopf point); β < 0: ±√−β, a neutral saddle."""
+    P = np.empty(p0.shape[0])
+    c = np.zeros(8)
+    q = np.zeros(8)
+    n = _coeffs(u[0], u[1], gf, gi, p0, P, c)
+    om = omega_of(u[2], gf)
+    m = n - 2
+    if m < 2:
+        return False
+    for j in range(m + 1):
+        q[j] = c[j] - (om * om * q[j - 2] if j >= 2 else 0.0)
+    rw = np.zeros(10)
+    nu, nl = m // 2 + 1, (m + 1) // 2
+    for j in range(5):
+        rw[j] = q[2 * j] if j < nu else 0.0
+        rw[5 + j] = q[2 * j + 1] if j < nl else 0.0
+    for _ in range(m - 2):                      # down to the s² row
+        if rw[5] == 0:
+            return False
+        ratio = rw[0] / rw[5]
+        for j in range(5):
+            nxt = rw[j + 1] - ratio * rw[6 + j] if j < 4 else 0.0
+            rw[j] = rw[5 + j]
+            rw[5 + j] = nxt
+    return rw[0] != 0 and rw[1] / rw[0] > 0
+
+
+@njit(cache=True)
+def _distance(others, starts, X, Y):
+    """Distance (in X, Y) from (X, Y) to the nearest segment or first point of the traced curves,
+    curve i being others[starts[i]:starts[i + 1]]."""
+    best = np.inf
+    for ci in range(starts.shape[0] - 1):
+        a, b = starts[ci], starts[ci + 1]
+        if b > a:
+            best = min(best, np.sqrt((others[a, 0] - X) ** 2 + (others[a, 1] - Y) ** 2))
+        for j in range(a, b - 1):
+            sx, sy = others[j + 1, 0] - others[j, 0], others[j + 1, 1] - others[j, 1]
+            ss = max(sx * sx + sy * sy, 1e-300)
+            s = min(max(((X - others[j, 0]) * sx + (Y - others[j, 1]) * sy) / ss, 0.0), 1.0)
+            best = min(best, np.sqrt((others[j, 0] + s * sx - X) ** 2 + (others[j, 1] + s * sy - Y) ** 2))
+    return best
+
+
+@njit(cache=True)
+def _g(kind, u, gf, gi, p0, P, c, q, H, tv):
+    """Test function ``kind`` at curve point u."""
+    if kind == BT_TEST:
+        return u[2]
+    if kind == GENERALIZED_HOPF:
+        _params_at(u[0], u[1], gf, gi, p0, P)
+        return _l1(gi[0], gi[1] != 0, P, omega_of(u[2], gf))
+    _test_point(u, gf, gi, p0, P, c, q, H, tv)
+    return tv[0] if kind == ZERO_HOPF else tv[1]
+
+
+@njit(cache=True)
+def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
+    """The zero of test function ``kind`` between curve points u0 and u1 (regula falsi, Illinois, on the
+    arclength s along t0, each point corrected onto the curve) into ``out``; False if none."""
+    P = np.empty(p0.shape[0])
+    c = np.zeros(8)
+    q = np.zeros(8)
+    H = np.zeros((8, 8))
+    tv = np.empty(2)
+    pred = np.empty(3)
+    u = np.empty(3)
+    s1 = t0[0] * (u1[0] - u0[0]) + t0[1] * (u1[1] - u0[1]) + t0[2] * (u1[2] - u0[2])
+    if s1 == 0:
+        return False
+    a, b = 0.0, s1
+    ga, gb = _g(kind, u0, gf, gi, p0, P, c, q, H, tv), _g(kind, u1, gf, gi, p0, P, c, q, H, tv)
+    if not (np.isfinite(ga) and np.isfinite(gb)) or ga * gb > 0:
+        return False
+    for k in range(3):
+        out[k] = u1[k]
+    side = 0
+    for _ in range(iters):
+        s = b - gb * (b - a) / (gb - ga)
+        for k in range(3):
+            pred[k] = u0[k] + s * t0[k]
+        d = t0[0] * pred[0] + t0[1] * pred[1] + t0[2] * pred[2]
+        if _correct(pred, t0, d, gf, gi, p0, tol, max_newton, u, wk) < 0:
+            return False
+        gs = _g(kind, u, gf, gi, p0, P, c, q, H, tv)
+        for k in range(3):
+            out[k] = u[k]
+        if gs == 0 or abs(b - a) < 1e-13 * max(1.0, abs(s1)):
+            break
+        if gs * gb < 0:
+            a, ga = b, gb
+            b, gb = s, gs
+            side = 0
+        else:
+            b, gb = s, gs
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        if abs(b - a) < 1e-12 * abs(s1):
+            break
+    return True
+
+
+@njit(cache=True)
+def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk):
+    """The curve's crossing of the box edge between an inside and an outside point, exactly on it."""
+    best_s, best_k, best_e = np.inf, -1, 0.0
+    for k in range(2):
+        for edge in (0.0, 1.0):
+            if (outside[k] - edge) * (inside[k] - edge) < 0:
+                s = (edge - inside[k]) / (outside[k] - inside[k])
+                if s < best_s:
+                    best_s, best_k, best_e = s, k, edge
+    if best_k < 0:
+        return False
+    a = np.zeros(3)
+    a[best_k] = 1.0
+    pred = np.empty(3)
+    for k in range(3):
+        pred[k] = inside[k] + best_s * (outside[k] - inside[k])
+    if _correct(pred, a, best_e, gf, gi, p0, tol, max_newton, out, wk) < 0:
+        return False
+    out[best_k] = best_e
+    return True
+
+
+@njit(cache=True)
+def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk):
+    """One direction of a curve (:func:`_trace`), ended exactly on the box edge or at ω = 0 (the
+    Bogdanov–Takens point located on W). Returns (points, end code)."""
+    outside = np.empty(3)
+    n, end = _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk)
+    tol, max_newton = fo[4], io[1]
+    if end == LEFT_BOX or end == OMEGA_ZERO:
+        ok = _edge(us[n - 1], outside, gf, gi, p0, tol, max_newton, us[n], wk) if end == LEFT_BOX else \
+            _locate(us[n - 1], ts[n - 1], outside, BT_TEST, gf, gi, p0, tol, max_newton, us[n], wk)
+        if ok:
+            _jacobian(us[n], gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
+            _cross(wk[3], ts[n])
+            if ts[n, 0] * ts[n - 1, 0] + ts[n, 1] * ts[n - 1, 1] + ts[n, 2] * ts[n - 1, 2] < 0:
+                for k in range(3):
+                    ts[n, k] = -ts[n, k]
+            n += 1
+    return n, end
+
+
+@njit(cache=True)
+def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
+    """A seed (X, Y) to its whole curve in cu, ct (2·io[2] + 2 rows; fu, ft: io[2] + 1 rows of work):
+    ω from the eigenvalues there (the first seed sets ω_ref = W_REF·ω in gf), corrected onto the
+    curve, traced both ways. Returns (points, start end, last end); points 0 when the seed is
+    skipped (near a traced curve, no complex pair, no convergence)."""
+    seed_distance = fo[6]
+    tol, max_newton, max_points = fo[4], io[1], io[2]
+    if starts.shape[0] > 1 and _distance(others, starts, X, Y) < seed_distance:
+        return 0, -1, -1
+    om = _seed_omega(X, Y, gf, gi, p0)
+    if om <= 0:
+        return 0, -1, -1
+    if gf[G_WREF] <= 0:
+        gf[G_WREF] = W_REF * om
+    wk = _work(p0.shape[0])
+    u = np.array([X, Y, np.arcsinh(om / gf[G_WREF]) / W_SCALE])
+    t = np.empty(3)
+    _jacobian(u, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
+    _cross(wk[3], t)
+    v = np.empty(3)
+    if _correct(u, t, t[0] * u[0] + t[1] * u[1] + t[2] * u[2], gf, gi, p0, tol, max_newton, v, wk) < 0:
+        return 0, -1, -1
+    if not (0 <= v[0] <= 1 and 0 <= v[1] <= 1) or v[2] <= 0:
+        return 0, -1, -1
+    if starts.shape[0] > 1 and _distance(others, starts, v[0], v[1]) < seed_distance:
+        return 0, -1, -1
+    _jacobian(v, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
+    _cross(wk[3], t)
+    nf, ef = _run(v, t, gf, gi, p0, fo, io, others, fu, ft, wk)
+    if ef == CLOSED:
+        cu[:nf] = fu[:nf]
+        ct[:nf] = ft[:nf]
+        return nf, CLOSED, CLOSED
+    nb, eb = _run(v, -t, gf, gi, p0, fo, io, others, cu[max_points + 1:], ct[max_points + 1:], wk)
+    for i in range(nb):                      # backward half reversed, its tangents turned
+        for k in range(3):
+            cu[i, k] = cu[max_points + nb - i, k]
+            ct[i, k] = -ct[max_points + nb - i, k]
+    for i in range(1, nf):
+        for k in range(3):
+            cu[nb - 1 + i, k] = fu[i, k]
+            ct[nb - 1 + i, k] = ft[i, k]
+    return nb + nf - 1, eb, ef
+
+
+@njit(cache=True)
+def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
+    """Values along a traced curve: x, y, ω (rows of xyw), l1, the boundary flag, and its special
+    points (kinds as KINDS indices, their internal u and (x, y, ω)), each located on its test function."""
+    n = cu.shape[0]
+    P = np.empty(p0.shape[0])
+    c = np.zeros(8)
+    q = np.zeros(8)
+    H = np.zeros((8, 8))
+    xyw = np.empty((n, 3))
+    l1 = np.full(n, np.nan)
+    rest = np.empty(n, np.bool_)
+    tv = np.empty((n, 2))
+    for i in range(n):
+        _xyw(cu[i], gf, xyw[i])
+        rest[i] = _test_point(cu[i], gf, gi, p0, P, c, q, H, tv[i])
+        if with_l1:
+            _params_at(cu[i, 0], cu[i, 1], gf, gi, p0, P)
+            l1[i] = _l1(gi[0], gi[1] != 0, P, xyw[i, 2])
+    kinds = np.empty(3 * n, np.int64)
+    spu = np.empty((3 * n, 3))
+    spv = np.empty((3 * n, 3))
+    found = 0
+    wk = _work(p0.shape[0])
+    u = np.empty(3)
+    val = np.empty(3)
+    for kind in (ZERO_HOPF, DOUBLE_HOPF, GENERALIZED_HOPF):
+        if kind == GENERALIZED_HOPF and not with_l1:
+            continue
+        for i in range(n - 1):
+            g0 = tv[i, 0] if kind == ZERO_HOPF else (tv[i, 1] if kind == DOUBLE_HOPF else l1[i])
+            g1 = tv[i + 1, 0] if kind == ZERO_HOPF else (tv[i + 1, 1] if kind == DOUBLE_HOPF else l1[i + 1])
+            if not g0 * g1 < 0:
+                continue
+            if not _locate(cu[i], ct[i], cu[i + 1], kind, gf, gi, p0, tol, max_newton, u, wk):
+                continue
+            if kind == DOUBLE_HOPF and not _second_pair(u, gf, gi, p0):
+                continue          # λ1 + λ2 = 0 with a real pair ±a: a neutral saddle, not a bifurcation
+            _xyw(u, gf, val)
+            dup = False           # a curve through a double Hopf point twice (with the two frequencies)
+            for j in range(found):
+                if kinds[j] == kind and abs(spv[j, 0] - val[0]) <= 1e-8 + 1e-6 * abs(val[0]) \
+                        and abs(spv[j, 1] - val[1]) <= 1e-8 + 1e-6 * abs(val[1]):
+                    dup = True
+            if dup:
+                continue
+            kinds[found] = kind
+            spu[found] = u
+            spv[found] = val
+            found += 1
+    return xyw, l1, rest, kinds[:found], spu[:found], spv[:found]
+
+
+# -- the Python side --------------------------------------------------------------------------------------
+
 class _Tracer:
+    """The corrector and tangent on one plane with a fixed ω_ref (for :func:`crossing`)."""
+
     def __init__(self, pl: Plane, wref: float, o: ContinuationOptions):
         self.pl, self.o, self.wref = pl, o, wref
         self.gf, self.gi, self.p0 = pl.geometry(wref)
@@ -781,114 +1380,13 @@ class _Tracer:
     def correct(self, u, a, d):
         out = np.empty(3)
         it = correct(np.ascontiguousarray(u, float), np.ascontiguousarray(a, float), float(d), self.gf, self.gi,
-                     self.p0, self.o.tol,
-                     int(self.o.max_newton), out)
+                     self.p0, self.o.tol, int(self.o.max_newton), out)
         return out if it > 0 else None
 
     def tangent(self, u):
         t = np.empty(3)
         tangent(np.ascontiguousarray(u, float), self.gf, self.gi, self.p0, t)
         return t
-
-    def omega(self, w):
-        return self.wref * np.sinh(W_SCALE * np.asarray(w, float))
-
-    def w(self, omega):
-        return np.arcsinh(np.asarray(omega, float) / self.wref) / W_SCALE
-
-    def run(self, u0, t0, others):
-        o = self.o
-        us = np.empty((o.max_points + 1, 3))
-        ts = np.empty_like(us)
-        outside = np.empty(3)
-        n, end = _trace(u0, t0, self.gf, self.gi, self.p0, o.h0, o.h_min, o.h_max, o.grow, int(o.easy),
-                        int(o.max_newton), o.tol, o.max_turn, int(o.max_points), others, us, ts, outside)
-        us, ts = us[:n].copy(), ts[:n].copy()
-        kind = ENDS[end]
-        if end == LEFT_BOX:
-            edge = self._edge(us[-1], outside)
-            if edge is not None:
-                us, ts = np.vstack([us, edge]), np.vstack([ts, self.tangent(edge)])
-        elif end == OMEGA_ZERO:
-            kind = "bogdanov_takens"
-            bt = self._locate(us[-1], ts[-1], outside, lambda u: u[2])
-            if bt is not None:
-                us, ts = np.vstack([us, bt]), np.vstack([ts, self.tangent(bt)])
-        return us, ts, kind
-
-    def _edge(self, inside, outside):
-        """The curve's crossing of the box edge between an inside and an outside point, exactly on it."""
-        best = None
-        for k in (0, 1):
-            for edge in (0.0, 1.0):
-                if (outside[k] - edge) * (inside[k] - edge) < 0:
-                    s = (edge - inside[k]) / (outside[k] - inside[k])
-                    if best is None or s < best[0]:
-                        best = (s, k, edge)
-        if best is None:
-            return None
-        s, k, edge = best
-        a = np.zeros(3)
-        a[k] = 1.0
-        u = self.correct(inside + s * (outside - inside), a, edge)
-        if u is None:
-            return None
-        u[k] = edge
-        return u
-
-    def _locate(self, u0, t0, u1, g, iters=60):
-        """The zero of the test function g between curve points u0 and u1 (regula falsi, Illinois)."""
-        s1 = float(np.dot(t0, u1 - u0))
-        if s1 == 0:
-            return None
-
-        def point(s):
-            pred = u0 + s * t0
-            return self.correct(pred, t0, float(np.dot(t0, pred)))
-
-        a, b = 0.0, s1
-        ga, gb = g(u0), g(u1)
-        if not (np.isfinite(ga) and np.isfinite(gb)) or ga * gb > 0:
-            return None
-        best = u1
-        side = 0
-        for _ in range(iters):
-            s = b - gb * (b - a) / (gb - ga)
-            u = point(s)
-            if u is None:
-                return None
-            gs = g(u)
-            best = u
-            if gs == 0 or abs(b - a) < 1e-13 * max(1.0, abs(s1)):
-                break
-            if gs * gb < 0:
-                a, ga = b, gb
-                b, gb = s, gs
-                side = 0
-            else:
-                b, gb = s, gs
-                if side == -1:
-                    ga *= 0.5
-                side = -1
-            if abs(b - a) < 1e-12 * abs(s1):
-                break
-        return best
-
-
-def _distance_to(curves: list[np.ndarray], point: np.ndarray) -> float:
-    """Distance (in X, Y) from a point to the nearest segment of the traced curves."""
-    best = np.inf
-    for u in curves:
-        a, b = u[:-1, :2], u[1:, :2]
-        seg = b - a
-        ss = np.maximum(np.sum(seg**2, axis=1), 1e-300)
-        s = np.clip(np.sum((point[:2] - a) * seg, axis=1) / ss, 0, 1)
-        d = np.sqrt(np.sum((a + s[:, None] * seg - point[:2]) ** 2, axis=1))
-        if len(d):
-            best = min(best, float(d.min()))
-        if len(u):
-            best = min(best, float(np.sqrt(np.sum((u[0, :2] - point[:2]) ** 2))))
-    return best
 
 
 def seed_omega(pl: Plane, x: float, y: float) -> float:
@@ -911,29 +1409,19 @@ def seeds_by_bisection(pl: Plane, along: str, at: float, num: int = 241, rtol: f
     olo, ohi = pl.box[2 * (1 - k)], pl.box[2 * (1 - k) + 1]
     if not (min(olo, ohi) <= at <= max(olo, ohi)):
         raise ValueError(f"{pl.y if k == 0 else pl.x}={at:g} lies outside the box [{olo:g}, {ohi:g}]")
-    gf, gi, p0 = pl.geometry(1.0)
-    fixed = float(pl.to_internal(at, pl.box[2])[0] if k == 1 else pl.to_internal(pl.box[0], at)[1])
-
-    def stable(v):
-        u = np.zeros((len(v), 3))
-        u[:, k], u[:, 1 - k] = v, fixed
-        out = np.empty(len(v), dtype=np.bool_)
-        stable_at(u, gf, gi, p0, out)
-        return out
-
-    line = np.linspace(0.0, 1.0, num)                # internal units: even on the axis's own scale
-    s = stable(line)
-    idx = np.flatnonzero(s[1:] != s[:-1])
-    a, b = line[idx].copy(), line[idx + 1].copy()
-    sa = s[idx]
-    span = abs(np.log(hi / lo)) if pl.log[k] else abs(hi - lo) / max(abs(lo), abs(hi))
-    while len(a) and np.max(b - a) * span > rtol:     # a relative width in the parameter
-        m = 0.5 * (a + b)
-        up = stable(m) == sa
-        a = np.where(up, m, a)
-        b = np.where(up, b, m)
-    mid = _from_unit(0.5 * (a + b), lo, hi, pl.log[k])
+    gf, gi, p0 = pl.packed
+    fixed = float(_to_unit(float(at), olo, ohi, pl.log[1 - k]))
+    span = abs(math.log(hi / lo)) if pl.log[k] else abs(hi - lo) / max(abs(lo), abs(hi))
+    out = np.empty(num)
+    found = _bisect_line(k, fixed, int(num), span, float(rtol), gf, gi, p0, out)
+    mid = _from_unit(out[:found], lo, hi, pl.log[k])
     return [(float(v), float(at)) if k == 0 else (float(at), float(v)) for v in mid]
+
+
+def _buffers(cap: int):
+    """cu, ct (2·cap + 2 rows) and fu, ft (cap + 1 rows) for :func:`_trace_seed`, in one allocation."""
+    buf = np.empty((6 * cap + 6, 3))
+    return buf[:2 * cap + 2], buf[2 * cap + 2:4 * cap + 4], buf[4 * cap + 4:5 * cap + 5], buf[5 * cap + 5:]
 
 
 def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, *, l1: bool = True) -> HopfResult:
@@ -945,128 +1433,65 @@ def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, 
     Lyapunov coefficient at every point and locates the generalized Hopf points."""
     o = options or ContinuationOptions()
     o.check()
-    seeds = [(float(x), float(y)) for x, y in seeds]
-    if not seeds:
+    xy = np.asarray([(float(x), float(y)) for x, y in seeds], float).reshape(-1, 2)
+    if not len(xy):
         raise ValueError("no seed given")
-    xs, ys = np.array([s[0] for s in seeds]), np.array([s[1] for s in seeds])
-    inside = (xs >= pl.box[0]) & (xs <= pl.box[1]) & (ys >= pl.box[2]) & (ys <= pl.box[3])
+    box = pl.box
+    inside = (xy[:, 0] >= box[0]) & (xy[:, 0] <= box[1]) & (xy[:, 1] >= box[2]) & (xy[:, 1] <= box[3])
     if not inside.any():
-        raise ValueError(f"no seed inside the box {pl.x} ∈ [{pl.box[0]:g}, {pl.box[1]:g}], "
-                         f"{pl.y} ∈ [{pl.box[2]:g}, {pl.box[3]:g}]")
-    wref = None
-    tracer = None
-    traced: list[np.ndarray] = []
-    curves_u: list[tuple[np.ndarray, np.ndarray, tuple[str, str]]] = []
-    skipped = 0
-    for (x, y), ok in zip(seeds, inside):
-        if not ok:
-            skipped += 1
-            continue
-        X, Y = pl.to_internal(x, y)
-        if traced and _distance_to(traced, np.array([X, Y])) < o.seed_distance:
-            skipped += 1
-            continue
-        try:
-            om = seed_omega(pl, x, y)
-        except ValueError:
-            skipped += 1
-            continue
-        if tracer is None:
-            wref = W_REF * om
-            tracer = _Tracer(pl, wref, o)
-        u = np.array([float(X), float(Y), float(tracer.w(om))])
-        t = tracer.tangent(u)
-        u = tracer.correct(u, t, float(np.dot(t, u)))
-        if u is None or not (0 <= u[0] <= 1 and 0 <= u[1] <= 1) or u[2] <= 0:
-            skipped += 1
-            continue
-        if traced and _distance_to(traced, u) < o.seed_distance:
-            skipped += 1
-            continue
-        t = tracer.tangent(u)
-        others = np.vstack(traced) if traced else np.empty((0, 3))
-        fu, ft, fend = tracer.run(u, t, others)
-        if fend == "closed":
-            cu, ct, ends = fu, ft, ("closed", "closed")
-        else:
-            bu, bt, bend = tracer.run(u, -t, others)
-            cu = np.vstack([bu[::-1], fu[1:]])
-            ct = np.vstack([-bt[::-1], ft[1:]])
-            ends = (bend, fend)
-        traced.append(cu)
-        curves_u.append((cu, ct, ends))
-    if tracer is None:
+        raise ValueError(f"no seed inside the box {pl.x} ∈ [{box[0]:g}, {box[1]:g}], "
+                         f"{pl.y} ∈ [{box[2]:g}, {box[3]:g}]")
+    gf, gi, p0 = pl.geometry(0.0)               # ω_ref: set by the first seed with a complex pair
+    fo = np.array([o.h0, o.h_min, o.h_max, o.grow, o.tol, o.max_turn, o.seed_distance])
+    io = np.array([o.easy, o.max_newton, o.max_points], np.int64)
+    X, Y = pl.to_internal(xy[inside, 0], xy[inside, 1])
+    others, starts = np.empty((0, 3)), np.zeros(1, np.int64)
+    curves_u = []
+    cap = min(o.max_points, 2048)               # points per direction the buffers hold (grown on demand)
+    bufs = _buffers(cap)
+    for Xs, Ys in zip(X.tolist(), Y.tolist()):
+        while True:
+            io[2] = cap
+            n, e0, e1 = _trace_seed(Xs, Ys, gf, gi, p0, fo, io, others, starts, *bufs)
+            if not (MAX_POINTS in (e0, e1) and n > 0 and cap < o.max_points):
+                break
+            cap = min(8 * cap, o.max_points)    # the buffers, not max_points, ended it: grow, trace again
+            bufs = _buffers(cap)
+        cu, ct = bufs[0], bufs[1]
+        if n > 0:
+            curves_u.append((cu[:n].copy(), ct[:n].copy(), (ENDS[e0], ENDS[e1])))
+            others = np.concatenate([others, curves_u[-1][0]])
+            starts = np.append(starts, len(others))
+    skipped = len(xy) - len(curves_u)
+    if gf[G_WREF] <= 0:
         raise ValueError("no seed converged onto a Hopf curve inside the box")
     curves, special = [], []
-    for ci, (cu, ct, ends) in enumerate(curves_u):
-        curve, sp = _finish(tracer, ci, cu, ct, ends, l1)
+    for ci, (u, t, ends) in enumerate(curves_u):
+        xyw, l1v, rest, kinds, _, spv = _finish(u, t, gf, gi, p0, bool(l1), o.tol, int(o.max_newton))
+        curve = Curve(xyw[:, 0], xyw[:, 1], xyw[:, 2], l1v, rest, ends, u, t)
         curves.append(curve)
-        special += [a for a in sp if not any(a.kind == b.kind and np.isclose(a.x, b.x, rtol=1e-6)
-                                             and np.isclose(a.y, b.y, rtol=1e-6) for b in special)]
-    return HopfResult(pl, tuple(curves), tuple(special), float(wref), skipped)
+        sp = [SpecialPoint("bogdanov_takens", float(xyw[k, 0]), float(xyw[k, 1]), float(xyw[k, 2]), ci)
+              for k, e in ((0, ends[0]), (-1, ends[1])) if e == "bogdanov_takens"]
+        sp += [SpecialPoint(KINDS[k], float(v[0]), float(v[1]), float(v[2]), ci) for k, v in zip(kinds, spv)]
+        special += [a for a in sp if not any(a.kind == b.kind and _close(a.x, b.x) and _close(a.y, b.y)
+                                             for b in special)]
+    return HopfResult(pl, tuple(curves), tuple(special), float(gf[G_WREF]), skipped)
 
 
-def _values(tracer: _Tracer, u):
-    pl = tracer.pl
-    x, y = pl.from_internal(u[:, 0], u[:, 1])
-    x = np.where(u[:, 0] == 0, pl.box[0], np.where(u[:, 0] == 1, pl.box[1], x))    # exactly on an edge
-    y = np.where(u[:, 1] == 0, pl.box[2], np.where(u[:, 1] == 1, pl.box[3], y))
-    return x, y, tracer.omega(u[:, 2])
+def _close(a: float, b: float) -> bool:
+    """numpy.isclose(a, b, rtol=1e-6) for two floats."""
+    return abs(a - b) <= 1e-8 + 1e-6 * abs(b)
 
 
 def l1_at(pl: Plane, x, y, omega):
-    """l1 at points (x, y) of the plane with frequency ω (arrays)."""
-    return first_lyapunov(pl.system, pl.at(x, y), omega, pid=pl.pid)
-
-
-def _finish(tracer: _Tracer, ci: int, cu, ct, ends, with_l1: bool):
-    pl = tracer.pl
-    x, y, om = _values(tracer, cu)
-    tv = np.empty((len(cu), 2))
-    rest = np.empty(len(cu), dtype=np.bool_)
-    tests(cu, tracer.gf, tracer.gi, tracer.p0, tv, rest)
-    l1 = l1_at(pl, x, y, om) if with_l1 else np.full(len(cu), np.nan)
-    special = []
-    if ends[0] == "bogdanov_takens":
-        special.append(SpecialPoint("bogdanov_takens", float(x[0]), float(y[0]), float(om[0]), ci))
-    if ends[1] == "bogdanov_takens":
-        special.append(SpecialPoint("bogdanov_takens", float(x[-1]), float(y[-1]), float(om[-1]), ci))
-
-    def single(col):
-        def g(u):
-            out = np.empty((1, 2))
-            r = np.empty(1, dtype=np.bool_)
-            tests(u[None, :], tracer.gf, tracer.gi, tracer.p0, out, r)
-            return out[0, col]
-        return g
-
-    def g_l1(u):
-        xx, yy, oo = _values(tracer, u[None, :])
-        return float(l1_at(pl, xx, yy, oo)[0])
-
-    checks = [("zero_hopf", tv[:, 0], single(0)), ("double_hopf", tv[:, 1], single(1))]
-    if with_l1:
-        checks.append(("generalized_hopf", l1, g_l1))
-    for kind, values, g in checks:
-        for i in np.flatnonzero(values[:-1] * values[1:] < 0):
-            u = tracer._locate(cu[i], ct[i], cu[i + 1], g)
-            if u is None:
-                continue
-            px, py, po = (float(v[0]) for v in _values(tracer, u[None, :]))
-            if kind == "double_hopf" and not _second_pair(pl, px, py, po):
-                continue          # λ1 + λ2 = 0 with a real pair ±a: a neutral saddle, not a bifurcation
-            if any(s.kind == kind and np.isclose(s.x, px, rtol=1e-6) and np.isclose(s.y, py, rtol=1e-6)
-                   for s in special):
-                continue          # a curve through a double Hopf point twice (with the two frequencies)
-            special.append(SpecialPoint(kind, px, py, po, ci))
-    return Curve(x, y, om, l1, rest, tuple(ends), cu, ct), special
-
-
-def _second_pair(pl: Plane, x, y, omega) -> bool:
-    lam = np.linalg.eigvals(pl.system.jacobian(pl.at(x, y), pid=pl.pid))
-    other = lam[np.abs(lam.imag - omega) > 1e-6 * omega]
-    other = other[np.abs(other.imag + omega) > 1e-6 * omega]
-    return bool(np.any((np.abs(other.real) < 1e-6 * np.abs(other)) & (np.abs(other.imag) > 0)))
+    """l1 at points (x, y) of the plane with frequency ω (arrays broadcast; the compiled :func:`_l1`,
+    which :func:`first_lyapunov` checks)."""
+    x, y, omega = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(omega, float))
+    Ps = kernels.pack(pl.at(x, y)).reshape(-1, kernels.N_PARAMS)
+    Ps = np.ascontiguousarray(np.broadcast_to(Ps, (x.size, kernels.N_PARAMS)))
+    out = np.empty(x.size)
+    l1_points(kernels.SYSTEM_ID[pl.system.name], pl.pid, Ps, np.ascontiguousarray(omega.ravel()), out)
+    return out.reshape(x.shape)
 
 
 def crossing(result: HopfResult, curve: int, k: int, value: float, start: int | None = None):
@@ -1083,5 +1508,6 @@ def crossing(result: HopfResult, curve: int, k: int, value: float, start: int | 
     u = tracer.correct(cu[i], a, target)
     if u is None:
         return None
-    x, y, om = _values(tracer, u[None, :])
-    return float(x[0]), float(y[0]), float(om[0])
+    out = np.empty(3)
+    _xyw(u, tracer.gf, out)
+    return float(out[0]), float(out[1]), float(out[2])
