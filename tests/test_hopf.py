@@ -294,6 +294,32 @@ def test_double_hopf_and_generalized_hopf_points_are_located_and_typed():
             assert abs(float(hopf.l1_at(pl, s.x, s.y, s.omega))) < 1e-6 * np.abs(result.curves[s.curve].l1).max()
 
 
+def test_curve_reaching_omega_zero_ends_on_the_bogdanov_takens_point():
+    """α under PD in the k_p–k_d plane with k_p on a linear axis through 0 (k_p ∈ [−2e3, 2e4]): a
+    function-level plane, built directly because no physical parameter makes the constant coefficient
+    c_0 = a_z·k_p/m_α vanish inside a box (k_p < 0 is refused by Params). The Hopf curve a_1·a_2 = a_0,
+    ω² = a_1 runs down to ω → 0 where c_0 = c_1 = 0: k_p = 0 and k_d = −(σ0·a_{z,v} + σ2·a_z)/a_z, a double
+    zero eigenvalue (Bogdanov–Takens), beyond which it would be a neutral saddle's curve."""
+    p = Params(ki=0.0)
+    pl = hopf.Plane(systems.ALPHA, p, "kp", "kd", (-2e3, 2e4, 1.0, 1e3), (False, True), False)
+    result = hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 1e4))
+    assert len(result.curves) == 1
+    c = result.curves[0]
+    assert c.ends == ("bogdanov_takens", "left_box")
+    (bt,) = [s for s in result.special if s.kind == "bogdanov_takens"]
+    az = float(friction.a_z(p.vr, **p.friction))
+    azv = float(friction.slope_at_equilibrium(p.vr, p.fS, p.fC, p.vs))
+    assert bt.omega == 0 and abs(bt.x) <= 1e-9 * 2e4
+    assert bt.y == pytest.approx(-(p.sigma0 * azv + p.sigma2 * az) / az, rel=1e-9)
+    assert (c.x[0], c.y[0], c.omega[0]) == (bt.x, bt.y, 0.0) and np.isnan(c.l1[0])
+    # the curve approaches it continuously: ω falls to a small fraction of its value, as √k_p
+    assert c.omega[1] < 1e-3 * c.omega.max() and np.all(np.diff(c.omega[:20]) > 0)
+    ratio = c.omega[1:6] ** 2 / c.x[1:6]
+    assert np.ptp(ratio) < 0.05 * ratio.mean()
+    lam = np.sort(np.abs(np.linalg.eigvals(pl.system.jacobian(pl.at(bt.x, bt.y), pid=False))))
+    assert lam[1] < 1e-5 * lam[-1]                       # a double zero eigenvalue
+
+
 # -- bad input --------------------------------------------------------------------------------------------------
 
 def test_bad_input_is_refused_with_a_clear_value_error():

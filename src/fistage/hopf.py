@@ -342,23 +342,49 @@ def _residual(u, gf, gi, p0, P, c, F):
     F[0], F[1], _, _ = _scaled(c, n, omega_of(u[2], gf), False)
 
 
+@njit(cache=True, inline="always")
+def _scaled_along(c, cp, n, om, h, f0, f1):
+    """The derivatives of the scaled residual (f0, f1 at coefficients c) along the coefficient change
+    (cp − c)/h, by the chain rule: ∂F0/∂c_j = ω^j(±1 − F0·sgn c_j)/Σ_even|c_i|ω^i for even j, and
+    likewise F1 with ω^(j−1) for odd j."""
+    sr, si, g0, g1 = 0.0, 0.0, 0.0, 0.0
+    pw = 1.0                       # ω^j
+    for j in range(n + 1):
+        cj, dc = c[n - j], (cp[n - j] - c[n - j]) / h
+        sgn = 1.0 if cj > 0 else (-1.0 if cj < 0 else 0.0)
+        if j % 2 == 0:
+            sign = 1.0 if (j // 2) % 2 == 0 else -1.0
+            sr += abs(cj) * pw
+            g0 += (sign - f0 * sgn) * pw * dc
+        else:
+            sign = 1.0 if ((j - 1) // 2) % 2 == 0 else -1.0
+            wj = pw / om if om != 0 else (1.0 if j == 1 else 0.0)      # ω^(j−1)
+            si += abs(cj) * wj
+            g1 += (sign - f1 * sgn) * wj * dc
+        pw *= om
+    return g0 / sr, g1 / si
+
+
 @njit(cache=True)
 def _jacobian(u, gf, gi, p0, P, c, F, Ju):
-    """F at u into F and the 2×3 F_u into Ju: ∂/∂W analytic, ∂/∂X and ∂/∂Y by forward differences of
-    the coefficients (the residual is polynomial in ω, not in the parameters; a relative error of
-    ~10⁻⁶ in a column costs Newton nothing and the tangent no more than that)."""
+    """F at u into F and the 2×3 F_u into Ju (c: 16 floats). ∂/∂W analytic; ∂/∂X and ∂/∂Y by the chain
+    rule through the coefficients, their change from forward differences (c depends smoothly on the
+    parameters, where the residual need not: near ω → 0 it is a ratio of two vanishing sums)."""
     om = omega_of(u[2], gf)
-    f0, f1, d0, d1 = _scaled(c, _coeffs(u[0], u[1], gf, gi, p0, P, c), om, True)
+    n = _coeffs(u[0], u[1], gf, gi, p0, P, c)
+    f0, f1, d0, d1 = _scaled(c, n, om, True)
     F[0], F[1] = f0, f1
     dom = gf[G_WREF] * W_SCALE * np.cosh(W_SCALE * u[2])
     Ju[0, 2] = d0 * dom
     Ju[1, 2] = d1 * dom
+    cp = c[8:16]
     for k in range(2):
         h = 1e-6 * min(max(abs(u[k]), 1e-3), 1.0)     # relative near 0: the curve's ends (kp → 0)
-        n = _coeffs(u[0] + h, u[1], gf, gi, p0, P, c) if k == 0 else _coeffs(u[0], u[1] + h, gf, gi, p0, P, c)
-        g0, g1, _, _ = _scaled(c, n, om, False)
-        Ju[0, k] = (g0 - f0) / h
-        Ju[1, k] = (g1 - f1) / h
+        if k == 0:
+            _coeffs(u[0] + h, u[1], gf, gi, p0, P, cp)
+        else:
+            _coeffs(u[0], u[1] + h, gf, gi, p0, P, cp)
+        Ju[0, k], Ju[1, k] = _scaled_along(c, cp, n, om, h, f0, f1)
 
 
 @njit(cache=True)
@@ -436,8 +462,12 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
         # converged: this step below tol, or (quadratic convergence, e_{k+1} ≈ C·e_k² with C from the
         # last two steps) the next one would be
         if step < tol or (it > 1 and step < 1e-4 and step**3 < tol * last**2):
+            # and the residual small, measured as the distance |F_k|/|∇F_k| to each equation's zero set
+            # (near ω → 0 the scaled residual's rounding floor grows, its gradient with it)
+            g0 = np.sqrt(Ju[0, 0] ** 2 + Ju[0, 1] ** 2 + Ju[0, 2] ** 2)
+            g1 = np.sqrt(Ju[1, 0] ** 2 + Ju[1, 1] ** 2 + Ju[1, 2] ** 2)
             _residual(out, gf, gi, p0, P, c, F)
-            if abs(F[0]) < 1e3 * tol and abs(F[1]) < 1e3 * tol:
+            if abs(F[0]) < 1e3 * tol * max(g0, 1.0) and abs(F[1]) < 1e3 * tol * max(g1, 1.0):
                 return it
         last = step
     return -1
@@ -837,6 +867,8 @@ def _l1(system, pid, P, om):
         β: D = s·[m_b s² + (c + ∂f_f/∂v)s + k − (k + cs)²/D_t(s) + ∂f_f/∂z·a_{z,v}s/(s + a_z)]/s.
 
     :func:`first_lyapunov` (general linear algebra, no structure) checks it."""
+    if om == 0:
+        return np.nan                               # a Bogdanov–Takens end: no pair to normalise on
     az, azv, dffdz, dffdv, fk = _sliding(P)
     s0, s1, vr = P[kernels.S0], P[kernels.S1], P[kernels.VR]
     kp, kd, ki = P[kernels.KP], P[kernels.KD], (P[kernels.KI] if pid else 0.0)
@@ -1250,16 +1282,55 @@ def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk):
 
 
 @njit(cache=True)
+def _bt_point(u, gf, gi, p0, out):
+    """The Bogdanov–Takens point where a curve reaching ω → 0 ends: p(0) = p'(0) = 0 (a double zero
+    root, c_0 = c_1 = 0), by Newton in (X, Y) from the curve's last point, W = 0. The scaled residual
+    is 0/0 there, the coefficients are not: they are smooth in the parameters."""
+    P = np.empty(p0.shape[0])
+    c = np.zeros(8)
+    cp = np.zeros(8)
+    X, Y = u[0], u[1]
+    for _ in range(30):
+        n = _coeffs(X, Y, gf, gi, p0, P, c)
+        f0, f1 = c[n], c[n - 1]
+        J = np.empty((2, 2))
+        for k in range(2):
+            h = 1e-7 * min(max(abs(X if k == 0 else Y), 1e-3), 1.0)
+            if k == 0:
+                _coeffs(X + h, Y, gf, gi, p0, P, cp)
+            else:
+                _coeffs(X, Y + h, gf, gi, p0, P, cp)
+            J[0, k], J[1, k] = (cp[n] - f0) / h, (cp[n - 1] - f1) / h
+        det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+        if det == 0 or not np.isfinite(det):
+            return False
+        dX = -(J[1, 1] * f0 - J[0, 1] * f1) / det
+        dY = -(-J[1, 0] * f0 + J[0, 0] * f1) / det
+        X, Y = X + dX, Y + dY
+        if max(abs(dX), abs(dY)) < 1e-14:
+            out[0], out[1], out[2] = X, Y, 0.0
+            return abs(X - u[0]) + abs(Y - u[1]) < 0.1      # near the curve's end, not another zero
+    return False
+
+
+@njit(cache=True)
 def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk):
     """One direction of a curve (:func:`_trace`), ended exactly on the box edge or at ω = 0 (the
-    Bogdanov–Takens point located on W). Returns (points, end code)."""
+    Bogdanov–Takens point, :func:`_bt_point`). Returns (points, end code)."""
     outside = np.empty(3)
     n, end = _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk)
     tol, max_newton = fo[4], io[1]
     if end == LEFT_BOX or end == OMEGA_ZERO:
         ok = _edge(us[n - 1], outside, gf, gi, p0, tol, max_newton, us[n], wk) if end == LEFT_BOX else \
-            _locate(us[n - 1], ts[n - 1], outside, BT_TEST, gf, gi, p0, tol, max_newton, us[n], wk)
-        if ok:
+            _bt_point(us[n - 1], gf, gi, p0, us[n])
+        if ok and end == OMEGA_ZERO:
+            for k in range(3):                       # the tangent there: along the last step
+                ts[n, k] = us[n, k] - us[n - 1, k]
+            norm = np.sqrt(ts[n, 0] ** 2 + ts[n, 1] ** 2 + ts[n, 2] ** 2)
+            for k in range(3):
+                ts[n, k] /= norm
+            n += 1
+        elif ok:
             _jacobian(us[n], gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
             _cross(wk[3], ts[n])
             if ts[n, 0] * ts[n - 1, 0] + ts[n, 1] * ts[n - 1, 1] + ts[n, 2] * ts[n - 1, 2] < 0:
