@@ -227,14 +227,44 @@ def fig22_curves_match_boundary(stores) -> Verdict:
                    worst <= 1e-6)
 
 
+#: Fig. 22's panels at the default v_r (10 mm/s) and its v_r rows (β, PD, Fig. 4's plane)
+FIG22_DEFAULT, FIG22_VR = ("kp_kd", "kp_ki"), ("vr5", "vr20")
+
+
 def fig22_boundary_supercritical(stores) -> Verdict:
     sub, total = 0, 0
-    for ds in stores["fig22"].values():
+    for name in FIG22_DEFAULT:
+        ds = stores["fig22"][name]
         onb = ds.hopf_on_boundary.values
         sub += int(((ds.hopf_criticality.values == 1) & onb).sum())
         total += int((onb & (ds.hopf_criticality.values != 0)).sum())
     return Verdict(float(sub), f"Hopf points on the stability boundary with l1 > 0 (of {total})",
                    total > 0 and sub == 0)
+
+
+def fig22_subcritical_stretches(stores) -> Verdict:
+    """β under PD at v_r = 5 and 20 mm/s: boundary points with l1 > 0 exist, and every sign change of l1
+    between consecutive points of a curve is bracketed by a located generalized Hopf point."""
+    n_sub, unmatched, changes = 0, 0, 0
+    for name in FIG22_VR:
+        sub = stores["fig22"][name].sel(system="beta")
+        gh = sub.special_kind.attrs["flag_meanings"].split().index("generalized_hopf")
+        meaning = dict(zip(sub.hopf_criticality.attrs["flag_meanings"].split(),
+                           sub.hopf_criticality.attrs["flag_values"]))
+        crit, onb, idx = (sub[v].values for v in ("hopf_criticality", "hopf_on_boundary", "hopf_curve_index"))
+        x, y = sub.hopf_x.values, sub.hopf_y.values
+        kind = sub.special_kind.values
+        gx, gy = sub.special_x.values[kind == gh], sub.special_y.values[kind == gh]
+        n_sub += int(((crit == meaning["subcritical"]) & onb).sum())
+        flips = np.flatnonzero((idx[:-1] >= 0) & (idx[:-1] == idx[1:]) & (crit[:-1] * crit[1:] == -1))
+        for i in flips:
+            changes += 1
+            inside = ((gx >= min(x[i], x[i + 1]) * (1 - 1e-9)) & (gx <= max(x[i], x[i + 1]) * (1 + 1e-9))
+                      & (gy >= min(y[i], y[i + 1]) * (1 - 1e-9)) & (gy <= max(y[i], y[i + 1]) * (1 + 1e-9)))
+            unmatched += int(not inside.any())
+    return Verdict(float(n_sub), f"boundary points with l1 > 0 at v_r = 5 and 20 mm/s (β, PD); {changes} sign "
+                                 f"changes of l1 along the curves, {unmatched} without a generalized Hopf point "
+                                 "between their two points", n_sub > 0 and changes > 0 and unmatched == 0)
 
 
 CLAIMS += [
@@ -243,4 +273,7 @@ CLAIMS += [
     Claim("Fig. 22: at the default parameters the stability boundary of Figs. 3 and 5's planes is supercritical "
           "everywhere (l1 < 0): no linearly stable point there coexists with a large cycle born at the boundary.",
           ("fig22",), fig22_boundary_supercritical),
+    Claim("Fig. 22: for β under PD at v_r = 5 and 20 mm/s part of the stability boundary is subcritical (l1 > 0): "
+          "there the linear map is optimistic; l1 changes sign only at located generalized Hopf points.",
+          ("fig22",), fig22_subcritical_stretches),
 ]

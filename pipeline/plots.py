@@ -496,7 +496,7 @@ def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                         mec="k", mew=0.5, ms=8 if marker == "*" else 6, ls="none", zorder=5)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
-        ax.set_title(_title(view, pname, system, len(panels)))
+        ax.set_title(_title(view, pname, system, len(panels)).replace(" — ", "\n"), fontsize=9.5)
     handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"),
                plt.Line2D([], [], color=HOPF_COLOURS[-1], lw=1.9), plt.Line2D([], [], color=HOPF_COLOURS[1], lw=1.9),
                plt.Line2D([], [], color="0.3", lw=0.8, ls="--")]
@@ -514,8 +514,9 @@ def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     handles.append(plt.Line2D([], [], marker="*", ms=9, mfc="gold", mec="k", ls="none"))
     labels.append("default parameters")
     fig.legend(handles, labels, loc="outside lower center", ncol=4, frameon=False)
-    vr = float(D.params(next(iter(panels.values()))).vr)
-    fig.suptitle(f"{view.title}   ($v_r$ = {_fmt(vr, 'vr')})")
+    vrs = {float(D.params(ds).vr) for ds in panels.values()}
+    # one v_r for every panel: in the title; else each panel's title names its own
+    fig.suptitle(f"{view.title}   ($v_r$ = {_fmt(vrs.pop(), 'vr')})" if len(vrs) == 1 else view.title)
     return fig
 
 

@@ -257,7 +257,7 @@ def test_supercritical_cycle_amplitude_grows_as_root_mu_and_matches_the_normal_f
 
 
 def test_subcritical_stable_equilibrium_coexists_with_a_large_cycle():
-    # β under PD at v_r = 20 mm/s (the Fig. 4 plane): the boundary near kp = 5e4 is subcritical
+    # β under PD at v_r = 20 mm/s (Fig. 22's vr20 panel, Fig. 4's plane): the boundary near kp = 5e4 is subcritical
     system, base = systems.BETA, Params(ki=0.0, vr=0.02)
     pl = hopf.plane(system, base, "kp", "kd", (1e3, 1e7, 1.0, 1e4))
     result = hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 5e4))
