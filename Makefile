@@ -12,7 +12,7 @@ SOURCES := $(shell find src pipeline -name '*.py' 2>/dev/null)
 CONF    := conf/config.yaml conf/params/default.yaml $(wildcard conf/cluster/*.yaml conf/solver/*.yaml) \
            $(wildcard conf/identification/*.yaml data/measurements/*.csv)
 
-.PHONY: all figures test bench report stores clean distclean venv $(FIGURES)
+.PHONY: all figures test bench survey report stores clean distclean venv $(FIGURES)
 
 all: figures
 
@@ -45,6 +45,11 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m pipeline.bench
+
+# Every special point of the Hopf curves on the paper's linear planes (Figs. 3–7, 9–11), continued from
+# coarse seed grids; the stores are cached, the table also goes to outputs/survey/hopf.json.
+survey: $(STAMP)
+	$(PY) -m pipeline.survey $(ARGS)
 
 # The catalog of stored datasets (ARGS=--prune deletes the stale ones, after listing them).
 stores: $(STAMP)

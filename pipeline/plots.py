@@ -476,12 +476,13 @@ def _hopf_runs(sub: xr.Dataset):
 
 def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Hopf curves from continuation coloured by the sign of l1, solid on the stability boundary,
-    special points marked, over the linear stable region; a subplot per panel and system."""
-    fig, cells = _layout(panels, width=3.6, height=3.1)
+    special points marked, over the linear stable region; a subplot per panel and system, and per
+    family member where the panel has an axis beyond its plane."""
+    fig, cells = _layout(panels, width=3.6, height=3.1, expand_families=True)
     kinds = [k for k in HOPF_SPECIAL_MARKS]
-    for (pname, system, _), ax in cells:
+    for (pname, system, member), ax in cells:
         ds = panels[pname]
-        sub = ds.sel(system=system)
+        sub = ds.sel(system=system).isel(member)
         _, xname, yname = _plane(ds)
         stable = sub["stable"].transpose(yname, xname).values.astype(float)
         ax.contourf(ds[xname].values, ds[yname].values, stable, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
@@ -497,7 +498,8 @@ def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                         mec="k", mew=0.5, ms=8 if marker == "*" else 6, ls="none", zorder=5)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
-        ax.set_title(_title(view, pname, system, len(panels)).replace(" — ", "\n"), fontsize=9.5)
+        title = _title(view, pname, system, len(panels)).replace(" — ", "\n")
+        ax.set_title(title + (f"\n{_member_title(ds, member)}" if member else ""), fontsize=9.5)
     handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"),
                plt.Line2D([], [], color=HOPF_COLOURS[-1], lw=1.9), plt.Line2D([], [], color=HOPF_COLOURS[1], lw=1.9),
                plt.Line2D([], [], color="0.3", lw=0.8, ls="--")]
@@ -516,8 +518,11 @@ def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     labels.append("default parameters")
     fig.legend(handles, labels, loc="outside lower center", ncol=4, frameon=False)
     vrs = {float(D.params(ds).vr) for ds in panels.values()}
-    # one v_r for every panel: in the title; else each panel's title names its own
-    fig.suptitle(f"{view.title}   ($v_r$ = {_fmt(vrs.pop(), 'vr')})" if len(vrs) == 1 else view.title)
+    # one v_r for every panel (not a family, nor derived from one): in the title; else the panel or
+    # member titles name it
+    varies = any("vr" in D.families(ds) or "vr" in D.derived(ds) for ds in panels.values())
+    fig.suptitle(f"{view.title}   ($v_r$ = {_fmt(vrs.pop(), 'vr')})" if len(vrs) == 1 and not varies
+                 else view.title)
     return fig
 
 

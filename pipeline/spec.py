@@ -69,7 +69,7 @@ PLOTS: dict[str, PlotKind] = {
     "phase": PlotKind(frozenset({"trajectories"})), "cycles": PlotKind(frozenset({"trajectories"})),
     "section": PlotKind(frozenset({"poincare"})), "lyapmap": PlotKind(frozenset({"linear", "lyapunov"})),
     "stribeck": PlotKind(frozenset({"steady_state"})), "frf": PlotKind(frozenset({"frf"})),
-    "hopf": PlotKind(frozenset({"hopf"})),
+    "hopf": PlotKind(frozenset({"hopf"}), None),
     "branches": PlotKind(frozenset({"cycles"})),
     "orbit": PlotKind(frozenset({"poincare", "lyapunov"}), line=True),
     "coexistence": PlotKind(frozenset({"hopf", "coexistence"})),

@@ -220,6 +220,9 @@ def derive(run, grid: Grid, plane: tuple[str, str], o: HopfOptions, read) -> xr.
 
 
 def _options(ctx: Context) -> HopfOptions:
+    if ctx.isolated:
+        raise OptionError("figure.isolated", "a hopf panel continues the Hopf curves of the coupled friction "
+                                             "model only, not the friction-isolated limit; set figure.isolated=false")
     raw = dict(ctx.panel.continuation) if ctx.panel is not None else {}
     where = ctx.panel.continuation_keys if ctx.panel is not None else {}
 
