@@ -106,7 +106,7 @@ def overrides(figure: str, resolution: int = RESOLUTION, extra: list[str] | tupl
     fig = compose([f"figure={figure}", *extra]).figure
     out = ["figure.analysis=hopf", "figure.plot=hopf", "figure.isolated=false", f"figure.resolution={resolution}"]
     for name, panel in (fig.panels or {}).items():
-        if panel.get("analysis") is not None:
+        if panel.get("analysis") == "linear":
             out.append(f"figure.panels.{name}.analysis=hopf")
     return out + list(extra)
 
