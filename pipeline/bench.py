@@ -130,9 +130,16 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
     return results
 
 
+#: samples of the continuation's seed line (:func:`run_hopf`)
+SEED_SAMPLES = 61
+
+
 def run_hopf(n_side: int = 241) -> list[dict]:
     """Hopf curves of Fig. 3's plane (PD, kp–kd): the project's grid + bisection route against a
     bisection seed along kd at kp = 2e4 and pseudo-arclength continuation, same process.
+
+    The seed line has ``SEED_SAMPLES`` samples: enough to bracket every crossing a line of the
+    n×n grid does there (checked here against an n-sample line: the same seeds, else agreement 0).
 
     The baseline is that route in its fastest form: the Routh–Hurwitz flag (stability.is_stable, the
     NumPy fast path) on the n×n grid of conf/figure/fig03.yaml, then boundary.refine at rtol
@@ -170,7 +177,11 @@ def run_hopf(n_side: int = 241) -> list[dict]:
         ok = np.isfinite(bx)
 
         def continuation(l1=True):
-            return hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 2e4), l1=l1)
+            return hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 2e4, num=SEED_SAMPLES), l1=l1)
+
+        seeds = np.array(hopf.seeds_by_bisection(pl, "kd", 2e4, num=SEED_SAMPLES))
+        seeds_grid = np.array(hopf.seeds_by_bisection(pl, "kd", 2e4, num=n_side))
+        same &= seeds.shape == seeds_grid.shape and np.allclose(seeds, seeds_grid, rtol=1e-2)
 
         continuation()                                # compile (or load the cache) outside the timing
         for l1 in (False, True):
@@ -185,7 +196,8 @@ def run_hopf(n_side: int = 241) -> list[dict]:
                 "baseline_forms_s": times, "ratio_by_form": {k: v / ours for k, v in times.items()},
                 "agreement": float(np.mean(d[ok] <= 1e-6)) if same else 0.0,
                 "agreement_of": "refined grid-boundary vertices within 1e-6 relative of the continued curve "
-                                "(and every form of the route giving the same vertices)",
+                                "(and every form of the route giving the same vertices, and the seed line "
+                                f"the same seeds as one of {n_side} samples)",
                 "points": int(ok.sum())})
     return results
 

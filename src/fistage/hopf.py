@@ -18,10 +18,13 @@ log ω for ω ≫ ω_ref and like ω near 0, so the curve can run through ω = 0
 Continuation (Allgower & Georg 1990; Kuznetsov 2004, §10.2): the tangent t is the null
 vector of the 2×3 Jacobian F_u (the cross product of its rows), oriented along the previous
 one; the predictor is u + h·t; the corrector is Newton's method on F(u) = 0,
-t·(u − u_pred) = 0. A step is halved when Newton fails, needs too many iterations, or turns
-the tangent by more than ``max_turn``; it grows by ``grow`` after an easy one, within
-[h_min, h_max]. F_u comes from central differences of the coefficients (the residual itself
-is exact), all compiled with numba on the packed parameter vector of :mod:`fistage.kernels`.
+t·(u − u_pred) = 0, each step followed by a chord step through the same factors, whose size
+is the error estimate (from the second-order predictor one Newton step usually suffices). A
+step is halved when Newton fails, needs too many iterations, or turns the tangent by more
+than ``max_turn``; it grows by ``grow`` after an easy one, within [h_min, h_max]. F_u comes
+from differences of the coefficients (the residual itself is exact; only the two axis slots
+of the packed parameters are reset for them), all compiled with numba on the packed
+parameter vector of :mod:`fistage.kernels`.
 
 Along a curve: leaving the box ends it exactly on the edge (Newton with the edge's
 coordinate fixed); returning to its start closes it; ω → 0 (W changes sign) is a
@@ -94,7 +97,7 @@ class ContinuationOptions:
     grow: float = 1.5            # step factor after an easy step
     easy: int = 3                # Newton iterations that count as easy
     max_newton: int = 8          # Newton iterations before a step is halved
-    tol: float = 1e-12           # corrector: scaled residual and step of u
+    tol: float = 1e-10           # corrector: its error estimate (in u) and the scaled residual
     max_turn: float = 0.3        # largest turn of the tangent in one step (rad)
     max_points: int = 20000      # per direction of a curve
     seed_distance: float = 1e-3  # a seed this close (box fraction) to a traced curve is skipped
@@ -271,12 +274,16 @@ def _poly(system, pid, P, c, az, azv, dffdv):
 
 
 @njit(cache=True, inline="always")
-def _params_at(X, Y, gf, gi, p0, P):
-    """The packed parameters at internal point (X, Y) into P."""
-    for k in range(p0.shape[0]):
-        P[k] = p0[k]
-    x = gf[0] * np.exp(X * gf[G_LX]) if gf[4] > 0.5 else gf[0] + X * (gf[1] - gf[0])
-    y = gf[2] * np.exp(Y * gf[G_LY]) if gf[5] > 0.5 else gf[2] + Y * (gf[3] - gf[2])
+def _axis(U, k, gf):
+    """The plane's coordinate k (0: x, 1: y) at internal value U."""
+    if gf[4 + k] > 0.5:
+        return gf[2 * k] * np.exp(U * gf[G_LX + k])
+    return gf[2 * k] + U * (gf[2 * k + 1] - gf[2 * k])
+
+
+@njit(cache=True, inline="always")
+def _set_axes(x, y, gf, gi, P):
+    """The plane's two parameters at coordinates (x, y) into the packed P."""
     ix, iy = gi[2], gi[3]
     P[ix] = gf[6] * x
     if iy == ix:
@@ -286,14 +293,30 @@ def _params_at(X, Y, gf, gi, p0, P):
 
 
 @njit(cache=True, inline="always")
+def _params_at(X, Y, gf, gi, p0, P):
+    """The packed parameters at internal point (X, Y) into P."""
+    for k in range(p0.shape[0]):
+        P[k] = p0[k]
+    _set_axes(_axis(X, 0, gf), _axis(Y, 1, gf), gf, gi, P)
+
+
+@njit(cache=True, inline="always")
+def _poly_at(gf, gi, P, c):
+    """The characteristic polynomial at packed parameters P into c; returns its degree. The friction's
+    part is taken from the plane (gf[G_FRICTION:]) when neither axis moves it (gi[4])."""
+    if gi[4]:
+        az, azv, dffdv = gf[G_FRICTION], gf[G_FRICTION + 1], gf[G_FRICTION + 3]
+    else:
+        az, azv, _, dffdv, _ = _sliding(P)
+    return _poly(gi[0], gi[1] != 0, P, c, az, azv, dffdv)
+
+
+@njit(cache=True, inline="always")
 def _coeffs(X, Y, gf, gi, p0, P, c):
     """The characteristic polynomial at internal point (X, Y) into c (P: the packed parameters there);
-    returns its degree. The friction's part is taken from the plane (gf[G_FRICTION:]) when neither
-    axis moves it (gi[4])."""
+    returns its degree (:func:`_poly_at`)."""
     _params_at(X, Y, gf, gi, p0, P)
-    if gi[4]:
-        return _poly(gi[0], gi[1] != 0, P, c, gf[G_FRICTION], gf[G_FRICTION + 1], gf[G_FRICTION + 3])
-    return charpoly(gi[0], gi[1] != 0, P, c)
+    return _poly_at(gf, gi, P, c)
 
 
 @njit(cache=True)
@@ -371,20 +394,30 @@ def _jacobian(u, gf, gi, p0, P, c, F, Ju):
     rule through the coefficients, their change from forward differences (c depends smoothly on the
     parameters, where the residual need not: near ω → 0 it is a ratio of two vanishing sums)."""
     om = omega_of(u[2], gf)
-    n = _coeffs(u[0], u[1], gf, gi, p0, P, c)
+    for k in range(p0.shape[0]):
+        P[k] = p0[k]
+    x, y = _axis(u[0], 0, gf), _axis(u[1], 1, gf)
+    _set_axes(x, y, gf, gi, P)
+    n = _poly_at(gf, gi, P, c)
     f0, f1, d0, d1 = _scaled(c, n, om, True)
     F[0], F[1] = f0, f1
     dom = gf[G_WREF] * W_SCALE * np.cosh(W_SCALE * u[2])
     Ju[0, 2] = d0 * dom
     Ju[1, 2] = d1 * dom
     cp = c[8:16]
+    ix, iy = gi[2], gi[3]
+    keep_x, keep_y = P[ix], P[iy]
     for k in range(2):
         h = 1e-6 * min(max(abs(u[k]), 1e-3), 1.0)     # relative near 0: the curve's ends (kp → 0)
+        # only the two axis slots move: set them at the shifted coordinate, as _params_at would
+        P[ix], P[iy] = p0[ix], p0[iy]
         if k == 0:
-            _coeffs(u[0] + h, u[1], gf, gi, p0, P, cp)
+            _set_axes(_axis(u[0] + h, 0, gf), y, gf, gi, P)
         else:
-            _coeffs(u[0], u[1] + h, gf, gi, p0, P, cp)
+            _set_axes(x, _axis(u[1] + h, 1, gf), gf, gi, P)
+        _poly_at(gf, gi, P, cp)
         Ju[0, k], Ju[1, k] = _scaled_along(c, cp, n, om, h, f0, f1)
+    P[ix], P[iy] = keep_x, keep_y
 
 
 @njit(cache=True)
@@ -436,18 +469,30 @@ def _work(n_params):
 @njit(cache=True)
 def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     """Newton on F(u) = 0, a·u = d from u into ``out``; returns the iterations used, or −1. On
-    success wk's Ju holds F_u at the last iterate, within the last (tiny) step of ``out``: the
-    tangent there."""
+    success wk's Ju holds F_u at the last Newton iterate: the tangent there (within the last step,
+    ≲ the predictor's error, of ``out``).
+
+    After each Newton step the residual at the new iterate is taken through the same factors
+    (one chord step, δ = −M⁻¹(F, 0)): it is the error estimate, and is applied. Converged when
+    |δ| < tol (the chord step's own error is then ≈ |δ| times the last Newton step, far below
+    tol), or, as before, when a Newton step is below tol or (quadratic convergence, e_{k+1} ≈
+    C·e_k² with C from the last two steps) the next one would be; in both cases the residual
+    must be small too, measured as the distance |F_k|/|∇F_k| to each equation's zero set (near
+    ω → 0 the scaled residual's rounding floor grows, its gradient with it)."""
     P, c, F, Ju, A, b, du = wk
     for k in range(3):
         out[k] = u[k]
     last = np.inf
+    M = np.empty((3, 3))
     for it in range(1, max_newton + 1):
         _jacobian(out, gf, gi, p0, P, c, F, Ju)
         for k in range(3):
             A[0, k] = Ju[0, k]
             A[1, k] = Ju[1, k]
             A[2, k] = a[k]
+        for i in range(3):
+            for k in range(3):
+                M[i, k] = A[i, k]
         b[0] = -F[0]
         b[1] = -F[1]
         b[2] = d - (a[0] * out[0] + a[1] * out[1] + a[2] * out[2])
@@ -459,16 +504,25 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
             step = max(step, abs(du[k]))
         if not np.isfinite(step):
             return -1
-        # converged: this step below tol, or (quadratic convergence, e_{k+1} ≈ C·e_k² with C from the
-        # last two steps) the next one would be
+        g0 = np.sqrt(Ju[0, 0] ** 2 + Ju[0, 1] ** 2 + Ju[0, 2] ** 2)
+        g1 = np.sqrt(Ju[1, 0] ** 2 + Ju[1, 1] ** 2 + Ju[1, 2] ** 2)
+        _residual(out, gf, gi, p0, P, c, F)
+        small = abs(F[0]) < 1e3 * tol * max(g0, 1.0) and abs(F[1]) < 1e3 * tol * max(g1, 1.0)
         if step < tol or (it > 1 and step < 1e-4 and step**3 < tol * last**2):
-            # and the residual small, measured as the distance |F_k|/|∇F_k| to each equation's zero set
-            # (near ω → 0 the scaled residual's rounding floor grows, its gradient with it)
-            g0 = np.sqrt(Ju[0, 0] ** 2 + Ju[0, 1] ** 2 + Ju[0, 2] ** 2)
-            g1 = np.sqrt(Ju[1, 0] ** 2 + Ju[1, 1] ** 2 + Ju[1, 2] ** 2)
-            _residual(out, gf, gi, p0, P, c, F)
-            if abs(F[0]) < 1e3 * tol * max(g0, 1.0) and abs(F[1]) < 1e3 * tol * max(g1, 1.0):
+            if small:
                 return it
+        elif small:
+            b[0] = -F[0]
+            b[1] = -F[1]
+            b[2] = d - (a[0] * out[0] + a[1] * out[1] + a[2] * out[2])
+            if _solve3(M, b, du):
+                chord = 0.0
+                for k in range(3):
+                    chord = max(chord, abs(du[k]))
+                if chord < tol:
+                    for k in range(3):
+                        out[k] += du[k]
+                    return it
         last = step
     return -1
 
@@ -1232,16 +1286,18 @@ def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
     for k in range(3):
         out[k] = u1[k]
     side = 0
+    s_out = s1                 # out is on the curve, t0·(out − u0) = s_out: the next predictor starts there
     for _ in range(iters):
         s = b - gb * (b - a) / (gb - ga)
         for k in range(3):
-            pred[k] = u0[k] + s * t0[k]
-        d = t0[0] * pred[0] + t0[1] * pred[1] + t0[2] * pred[2]
+            pred[k] = out[k] + (s - s_out) * t0[k]
+        d = t0[0] * (u0[0] + s * t0[0]) + t0[1] * (u0[1] + s * t0[1]) + t0[2] * (u0[2] + s * t0[2])
         if _correct(pred, t0, d, gf, gi, p0, tol, max_newton, u, wk) < 0:
             return False
         gs = _g(kind, u, gf, gi, p0, P, c, q, H, tv)
         for k in range(3):
             out[k] = u[k]
+        s_out = s
         if gs == 0 or abs(b - a) < 1e-13 * max(1.0, abs(s1)):
             break
         if gs * gb < 0:
