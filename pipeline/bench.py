@@ -187,7 +187,7 @@ def run_hopf(n_side: int = 241) -> list[dict]:
         for l1 in (False, True):
             ours = _best_time(lambda: continuation(l1))
             d = vertex_distance(continuation(l1), bx, by, kp)
-            what = "curve (x, y, ω), special points but l1" if not l1 else "curve with l1 and every special point"
+            what = "curve (x, y, ω) and special points, no l1" if not l1 else "curve with l1 and every special point"
             results.append({
                 "name": f"{system.name}: Hopf {what} by continuation (Fig. 3 plane, PD)", "unit": "curves/s",
                 "rate": 1.0 / ours,
