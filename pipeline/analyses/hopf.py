@@ -112,17 +112,7 @@ def derive(run, grid: Grid, plane: tuple[str, str], o: HopfOptions, read) -> xr.
         if _names(text) & {xn, yn}:
             raise OptionError(f"figure.derived.{name}", f"a hopf panel cannot tie {name} to its plane's axes "
                                                         f"({xn}, {yn}): the continuation moves them freely")
-    family_names = [n for n in grid.axes if n not in plane]
-    family_shape = tuple(len(grid.axes[n]) for n in family_names)
-    margin = read("margin")
-    xy = {xn: grid.axes[xn], yn: grid.axes[yn]}
-    log = tuple(grid.scales[n] == "log" for n in (xn, yn))
-    keys, tasks = [], []
-    for s, system in enumerate(grid.systems):
-        for idx in np.ndindex(*family_shape):
-            family = {n: float(grid.axes[n][i]) for n, i in zip(family_names, idx)}
-            keys.append((s, *idx))
-            tasks.append((system, grid.base, grid.derived, family, xy, margin[(s, *idx)], log, o))
+    keys, tasks, family_names, family_shape = linear.member_tasks(grid, plane, read("margin"), o)
     results = dict(zip(keys, run(hopf_block, tasks, "Hopf curves")))
     lead = (len(grid.systems), *family_shape)
 

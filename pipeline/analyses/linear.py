@@ -78,12 +78,13 @@ def boundary_block(system: str, base: dict, derived: dict, family: dict, plane: 
     return boundary.refine(margin, xv, yv, evaluate, log_x=log[0], log_y=log[1], rtol=rtol)
 
 
-def derive(run, grid: Grid, plane: tuple[str, str], o: LinearOptions, read) -> xr.Dataset:
-    """The refined boundary of every system and family member, as ``boundary_x``/``boundary_y``."""
+def member_tasks(grid: Grid, plane: tuple[str, str], margin: np.ndarray, extra) -> tuple[list, list, list, tuple]:
+    """One plane task per system and family member of a panel: keys (system index, *member index) and the
+    arguments ``(system, base, derived, family, plane axes, margin there, log scales, extra)`` of a block
+    function such as :func:`boundary_block`; with the family's names and shape."""
     xn, yn = plane
     family_names = [n for n in grid.axes if n not in plane]
     family_shape = tuple(len(grid.axes[n]) for n in family_names)
-    margin = read("margin")
     xy = {xn: grid.axes[xn], yn: grid.axes[yn]}
     log = tuple(grid.scales[n] == "log" for n in (xn, yn))
     keys, tasks = [], []
@@ -91,8 +92,14 @@ def derive(run, grid: Grid, plane: tuple[str, str], o: LinearOptions, read) -> x
         for idx in np.ndindex(*family_shape):
             family = {n: float(grid.axes[n][i]) for n, i in zip(family_names, idx)}
             keys.append((s, *idx))
-            tasks.append((system, grid.base, grid.derived, family, xy, margin[(s, *idx)], log,
-                          float(o.boundary_rtol)))
+            tasks.append((system, grid.base, grid.derived, family, xy, margin[(s, *idx)], log, extra))
+    return keys, tasks, family_names, family_shape
+
+
+def derive(run, grid: Grid, plane: tuple[str, str], o: LinearOptions, read) -> xr.Dataset:
+    """The refined boundary of every system and family member, as ``boundary_x``/``boundary_y``."""
+    xn, yn = plane
+    keys, tasks, family_names, family_shape = member_tasks(grid, plane, read("margin"), float(o.boundary_rtol))
     results = dict(zip(keys, run(boundary_block, tasks, "boundaries")))
     n = max([1] + [len(bx) for bx, _ in results.values()])
     bx = np.full((len(grid.systems), *family_shape, n), np.nan)

@@ -69,14 +69,14 @@ of the period-1 cycle and from the first of each doubled one.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import brentq
 
 from . import integrator, kernels, stability
 from .params import Params, names
-from .simulation import SolverOptions
+from .simulation import SolverOptions, check_numbers
 from .systems import System, state_scales
 
 #: Kinds of special points along a branch.
@@ -130,14 +130,7 @@ class CycleOptions:
         if self.parameter not in names() or self.parameter in ("uk", "uc", "ut", "ub"):
             raise ValueError(f"parameter: must be a parameter of the model other than a design scaling "
                              f"(got {self.parameter!r})")
-        for f in fields(self):
-            if f.name in ("parameter", "scale", "past_sticking"):
-                continue
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-                raise ValueError(f"{f.name}: must be a number (got {value!r})")
-            if not math.isfinite(value):
-                raise ValueError(f"{f.name}: must be finite (got {value})")
+        check_numbers(self, skip=("parameter", "scale", "past_sticking"))
         if self.scale not in ("lin", "log"):
             raise ValueError(f"scale: must be 'lin' or 'log' (got {self.scale!r})")
         if self.past_sticking not in ("continue", "stop"):

@@ -68,22 +68,28 @@ class SolverOptions:
         < horizon_tn; without, the transient may exceed a short horizon that computes none."""
         if not isinstance(self.method, str) or self.method not in integrator.METHODS:
             raise ValueError(f"method: unknown method {self.method!r}; known: {', '.join(integrator.METHODS)}")
-        for f in fields(self):
-            if f.name == "method":
-                continue
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-                raise ValueError(f"{f.name}: must be a number (got {value!r})")
-            if not math.isfinite(value):
-                raise ValueError(f"{f.name}: must be finite (got {value})")
-            if f.name in _WHOLE and value != int(value):
-                raise ValueError(f"{f.name}: must be a whole number (got {value})")
+        check_numbers(self, skip=("method",), whole=_WHOLE)
         for name, ok, rule in _RULES:
             value = getattr(self, name)
             if not ok(value):
                 raise ValueError(f"{name}: must be {rule} (got {value})")
         if lyapunov and not 0 <= self.lyapunov_transient_tn < self.horizon_tn:
             raise ValueError(f"lyapunov_transient_tn: must be in [0, horizon_tn) (got {self.lyapunov_transient_tn})")
+
+
+def check_numbers(options, *, skip: tuple[str, ...] = (), whole: tuple[str, ...] = ()) -> None:
+    """Every field of the dataclass ``options`` but ``skip`` is a finite number (a bool is not), and those in
+    ``whole`` are whole numbers; else ``ValueError("<field>: …")``."""
+    for f in fields(options):
+        if f.name in skip:
+            continue
+        value = getattr(options, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ValueError(f"{f.name}: must be a number (got {value!r})")
+        if not math.isfinite(value):
+            raise ValueError(f"{f.name}: must be finite (got {value})")
+        if f.name in whole and value != int(value):
+            raise ValueError(f"{f.name}: must be a whole number (got {value})")
 
 
 #: Fields that count something.
