@@ -142,6 +142,14 @@ def _suptitle(fig, panels: dict[str, xr.Dataset], view: View):
     fig.suptitle(title + (f"   ({', '.join(fixed)})" if fixed else ""))
 
 
+def _stable_region(ax, ds: xr.Dataset, sub: xr.Dataset) -> tuple[str, str]:
+    """Shade where ``sub`` (one system and member of panel ``ds``) is linearly stable; returns the plane's axes."""
+    _, xname, yname = _plane(ds)
+    stable = sub["stable"].transpose(yname, xname).values.astype(float)
+    ax.contourf(ds[xname].values, ds[yname].values, stable, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
+    return xname, yname
+
+
 def region(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Stable region (shaded) and its refined boundary (red), a subplot per panel and system (and
     family member, where an axis beyond the plane was added)."""
@@ -149,15 +157,13 @@ def region(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     for (pname, system, member), ax in cells:
         ds = panels[pname]
         sub = ds.sel(system=system).isel(member)
-        _, xname, yname = _plane(ds)
-        stable = sub["stable"].transpose(yname, xname).values.astype(float)
-        ax.contourf(ds[xname].values, ds[yname].values, stable, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
+        xname, yname = _stable_region(ax, ds, sub)
         _boundary(ax, sub)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
         title = _title(view, pname, system, len(panels), _single_system(panels) is not None)
         ax.set_title(title + (f"\n{_member_title(ds, member)}" if member else ""))
-        ax.text(0.03, 0.97, f"stable: {100 * float(stable.mean()):.1f}% of grid", transform=ax.transAxes,
+        ax.text(0.03, 0.97, f"stable: {100 * float(sub.stable.mean()):.1f}% of grid", transform=ax.transAxes,
                 va="top", fontsize=7, bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.5))
     handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"),
                plt.Line2D([], [], color=BOUNDARY_COLOUR, lw=1.4),
@@ -483,9 +489,7 @@ def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     for (pname, system, member), ax in cells:
         ds = panels[pname]
         sub = ds.sel(system=system).isel(member)
-        _, xname, yname = _plane(ds)
-        stable = sub["stable"].transpose(yname, xname).values.astype(float)
-        ax.contourf(ds[xname].values, ds[yname].values, stable, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
+        xname, yname = _stable_region(ax, ds, sub)
         for xs, ys, crit, onb in _hopf_runs(sub):
             ax.plot(xs, ys, color=HOPF_COLOURS[crit], lw=1.9 if onb else 0.8, ls="-" if onb else "--",
                     zorder=3 if onb else 2)
