@@ -207,6 +207,10 @@ def plane(system: systems.System | str, params: Params, x: str, y: str, box, log
     return Plane(sys_, params, x, y, box, log, bool(pid))
 
 
+CHORD = 2              # chord steps after a Newton step in the corrector
+CHORD_RATE = 1e-2      # and the contraction each must show
+SEED_RESIDUAL = 1e-3   # a seed's ω from the polynomial when its scaled Re p(iω) is below this
+
 # -- compiled characteristic polynomial and defining equations -------------------------------------
 #
 # Everything the continuation does per point runs in these numba functions on preallocated work
@@ -466,6 +470,17 @@ def _work(n_params):
             np.empty(3))
 
 
+@njit(cache=True, inline="always")
+def _residual_moved(u, gf, gi, p0, P, c, F):
+    """:func:`_residual` when P already holds p0 but for the two axis slots (after :func:`_jacobian`):
+    only those are reset."""
+    ix, iy = gi[2], gi[3]
+    P[ix], P[iy] = p0[ix], p0[iy]
+    _set_axes(_axis(u[0], 0, gf), _axis(u[1], 1, gf), gf, gi, P)
+    n = _poly_at(gf, gi, P, c)
+    F[0], F[1], _, _ = _scaled(c, n, omega_of(u[2], gf), False)
+
+
 @njit(cache=True)
 def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     """Newton on F(u) = 0, a·u = d from u into ``out``; returns the iterations used, or −1. On
@@ -473,8 +488,9 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     ≲ the predictor's error, of ``out``).
 
     After each Newton step the residual at the new iterate is taken through the same factors
-    (one chord step, δ = −M⁻¹(F, 0)): it is the error estimate, and is applied. Converged when
-    |δ| < tol (the chord step's own error is then ≈ |δ| times the last Newton step, far below
+    (chord steps, δ = −M⁻¹(F, 0), applied): up to ``CHORD`` of them while each shrinks by at least
+    ``CHORD_RATE`` (the chord iteration contracts by ≈ the size of the last Newton step). Converged
+    when a chord step |δ| < tol (its own error is then ≈ |δ| times the contraction, far below
     tol), or, as before, when a Newton step is below tol or (quadratic convergence, e_{k+1} ≈
     C·e_k² with C from the last two steps) the next one would be; in both cases the residual
     must be small too, measured as the distance |F_k|/|∇F_k| to each equation's zero set (near
@@ -506,23 +522,34 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
             return -1
         g0 = np.sqrt(Ju[0, 0] ** 2 + Ju[0, 1] ** 2 + Ju[0, 2] ** 2)
         g1 = np.sqrt(Ju[1, 0] ** 2 + Ju[1, 1] ** 2 + Ju[1, 2] ** 2)
-        _residual(out, gf, gi, p0, P, c, F)
+        _residual_moved(out, gf, gi, p0, P, c, F)
         small = abs(F[0]) < 1e3 * tol * max(g0, 1.0) and abs(F[1]) < 1e3 * tol * max(g1, 1.0)
         if step < tol or (it > 1 and step < 1e-4 and step**3 < tol * last**2):
             if small:
                 return it
         elif small:
-            b[0] = -F[0]
-            b[1] = -F[1]
-            b[2] = d - (a[0] * out[0] + a[1] * out[1] + a[2] * out[2])
-            if _solve3(M, b, du):
+            prev = step
+            for _ in range(CHORD):
+                for i in range(3):
+                    for k in range(3):
+                        A[i, k] = M[i, k]
+                b[0] = -F[0]
+                b[1] = -F[1]
+                b[2] = d - (a[0] * out[0] + a[1] * out[1] + a[2] * out[2])
+                if not _solve3(A, b, du):
+                    break
                 chord = 0.0
                 for k in range(3):
                     chord = max(chord, abs(du[k]))
+                if not chord < CHORD_RATE * prev:
+                    break                       # not contracting fast enough: a new Newton step
+                for k in range(3):
+                    out[k] += du[k]
                 if chord < tol:
-                    for k in range(3):
-                        out[k] += du[k]
                     return it
+                prev = chord
+                _residual_moved(out, gf, gi, p0, P, c, F)
+            step = prev
         last = step
     return -1
 
@@ -1197,7 +1224,44 @@ def _eigenvalues(X, Y, gf, gi, p0):
 
 @njit(cache=True)
 def _seed_omega(X, Y, gf, gi, p0):
-    """The frequency of the eigenvalue pair nearest the imaginary axis at (X, Y) (rad/s), −1 if none."""
+    """The frequency of the eigenvalue pair nearest the imaginary axis at (X, Y) (rad/s), −1 if none.
+
+    At a seed on (or very near) the curve it is a positive zero z = ω² of the odd part
+    Im p(iω)/ω = c_1 − c_3 z + c_5 z² (degree ≤ 6: at most quadratic in z) at which the even part
+    Re p(iω) nearly vanishes too (scaled by its terms, below SEED_RESIDUAL; of two such zeros, near a
+    double Hopf point, the one nearer to it): no eigenvalue call. Otherwise from the eigenvalues."""
+    P = np.empty(p0.shape[0])
+    c = np.zeros(8)
+    n = _coeffs(X, Y, gf, gi, p0, P, c)
+    a0 = c[n - 1]
+    a1 = -c[n - 3] if n >= 3 else 0.0
+    a2 = c[n - 5] if n >= 5 else 0.0
+    zs = np.empty(2)
+    nz = 0
+    if a2 == 0.0:
+        if a1 != 0.0:
+            zs[0] = -a0 / a1
+            nz = 1
+    else:
+        disc = a1 * a1 - 4.0 * a2 * a0
+        if disc >= 0.0:
+            qq = -0.5 * (a1 + (np.sqrt(disc) if a1 >= 0 else -np.sqrt(disc)))
+            if qq != 0.0:
+                zs[0], zs[1] = qq / a2, a0 / qq
+                nz = 2
+    best, res = -1.0, SEED_RESIDUAL
+    for i in range(nz):
+        if zs[i] > 0:
+            om = np.sqrt(zs[i])
+            r, sr = 0.0, 0.0
+            for j in range(0, n + 1, 2):
+                term = c[n - j] * om ** j
+                r += term if (j // 2) % 2 == 0 else -term
+                sr += abs(term)
+            if abs(r) / sr < res:
+                best, res = om, abs(r) / sr
+    if best > 0:
+        return best
     best, dist = -1.0, np.inf
     for lam in _eigenvalues(X, Y, gf, gi, p0):
         if lam.imag > 0 and abs(lam.real) < dist:
