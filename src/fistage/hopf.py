@@ -1624,23 +1624,26 @@ def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, 
     Lyapunov coefficient at every point and locates the generalized Hopf points."""
     o = options or ContinuationOptions()
     o.check()
-    xy = np.asarray([(float(x), float(y)) for x, y in seeds], float).reshape(-1, 2)
-    if not len(xy):
+    xy = [(float(x), float(y)) for x, y in seeds]
+    if not xy:
         raise ValueError("no seed given")
     box = pl.box
-    inside = (xy[:, 0] >= box[0]) & (xy[:, 0] <= box[1]) & (xy[:, 1] >= box[2]) & (xy[:, 1] <= box[3])
-    if not inside.any():
+    inside = [(x, y) for x, y in xy if box[0] <= x <= box[1] and box[2] <= y <= box[3]]
+    if not inside:
         raise ValueError(f"no seed inside the box {pl.x} ∈ [{box[0]:g}, {box[1]:g}], "
                          f"{pl.y} ∈ [{box[2]:g}, {box[3]:g}]")
     gf, gi, p0 = pl.geometry(0.0)               # ω_ref: set by the first seed with a complex pair
     fo = np.array([o.h0, o.h_min, o.h_max, o.grow, o.tol, o.max_turn, o.seed_distance])
     io = np.array([o.easy, o.max_newton, o.max_points], np.int64)
-    X, Y = pl.to_internal(xy[inside, 0], xy[inside, 1])
+    # the seeds' internal coordinates (Plane.to_internal, on Python floats: a few seeds)
+    (lx, ly), (x0, x1, y0, y1) = pl.log, box
+    XY = [((math.log(x / x0) / math.log(x1 / x0) if lx else (x - x0) / (x1 - x0)),
+           (math.log(y / y0) / math.log(y1 / y0) if ly else (y - y0) / (y1 - y0))) for x, y in inside]
     others, starts = np.empty((0, 3)), np.zeros(1, np.int64)
     curves_u = []
     cap = min(o.max_points, 2048)               # points per direction the buffers hold (grown on demand)
     bufs = _buffers(cap)
-    for Xs, Ys in zip(X.tolist(), Y.tolist()):
+    for Xs, Ys in XY:
         while True:
             io[2] = cap
             n, e0, e1 = _trace_seed(Xs, Ys, gf, gi, p0, fo, io, others, starts, *bufs)
