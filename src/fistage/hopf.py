@@ -1274,6 +1274,14 @@ def _second_pair(u, gf, gi, p0):
     """At a zero of Δ_{m−1}(q) (q = p/(s² + ω²)), q has a root pair λ1 + λ2 = 0, a factor s² + β whose
     β is the ratio of the entries of the Routh array's s² row (its auxiliary polynomial). β > 0: the
     pair ±i√β is on the imaginary axis too (a double Hopf point); β < 0: ±√−β, a neutral saddle."""
+    return _pair_beta(u, gf, gi, p0) > 0
+
+
+@njit(cache=True)
+def _pair_beta(u, gf, gi, p0):
+    """β of :func:`_second_pair` at u, NaN where the Routh array breaks down before its s² row. It is
+    continuous along the curve, so a sign change of Δ_{m−1}(q) between two points where β < 0 at both
+    is a neutral saddle: no need to locate it."""
     P = np.empty(p0.shape[0])
     c = np.zeros(8)
     q = np.zeros(8)
@@ -1281,7 +1289,7 @@ def _second_pair(u, gf, gi, p0):
     om = omega_of(u[2], gf)
     m = n - 2
     if m < 2:
-        return False
+        return np.nan
     for j in range(m + 1):
         q[j] = c[j] - (om * om * q[j - 2] if j >= 2 else 0.0)
     rw = np.zeros(10)
@@ -1291,13 +1299,13 @@ def _second_pair(u, gf, gi, p0):
         rw[5 + j] = q[2 * j + 1] if j < nl else 0.0
     for _ in range(m - 2):                      # down to the s² row
         if rw[5] == 0:
-            return False
+            return np.nan
         ratio = rw[0] / rw[5]
         for j in range(5):
             nxt = rw[j + 1] - ratio * rw[6 + j] if j < 4 else 0.0
             rw[j] = rw[5 + j]
             rw[5 + j] = nxt
-    return rw[0] != 0 and rw[1] / rw[0] > 0
+    return rw[1] / rw[0] if rw[0] != 0 else np.nan
 
 
 @njit(cache=True)
@@ -1540,6 +1548,8 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
             g1 = tv[i + 1, 0] if kind == ZERO_HOPF else (tv[i + 1, 1] if kind == DOUBLE_HOPF else l1[i + 1])
             if not g0 * g1 < 0:
                 continue
+            if kind == DOUBLE_HOPF and _pair_beta(cu[i], gf, gi, p0) < 0 and _pair_beta(cu[i + 1], gf, gi, p0) < 0:
+                continue          # a neutral saddle at both ends (see _pair_beta): not located
             if not _locate(cu[i], ct[i], cu[i + 1], kind, gf, gi, p0, tol, max_newton, u, wk):
                 continue
             if kind == DOUBLE_HOPF and not _second_pair(u, gf, gi, p0):
