@@ -8,11 +8,16 @@ otherwise. Joining ``cluster.address`` connects or ends, with one line, within
 
 from __future__ import annotations
 
+import asyncio
 import logging
+import re
+import shutil
+import signal
 import threading
 from contextlib import contextmanager
 
 from distributed import Client, LocalCluster
+from distributed.core import Status
 
 from .config import ClusterConfig
 
@@ -89,15 +94,53 @@ JOBQUEUE_KINDS = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "sge": "SGEClust
 
 
 def _jobqueue_cluster(opts: dict):
-    """A dask-jobqueue cluster (optional dependency: ``pip install dask-jobqueue`` on the login node)."""
+    """A dask-jobqueue cluster with its jobs submitted: a submit command that is missing or refuses
+    the job ends here in one line (dask-jobqueue would log a traceback and wait for workers forever)."""
+    ctrl_c = signal.getsignal(signal.SIGINT)
     try:
         import dask_jobqueue  # noqa: PLC0415 (an optional dependency, needed only on a batch system)
     except ImportError:
         raise SystemExit("error: cluster.jobqueue: needs dask-jobqueue (pip install dask-jobqueue)") from None
+    finally:   # importing dask_jobqueue sets SIGINT to sys.exit(): Ctrl-C would end a stage silently, status 0
+        signal.signal(signal.SIGINT, ctrl_c)
     kind = str(opts.pop("kind", "slurm"))
     jobs = int(opts.pop("jobs", 1))
     if kind not in JOBQUEUE_KINDS:
         raise SystemExit(f"error: cluster.jobqueue.kind: unknown {kind!r}; known: {', '.join(JOBQUEUE_KINDS)}")
-    cluster = getattr(dask_jobqueue, JOBQUEUE_KINDS[kind])(**opts)
-    cluster.scale(jobs=jobs)
+    cls = getattr(dask_jobqueue, JOBQUEUE_KINDS[kind])
+    submit = cls.job_cls.submit_command.split()[0]
+    if shutil.which(submit) is None:
+        raise ClusterError(f"cluster.jobqueue: {submit} not found on PATH (kind {kind} submits its jobs with it); "
+                           "run on the batch system's login node")
+    cluster = cls(**opts)
+    try:
+        cluster.sync(_submit, cluster, jobs)
+    except (RuntimeError, ValueError) as exc:   # the command failed / printed no job id
+        for job in cluster.workers.values():
+            if job.status == Status.created:    # not submitted: close() expects every job started or failed
+                job.status = Status.failed
+        cluster.close()
+        raise ClusterError(f"cluster.jobqueue: {submit} did not submit the job: {_submit_error(exc)}") from None
     return cluster
+
+
+async def _submit(cluster, jobs: int) -> None:
+    """``scale(jobs=…)`` only schedules the submissions (a failed one is then logged, and the stage waits
+    for workers forever): here the same task is awaited, so a submission that fails raises."""
+    quiet = logging.getLogger("tornado.application")     # which would log that same error, as a traceback
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)
+    try:
+        cluster.scale(jobs=jobs)          # queues cluster._correct_state on this loop, behind us
+        await cluster._correct_state()    # starts that task now; the queued call then finds and returns it
+    finally:
+        await asyncio.sleep(0)            # tornado's own look at the task's result comes right after ours
+        quiet.setLevel(level)
+
+
+def _submit_error(exc: Exception) -> str:
+    """The last line the submit command wrote to stderr, else its exit code, else the error's first line."""
+    text = str(exc)
+    stderr = [line.strip() for line in text.partition("\nstderr:\n")[2].splitlines() if line.strip()]
+    code = re.search(r"^Exit code: (\d+)$", text, re.M)
+    return stderr[-1] if stderr else f"exit code {code.group(1)}" if code else text.strip().splitlines()[0]

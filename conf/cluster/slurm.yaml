@@ -1,4 +1,4 @@
-# A SLURM cluster through dask-jobqueue (install it first: .venv/bin/pip install dask-jobqueue).
+# A SLURM cluster through dask-jobqueue (pinned in requirements.lock: make venv installs it).
 #   .venv/bin/python -m pipeline.compute figure=fig12 cluster=slurm cluster.jobqueue.jobs=8
 # Each job runs `processes` single-threaded workers; every key under jobqueue but kind and jobs
 # is passed to dask_jobqueue.SLURMCluster (queue, account, walltime, job_extra_directives, …).
@@ -17,5 +17,6 @@ jobqueue:
   walltime: "02:00:00"
   queue: null
   account: null
-  python: .venv/bin/python
+  python: null            # null: the interpreter running the compute stage (the venv's), by absolute path
+  interface: null         # the network interface of scheduler and workers (e.g. ib0); null: the host's address
   local_directory: /tmp
