@@ -18,5 +18,5 @@ jobqueue:
   queue: null
   account: null
   python: null            # null: the interpreter running the compute stage (the venv's), by absolute path
-  interface: null         # the network interface of scheduler and workers (e.g. ib0); null: the host's address
+  interface: null         # the network interface of scheduler and workers (e.g. ib0, lo); null: all of them
   local_directory: /tmp
