@@ -426,3 +426,95 @@ CLAIMS += [
           "stretch of the Hopf boundary (l1 > 0) — the normal form predicts where the linear map is optimistic.",
           ("fig25",), fig25_coexistence_is_subcritical),
 ]
+
+
+# == Eq. 35 measured (Fig. 26) and Lyapunov exponents with their standard error (helper eq35) ============
+# Plain functions and their registry entries; thresholds are the module constants just below.
+
+EQ35_MATCH = 1e-6       # relative: the model's σ0 → ∞ critical k_d against a closed form or another route
+EQ35_ROUTES = 1e-8      # relative: eigenvalue against Routh–Hurwitz bisection, limit Routh against limit roots
+EQ35_OFF = 0.1          # relative: a formula further than this from the model disagrees with it
+EQ35_SIGMA1 = 1e-4      # relative change of the critical k_d with σ1 from 0 to 2σ1 at the largest σ0
+EQ35_VR_LIMIT = 1e-5    # relative: the worst-case v_r as σ0 → ∞ against v_s/√2 (Brent on a bisected k_d)
+EQ35_VR_ALPHA = 1e-2    # relative: α's worst-case v_r at the default σ0 against v_s/√2 (v_s is 41 % away)
+EQ35_VR_BETA = 5e-2     # relative: β's, the same
+
+
+def _eq35(stores):
+    return D.role(stores["fig26"], "eq35")
+
+
+def _rel(a, b):
+    return float(np.max(np.abs(np.asarray(a, float) - np.asarray(b, float)) / np.abs(np.asarray(b, float))))
+
+
+def eq35_limit_as_derived(stores) -> Verdict:
+    a = _eq35(stores).sel(system="alpha")
+    derived, printed = float(a.attrs["eq35_derived_at_vr"]), float(a.attrs["eq35_printed_at_vr"])
+    model = float(a.kd_limit)
+    gap = max(_rel(model, derived), _rel(a.kd_extrapolated, derived))
+    off = _rel(printed, model)
+    return Verdict(gap, f"relative gap of α's σ0 → ∞ critical k_d on the model ({model:.6g} N·s/m, limit polynomial; "
+                        f"{float(a.kd_extrapolated):.6g} extrapolated from σ0 up to {float(a.sigma0[-1]):.3g}) from "
+                        f"Eq. 35 derived ({derived:.6g}); Eq. 35 as printed gives {printed:.6g}, {100 * off:.0f} % off",
+                   gap < EQ35_MATCH and off > EQ35_OFF)
+
+
+def eq35_converges(stores) -> Verdict:
+    ds = _eq35(stores)
+    gap = _rel(ds.kd_extrapolated, ds.kd_limit)
+    routes = max(_rel(ds.kd_crit, ds.kd_crit_routh), _rel(ds.kd_limit_roots, ds.kd_limit))
+    first = ", ".join(f"{s} {float(ds.kd_crit.sel(system=s)[0]):.5g} → {float(ds.kd_limit.sel(system=s)):.5g}"
+                      for s in ds.system.values)
+    return Verdict(gap, f"largest relative gap, α and β, between the critical k_d extrapolated from the σ0 sequence "
+                        f"and that of the limit polynomial (default σ0 → ∞: {first} N·s/m); eigenvalue and Routh "
+                        f"routes agree to {routes:.1g}", gap < EQ35_MATCH and routes < EQ35_ROUTES)
+
+
+def eq35_sigma1_drops_out(stores) -> Verdict:
+    ds = _eq35(stores)
+    k = ds.kd_sigma1
+    own = k.isel(sigma1=int(np.argmin(np.abs(k.sigma1.values - float(D.params(ds).sigma1)))))   # at the params' σ1
+    change = (k.max("sigma1") - k.min("sigma1")) / own
+    large, default = change.sel(regime="limit"), change.sel(regime="sigma0")
+    worst = float(large.max())
+    return Verdict(worst, f"largest relative change, α and β, of the critical k_d with σ1 from {float(k.sigma1[0]):g} "
+                          f"to {float(k.sigma1[-1]):g} N·s/m at σ0 = {float(ds.sigma0[-1]):.3g} N/m (at the default "
+                          f"σ0: α {float(default.sel(system='alpha')):.2g}, β {float(default.sel(system='beta')):.2g})",
+                   worst < EQ35_SIGMA1 and bool((large < 0.01 * default).all()))
+
+
+def _worst_vr(stores, system):
+    ds = _eq35(stores)
+    target = float(ds.attrs["vs"]) / np.sqrt(2)
+    w = ds.vr_worst.sel(system=system)
+    return (float(w.sel(regime="limit")) / target - 1, float(w.sel(regime="sigma0")) / target - 1,
+            float(w.sel(regime="sigma0")), float(ds.sigma0[0]))
+
+
+def eq35_alpha_worst_vr(stores) -> Verdict:
+    lim, default, vr, s0 = _worst_vr(stores, "alpha")
+    return Verdict(default, f"α: worst-case v_r at σ0 = {s0:.3g} N/m by Brent on the model, {1e3 * vr:.5g} mm/s, "
+                            f"relative to v_s/√2 (σ0 → ∞: {lim:.1g})",
+                   abs(lim) < EQ35_VR_LIMIT and abs(default) < EQ35_VR_ALPHA)
+
+
+def eq35_beta_worst_vr(stores) -> Verdict:
+    lim, default, vr, s0 = _worst_vr(stores, "beta")
+    return Verdict(default, f"β: worst-case v_r at σ0 = {s0:.3g} N/m by Brent on the model, {1e3 * vr:.5g} mm/s, "
+                            f"relative to v_s/√2 (σ0 → ∞: {lim:.1g})",
+                   abs(lim) < EQ35_VR_LIMIT and abs(default) < EQ35_VR_BETA)
+
+
+CLAIMS += [
+    Claim("Eq. 35 (α, PD, σ0 → ∞): the critical k_d on the model is N(v) − σ2 with "
+          "N = 2(f_S − f_C)|v|e^{−(v/v_s)²}/v_s² (the Stribeck curve's negative slope), Eq. 35 as derived "
+          "from Eq. 33–34; as printed (without ρ_f's factor 2) it is not.", ("fig26",), eq35_limit_as_derived),
+    Claim("Eq. 35: the critical k_d of α and β converges as σ0 grows to that of the σ0 → ∞ limit of the "
+          "characteristic polynomial (eigenvalue and Routh–Hurwitz routes agree).", ("fig26",), eq35_converges),
+    Claim("Eq. 35: as σ0 → ∞ the micro-damping σ1 stops mattering (α and β).", ("fig26",), eq35_sigma1_drops_out),
+    Claim("α under PD: the worst-case v_r, by a 1-D optimisation on the model, is v_s/√2 as σ0 → ∞ and within 1 % "
+          "of it at the default σ0 (Eq. 35, Fig. 4).", ("fig26",), eq35_alpha_worst_vr),
+    Claim("β's worst-case v_r behaves like α's: v_s/√2 as σ0 → ∞, within 5 % of it at the default σ0 (Fig. 4).",
+          ("fig26",), eq35_beta_worst_vr),
+]

@@ -1008,3 +1008,49 @@ def save(fig: plt.Figure, png: Path) -> None:
     fig.savefig(png)
     fig.savefig(png.with_suffix(".pdf"))
     plt.close(fig)
+
+
+# -- Eq. 35 measured (beyond the paper, Fig. 26; helper eq35) ---------------------------------------------
+
+def eq35(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Fig. 26: the critical k_d against σ0 (with its σ0 → ∞ limit and Eq. 35) and against v_r (worst case)."""
+    ds = D.role(panels, "eq35")
+    names = list(ds.system.values)
+    fig, axes = plt.subplots(2, len(names), figsize=(3.6 * len(names), 5.8), constrained_layout=True, squeeze=False)
+    vs = float(ds.attrs["vs"])
+    for c, name in enumerate(names):
+        sub = ds.sel(system=name)
+        top, bottom = axes[0, c], axes[1, c]
+        top.semilogx(sub.sigma0.values, sub.kd_crit.values, "o", color="k", ms=4, label="margin bisection")
+        top.semilogx(sub.sigma0.values, sub.kd_crit_routh.values, "x", color=BOUNDARY_COLOUR, ms=6,
+                     label="Routh bisection")
+        top.axhline(float(sub.kd_limit), color="#1f5fb4", lw=1.2, label=f"σ0 → ∞: {float(sub.kd_limit):.4g}")
+        if name == "alpha":
+            top.axhline(float(ds.attrs["eq35_derived_at_vr"]), color="#2ca02c", ls="--", lw=1.2,
+                        label=f"Eq. 35 derived: {float(ds.attrs['eq35_derived_at_vr']):.4g}")
+            top.axhline(float(ds.attrs["eq35_printed_at_vr"]), color="#9467bd", ls=":", lw=1.4,
+                        label=f"Eq. 35 printed: {float(ds.attrs['eq35_printed_at_vr']):.4g}")
+        top.set_xlabel(r"$\sigma_0$ (N/m)")
+        top.set_ylabel(r"critical $k_d$ (N·s/m)")
+        top.set_title(f"{SYSTEM_TITLES.get(name, name)}, $v_r$ = {1e3 * float(ds.attrs['vr_params']):.3g} mm/s",
+                      fontsize=9)
+        top.legend(fontsize=6.5, loc="lower right")
+        vr = 1e3 * ds.vr.values
+        for regime, colour, label in (("sigma0", "k", f"σ0 = {float(ds.sigma0.values[0]):.3g} N/m"),
+                                      ("limit", "#1f5fb4", "σ0 → ∞")):
+            r = sub.sel(regime=regime)
+            bottom.plot(vr, r.kd_scan.values, "-", color=colour, lw=1.2, label=label)
+            bottom.plot(1e3 * float(r.vr_worst), float(r.kd_worst), "o", mfc="none", color=colour, ms=7,
+                        label=f"worst $v_r$ = {1e3 * float(r.vr_worst):.4g} mm/s")
+        if name == "alpha":
+            bottom.plot(vr, ds.eq35_derived.values, "--", color="#2ca02c", lw=1.0, label="Eq. 35 derived")
+            bottom.plot(vr, ds.eq35_printed.values, ":", color="#9467bd", lw=1.4, label="Eq. 35 printed")
+        bottom.axvline(1e3 * vs / np.sqrt(2), color="0.6", lw=0.8)
+        bottom.set_xlabel(r"$v_r$ (mm/s)")
+        bottom.set_ylabel(r"critical $k_d$ (N·s/m)")
+        bottom.legend(fontsize=6.5, loc="best")
+    fig.suptitle(view.title)
+    return fig
+
+
+KINDS["eq35"] = eq35

@@ -19,6 +19,7 @@ no code outside it branches on an analysis name.
 * ``hopf`` — Hopf curves continued from the linear boundary, with l1 and special points (Fig. 22).
 * ``cycles`` — limit-cycle branches by shooting continuation, with Floquet multipliers (Fig. 23).
 * ``coexistence`` — several initial states per grid point, their end states compared (Fig. 25).
+* ``eq35`` — the critical k_d under PD as σ0 → ∞ and the worst-case v_r, Eq. 35 measured (Fig. 26).
 
 A kind with settings of its own (``figure.options.<kind>``) names their schema in :data:`SETTINGS`;
 its ``options`` callable then takes ``(context, settings)``.
@@ -26,10 +27,11 @@ its ``options`` callable then takes ``(context, settings)``.
 
 from __future__ import annotations
 
-from . import coexistence, poincare
+from . import coexistence, eq35, poincare
 from .base import Analysis, Context, run_block
 from .coexistence import COEXISTENCE
 from .cycles import CYCLES
+from .eq35 import EQ35
 from .hopf import HOPF
 from .identification import IDENTIFICATION
 from .linear import LINEAR
@@ -39,9 +41,10 @@ from .poincare import POINCARE
 from .simulate import MAP, TRAJECTORIES
 
 REGISTRY: dict[str, Analysis] = {a.name: a for a in (LINEAR, LOCUS, MAP, TRAJECTORIES, LYAPUNOV, POINCARE,
-                                                       IDENTIFICATION, HOPF, CYCLES, COEXISTENCE)}
+                                                       IDENTIFICATION, HOPF, CYCLES, COEXISTENCE, EQ35)}
 #: kind → the schema of its ``figure.options.<kind>`` (a dataclass)
-SETTINGS: dict[str, type] = {POINCARE.name: poincare.Settings, COEXISTENCE.name: coexistence.Settings}
+SETTINGS: dict[str, type] = {POINCARE.name: poincare.Settings, COEXISTENCE.name: coexistence.Settings,
+                             EQ35.name: eq35.Settings}
 
 __all__ = ["REGISTRY", "SETTINGS", "Analysis", "Context", "get", "run_block"]
 
