@@ -62,4 +62,4 @@ distclean: clean
 	rm -rf $(VENV)
 
 report: figures
-	$(PY) -m pipeline.report
+	$(PY) -m pipeline.report --readme README.md

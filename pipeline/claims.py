@@ -518,3 +518,58 @@ CLAIMS += [
     Claim("β's worst-case v_r behaves like α's: v_s/√2 as σ0 → ∞, within 5 % of it at the default σ0 (Fig. 4).",
           ("fig26",), eq35_beta_worst_vr),
 ]
+
+
+CHAOS_SE = 3.0          # "chaotic": λ_max beyond this many standard errors above zero, and a Poincaré section that
+NOT_FINITE_MIN = 100    # is not finite: its later half has at least this many distinct points (ε at the crossing,
+NOT_FINITE_GROWTH = 1.5  # NOT_FINITE_TOL × |v_r|/ω_n apart), this many times those of its last quarter (a finite
+NOT_FINITE_TOL = 1e-5    # set of points, a period-m orbit, has as many in both); 10 × the solver's rtol (1e-6)
+
+
+def lyapunov_case(stores, figure, case):
+    """λ_max, its standard error and λ_max/ω_n of β stored by ``figure``'s lyapunov panel at the case setting
+    ``case`` (a dict of parameter values)."""
+    lyap = D.role(stores[figure], "lyapunov").sel(system="beta")
+    for i in range(lyap.sizes["case"]):
+        if D.case_params(lyap, i) == case:
+            c = lyap.isel(case=i)
+            return float(c.lyapunov), float(c.lyapunov_stderr), float(c.lyapunov_n)
+    raise KeyError(f"{figure}: no stored Lyapunov exponent at {case}")
+
+
+def section_distinct(ds) -> tuple[int, int, int]:
+    """Distinct points in the later half and in the last quarter of a stored Poincaré section (β, its one case),
+    and the number of crossings in that later half."""
+    sub = ds.sel(system="beta").isel(case=0)
+    n = int(sub.n_crossings)
+    x = sub.section_eps.values[:n]
+    p = D.params(ds)
+    tol = NOT_FINITE_TOL * abs(float(p.vr)) / float(np.sqrt(p.kp / p.mt))    # a length: |v_r|/ω_n,β
+    return int(distinct_counts(x[n // 2:], tol)), int(distinct_counts(x[n - n // 4:], tol)), n - n // 2
+
+
+def chaotic(lam: float, stderr: float, half: int, quarter: int) -> bool:
+    """The report's "chaotic": λ_max > CHAOS_SE standard errors and a Poincaré section that is not finite: ``half``
+    distinct points in its later half, ≥ NOT_FINITE_MIN and ≥ NOT_FINITE_GROWTH × the ``quarter`` of its last
+    quarter (more crossings show more points)."""
+    return bool(lam > CHAOS_SE * stderr and half >= NOT_FINITE_MIN and half >= NOT_FINITE_GROWTH * quarter)
+
+
+def fig15_chaotic_by_exponent(stores) -> Verdict:
+    panels = stores["fig20"]
+    lam, se, lam_n = lyapunov_case(stores, "fig20", {"ki": 8e6})
+    h, q, n = section_distinct(panels["chaos"])
+    lam4, se4, _ = lyapunov_case(stores, "fig20", {"ki": 1e7})
+    h4, q4, n4 = section_distinct(panels["cycle"])
+    return Verdict(lam / se, f"λ_max of Fig. 15 (3) in standard errors: {lam:.3g} ± {se:.2g} 1/s (λ_max/ω_n = "
+                             f"{lam_n:.3g}); distinct section points: {h} in the later {n} crossings, {q} in the last "
+                             f"{n // 2}. Case (4): {lam4:.2g} ± {se4:.2g} 1/s, {h4} and {q4} of {n4} and {n4 // 2} "
+                             "(not chaotic by the same test)",
+                   chaotic(lam, se, h, q) and not chaotic(lam4, se4, h4, q4))
+
+
+CLAIMS += [
+    Claim("Fig. 15 (3) is chaotic: λ_max > 3 standard errors (several initial states, block means) and a Poincaré "
+          "section that is not finite; the limit cycle of Fig. 15 (4) fails the same test (Fig. 20).", ("fig20",),
+          fig15_chaotic_by_exponent),
+]

@@ -414,10 +414,13 @@ def cycles(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
 
 
 def section(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
-    """Poincaré sections: (ε, ε̇_b) where ε̇ crosses zero upwards, one panel per case."""
-    n = len(panels)
+    """Poincaré sections: (ε, ε̇_b) where ε̇ crosses zero upwards, one panel per case; a ``lyapunov`` panel's
+    λ_max ± its standard error at the same case goes into the section's title."""
+    lyap = next((ds for ds in panels.values() if ds.attrs.get(D.ROLE) == "lyapunov"), None)
+    sections = {k: ds for k, ds in panels.items() if ds.attrs.get(D.ROLE) != "lyapunov"}
+    n = len(sections)
     fig, axes = plt.subplots(1, n, figsize=(4.0 * n, 3.5), squeeze=False, constrained_layout=True)
-    for (pname, ds), ax in zip(panels.items(), axes[0]):
+    for (pname, ds), ax in zip(sections.items(), axes[0]):
         system = str(ds["system"].values[0])
         sub = ds.sel(system=system).isel(case=0)
         count = int(sub["n_crossings"])
@@ -426,8 +429,16 @@ def section(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.set_xlabel(STATE_LABELS["eps"])
         ax.set_ylabel(STATE_LABELS["deps_b"])
         ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
-        ax.set_title(f"{view.panels[pname].title or pname}\n{count} crossings", fontsize=8.5)
-    _suptitle(fig, panels, view)
+        exponent = ""
+        if lyap is not None:
+            case = D.case_params(ds, 0)
+            for i in range(lyap.sizes["case"]):
+                if D.case_params(lyap, i) == case:
+                    lam = lyap.sel(system=system).isel(case=i)
+                    exponent = (f"\nλ_max = {float(lam.lyapunov):.3g} ± {float(lam.lyapunov_stderr):.2g} 1/s "
+                                f"(λ_max/ω_n = {float(lam.lyapunov_n):.3g})")
+        ax.set_title(f"{view.panels[pname].title or pname}\n{count} crossings{exponent}", fontsize=8.5)
+    _suptitle(fig, sections, view)
     return fig
 
 

@@ -7,7 +7,7 @@ datasets and figures; computes nothing. A store that is incomplete, made by
 another config or code version, or damaged (its data do not read back as
 written) is left out with the reason, and its claims are not evaluated.
 
-    python -m pipeline.report [--outputs outputs]
+    python -m pipeline.report [--outputs outputs] [--readme README.md]
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from pathlib import Path
 import yaml
 
 from . import dataset as D
-from . import identity
+from . import identity, readme
 from .claims import CLAIMS
 from .store import DamagedStore, StoreError, describe, open_complete
 
@@ -145,6 +145,8 @@ details pre {{ background: #f6f8fa; padding: 0.8em; overflow-x: auto; font-size:
 def main(argv=None) -> Path:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--outputs", type=Path, default=Path("outputs"))
+    ap.add_argument("--readme", type=Path, default=None,
+                    help="rewrite the measured numbers this README quotes from the stores (pipeline/readme.py)")
     args = ap.parse_args(argv)
     stores, left_out = load_stores(args.outputs)
     out = args.outputs / "report" / "index.html"
@@ -158,7 +160,17 @@ def main(argv=None) -> Path:
         evidence = "" if verdict is None else f"{verdict.evidence:.4g}"
         print(f"{status}  {evidence:>10}  {claim.text}")
     print(f"wrote {out}")
+    _readme_numbers(stores, args.readme)
     return out
+
+
+def _readme_numbers(stores: dict, path: Path | None) -> None:
+    """Print the numbers README.md quotes (pipeline/readme.py); with ``path``, rewrite them there."""
+    blocks = readme.update(path, stores) if path is not None else readme.render(stores)
+    for name, text in blocks.items():
+        print(f"README {name}: " + (text if text is not None else "not regenerated (its stores are missing)"))
+    if path is not None:
+        print(f"updated {path}")
 
 
 if __name__ == "__main__":

@@ -343,7 +343,7 @@ def _panel(cfg: DictConfig, params: Params, name: str, key: str, pc: PanelConfig
                f"plot {fig.plot!r} draws every panel along one axis (panel {name!r} has "
                f"{len(axes)}{' and cases' if cases else ''})")
         _check(declared is None, plane_key, f"plot {fig.plot!r} draws along one axis, without a plane")
-    elif kind.plane:
+    elif kind.plane and not (cases and not axes):      # a plane kind given cases alone runs at those points
         _check(len(axes) >= 2, f"{key}.axes", f"a {analysis} panel needs two axes to span its plane")
         _check(declared is not None or len(axes) == 2, "figure.plane",
                f"panel {name!r} has {len(axes)} axes ({', '.join(axes)}): name the two of its plane, "

@@ -1,5 +1,8 @@
 # Beyond the paper — Poincaré sections (ε̇ = 0, upwards) of System β: the
-# chaotic case of Fig. 15 (3) against the limit cycle of Fig. 15 (4).
+# chaotic case of Fig. 15 (3) against the limit cycle of Fig. 15 (4); beside them
+# the largest Lyapunov exponent of both cases with its standard error, from several
+# initial states (the report's "chaotic": λ_max > 3 standard errors and a section
+# that is not a finite set of points).
 defaults:
   - figure_schema
   - _self_
@@ -9,7 +12,9 @@ title: Poincaré sections of System β ($\dot\varepsilon$ = 0, upward crossings)
 caption: >-
   Poincaré sections of System β at ε̇ = 0 (upward crossings) after the
   transient: the chaotic case of Fig. 15 (3), k_i = 8e6, fills a folded set;
-  the limit cycle of Fig. 15 (4), k_i = 1e7, returns to a single point.
+  the limit cycle of Fig. 15 (4), k_i = 1e7, returns to a single point. Titles:
+  the largest Lyapunov exponent ± its standard error (4 initial states, 20
+  blocks each, after a transient of 1000 t_n).
 analysis: poincare
 plot: section
 systems: [beta]
@@ -18,6 +23,9 @@ solver:
   samples: 2000001
   tail: 0.95
   max_steps: 20000000
+  lyapunov_transient_tn: 1000.0
+options:
+  lyapunov: {starts: 4, perturbation: 0.1}
 panels:
   chaos:
     title: (3) $k_i$ = 8e6, chaotic
@@ -25,3 +33,8 @@ panels:
   cycle:
     title: (4) $k_i$ = 1e7, limit cycle
     cases: [{label: "(4)", ki: 1.0e7}]
+  lyapunov:
+    title: largest Lyapunov exponent
+    analysis: lyapunov
+    chunk_points: 1
+    cases: [{label: "(3)", ki: 8.0e6}, {label: "(4)", ki: 1.0e7}]

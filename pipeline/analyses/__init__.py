@@ -13,7 +13,7 @@ no code outside it branches on an analysis name.
 * ``locus`` — non-dimensional eigenvalues along one axis, branches tracked (Fig. 8);
 * ``map`` — a nonlinear simulation per grid point, reduced to tail metrics (Fig. 12);
 * ``trajectories`` — nonlinear simulations kept whole on a time grid (Figs. 13–16);
-* ``lyapunov`` — the largest Lyapunov exponent per grid point (Fig. 21);
+* ``lyapunov`` — the largest Lyapunov exponent per grid point, with its standard error (Figs. 20, 21, 24);
 * ``poincare`` — Poincaré sections of long trajectories (Figs. 20, 24);
 * ``identification`` — friction parameters fitted to measurements (Figs. 18–19);
 * ``hopf`` — Hopf curves continued from the linear boundary, with l1 and special points (Fig. 22).
@@ -27,7 +27,7 @@ its ``options`` callable then takes ``(context, settings)``.
 
 from __future__ import annotations
 
-from . import coexistence, eq35, poincare
+from . import coexistence, eq35, lyapunov, poincare
 from .base import Analysis, Context, run_block
 from .coexistence import COEXISTENCE
 from .cycles import CYCLES
@@ -44,7 +44,7 @@ REGISTRY: dict[str, Analysis] = {a.name: a for a in (LINEAR, LOCUS, MAP, TRAJECT
                                                        IDENTIFICATION, HOPF, CYCLES, COEXISTENCE, EQ35)}
 #: kind → the schema of its ``figure.options.<kind>`` (a dataclass)
 SETTINGS: dict[str, type] = {POINCARE.name: poincare.Settings, COEXISTENCE.name: coexistence.Settings,
-                             EQ35.name: eq35.Settings}
+                             EQ35.name: eq35.Settings, LYAPUNOV.name: lyapunov.Settings}
 
 __all__ = ["REGISTRY", "SETTINGS", "Analysis", "Context", "get", "run_block"]
 
