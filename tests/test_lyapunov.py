@@ -88,3 +88,72 @@ def test_the_lyapunov_integrator_advances_the_state_bit_for_bit_as_the_plain_one
     ref = lyapunov.largest_exponent(system, p, 120.0, 20.0, opts, n_checkpoints=4)
     assert st2 == int(ref["status"]) and lam2 == float(ref["lyapunov"])
     assert (acc2, rej2) != (acc, rej)
+
+
+# -- the exponent with its standard error (block means, several initial states) ------------------------------
+
+def test_the_block_means_average_to_the_exponent_and_one_start_is_largest_exponent_bit_for_bit():
+    p = Params(ki=8e6)
+    one = lyapunov.largest_exponent(systems.BETA, p, 600.0, 100.0, OPTS, 10)
+    assert float(np.mean(one["blocks"])) == pytest.approx(float(one["lyapunov"]), rel=1e-9)
+    r = lyapunov.exponent_with_error(systems.BETA, p, 600.0, 100.0, OPTS, 10, starts=1)
+    assert float(r["lyapunov"]) == float(one["lyapunov"]) and float(r["lyapunov_n"]) == float(one["lyapunov_n"])
+    assert float(r["stderr"]) == pytest.approx(float(np.std(one["blocks"], ddof=1) / np.sqrt(10)), rel=1e-12)
+
+
+def test_block_means_of_a_known_running_estimate():
+    # Σ log‖δ‖ growing as 2t on [0, 1] then 4t: running = S(t)/t at t = 0.5, 1, 1.5, 2
+    t = np.array([0.5, 1.0, 1.5, 2.0])
+    s = np.where(t <= 1, 2 * t, 2 + 4 * (t - 1))
+    np.testing.assert_allclose(lyapunov.block_means(s / t, 0.0, 2.0), [2, 2, 4, 4], rtol=1e-14)
+
+
+def test_at_a_stable_equilibrium_every_start_gives_the_jacobians_rate_with_a_small_error():
+    p = Params()
+    r = lyapunov.exponent_with_error(systems.ALPHA, p, 1500.0, 300.0, OPTS, 10, starts=3)
+    rate = float(stability.margin(systems.ALPHA, p))
+    np.testing.assert_allclose(r["per_start"], rate, rtol=0.01)
+    assert float(r["stderr"]) < 0.01 * abs(rate)
+
+
+def test_the_chaotic_estimate_from_several_starts_is_positive_beyond_three_standard_errors():
+    r = lyapunov.exponent_with_error(systems.BETA, Params(ki=8e6), 1500.0, 300.0, OPTS, 12, starts=3)
+    lam, se = float(r["lyapunov"]), float(r["stderr"])
+    assert lam > 3 * se and se > 0
+    # the starts scatter as their error says: each within 4 standard errors of one start (√starts × se)
+    assert np.all(np.abs(r["per_start"] - lam) < 4 * se * np.sqrt(3)), (r["per_start"], se)
+    cycle = lyapunov.exponent_with_error(systems.BETA, Params(ki=1e7), 1500.0, 300.0, OPTS, 12, starts=2)
+    assert abs(float(cycle["lyapunov"])) < 3 * float(cycle["stderr"]) + 0.004 * 141.4
+
+
+def test_bad_starts_or_perturbation_are_refused():
+    with pytest.raises(ValueError, match="starts"):
+        lyapunov.exponent_with_error(systems.BETA, Params(), 100.0, 10.0, OPTS, starts=0)
+    with pytest.raises(ValueError, match="perturbation"):
+        lyapunov.exponent_with_error(systems.BETA, Params(), 100.0, 10.0, OPTS, starts=2, perturbation=-1.0)
+
+
+def test_chaotic_means_a_positive_exponent_beyond_three_errors_and_a_growing_section():
+    from pipeline import claims
+
+    assert claims.chaotic(8.0, 0.3, 1970, 996)
+    assert not claims.chaotic(8.0, 3.0, 1970, 996)         # within 3 standard errors of zero
+    assert not claims.chaotic(-1.0, 0.1, 1970, 996)        # contracting
+    assert not claims.chaotic(8.0, 0.3, 1, 1)              # a fixed point of the section: a limit cycle
+    assert not claims.chaotic(8.0, 0.3, 64, 64)            # a period-64 orbit: as many points in both halves
+    assert not claims.chaotic(8.0, 0.3, 60, 30)            # too few points to tell
+
+
+def test_the_fig20_chaos_claim_holds_on_the_stored_dataset_and_fails_on_a_flipped_value(figure):
+    from pipeline import claims
+
+    panels = figure("fig20")
+    assert claims.fig15_chaotic_by_exponent({"fig20": panels}).holds
+    lyap = panels["lyapunov"].copy(deep=True).load()
+    lyap["lyapunov_stderr"][...] = lyap["lyapunov"].values / 2           # λ only 2 standard errors above zero
+    assert not claims.fig15_chaotic_by_exponent({"fig20": {**panels, "lyapunov": lyap}}).holds
+    cycle = panels["cycle"].copy(deep=True).load()
+    chaos = panels["chaos"].copy(deep=True).load()
+    chaos["section_eps"][...] = cycle["section_eps"].values[..., : chaos.sizes["crossing"]]
+    chaos["n_crossings"][...] = cycle["n_crossings"].values              # case (3) with the cycle's section
+    assert not claims.fig15_chaotic_by_exponent({"fig20": {**panels, "chaos": chaos}}).holds
