@@ -14,7 +14,7 @@ caption: >-
   transient: the chaotic case of Fig. 15 (3), k_i = 8e6, fills a folded set;
   the limit cycle of Fig. 15 (4), k_i = 1e7, returns to a single point. Titles:
   the largest Lyapunov exponent ± its standard error (4 initial states, 20
-  blocks each, after a transient of 1000 t_n).
+  blocks each, after the sections' transient).
 analysis: poincare
 plot: section
 systems: [beta]
@@ -23,7 +23,7 @@ solver:
   samples: 2000001
   tail: 0.95
   max_steps: 20000000
-  lyapunov_transient_tn: 1000.0
+  lyapunov_transient_tn: ${mul:${figure.solver.horizon_tn},0.05}   # the sections' transient, 1 − tail
 options:
   lyapunov: {starts: 4, perturbation: 0.1}
 panels:
