@@ -573,3 +573,24 @@ CLAIMS += [
           "section that is not finite; the limit cycle of Fig. 15 (4) fails the same test (Fig. 20).", ("fig20",),
           fig15_chaotic_by_exponent),
 ]
+
+
+def fig24_exponents_beyond_error(stores) -> Verdict:
+    lyap = D.role(stores["fig24"], "lyapunov").sel(system="beta")
+    ki = lyap.ki.values
+
+    def at(value):
+        c = lyap.isel(ki=int(np.argmin(np.abs(np.log(ki / value)))))
+        return float(c.ki), float(c.lyapunov), float(c.lyapunov_stderr)
+
+    k8, lam8, se8 = at(8e6)
+    k3, lam3, se3 = at(3e6)
+    return Verdict(lam8 / se8, f"λ_max at k_i = {k8:.3g} in standard errors ({lam8:.3g} ± {se8:.2g} 1/s, block means); "
+                               f"at {k3:.3g}, on the period-1 cycle: {lam3:.2g} ± {se3:.2g} 1/s",
+                   lam8 > CHAOS_SE * se8 and abs(lam3) <= CHAOS_SE * se3)
+
+
+CLAIMS += [
+    Claim("Fig. 24: λ_max at k_i = 8e6 is positive beyond 3 standard errors; on the period-1 cycle at k_i = 3e6 it "
+          "is zero within 3 standard errors.", ("fig24",), fig24_exponents_beyond_error),
+]

@@ -157,3 +157,15 @@ def test_the_fig20_chaos_claim_holds_on_the_stored_dataset_and_fails_on_a_flippe
     chaos["section_eps"][...] = cycle["section_eps"].values[..., : chaos.sizes["crossing"]]
     chaos["n_crossings"][...] = cycle["n_crossings"].values              # case (3) with the cycle's section
     assert not claims.fig15_chaotic_by_exponent({"fig20": {**panels, "chaos": chaos}}).holds
+
+
+def test_the_fig24_error_claim_holds_on_the_stored_dataset_and_fails_on_a_flipped_value(figure):
+    from pipeline import claims
+
+    panels = figure("fig24")
+    assert claims.fig24_exponents_beyond_error({"fig24": panels}).holds
+    lyap = panels["lyapunov"].copy(deep=True).load()
+    ki = lyap.ki.values
+    i3 = int(np.argmin(np.abs(np.log(ki / 3e6))))
+    lyap["lyapunov"][..., i3] = lyap["lyapunov"].values[..., i3] + 4 * lyap["lyapunov_stderr"].values[..., i3]
+    assert not claims.fig24_exponents_beyond_error({"fig24": {**panels, "lyapunov": lyap}}).holds
