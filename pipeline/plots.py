@@ -1059,7 +1059,7 @@ def eq35(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         bottom.axvline(1e3 * vs / np.sqrt(2), color="0.6", lw=0.8)
         bottom.set_xlabel(r"$v_r$ (mm/s)")
         bottom.set_ylabel(r"critical $k_d$ (N·s/m)")
-        bottom.legend(fontsize=6.5, loc="best")
+        bottom.legend(fontsize=6, loc="upper right")
     fig.suptitle(view.title)
     return fig
 
