@@ -428,7 +428,7 @@ CLAIMS += [
 ]
 
 
-# == Eq. 35 measured (Fig. 26) and Lyapunov exponents with their standard error (helper eq35) ============
+# == Eq. 35 measured (Fig. 29) and Lyapunov exponents with their standard error (helper eq35) ============
 # Plain functions and their registry entries; thresholds are the module constants just below.
 
 EQ35_MATCH = 1e-6       # relative: the model's σ0 → ∞ critical k_d against a closed form or another route
@@ -441,7 +441,7 @@ EQ35_VR_BETA = 5e-2     # relative: β's, the same
 
 
 def _eq35(stores):
-    return D.role(stores["fig26"], "eq35")
+    return D.role(stores["fig29"], "eq35")
 
 
 def _rel(a, b):
@@ -509,14 +509,14 @@ def eq35_beta_worst_vr(stores) -> Verdict:
 CLAIMS += [
     Claim("Eq. 35 (α, PD, σ0 → ∞): the critical k_d on the model is N(v) − σ2 with "
           "N = 2(f_S − f_C)|v|e^{−(v/v_s)²}/v_s² (the Stribeck curve's negative slope), Eq. 35 as derived "
-          "from Eq. 33–34; as printed (without ρ_f's factor 2) it is not.", ("fig26",), eq35_limit_as_derived),
+          "from Eq. 33–34; as printed (without ρ_f's factor 2) it is not.", ("fig29",), eq35_limit_as_derived),
     Claim("Eq. 35: the critical k_d of α and β converges as σ0 grows to that of the σ0 → ∞ limit of the "
-          "characteristic polynomial (eigenvalue and Routh–Hurwitz routes agree).", ("fig26",), eq35_converges),
-    Claim("Eq. 35: as σ0 → ∞ the micro-damping σ1 stops mattering (α and β).", ("fig26",), eq35_sigma1_drops_out),
+          "characteristic polynomial (eigenvalue and Routh–Hurwitz routes agree).", ("fig29",), eq35_converges),
+    Claim("Eq. 35: as σ0 → ∞ the micro-damping σ1 stops mattering (α and β).", ("fig29",), eq35_sigma1_drops_out),
     Claim("α under PD: the worst-case v_r, by a 1-D optimisation on the model, is v_s/√2 as σ0 → ∞ and within 1 % "
-          "of it at the default σ0 (Eq. 35, Fig. 4).", ("fig26",), eq35_alpha_worst_vr),
+          "of it at the default σ0 (Eq. 35, Fig. 4).", ("fig29",), eq35_alpha_worst_vr),
     Claim("β's worst-case v_r behaves like α's: v_s/√2 as σ0 → ∞, within 5 % of it at the default σ0 (Fig. 4).",
-          ("fig26",), eq35_beta_worst_vr),
+          ("fig29",), eq35_beta_worst_vr),
 ]
 
 

@@ -1021,10 +1021,10 @@ def save(fig: plt.Figure, png: Path) -> None:
     plt.close(fig)
 
 
-# -- Eq. 35 measured (beyond the paper, Fig. 26; helper eq35) ---------------------------------------------
+# -- Eq. 35 measured (beyond the paper, Fig. 29; helper eq35) ---------------------------------------------
 
 def eq35(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
-    """Fig. 26: the critical k_d against σ0 (with its σ0 → ∞ limit and Eq. 35) and against v_r (worst case)."""
+    """Fig. 29: the critical k_d against σ0 (with its σ0 → ∞ limit and Eq. 35) and against v_r (worst case)."""
     ds = D.role(panels, "eq35")
     names = list(ds.system.values)
     fig, axes = plt.subplots(2, len(names), figsize=(3.6 * len(names), 5.8), constrained_layout=True, squeeze=False)

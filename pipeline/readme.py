@@ -45,7 +45,7 @@ def lyapunov_block(stores) -> str:
 
 
 def eq35_block(stores) -> str:
-    ds = D.role(stores["fig26"], "eq35")
+    ds = D.role(stores["fig29"], "eq35")
     a, b = ds.sel(system="alpha"), ds.sel(system="beta")
     target = float(ds.attrs["vs"]) / np.sqrt(2)
 
@@ -77,7 +77,7 @@ def _sigma1(sub, regime) -> float:
 #: block name → (the figures it reads, the function that writes it)
 BLOCKS: dict[str, tuple[tuple[str, ...], Callable]] = {
     "lyapunov": (("fig20",), lyapunov_block),
-    "eq35": (("fig26",), eq35_block),
+    "eq35": (("fig29",), eq35_block),
 }
 
 _BLOCK = re.compile(r"(<!-- report: (?P<name>[a-z0-9_]+) -->)(?P<body>.*?)(<!-- /report: (?P=name) -->)", re.S)

@@ -1,4 +1,4 @@
-"""Eq. 35 measured (fistage.eq35, Fig. 26): the critical k_d under PD, its σ0 → ∞ limit and the worst-case v_r,
+"""Eq. 35 measured (fistage.eq35, Fig. 29): the critical k_d under PD, its σ0 → ∞ limit and the worst-case v_r,
 checked against independent computations; the report's claims on the stored dataset, and their failure on a
 flipped value."""
 
@@ -79,9 +79,9 @@ def test_a_bad_option_is_refused_naming_its_key():
     from pipeline.spec import ConfigError
 
     with pytest.raises(ConfigError, match="figure.options.eq35.sigma0_factors"):
-        api.resolve("fig26", ["figure.options.eq35.sigma0_factors=[1,1e3,10]"])
+        api.resolve("fig29", ["figure.options.eq35.sigma0_factors=[1,1e3,10]"])
     with pytest.raises(ConfigError, match="figure.options.eq35.vr_range"):
-        api.resolve("fig26", ["figure.options.eq35.vr_range=[0.02,0.01]"])
+        api.resolve("fig29", ["figure.options.eq35.vr_range=[0.02,0.01]"])
 
 
 EQ35_CLAIMS = (claims.eq35_limit_as_derived, claims.eq35_converges, claims.eq35_sigma1_drops_out,
@@ -89,19 +89,19 @@ EQ35_CLAIMS = (claims.eq35_limit_as_derived, claims.eq35_converges, claims.eq35_
 
 
 def test_the_eq35_claims_hold_on_the_stored_dataset_and_fail_on_a_flipped_value(figure):
-    stores = {"fig26": figure("fig26")}
+    stores = {"fig29": figure("fig29")}
     for fn in EQ35_CLAIMS:
         assert fn(stores).holds, fn.__name__
 
     def flipped(var, scale, **where):
-        ds = stores["fig26"]["eq35"].copy(deep=True).load()
+        ds = stores["fig29"]["eq35"].copy(deep=True).load()
         ds[var].loc[where] = ds[var].loc[where] * scale
-        return {"fig26": {"eq35": ds}}
+        return {"fig29": {"eq35": ds}}
 
     # the model's limit equal to the printed formula, a σ0 sequence that does not converge to it, σ1 mattering at
     # σ0 → ∞, a worst case 2 % (α) or 6 % (β) away from v_s/√2
-    printed = float(stores["fig26"]["eq35"].attrs["eq35_printed_at_vr"])
-    alpha_limit = float(stores["fig26"]["eq35"].kd_limit.sel(system="alpha"))
+    printed = float(stores["fig29"]["eq35"].attrs["eq35_printed_at_vr"])
+    alpha_limit = float(stores["fig29"]["eq35"].kd_limit.sel(system="alpha"))
     assert not claims.eq35_limit_as_derived(flipped("kd_limit", printed / alpha_limit, system="alpha")).holds
     assert not claims.eq35_converges(flipped("kd_extrapolated", 1 + 1e-4, system="beta")).holds
     assert not claims.eq35_converges(flipped("kd_crit_routh", 1 + 1e-6, system="alpha")).holds

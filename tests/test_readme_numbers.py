@@ -16,7 +16,7 @@ def test_every_marked_block_of_the_readme_has_a_writer_and_every_writer_a_block(
 
 
 def test_the_blocks_are_rewritten_from_the_stores_and_left_alone_without_them(figure, tmp_path):
-    stores = {"fig20": figure("fig20"), "fig26": figure("fig26")}
+    stores = {"fig20": figure("fig20"), "fig29": figure("fig29")}
     text = "a\n<!-- report: lyapunov -->stale 8.8 1/s<!-- /report: lyapunov -->.\nb <!-- report: eq35 -->old" \
            "<!-- /report: eq35 -->\n"
     path = tmp_path / "README.md"
@@ -26,11 +26,11 @@ def test_the_blocks_are_rewritten_from_the_stores_and_left_alone_without_them(fi
     assert "stale" not in out and "old" not in out
     lam = float(stores["fig20"]["lyapunov"].sel(system="beta").isel(case=0).lyapunov)
     assert f"λ_max = {lam:.3g} ±" in new["lyapunov"] and f"{lam:.3g}" in out
-    assert f"{float(stores['fig26']['eq35'].kd_limit.sel(system='alpha')):.6g}" in out
+    assert f"{float(stores['fig29']['eq35'].kd_limit.sel(system='alpha')):.6g}" in out
     readme.update(path, stores)
     assert path.read_text(encoding="utf-8") == out                     # regenerating again changes nothing
     path.write_text(text, encoding="utf-8")
-    assert readme.update(path, {"fig26": stores["fig26"]})["lyapunov"] is None
+    assert readme.update(path, {"fig29": stores["fig29"]})["lyapunov"] is None
     assert "stale 8.8 1/s" in path.read_text(encoding="utf-8")           # its store missing: left as it was
 
 

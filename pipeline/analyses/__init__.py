@@ -19,7 +19,7 @@ no code outside it branches on an analysis name.
 * ``hopf`` — Hopf curves continued from the linear boundary, with l1 and special points (Fig. 22).
 * ``cycles`` — limit-cycle branches by shooting continuation, with Floquet multipliers (Fig. 23).
 * ``coexistence`` — several initial states per grid point, their end states compared (Fig. 25).
-* ``eq35`` — the critical k_d under PD as σ0 → ∞ and the worst-case v_r, Eq. 35 measured (Fig. 26).
+* ``eq35`` — the critical k_d under PD as σ0 → ∞ and the worst-case v_r, Eq. 35 measured (Fig. 29).
 
 A kind with settings of its own (``figure.options.<kind>``) names their schema in :data:`SETTINGS`;
 its ``options`` callable then takes ``(context, settings)``.

@@ -1,5 +1,5 @@
 """``eq35``: Eq. 35 measured on the model — the critical k_d under PD as σ0 grows, its limit σ0 → ∞, and the
-worst-case v_r by a 1-D optimisation (Fig. 26, beyond the paper; :mod:`fistage.eq35`).
+worst-case v_r by a 1-D optimisation (Fig. 29, beyond the paper; :mod:`fistage.eq35`).
 
 Computed at once in the client (no grid: a few hundred bisections), one group ``eq35``:
 

@@ -6,7 +6,7 @@ defaults:
   - figure_schema
   - _self_
 
-name: fig26
+name: fig29
 title: "Eq. 35 measured — the critical $k_d$ as σ0 grows, and the worst-case $v_r$"
 caption: >-
   PD control at k_p = 2e4 N/m. Top: the critical k_d (lower edge of the stable k_d range) at
