@@ -414,10 +414,13 @@ def cycles(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
 
 
 def section(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
-    """Poincaré sections: (ε, ε̇_b) where ε̇ crosses zero upwards, one panel per case."""
-    n = len(panels)
+    """Poincaré sections: (ε, ε̇_b) where ε̇ crosses zero upwards, one panel per case; a ``lyapunov`` panel's
+    λ_max ± its standard error at the same case goes into the section's title."""
+    lyap = next((ds for ds in panels.values() if ds.attrs.get(D.ROLE) == "lyapunov"), None)
+    sections = {k: ds for k, ds in panels.items() if ds.attrs.get(D.ROLE) != "lyapunov"}
+    n = len(sections)
     fig, axes = plt.subplots(1, n, figsize=(4.0 * n, 3.5), squeeze=False, constrained_layout=True)
-    for (pname, ds), ax in zip(panels.items(), axes[0]):
+    for (pname, ds), ax in zip(sections.items(), axes[0]):
         system = str(ds["system"].values[0])
         sub = ds.sel(system=system).isel(case=0)
         count = int(sub["n_crossings"])
@@ -426,8 +429,16 @@ def section(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.set_xlabel(STATE_LABELS["eps"])
         ax.set_ylabel(STATE_LABELS["deps_b"])
         ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
-        ax.set_title(f"{view.panels[pname].title or pname}\n{count} crossings", fontsize=8.5)
-    _suptitle(fig, panels, view)
+        exponent = ""
+        if lyap is not None:
+            case = D.case_params(ds, 0)
+            for i in range(lyap.sizes["case"]):
+                if D.case_params(lyap, i) == case:
+                    lam = lyap.sel(system=system).isel(case=i)
+                    exponent = (f"\nλ_max = {float(lam.lyapunov):.3g} ± {float(lam.lyapunov_stderr):.2g} 1/s "
+                                f"(λ_max/ω_n = {float(lam.lyapunov_n):.3g})")
+        ax.set_title(f"{view.panels[pname].title or pname}\n{count} crossings{exponent}", fontsize=8.5)
+    _suptitle(fig, sections, view)
     return fig
 
 
@@ -1008,3 +1019,49 @@ def save(fig: plt.Figure, png: Path) -> None:
     fig.savefig(png)
     fig.savefig(png.with_suffix(".pdf"))
     plt.close(fig)
+
+
+# -- Eq. 35 measured (beyond the paper, Fig. 29; helper eq35) ---------------------------------------------
+
+def eq35(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Fig. 29: the critical k_d against σ0 (with its σ0 → ∞ limit and Eq. 35) and against v_r (worst case)."""
+    ds = D.role(panels, "eq35")
+    names = list(ds.system.values)
+    fig, axes = plt.subplots(2, len(names), figsize=(3.6 * len(names), 5.8), constrained_layout=True, squeeze=False)
+    vs = float(ds.attrs["vs"])
+    for c, name in enumerate(names):
+        sub = ds.sel(system=name)
+        top, bottom = axes[0, c], axes[1, c]
+        top.semilogx(sub.sigma0.values, sub.kd_crit.values, "o", color="k", ms=4, label="margin bisection")
+        top.semilogx(sub.sigma0.values, sub.kd_crit_routh.values, "x", color=BOUNDARY_COLOUR, ms=6,
+                     label="Routh bisection")
+        top.axhline(float(sub.kd_limit), color="#1f5fb4", lw=1.2, label=f"σ0 → ∞: {float(sub.kd_limit):.4g}")
+        if name == "alpha":
+            top.axhline(float(ds.attrs["eq35_derived_at_vr"]), color="#2ca02c", ls="--", lw=1.2,
+                        label=f"Eq. 35 derived: {float(ds.attrs['eq35_derived_at_vr']):.4g}")
+            top.axhline(float(ds.attrs["eq35_printed_at_vr"]), color="#9467bd", ls=":", lw=1.4,
+                        label=f"Eq. 35 printed: {float(ds.attrs['eq35_printed_at_vr']):.4g}")
+        top.set_xlabel(r"$\sigma_0$ (N/m)")
+        top.set_ylabel(r"critical $k_d$ (N·s/m)")
+        top.set_title(f"{SYSTEM_TITLES.get(name, name)}, $v_r$ = {1e3 * float(ds.attrs['vr_params']):.3g} mm/s",
+                      fontsize=9)
+        top.legend(fontsize=6.5, loc="lower right")
+        vr = 1e3 * ds.vr.values
+        for regime, colour, label in (("sigma0", "k", f"σ0 = {float(ds.sigma0.values[0]):.3g} N/m"),
+                                      ("limit", "#1f5fb4", "σ0 → ∞")):
+            r = sub.sel(regime=regime)
+            bottom.plot(vr, r.kd_scan.values, "-", color=colour, lw=1.2, label=label)
+            bottom.plot(1e3 * float(r.vr_worst), float(r.kd_worst), "o", mfc="none", color=colour, ms=7,
+                        label=f"worst $v_r$ = {1e3 * float(r.vr_worst):.4g} mm/s")
+        if name == "alpha":
+            bottom.plot(vr, ds.eq35_derived.values, "--", color="#2ca02c", lw=1.0, label="Eq. 35 derived")
+            bottom.plot(vr, ds.eq35_printed.values, ":", color="#9467bd", lw=1.4, label="Eq. 35 printed")
+        bottom.axvline(1e3 * vs / np.sqrt(2), color="0.6", lw=0.8)
+        bottom.set_xlabel(r"$v_r$ (mm/s)")
+        bottom.set_ylabel(r"critical $k_d$ (N·s/m)")
+        bottom.legend(fontsize=6, loc="upper right")
+    fig.suptitle(view.title)
+    return fig
+
+
+KINDS["eq35"] = eq35

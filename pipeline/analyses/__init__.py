@@ -13,12 +13,13 @@ no code outside it branches on an analysis name.
 * ``locus`` — non-dimensional eigenvalues along one axis, branches tracked (Fig. 8);
 * ``map`` — a nonlinear simulation per grid point, reduced to tail metrics (Fig. 12);
 * ``trajectories`` — nonlinear simulations kept whole on a time grid (Figs. 13–16);
-* ``lyapunov`` — the largest Lyapunov exponent per grid point (Fig. 21);
+* ``lyapunov`` — the largest Lyapunov exponent per grid point, with its standard error (Figs. 20, 21, 24);
 * ``poincare`` — Poincaré sections of long trajectories (Figs. 20, 24);
 * ``identification`` — friction parameters fitted to measurements (Figs. 18–19);
 * ``hopf`` — Hopf curves continued from the linear boundary, with l1 and special points (Fig. 22).
 * ``cycles`` — limit-cycle branches by shooting continuation, with Floquet multipliers (Fig. 23).
 * ``coexistence`` — several initial states per grid point, their end states compared (Fig. 25).
+* ``eq35`` — the critical k_d under PD as σ0 → ∞ and the worst-case v_r, Eq. 35 measured (Fig. 29).
 
 A kind with settings of its own (``figure.options.<kind>``) names their schema in :data:`SETTINGS`;
 its ``options`` callable then takes ``(context, settings)``.
@@ -26,10 +27,11 @@ its ``options`` callable then takes ``(context, settings)``.
 
 from __future__ import annotations
 
-from . import coexistence, poincare
+from . import coexistence, eq35, lyapunov, poincare
 from .base import Analysis, Context, run_block
 from .coexistence import COEXISTENCE
 from .cycles import CYCLES
+from .eq35 import EQ35
 from .hopf import HOPF
 from .identification import IDENTIFICATION
 from .linear import LINEAR
@@ -39,9 +41,10 @@ from .poincare import POINCARE
 from .simulate import MAP, TRAJECTORIES
 
 REGISTRY: dict[str, Analysis] = {a.name: a for a in (LINEAR, LOCUS, MAP, TRAJECTORIES, LYAPUNOV, POINCARE,
-                                                       IDENTIFICATION, HOPF, CYCLES, COEXISTENCE)}
+                                                       IDENTIFICATION, HOPF, CYCLES, COEXISTENCE, EQ35)}
 #: kind → the schema of its ``figure.options.<kind>`` (a dataclass)
-SETTINGS: dict[str, type] = {POINCARE.name: poincare.Settings, COEXISTENCE.name: coexistence.Settings}
+SETTINGS: dict[str, type] = {POINCARE.name: poincare.Settings, COEXISTENCE.name: coexistence.Settings,
+                             EQ35.name: eq35.Settings, LYAPUNOV.name: lyapunov.Settings}
 
 __all__ = ["REGISTRY", "SETTINGS", "Analysis", "Context", "get", "run_block"]
 
