@@ -2,8 +2,17 @@
 
 A claim names the figures whose stores it reads and an evaluation that maps
 those stores (figure → panel → dataset) to a :class:`Verdict`: the evidence
-as a number, what that number is, and whether the claim holds. Nothing here
-computes physics; it reads what the compute stage stored.
+as a number, what that number is, the threshold it is held to, and whether
+the claim holds. Every threshold is a named constant of this module; the
+tests call these same functions on the coarse datasets they build
+(tests/test_claims.py flips one stored value per claim and sees it fail).
+
+The claims read what the compute stage stored. Where a claim needs a
+reference the store cannot hold (the full system's eigenvalues far above
+the Stribeck velocity, to judge the stored isolated limit; the slowest
+linear mode at Fig. 12's map points, to know which stable points must have
+settled by the tail), it is computed from the model by a route other than
+the one that made the stored numbers, and the meaning says so.
 """
 
 from __future__ import annotations
@@ -12,15 +21,84 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+import xarray as xr
+from scipy.stats import spearmanr
 
+from fistage import integrator, stability, systems
+from fistage.params import Params
 from fistage.sections import at_crossings, distinct_counts, upward_crossings
 
 from . import dataset as D
 
+# -- thresholds: every number a claim is held to ----------------------------------------------------
 OSCILLATING = 1e-4   # m/s: tail amplitude of ε̇ of a sustained oscillation at v_r = 10 mm/s
-SETTLED = 1e-5       # m/s
+SETTLED = 1e-5       # m/s: tail amplitude of ε̇ of a run that has settled
+DECAYING = 0.5       # late over early peak-to-peak of ε̇ in the tail below this: still decaying, not sustained
+STICKING = 1e-4      # m/s: the sliding velocity comes this close to zero (or reverses) in a stick-slip cycle
+                     # (solver.stick_velocity); a smooth oscillation keeps it away from zero
+DECAYED = 10.0       # a linearly stable map point must have settled once its slowest mode decayed by e^-10
 SECTION_TOL = 1e-3   # × |v_r|: section values closer than this are one point of an orbit (Fig. 24)
 CHAOTIC = 0.01       # λ_max/ω_n above this is chaos; limit cycles measure |λ_max/ω_n| < 1e-3 (Fig. 24)
+CYCLE_RATIO = 0.2    # "much smaller": β's limit-cycle amplitude below this fraction of α's (Fig. 15)
+CHAOS_SPREAD = 100   # Poincaré spread of the chaotic case over that of the limit cycle (Fig. 20)
+WORST_VR_RTOL = 0.1  # the interpolated worst-case v_r within 10 % of v_s/√2 (v_s is 41 % further away)
+ISOLATED_CLEAR = 0.01    # grid points within 1 % of kp(kd + σ2) = m_α·ki are not judged (the boundary itself)
+ISOLATED_VR = 5.0        # × v_s: the full system is evaluated here, where ρ_f ≈ 1e-11 (Eq. 36: ρ_f → 0)
+HARDLY = 0.05        # "hardly moves": at most 5 % of the kp–kd grid changes verdict from ki = 0 to the default ki
+SHIFT = 0.1          # decades: the stable region's centre (in log kp, log kd) moves at least this far (Fig. 6)
+SMALL_KI_AGREE = 0.95    # C1: at Fig. 6's smallest ki > 0, the PID verdict is the PD one on ≥ 95 % of the grid
+SATURATED = 0.1      # σ0: the verdict changes on the last σ0 step less than 10 % of the most it changes on one step
+SIGNIFICANT = 2.0    # "significantly widens": the stable share changes by at least this factor over the family
+PID_NARROWS = 0.5    # PID keeps at most half the υt–υb share of the nearly-PD lowest ki (Fig. 10 against Fig. 11)
+SAME_PATTERN = 0.8   # C1: rank correlation of α's and β's stable shares along each family of Figs. 4 and 6
+RELIABLE = 0.95      # C3: linear verdict and simulation agree at ≥ 95 % of the judged points of Figs. 12–14
+RECOVERED = 0.05     # Figs. 18–19: every estimate within 5 % of the value that generated the data
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """What the evidence must satisfy: ``op`` one of ``<``, ``<=``, ``>``, ``>=``, ``==``, ``in`` (a closed
+    interval ``[value, high]``)."""
+
+    op: str
+    value: float
+    high: float | None = None
+
+    def test(self, x: float) -> bool:
+        x = float(x)
+        if not np.isfinite(x):
+            return False
+        return {"<": x < self.value, "<=": x <= self.value, ">": x > self.value, ">=": x >= self.value,
+                "==": x == self.value, "in": self.high is not None and self.value <= x <= self.high}[self.op]
+
+    def __str__(self) -> str:
+        if self.op == "in":
+            return f"in [{self.value:.4g}, {self.high:.4g}]"
+        return f"{self.op} {self.value:.4g}"
+
+
+def below(v):
+    return Threshold("<", v)
+
+
+def at_most(v):
+    return Threshold("<=", v)
+
+
+def above(v):
+    return Threshold(">", v)
+
+
+def at_least(v):
+    return Threshold(">=", v)
+
+
+def equal(v):
+    return Threshold("==", v)
+
+
+def within(lo, hi):
+    return Threshold("in", lo, hi)
 
 
 @dataclass(frozen=True)
@@ -28,6 +106,16 @@ class Verdict:
     evidence: float
     meaning: str
     holds: bool
+    threshold: str = ""
+
+
+def judge(evidence: float, meaning: str, threshold: Threshold, *conditions: tuple[bool, str]) -> Verdict:
+    """The verdict: the evidence meets the threshold and every ``(condition, what it says)`` holds; the
+    conditions that do not hold are named in the meaning."""
+    failed = [text for ok, text in conditions if not ok]
+    if failed:
+        meaning = f"{meaning}; not met: {'; '.join(failed)}"
+    return Verdict(float(evidence), meaning, bool(threshold.test(evidence)) and not failed, str(threshold))
 
 
 @dataclass(frozen=True)
@@ -36,98 +124,444 @@ class Claim:
     figures: tuple[str, ...]
     evaluate: Callable[..., Verdict]
 
+    @property
+    def name(self) -> str:
+        return self.evaluate.__name__
+
+
+# -- reading helpers ---------------------------------------------------------------------------------
 
 def _fraction(ds, system, var="stable"):
     return float(ds[var].sel(system=system).mean())
 
 
+def family_shares(ds: xr.Dataset, system: str = "beta") -> tuple[np.ndarray, np.ndarray]:
+    """A family panel's family values and the stable share of its plane at each (one family dimension)."""
+    fam = D.families(ds)
+    if len(fam) != 1:
+        raise ValueError(f"panel {ds.attrs.get(D.PANEL)!r} has families {fam}, expected one")
+    x, y = D.plane(ds)
+    return ds[fam[0]].values, ds.stable.sel(system=system).mean([x, y]).values
+
+
+def _monotone(values, sign: int) -> bool:
+    """Non-decreasing (sign +1) or non-increasing (−1)."""
+    return bool(np.all(sign * np.diff(np.asarray(values, float)) >= 0))
+
+
+def _trend(values, sign: int):
+    """(last over first stable share (∞ from 0), monotone in the stated direction)."""
+    v = np.asarray(values, float)
+    lo, hi = (v[0], v[-1]) if sign > 0 else (v[-1], v[0])
+    return (hi / lo if lo > 0 else (np.inf if hi > 0 else 1.0)), _monotone(v, sign)
+
+
+def _grid_params(ds: xr.Dataset, like: xr.DataArray) -> Params:
+    """The parameters at every point of ``like`` (a variable of ``ds`` after selecting the system): the
+    panel's parameters with each of its grid coordinates broadcast to ``like``'s shape."""
+    p = D.params(ds)
+    values = {k: xr.broadcast(like[k], like)[0].transpose(*like.dims).values
+              for k in like.coords if k in p.as_dict() and like[k].ndim > 0}
+    return p.replace(**values)
+
+
+def _sliding_velocity(ds: xr.Dataset, system: str, case: int) -> np.ndarray:
+    """The friction's sliding velocity v over a trajectory's tail (Eq. 14: ε̇ + v_r for α, ε̇_b + v_r for β)."""
+    sub = ds.sel(system=system).isel(case=case)
+    tail = ds[D.TN].values >= D.tail_start(ds)
+    x = sub[f"x_{systems.get(system).velocity_state()}"].values[tail]
+    return x + float(D.params(ds).vr)
+
+
+def _late_over_early(ds: xr.Dataset, system: str, case: int) -> float:
+    """Peak-to-peak of ε̇ over the last tenth of the run over that at 50–60 % of it: ≈ 1 sustained, ≪ 1 decaying."""
+    x = ds.x_deps.sel(system=system).isel(case=case).values
+    tn = ds[D.TN].values
+    early, late = (tn > 0.5 * tn[-1]) & (tn < 0.6 * tn[-1]), tn > 0.9 * tn[-1]
+    e = np.ptp(x[early]) if np.isfinite(x[early]).all() else np.nan
+    return float(np.ptp(x[late]) / e) if e and np.isfinite(x[late]).all() else np.nan
+
+
+def run_outcome(ds: xr.Dataset, system: str, case: int) -> str:
+    """What one stored trajectory did: ``runaway`` (did not finish), ``settled`` (tail amplitude of ε̇
+    below SETTLED, or still decaying: late/early below DECAYING), ``oscillating`` (amplitude above
+    OSCILLATING and not decaying), or ``undecided``."""
+    sub = ds.sel(system=system).isel(case=case)
+    if int(sub.status) != integrator.FINISHED:
+        return "runaway"
+    amp, ratio = float(sub.amp_deps), _late_over_early(ds, system, case)
+    if amp < SETTLED or ratio < DECAYING:
+        return "settled"
+    if amp > OSCILLATING:
+        return "oscillating"
+    return "undecided"
+
+
+def linear_agrees(ds: xr.Dataset, system: str, case: int) -> bool:
+    """The stored linear verdict predicts the run: stable settles, unstable oscillates or runs away."""
+    out = run_outcome(ds, system, case)
+    return out == "settled" if bool(ds.linear_stable.sel(system=system).isel(case=case)) else \
+        out in ("oscillating", "runaway")
+
+
+# -- Figs. 3–5: the friction isolator and the isolated limit --------------------------------------------
+
 def fi_shrinks_pd(stores) -> Verdict:
     ds = stores["fig03"]["main"]
-    ratio = _fraction(ds, "beta") / _fraction(ds, "alpha")
-    return Verdict(ratio, "stable share of the kp–kd grid, β over α (PD)", ratio < 1)
+    a, b = _fraction(ds, "alpha"), _fraction(ds, "beta")
+    return judge(b / a if a > 0 else np.nan, "stable share of the kp–kd grid, β over α (PD)", below(1.0),
+                 (b > 0, "β keeps a stable region"))
 
 
 def fi_shrinks_pid(stores) -> Verdict:
     ratios = [float((ds.stability_class.sel(system="beta") == 0).mean())
               / float((ds.stability_class.sel(system="alpha") == 0).mean()) for ds in stores["fig05"].values()]
-    return Verdict(max(ratios), "stable share, β over α, worst of the kp–ki and kd–ki planes (PID)", max(ratios) < 1)
+    return judge(max(ratios), "stable share, β over α, worst of the kp–ki and kd–ki planes (PID)", below(1.0))
+
+
+def kd_needed(ds: xr.Dataset, system: str) -> np.ndarray:
+    """Fig. 4: per v_r of the family, the largest k_d on the refined PD boundary at low k_p (below 10 × the
+    grid's smallest): the damping the system needs (−∞ where the boundary does not reach low k_p)."""
+    sub = ds.sel(system=system)
+    need = []
+    for i in range(sub.sizes["vr"]):
+        b = sub.isel(vr=i)
+        y = b.boundary_y.where(b.boundary_x < 10 * float(b.kp.min())).values
+        need.append(np.nanmax(y) if np.isfinite(y).any() else -np.inf)
+    return np.array(need)
+
+
+def parabola_peak(x, y) -> tuple[float, float, float]:
+    """The peak of a sampled curve: the vertex of the parabola through its largest sample and the two
+    beside it, and the bracket (those two neighbours' x). NaN if the largest sample is at an end or the
+    three do not make a maximum."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    i = int(np.argmax(y))
+    if i == 0 or i == len(x) - 1 or not np.isfinite(y[i - 1: i + 2]).all():
+        return np.nan, np.nan, np.nan
+    c = np.polyfit(x[i - 1: i + 2], y[i - 1: i + 2], 2)
+    lo, hi = float(x[i - 1]), float(x[i + 1])
+    vertex = -c[1] / (2 * c[0]) if c[0] < 0 else np.nan
+    return (float(vertex) if lo <= vertex <= hi else np.nan), lo, hi
 
 
 def alpha_worst_case_vr(stores) -> Verdict:
-    ds = stores["fig04"]["main"].sel(system="alpha")
-    vs = float(D.params(ds).vs)
-    need = []
-    for i in range(ds.sizes["vr"]):
-        b = ds.isel(vr=i)
-        y = b.boundary_y.where(b.boundary_x < 10 * float(b.kp.min())).values
-        need.append(np.nanmax(y) if np.isfinite(y).any() else -np.inf)
-    worst = float(ds.vr.values[int(np.argmax(need))])
-    return Verdict(1e3 * worst, "v_r (mm/s) at which α needs the largest k_d (low k_p)",
-                   bool(np.isclose(worst, vs / np.sqrt(2), rtol=1e-6)))
+    ds = stores["fig04"]["main"]
+    p = D.params(ds)
+    target = p.vs / np.sqrt(2)
+    peak, lo, hi = parabola_peak(ds.vr.values, kd_needed(ds, "alpha"))
+    return judge(1e3 * peak, f"v_r (mm/s) at which α needs the largest k_d at low k_p (σ0 = {p.sigma0:.3g}): the "
+                             f"vertex of the parabola through the family's top three, bracket {1e3 * lo:.4g}–"
+                             f"{1e3 * hi:.4g} mm/s (width {1e3 * (hi - lo):.3g}); v_s/√2 = {1e3 * target:.4g}, "
+                             f"v_s = {1e3 * p.vs:.4g} mm/s",
+                 within(1e3 * target * (1 - WORST_VR_RTOL), 1e3 * target * (1 + WORST_VR_RTOL)))
+
+
+def fig04_beta_narrower(stores) -> Verdict:
+    ds = stores["fig04"]["main"]
+    x, y = D.plane(ds)
+    a = ds.stable.sel(system="alpha").mean([x, y]).values
+    b = ds.stable.sel(system="beta").mean([x, y]).values
+    judged = a < 1.0
+    worst = float(np.max(b[judged] / a[judged])) if judged.any() else np.nan
+    return judge(worst, f"largest stable share of β over α along the v_r family (the {int(judged.sum())} v_r at "
+                        "which α is not stable on the whole grid)", below(1.0))
 
 
 def alpha_isolated_criterion(stores) -> Verdict:
-    agree, total = 0, 0
+    agree = total = printed = 0
+    n_stable = n_unstable = 0
     for ds in stores["fig05"].values():
-        p = D.params(ds)
-        a = ds.sel(system="alpha")
-        kp = a.kp if "kp" in a.dims else p.kp
-        kd = a.kd if "kd" in a.dims else p.kd
-        lhs, rhs = kp * (kd + p.sigma2), p.m_alpha * a.ki
-        clear = (abs(lhs - rhs) > 1e-6 * rhs).transpose(*a.stable_isolated.dims).values
-        crit = (lhs > rhs).transpose(*a.stable_isolated.dims).values
-        agree += int((a.stable_isolated.values == crit)[clear].sum())
+        flag = ds.stable_isolated.sel(system="alpha")
+        q = _grid_params(ds, flag)
+        lhs, rhs = q.kp * (q.kd + q.sigma2), q.m_alpha * q.ki
+        clear = np.abs(lhs - rhs) > ISOLATED_CLEAR * rhs
+        stored = flag.values
+        far = stability.margin(systems.ALPHA, q.replace(vr=ISOLATED_VR * q.vs)) < 0   # the whole 4-state Jacobian
+        ok = (stored == (lhs > rhs)) & (stored == far)
+        agree += int(ok[clear].sum())
         total += int(clear.sum())
-    share = agree / total
-    return Verdict(share, "share of grid points where α isolated is stable exactly when kp(kd+σ2) > m_α·ki",
-                   share == 1.0)
+        printed += int(((q.kp * (q.kd + q.sigma2) > q.ki) != stored)[clear].sum())
+        n_stable += int((stored & clear).sum())
+        n_unstable += int((~stored & clear).sum())
+    share = agree / total if total else np.nan
+    return judge(share, "share of the Fig. 5 grid points (off the criterion's own boundary by > 1 %) where three "
+                        "verdicts agree: the stored isolated limit, kp(kd + σ2) > m_α·ki (Routh–Hurwitz on "
+                        f"m_α s³ + (kd + σ2) s² + kp s + ki), and the full α eigenvalues at v_r = {ISOLATED_VR:g} v_s "
+                        f"(ρ_f → 0); the criterion as printed, without m_α, disagrees at {printed} of {total}",
+                 equal(1.0), (n_stable > 0 and n_unstable > 0, "both verdicts among the judged points"))
+
+
+# -- Figs. 6–11: gains, friction and design parameters ------------------------------------------------
+
+def _region_centre(mask: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    gx, gy = np.meshgrid(np.log10(x), np.log10(y), indexing="ij")
+    return np.array([gx[mask].mean(), gy[mask].mean()]) if mask.any() else np.full(2, np.nan)
+
+
+def _ki_family(stores):
+    ds = stores["fig06"]["main"]
+    x, y = D.plane(ds)
+    return ds, x, y, {s: ds.stable.sel(system=s).transpose("ki", x, y).values for s in ds.system.values}
+
+
+def fig06_ki_shrinks(stores) -> Verdict:
+    ds, x, y, flags = _ki_family(stores)
+    ratios, monotone = [], True
+    for s, f in flags.items():
+        share = f.mean(axis=(1, 2))
+        ratios.append(share[-1] / share[0] if share[0] > 0 else np.nan)
+        monotone &= _monotone(share, -1)
+    return judge(max(ratios), f"stable share at the largest ki ({float(ds.ki[-1]):.3g}) over that at ki = 0, "
+                              "larger of α and β", below(1.0),
+                 (float(ds.ki[0]) == 0.0, "the family starts at ki = 0"),
+                 (monotone, "the share never grows with ki"))
+
+
+def fig06_ki_shifts_centre(stores) -> Verdict:
+    ds, x, y, flags = _ki_family(stores)
+    shifts, outside = {}, {}
+    for s, f in flags.items():
+        shifts[s] = float(np.hypot(*(_region_centre(f[-1], ds[x].values, ds[y].values)
+                                     - _region_centre(f[0], ds[x].values, ds[y].values))))
+        outside[s] = float((f[-1] & ~f[0]).sum() / max(f[-1].sum(), 1))
+    return judge(min(shifts.values()), "decades the centre of the stable kp–kd region (in log kp, log kd) moves from "
+                                       f"ki = 0 to ki = {float(ds.ki[-1]):.3g}, smaller of α and β; share of that "
+                                       "region unstable under PD: "
+                                       + ", ".join(f"{s} {v:.2f}" for s, v in outside.items()),
+                 at_least(SHIFT))
+
+
+def _default_ki_change(stores, system) -> Verdict:
+    ds, x, y, flags = _ki_family(stores)
+    default = float(D.params(ds).ki)
+    i = int(np.argmin(np.abs(ds.ki.values - default)))
+    f = flags[system]
+    diff = f[i] != f[0]
+    q = _grid_params(ds, ds.stable.sel(system=system, ki=ds.ki[i]).transpose(x, y))
+    corner = (q.kp * (q.kd + q.sigma2) < q.m_alpha * q.ki) if system == "alpha" else np.zeros_like(diff)
+    where = (f"; {int((diff & corner).sum())} of the {int(diff.sum())} changed points lie where kp(kd + σ2) < "
+             "m_α·ki, the isolated criterion's corner" if system == "alpha" else "")
+    return judge(float(diff.mean()), f"share of the kp–kd grid whose verdict differs between ki = 0 and the default "
+                                     f"ki = {float(ds.ki[i]):.3g} ({system}){where}", at_most(HARDLY),
+                 (float(ds.ki[0]) == 0.0 and ds.ki.values[i] == default, "the family holds ki = 0 and the default ki"))
+
+
+def fig06_default_ki_hardly_moves_alpha(stores) -> Verdict:
+    return _default_ki_change(stores, "alpha")
+
+
+def fig06_default_ki_hardly_moves_beta(stores) -> Verdict:
+    return _default_ki_change(stores, "beta")
+
+
+def c1_pid_decided_by_pd(stores) -> Verdict:
+    ds, x, y, flags = _ki_family(stores)
+    same = {s: float((f[1] == f[0]).mean()) for s, f in flags.items()}
+    return judge(min(same.values()), f"share of the kp–kd grid with the same verdict at ki = 0 (PD) and at the "
+                                     f"smallest ki > 0 of Fig. 6 ({float(ds.ki[1]):.3g}), smaller of α and β",
+                 at_least(SMALL_KI_AGREE), (float(ds.ki[0]) == 0.0, "the family starts at ki = 0"))
+
+
+def c1_same_patterns(stores) -> Verdict:
+    ds = stores["fig04"]["main"]
+    x, y = D.plane(ds)
+    a = ds.stable.sel(system="alpha").mean([x, y]).values
+    b = ds.stable.sel(system="beta").mean([x, y]).values
+    rho = float(spearmanr(a, b).statistic)
+    return judge(rho, "rank correlation of α's and β's stable PD shares along Fig. 4's v_r family (the friction's "
+                      "sliding velocity)", at_least(SAME_PATTERN))
+
+
+def _friction_trend(stores, panel: str, sign: int) -> Verdict:
+    values, share = family_shares(stores["fig07"][panel])
+    change = sign * (share[-1] - share[0])
+    word = "grows" if sign > 0 else "falls"
+    return judge(change, f"change of β's stable kp–kd share from {panel} = {values[0]:.4g} to {values[-1]:.4g} "
+                         f"(shares {', '.join(f'{v:.3g}' for v in share)}), counted positive where it {word}",
+                 above(0.0), (_monotone(share, sign), f"the share {word} at every step"))
+
+
+def fig07_vs_stabilises(stores) -> Verdict:
+    return _friction_trend(stores, "vs", +1)
+
+
+def fig07_fC_destabilises(stores) -> Verdict:
+    return _friction_trend(stores, "fC", -1)
+
+
+def fig07_sigma1_destabilises(stores) -> Verdict:
+    return _friction_trend(stores, "sigma1", -1)
+
+
+def fig07_sigma2_stabilises(stores) -> Verdict:
+    return _friction_trend(stores, "sigma2", +1)
+
+
+def fig07_sigma0_saturates(stores) -> Verdict:
+    ds = stores["fig07"]["sigma0"]
+    x, y = D.plane(ds)
+    f = ds.stable.sel(system="beta").transpose("sigma0", x, y).values
+    steps = np.array([float((f[i + 1] != f[i]).mean()) for i in range(len(f) - 1)])
+    return judge(steps[-1] / steps.max() if steps.max() > 0 else np.nan,
+                 f"share of the grid changing verdict on the last σ0 step ({float(ds.sigma0[-2]):.3g} → "
+                 f"{float(ds.sigma0[-1]):.3g}) over the most on any step (per step: "
+                 f"{', '.join(f'{v:.3g}' for v in steps)})", below(SATURATED))
+
+
+def fig10_stiffer_damper_fi_is_more_stable(stores) -> Verdict:
+    k = stores["fig10"]["uk_uc"].stable.sel(system="beta")
+    ratios = {}
+    for name in ("uk", "uc"):
+        hi, lo = float(k.where(k[name] > 1).mean()), float(k.where(k[name] < 1).mean())
+        ratios[name] = hi / lo if lo > 0 else (np.inf if hi > 0 else np.nan)
+    f = k.transpose("uk", "uc").values.astype(int)
+    losses = int((np.diff(f, axis=0) < 0).sum() + (np.diff(f, axis=1) < 0).sum())
+    return judge(min(ratios.values()), "stable share of the υk–υc plane above υ = 1 over that below, smaller of υk and "
+                                       f"υc ({losses} grid steps up υk or υc lose stability)", above(1.0),
+                 (bool(k.sel(uk=1.0, uc=1.0, method="nearest")), "the default design is stable"))
+
+
+def fig10_pid_narrows_masses(stores) -> Verdict:
+    pid = float(stores["fig10"]["ut_ub"].stable.sel(system="beta").mean())
+    values, share = family_shares(stores["fig11"]["ki"])
+    return judge(pid / share[0] if share[0] > 0 else np.nan,
+                 f"stable share of the υt–υb plane at the default ki (Fig. 10) over that at ki = {values[0]:.3g} "
+                 "(Fig. 11, nearly PD)", below(PID_NARROWS), (pid > 0, "some mass ratios are stable"))
+
+
+def fig11_lower_ki_widens(stores) -> Verdict:
+    values, share = family_shares(stores["fig11"]["ki"])
+    gain, monotone = _trend(share, -1)
+    return judge(gain, f"stable υt–υb share at ki = {values[0]:.3g} over that at {values[-1]:.3g}",
+                 at_least(SIGNIFICANT),
+                 (monotone, "the share never grows with ki"))
+
+
+def fig11_more_damping_widens(stores) -> Verdict:
+    values, share = family_shares(stores["fig11"]["uc"])
+    gain, monotone = _trend(share, +1)
+    return judge(gain, f"stable υt–υb share at υc = {values[-1]:.3g} over that at {values[0]:.3g}",
+                 at_least(SIGNIFICANT),
+                 (monotone, "the share never falls with υc"))
 
 
 def beta_usu_transition(stores) -> Verdict:
-    changes = []
-    ends_unstable = True
+    changes, bad = [], 0
     for ds in stores["fig08"].values():
         s = ds.stable.sel(system="beta").values
-        changes.append(int(np.count_nonzero(np.diff(s.astype(int)))))
-        ends_unstable &= (not s[0]) and (not s[-1])
-    return Verdict(float(max(changes)), "stability changes of β along kp and along kd (each should be 2)",
-                   all(c == 2 for c in changes) and ends_unstable)
+        n = int(np.count_nonzero(np.diff(s.astype(int))))
+        changes.append(n)
+        bad += int(not (n == 2 and not s[0] and not s[-1]))
+    return judge(float(bad), "sweeps of β (along kp, along kd) that are not unstable–stable–unstable (stability "
+                             f"changes: {changes})", equal(0.0), (len(changes) >= 2, "both sweeps stored"))
 
 
 def fi_stiffness_damping_widen(stores) -> Verdict:
-    ok, gains = True, []
+    monotone, gains = True, []
     for name, ds in stores["fig09"].items():
-        frac = ds.stable.sel(system="beta").mean(["kp", "kd"]).values
-        ok &= bool(np.all(np.diff(frac) >= 0))
-        gains.append(frac[-1] / max(frac[1], 1e-12))
-    return Verdict(min(gains), "stable share at the largest υ over that at υ = 1 (smaller of υk, υc)",
-                   ok and min(gains) > 1)
+        values, frac = family_shares(ds)
+        d = D.family_default(ds, D.families(ds)[0])
+        i = int(np.argmin(np.abs(values - (1.0 if d is None else d))))
+        monotone &= _monotone(frac, +1)
+        gains.append(frac[-1] / frac[i] if frac[i] > 0 else np.nan)
+    return judge(min(gains), "stable share at the largest υ over that at υ = 1 (smaller of υk, υc)", above(1.0),
+                 (monotone, "the share never falls as υk or υc grows"))
+
+
+# -- Figs. 12–16: simulations against the linear verdict ---------------------------------------------
+
+#: Fig. 13's cases (caption order) and what the paper says each run does: stable runs settle, unstable
+#: ones oscillate; α (2) runs away.
+FIG13_EXPECTED = {("alpha", 0): "settled", ("alpha", 1): "runaway", ("alpha", 2): "oscillating",
+                  ("alpha", 3): "settled", ("beta", 0): "settled", ("beta", 1): "oscillating",
+                  ("beta", 2): "oscillating", ("beta", 3): "oscillating"}
 
 
 def fig13_cases(stores) -> Verdict:
     ds = stores["fig13"]["main"]
-    st = {s: ds.status.sel(system=s).values for s in ("alpha", "beta")}
-    amp = {s: ds.amp_deps.sel(system=s).values for s in ("alpha", "beta")}
-    moving = {s: (amp[s] > OSCILLATING) | (st[s] != 0) for s in amp}
-    holds = (moving["alpha"][1] and moving["beta"][1] and moving["alpha"][2] and moving["beta"][2]
-             and not moving["alpha"][3] and moving["beta"][3] and st["alpha"][1] == 1 and st["beta"][1] == 0)
-    return Verdict(float(amp["beta"][1]), "tail amplitude of ε̇ of β in case (2) (m/s), bounded while α runs away",
-                   bool(holds))
+    off = [f"{s} ({c + 1}): {run_outcome(ds, s, c)}" for (s, c), want in FIG13_EXPECTED.items()
+           if run_outcome(ds, s, c) != want]
+    return judge(float(len(off)), "runs of Fig. 13 (of 8) whose outcome is not the stated one: (1) settles for both, "
+                                  "(2) α runs away while β stays bounded, (3) both oscillate, (4) β only"
+                 + (f" — {', '.join(off)}" if off else ""), equal(0.0))
+
+
+def fig13_stick_slip(stores) -> Verdict:
+    ds = stores["fig13"]["main"]
+    unstable = [k for k, want in FIG13_EXPECTED.items() if want == "oscillating"]
+    lows = {f"{s} ({c + 1})": float(np.min(_sliding_velocity(ds, s, c))) for s, c in unstable}
+    stuck = {f"{s} ({c + 1})": float(ds.stuck.sel(system=s).isel(case=c)) for s, c in unstable}
+    return judge(max(lows.values()), "largest tail minimum of the sliding velocity (m/s) over Fig. 13's bounded "
+                                     f"instabilities {', '.join(lows)}: stick-slip brings it to zero (tail share "
+                                     f"stuck: {', '.join(f'{v:.3g}' for v in stuck.values())})", at_most(STICKING),
+                 (all(run_outcome(ds, s, c) == "oscillating" for s, c in unstable), "each of them oscillates"))
+
+
+def fig13_case4_smallest_error(stores) -> Verdict:
+    ds = stores["fig13"]["main"]
+    amp = {(s, c): float(ds.amp_deps.sel(system=s).isel(case=c)) for (s, c), want in FIG13_EXPECTED.items()
+           if want == "oscillating"}
+    four = amp.pop(("beta", 3))
+    return judge(four / min(amp.values()), "tail amplitude of ε̇ of β (4) over the smallest of the other bounded "
+                                           "instabilities (α (3), β (2), β (3))", below(1.0))
+
+
+def _case(ds: xr.Dataset, **values) -> int:
+    """The index of the one case that sets these parameters to these values."""
+    found = [c for c in range(ds.sizes[D.CASE])
+             if all(D.case_params(ds, c).get(k) == float(v) for k, v in values.items())]
+    if len(found) != 1:
+        raise ValueError(f"expected one case with {values}, found {len(found)}")
+    return found[0]
 
 
 def fig14_only_ut_half(stores) -> Verdict:
     ds = stores["fig14"]["masses"]
     amp = ds.amp_deps.sel(system="beta").values
-    settled = [D.case_params(ds, int(i)) for i in np.flatnonzero(amp < SETTLED)]
-    return Verdict(float(len(settled)), "number of mass scalings that settle (only υt = 0.5 should)",
-                   settled == [{"ut": 0.5, "ub": 1.0}])
+    half = _case(ds, ut=0.5)
+    off = int(not amp[half] < SETTLED) + int(np.sum(np.delete(amp, half) <= OSCILLATING))
+    return judge(float(off), f"mass scalings (of {len(amp)}) off the statement: υt = 0.5 settles (ε̇ tail amplitude "
+                             f"{amp[half]:.2g} m/s), every other oscillates", equal(0.0))
+
+
+def fig14_linear_predicts(stores) -> Verdict:
+    off, n = [], 0
+    for name, ds in stores["fig14"].items():
+        for c in range(ds.sizes[D.CASE]):
+            n += 1
+            if not linear_agrees(ds, "beta", c):
+                off.append(f"{name} ({c + 1})")
+    return judge(float(len(off)), f"Fig. 14 runs (of {n}) where the linear verdict does not predict the simulation "
+                                  "(stable settles, unstable oscillates)" + (f": {', '.join(off)}" if off else ""),
+                 equal(0.0))
+
+
+def fig14_fi_case4_smooth(stores) -> Verdict:
+    ds = stores["fig14"]["fi"]
+    c = _case(ds, uk=3.0, uc=0.25)
+    low = float(np.min(_sliding_velocity(ds, "beta", c)))
+    return judge(low, "tail minimum of β's sliding velocity (m/s) in FI case (4), υk = 3 and υc = 0.25: no sticking "
+                      f"keeps it above {STICKING:g}", above(STICKING),
+                 (run_outcome(ds, "beta", c) == "oscillating", "the run oscillates"))
 
 
 def fig15_cycle_ratio(stores) -> Verdict:
     p = stores["fig15"]
     a = float(p["p1"].amp_deps.sel(system="alpha").isel(case=0))
     b = float(p["p2"].amp_deps.sel(system="beta").isel(case=0))
-    return Verdict(b / a, "limit-cycle amplitude of ε̇, β (2) over α (1)", b / a < 0.2)
+    return judge(b / a, "limit-cycle amplitude of ε̇, β (2) over α (1)", below(CYCLE_RATIO),
+                 (a > OSCILLATING and b > OSCILLATING, "both oscillate"))
+
+
+def fig15_bearing_stick_slip(stores) -> Verdict:
+    ds = stores["fig15"]["p4"]
+    low = float(np.min(_sliding_velocity(ds, "beta", 0)))
+    stuck = float(ds.stuck.sel(system="beta").isel(case=0))
+    return judge(low, f"tail minimum of the bearing's sliding velocity ε̇_b + v_r (m/s) in (4); tail share stuck "
+                      f"{stuck:.3g}", at_most(STICKING),
+                 (run_outcome(ds, "beta", 0) == "oscillating", "the run oscillates"),
+                 (float(ds.amp_deps_b.sel(system="beta").isel(case=0)) > OSCILLATING, "the bearing oscillates"))
 
 
 def fig15_chaos(stores) -> Verdict:
@@ -139,21 +573,105 @@ def fig15_chaos(stores) -> Verdict:
         return float(np.ptp(x) / np.mean(np.abs(x)))
 
     ratio = spread(p["chaos"]) / max(spread(p["cycle"]), 1e-300)
-    return Verdict(ratio, "spread of the Poincaré section of case (3) over that of the limit cycle (4)", ratio > 100)
+    return judge(ratio, "spread of the Poincaré section of case (3) over that of the limit cycle (4)",
+                 above(CHAOS_SPREAD))
+
+
+def fig12_judgement(stores) -> dict[str, dict]:
+    """Fig. 12, per system: the map points judged and how many agree with the stored linear verdict.
+
+    Unstable points must oscillate (tail amplitude of ε̇ above OSCILLATING) or run away, and not be
+    ``settled`` if the store says so. Stable points must settle: where the store holds ``settled``, that;
+    otherwise (and where ``settled`` is false) a stable point is judged only if its slowest linear mode
+    (the largest Re λ, from the model at the point) has decayed by e^-DECAYED before the tail starts, and
+    then its amplitude must be below SETTLED and its run finished. The rest are counted as not judged."""
+    sim = D.role(stores["fig12"], "map")
+    solver = D.science(sim.attrs).get("solver", {})
+    tail_tn = float(solver["horizon_tn"]) * (1 - float(solver["tail"]))
+    out = {}
+    for name in sim.system.values:
+        s = sim.sel(system=name)
+        stable = s.linear_stable.values.astype(bool)
+        amp, finished = s.amp_deps.values, s.status.values == integrator.FINISHED
+        settled = s.settled.values.astype(bool) if "settled" in s else np.zeros_like(stable)
+        moving = ((amp > OSCILLATING) | ~finished) & ~settled
+        q = _grid_params(sim, s.linear_stable)
+        sys_ = systems.get(str(name))
+        decayed = stability.margin(sys_, q) * tail_tn / sys_.omega_n(q) < -DECAYED
+        judged_stable = stable & (settled | decayed)
+        ok_stable = settled | ((amp < SETTLED) & finished)
+        out[str(name)] = {"unstable": int((~stable).sum()), "unstable_ok": int(moving[~stable].sum()),
+                          "stable": int(judged_stable.sum()), "stable_ok": int(ok_stable[judged_stable].sum()),
+                          "not_judged": int((stable & ~judged_stable).sum())}
+    return out
 
 
 def fig12_agreement(stores) -> Verdict:
-    sim = D.role(stores["fig12"], "map")
-    good, total = 0, 0
-    for name in sim.system.values:
-        s = sim.sel(system=name)
-        stable = s.linear_stable.values          # the linear verdict stored at the map's own points
-        moving = (s.amp_deps.values > OSCILLATING) | (s.status.values != 0)
-        good += int((moving[~stable]).sum())
-        total += int((~stable).sum())
-    share = good / max(total, 1)
-    return Verdict(share, "share of linearly unstable map points that oscillate or run away in simulation",
-                   share == 1.0)
+    j = fig12_judgement(stores)
+    good = sum(v["unstable_ok"] + v["stable_ok"] for v in j.values())
+    total = sum(v["unstable"] + v["stable"] for v in j.values())
+    detail = "; ".join(f"{s}: {v['unstable_ok']}/{v['unstable']} unstable move, {v['stable_ok']}/{v['stable']} "
+                       f"stable settle, {v['not_judged']} stable still decaying" for s, v in j.items())
+    return judge(good / total if total else np.nan, "share of judged map points whose simulation matches the linear "
+                                                    f"verdict ({detail})", equal(1.0),
+                 (all(v["unstable"] > 0 and v["stable"] > 0 for v in j.values()),
+                  "each system has judged stable and unstable points"))
+
+
+def c3_fi_bounds_and_shrinks_cycles(stores) -> Verdict:
+    p = stores["fig16"]
+    a = float(p["alpha"].amp_deps.sel(system="alpha").isel(case=0))
+    b = float(p["beta"].amp_deps.sel(system="beta").isel(case=0))
+    ds = stores["fig13"]["main"]
+    three = float(ds.amp_deps.sel(system="beta").isel(case=2) / ds.amp_deps.sel(system="alpha").isel(case=2))
+    return judge(b / a, "limit-cycle amplitude of ε̇, β over α, of Fig. 16's cycles (in Fig. 13 (3), where both "
+                        f"stick-slip, β over α is {three:.3g})", below(1.0),
+                 (run_outcome(ds, "alpha", 1) == "runaway" and run_outcome(ds, "beta", 1) == "oscillating",
+                  "Fig. 13 (2): α runs away, β stays bounded"))
+
+
+def c3_linear_reliable(stores) -> Verdict:
+    j = fig12_judgement(stores)
+    good = sum(v["unstable_ok"] + v["stable_ok"] for v in j.values())
+    total = sum(v["unstable"] + v["stable"] for v in j.values())
+    for fig in ("fig13", "fig14"):
+        for ds in stores[fig].values():
+            for s in ds.system.values:
+                for c in range(ds.sizes[D.CASE]):
+                    total += 1
+                    good += int(linear_agrees(ds, str(s), c))
+    return judge(good / total, f"share of the {total} judged simulations of Figs. 12–14 whose outcome the linear "
+                               "verdict at the slipping equilibrium predicts", at_least(RELIABLE))
+
+
+# -- Figs. 18–19: identification ---------------------------------------------------------------------
+
+def _recovery(ds: xr.Dataset) -> Verdict:
+    est, prior = ds.estimate.values, ds.prior.values
+    inside = (ds.ci_low.values <= prior) & (prior <= ds.ci_high.values)
+    names = [str(n) for n in ds.parameter.values]
+    off = np.abs(est / prior - 1)
+    return judge(float(off.max()), f"largest relative error of the identified {', '.join(names)} against the values "
+                                   "that generated the shipped synthetic measurements (Table 1)", below(RECOVERED),
+                 (bool(inside.all()), "every generating value inside its interval ("
+                  + ", ".join(n for n, ok in zip(names, inside) if not ok) + " outside)"))
+
+
+def fig18_recovers(stores) -> Verdict:
+    return _recovery(D.role(stores["fig18"], "steady_state"))
+
+
+def fig19_recovers(stores) -> Verdict:
+    return _recovery(D.role(stores["fig19"], "frf"))
+
+
+# -- Figs. 22–25 (beyond the paper): Hopf curves, cycles, orbits, coexistence -----------------------
+
+FLOQUET_TOL = 1e-6   # |trivial Floquet multiplier − 1| of a smooth cycle
+HOPF_START = 0.05    # a branch's first orbit: parameter and period within 5 % of the Hopf point's, amplitude → 0
+PD_BELOW = 8e6       # N/(m·s): the period doubling sits below the chaotic k_i of Fig. 15 (3)
+CURVE_TOL = 1e-6     # relative distance of a refined grid-boundary vertex from the continued Hopf curve
+BAND_POINTS = 8      # distinct section points in the chaotic band: more than this
 
 
 def _branches(stores, panel=None):
@@ -168,8 +686,8 @@ def fig23_trivial_multiplier(stores) -> Verdict:
         smooth = ~ds.sticking.values                  # before the onset of sticking: a smooth vector field
         if smooth.any():
             worst = max(worst, float(ds.trivial_error.values[smooth].max()))
-    return Verdict(worst, "largest |trivial Floquet multiplier − 1| over the branch points before sticking",
-                   worst < 1e-6)
+    return judge(worst, "largest |trivial Floquet multiplier − 1| over the branch points before sticking",
+                 below(FLOQUET_TOL), (bool(_branches(stores)), "branches stored"))
 
 
 def fig23_starts_at_hopf(stores) -> Verdict:
@@ -179,23 +697,23 @@ def fig23_starts_at_hopf(stores) -> Verdict:
             continue
         kinds = list(ds.special_kind.values)
         if kinds[0] != "hopf":
-            return Verdict(np.nan, f"branch {name} does not start at a Hopf point", False)
+            return judge(np.nan, f"branch {name} does not start at a Hopf point", below(HOPF_START))
         omega = float(ds.special_multiplier_imag.values[0])           # the eigenvalue iω there
         par = str(ds.attrs["parameter"])
         gap = abs(float(ds[par].values[0]) / float(ds[f"special_{par}"].values[0]) - 1)
         period = abs(float(ds.period.values[0]) * omega / (2 * np.pi) - 1)
         small = float(ds.amp_deps.values[0]) / float(ds.amp_deps.values.max())
         worst = max(worst, gap, period, small)
-    return Verdict(worst, "largest of: first orbit's parameter and period (× ω/2π) off the Hopf point (relative), "
-                          "its amplitude over the branch's largest", worst < 0.05)
+    return judge(worst, "largest of: first orbit's parameter and period (× ω/2π) off the Hopf point (relative), "
+                        "its amplitude over the branch's largest", below(HOPF_START))
 
 
 def fig23_period_doubling_below_chaos(stores) -> Verdict:
     pds = [float(v) for ds in _branches(stores, "a").values()
            for v, k in zip(ds[f"special_{ds.attrs['parameter']}"].values, ds.special_kind.values)
            if k == "period_doubling"]
-    lowest = min(pds) if pds else np.nan
-    return Verdict(lowest, "lowest k_i of a period doubling on branch (a) (N/(m·s))", bool(pds) and lowest < 8e6)
+    return judge(min(pds) if pds else np.nan, "lowest k_i of a period doubling on branch (a) (N/(m·s))",
+                 below(PD_BELOW))
 
 
 def _orbit(stores):
@@ -233,26 +751,27 @@ def period_changes(stores) -> dict[str, float]:
 
 def fig24_exponents(stores) -> Verdict:
     ki, counts, lam, _ = _orbit(stores)
-    chaos = float(lam[np.argmin(np.abs(np.log(ki / 8e6)))])
-    cycle = float(lam[np.argmin(np.abs(np.log(ki / 3e6)))])
-    return Verdict(chaos, f"λ_max/ω_n at k_i = 8e6 (at 3e6, on the period-1 cycle: {cycle:.2g})",
-                   chaos > CHAOTIC and abs(cycle) < 0.1 * CHAOTIC and counts[np.argmin(np.abs(np.log(ki / 3e6)))] == 1)
+    at8 = int(np.argmin(np.abs(np.log(ki / 8e6))))
+    at3 = int(np.argmin(np.abs(np.log(ki / 3e6))))
+    return judge(float(lam[at8]), f"λ_max/ω_n at k_i = 8e6 (at 3e6, on the period-1 cycle: {lam[at3]:.2g})",
+                 above(CHAOTIC), (abs(lam[at3]) < 0.1 * CHAOTIC, f"|λ_max/ω_n| < {0.1 * CHAOTIC:g} at 3e6"),
+                 (counts[at3] == 1, "one section point at 3e6"))
 
 
 def fig24_branches(stores) -> Verdict:
     ki, counts, lam, hopf = _orbit(stores)
-    above = ki >= 1.1 * hopf[0] if len(hopf) else np.zeros_like(ki, bool)
-    single = bool(above.any()) and counts[np.argmax(above)] == 1
+    above_hopf = ki >= 1.1 * hopf[0] if len(hopf) else np.zeros_like(ki, bool)
+    single = bool(above_hopf.any()) and counts[np.argmax(above_hopf)] == 1
     band = int(counts[lam > CHAOTIC].max()) if (lam > CHAOTIC).any() else 0
-    return Verdict(float(band), "most distinct section points where λ_max > 0 (one branch at 1.1 × the Hopf k_i)",
-                   single and band > 8)
+    return judge(float(band), "most distinct section points where λ_max > 0 (one branch at 1.1 × the Hopf k_i)",
+                 above(BAND_POINTS), (single, "one section point at 1.1 × the Hopf k_i"))
 
 
 def fig24_route(stores) -> Verdict:
     f = period_changes(stores)
-    return Verdict(f["chaos"], "k_i where chaos (λ_max/ω_n > 0.01) begins, after period 1, 2, 4 "
-                   f"(first at {f['period 1']:.3g}, {f['period 2']:.3g}, {f['period 4']:.3g})",
-                   bool(f["period 1"] < f["period 2"] < f["period 4"] < f["chaos"]))
+    return judge(f["chaos"], "k_i where chaos (λ_max/ω_n > 0.01) begins, after period 1, 2, 4 "
+                 f"(first at {f['period 1']:.3g}, {f['period 2']:.3g}, {f['period 4']:.3g})", above(f["period 4"]),
+                 (bool(f["period 1"] < f["period 2"] < f["period 4"]), "period 1, 2, 4 in that order"))
 
 
 def fig25_coexistence(stores) -> Verdict:
@@ -266,33 +785,8 @@ def fig25_coexistence(stores) -> Verdict:
         for dy in (-1, 0, 1):
             near |= pad[1 + dx: pad.shape[0] - 1 + dx, 1 + dy: pad.shape[1] - 1 + dy] != stable
     n_stable = int((both & stable).sum())
-    return Verdict(float(n_stable), "linearly stable grid points where end states coexist (every coexisting point "
-                   f"next to the linear boundary: {bool((~both | near).all())})",
-                   n_stable >= 1 and bool((~both | near).all()))
-
-
-CLAIMS = [
-    Claim("Adding the FI shrinks the stable PD gain region (Fig. 3).", ("fig03",), fi_shrinks_pd),
-    Claim("Adding the FI shrinks the stable PID gain region (Fig. 5).", ("fig05",), fi_shrinks_pid),
-    Claim("α under PD: the worst-case v_r is v_s/√2, not v_s (Fig. 4, Eq. 35).", ("fig04",), alpha_worst_case_vr),
-    Claim("In the isolated limit α under PID is stable iff kp(kd + σ2) > m_α·ki (Fig. 5).", ("fig05",),
-          alpha_isolated_criterion),
-    Claim("β shows an unstable–stable–unstable transition along kp and along kd (Fig. 8).", ("fig08",),
-          beta_usu_transition),
-    Claim("Larger kfi or cfi widens the stable gain range (Fig. 9).", ("fig09",), fi_stiffness_damping_widen),
-    Claim("Fig. 13: (2) and (3) unstable for both systems, (4) for β only; α in (2) runs away, β stays bounded.",
-          ("fig13",), fig13_cases),
-    Claim("Fig. 14 (υt, υb cases): only υt = 0.5 is stable.", ("fig14",), fig14_only_ut_half),
-    Claim("Fig. 15: β's limit cycle in (2) is much smaller than α's in (1).", ("fig15",), fig15_cycle_ratio),
-    Claim("Fig. 15 (3) is chaotic (Poincaré section, Fig. 20).", ("fig20",), fig15_chaos),
-    Claim("The linear boundary and the simulated amplitude map agree (Fig. 12).", ("fig12",), fig12_agreement),
-    Claim("Fig. 23: the trivial Floquet multiplier of every stored cycle is 1 within 1e-6 (before sticking).",
-          ("fig23",), fig23_trivial_multiplier),
-    Claim("Fig. 23: each limit-cycle branch starts at the equilibrium's Hopf point (period 2π/ω, amplitude → 0).",
-          ("fig23",), fig23_starts_at_hopf),
-    Claim("Fig. 23: along k_i the cycle period-doubles below k_i = 8e6, the chaotic case of Fig. 15 (3).",
-          ("fig23",), fig23_period_doubling_below_chaos),
-]
+    return judge(float(n_stable), "linearly stable grid points where end states coexist", at_least(1),
+                 (bool((~both | near).all()), "every coexisting point next to the linear boundary"))
 
 
 def cascade_doublings(stores) -> list[float]:
@@ -327,8 +821,9 @@ def fig23_doublings_split_fig24(stores) -> Verdict:
     ki, counts, lam, _ = _orbit(stores)
     worst, judged = doublings_off_splits(cascade_doublings(stores), ki, counts, lam)
     where = ", ".join(f"{x:.4g}" for x in judged) or "none"
-    return Verdict(worst, f"largest distance, in Fig. 24 grid steps, from a period doubling continued in Fig. 23 "
-                          f"(k_i = {where}) to a change in the number of section points", bool(worst <= 1.0))
+    return judge(worst, f"largest distance, in Fig. 24 grid steps, from a period doubling continued in Fig. 23 "
+                        f"(k_i = {where}) to a change in the number of section points", at_most(1.0))
+
 
 def coexistence_on_subcritical(kp_coexisting, kp_curve, criticality) -> tuple[float, int]:
     """The share of ``kp_coexisting`` (plane-x values of linearly stable points with coexisting end states)
@@ -350,8 +845,8 @@ def fig25_coexistence_is_subcritical(stores) -> Verdict:
     xs = np.broadcast_to(co[xname].values[:, None], both.shape)[both]
     onb = hp.hopf_on_boundary.values & np.isfinite(hp.hopf_x.values)
     share, n = coexistence_on_subcritical(xs, hp.hopf_x.values[onb], hp.hopf_criticality.values[onb])
-    return Verdict(share, f"share of the {n} linearly stable coexisting points of Fig. 25 beside a subcritical "
-                          "(l1 > 0) stretch of the continued Hopf boundary", bool(n >= 1 and share == 1.0))
+    return judge(share, f"share of the {n} linearly stable coexisting points of Fig. 25 beside a subcritical "
+                        "(l1 > 0) stretch of the continued Hopf boundary", equal(1.0), (n >= 1, "a coexisting point"))
 
 
 def fig22_curves_match_boundary(stores) -> Verdict:
@@ -359,8 +854,8 @@ def fig22_curves_match_boundary(stores) -> Verdict:
     for ds in stores["fig22"].values():
         d = ds.boundary_hopf_distance.values
         worst = max(worst, float(np.nanmax(np.where(np.isnan(d), 0.0, d))))
-    return Verdict(worst, "largest relative distance of a refined grid-boundary vertex from the continued Hopf curve",
-                   worst <= 1e-6)
+    return judge(worst, "largest relative distance of a refined grid-boundary vertex from the continued Hopf curve",
+                 at_most(CURVE_TOL))
 
 
 #: Fig. 22's panels at the default v_r (10 mm/s) and its v_r rows (β, PD, Fig. 4's plane)
@@ -374,8 +869,8 @@ def fig22_boundary_supercritical(stores) -> Verdict:
         onb = ds.hopf_on_boundary.values
         sub += int(((ds.hopf_criticality.values == 1) & onb).sum())
         total += int((onb & (ds.hopf_criticality.values != 0)).sum())
-    return Verdict(float(sub), f"Hopf points on the stability boundary with l1 > 0 (of {total})",
-                   total > 0 and sub == 0)
+    return judge(float(sub), f"Hopf points on the stability boundary with l1 > 0 (of {total})", equal(0.0),
+                 (total > 0, "Hopf points on the boundary"))
 
 
 def fig22_subcritical_stretches(stores) -> Verdict:
@@ -398,12 +893,70 @@ def fig22_subcritical_stretches(stores) -> Verdict:
             inside = ((gx >= min(x[i], x[i + 1]) * (1 - 1e-9)) & (gx <= max(x[i], x[i + 1]) * (1 + 1e-9))
                       & (gy >= min(y[i], y[i + 1]) * (1 - 1e-9)) & (gy <= max(y[i], y[i + 1]) * (1 + 1e-9)))
             unmatched += int(not inside.any())
-    return Verdict(float(n_sub), f"boundary points with l1 > 0 at v_r = 5 and 20 mm/s (β, PD); {changes} sign "
-                                 f"changes of l1 along the curves, {unmatched} without a generalized Hopf point "
-                                 "between their two points", n_sub > 0 and changes > 0 and unmatched == 0)
+    return judge(float(n_sub), f"boundary points with l1 > 0 at v_r = 5 and 20 mm/s (β, PD); {changes} sign "
+                               f"changes of l1 along the curves, {unmatched} without a generalized Hopf point "
+                               "between their two points", at_least(1),
+                 (changes > 0, "l1 changes sign along a curve"),
+                 (unmatched == 0, "every sign change bracketed by a generalized Hopf point"))
 
 
-CLAIMS += [
+# -- the registry: every claim the report evaluates, in figure order ----------------------------------
+# A new claim is a function above returning judge(...) and a line here; tests/test_claims.py needs a flip
+# case for it (a change of the stored data that must make it fail), or its test fails.
+
+CLAIMS = [
+    Claim("Adding the FI shrinks the stable PD gain region (Fig. 3).", ("fig03",), fi_shrinks_pd),
+    Claim("α under PD: the worst-case v_r is v_s/√2, not v_s (Fig. 4, Eq. 35), read off the v_r family.",
+          ("fig04",), alpha_worst_case_vr),
+    Claim("Fig. 4: the stable PD gain region is narrower for β than for α at every v_r.", ("fig04",),
+          fig04_beta_narrower),
+    Claim("Adding the FI shrinks the stable PID gain region (Fig. 5).", ("fig05",), fi_shrinks_pid),
+    Claim("In the isolated limit α under PID is stable iff kp(kd + σ2) > m_α·ki (Fig. 5).", ("fig05",),
+          alpha_isolated_criterion),
+    Claim("Fig. 6: raising ki shrinks the stable kp–kd region, for α and β.", ("fig06",), fig06_ki_shrinks),
+    Claim("Fig. 6: raising ki shifts the centre of the stable kp–kd region rather than shrinking it in place.",
+          ("fig06",), fig06_ki_shifts_centre),
+    Claim("Fig. 6: the default ki hardly moves α's PD boundary.", ("fig06",), fig06_default_ki_hardly_moves_alpha),
+    Claim("Fig. 6: the default ki hardly moves β's PD boundary.", ("fig06",), fig06_default_ki_hardly_moves_beta),
+    Claim("C1: for fixed friction and FI parameters PID stability is first decided by the PD gains (Fig. 6).",
+          ("fig06",), c1_pid_decided_by_pd),
+    Claim("C1: the friction acts on β with the same pattern as on α (Fig. 4, along v_r).", ("fig04",),
+          c1_same_patterns),
+    Claim("Fig. 7 (β): larger v_s (with v_r = v_s) improves stability.", ("fig07",), fig07_vs_stabilises),
+    Claim("Fig. 7 (β): larger fC (fS/fC kept) worsens stability.", ("fig07",), fig07_fC_destabilises),
+    Claim("Fig. 7 (β): σ1 plays a negative role at the default parameters.", ("fig07",), fig07_sigma1_destabilises),
+    Claim("Fig. 7 (β): larger σ2 improves stability.", ("fig07",), fig07_sigma2_stabilises),
+    Claim("Fig. 7 (β): the boundary stops changing once σ0 is very large.", ("fig07",), fig07_sigma0_saturates),
+    Claim("β shows an unstable–stable–unstable transition along kp and along kd (Fig. 8).", ("fig08",),
+          beta_usu_transition),
+    Claim("Larger kfi or cfi widens the stable gain range (Fig. 9).", ("fig09",), fi_stiffness_damping_widen),
+    Claim("Fig. 10: larger υk and υc improve stability (the default design stable).", ("fig10",),
+          fig10_stiffer_damper_fi_is_more_stable),
+    Claim("Fig. 10: PID significantly narrows the stable mt–mb range.", ("fig10", "fig11"), fig10_pid_narrows_masses),
+    Claim("Fig. 11: reducing ki significantly widens the stable υt–υb range.", ("fig11",), fig11_lower_ki_widens),
+    Claim("Fig. 11: increasing cfi significantly widens the stable υt–υb range.", ("fig11",),
+          fig11_more_damping_widens),
+    Claim("The linear boundary and the simulated amplitude map agree, both ways (Fig. 12).", ("fig12",),
+          fig12_agreement),
+    Claim("Fig. 13: (2) and (3) unstable for both systems, (4) for β only; α in (2) runs away, β stays bounded.",
+          ("fig13",), fig13_cases),
+    Claim("Fig. 13: every instability except α (2) is stick-slip.", ("fig13",), fig13_stick_slip),
+    Claim("Fig. 13: (4) has a smaller oscillation error than the other unstable cases.", ("fig13",),
+          fig13_case4_smallest_error),
+    Claim("Fig. 14: the linear analysis predicts every case's stability.", ("fig14",), fig14_linear_predicts),
+    Claim("Fig. 14 (υk, υc case (4)): the instability oscillates without sticking.", ("fig14",), fig14_fi_case4_smooth),
+    Claim("Fig. 14 (υt, υb cases): only υt = 0.5 is stable.", ("fig14",), fig14_only_ut_half),
+    Claim("Fig. 15: β's limit cycle in (2) is much smaller than α's in (1).", ("fig15",), fig15_cycle_ratio),
+    Claim("Fig. 15 (3) is chaotic (Poincaré section, Fig. 20).", ("fig20",), fig15_chaos),
+    Claim("Fig. 15 (4): the bearing itself performs a stick-slip limit cycle.", ("fig15",), fig15_bearing_stick_slip),
+    Claim("C2/C3: the FI can prevent an unbounded error and reduces the limit-cycle amplitude (Figs. 13, 16).",
+          ("fig13", "fig16"), c3_fi_bounds_and_shrinks_cycles),
+    Claim("C3: linear analysis at the slipping equilibrium reliably predicts the simulated stability (Figs. 12–14).",
+          ("fig12", "fig13", "fig14"), c3_linear_reliable),
+    Claim("Fig. 18: the identification recovers fC, fS, vs and σ2 (Table 1) within its intervals.", ("fig18",),
+          fig18_recovers),
+    Claim("Fig. 19: the identification recovers σ0 and σ1 (Table 1) within its intervals.", ("fig19",),
+          fig19_recovers),
     Claim("Fig. 22: the continued Hopf curves pass through every refined grid-boundary vertex to 1e-6 relative.",
           ("fig22",), fig22_curves_match_boundary),
     Claim("Fig. 22: at the default parameters the stability boundary of Figs. 3 and 5's planes is supercritical "
@@ -412,6 +965,12 @@ CLAIMS += [
     Claim("Fig. 22: for β under PD at v_r = 5 and 20 mm/s part of the stability boundary is subcritical (l1 > 0): "
           "there the linear map is optimistic; l1 changes sign only at located generalized Hopf points.",
           ("fig22",), fig22_subcritical_stretches),
+    Claim("Fig. 23: the trivial Floquet multiplier of every stored cycle is 1 within 1e-6 (before sticking).",
+          ("fig23",), fig23_trivial_multiplier),
+    Claim("Fig. 23: each limit-cycle branch starts at the equilibrium's Hopf point (period 2π/ω, amplitude → 0).",
+          ("fig23",), fig23_starts_at_hopf),
+    Claim("Fig. 23: along k_i the cycle period-doubles below k_i = 8e6, the chaotic case of Fig. 15 (3).",
+          ("fig23",), fig23_period_doubling_below_chaos),
     Claim("Fig. 24: λ_max > 0 at k_i = 8e6 (chaos) and ≈ 0 on the period-1 cycle at k_i = 3e6.", ("fig24",),
           fig24_exponents),
     Claim("Fig. 24: one branch just above the Hopf k_i; more than 8 distinct section points in the chaotic band.",
@@ -426,3 +985,8 @@ CLAIMS += [
           "stretch of the Hopf boundary (l1 > 0) — the normal form predicts where the linear map is optimistic.",
           ("fig25",), fig25_coexistence_is_subcritical),
 ]
+
+
+# == Eq. 35 measured, Lyapunov exponents with an uncertainty (issue 13, items 2 and 4) ==================
+# Their claims go below as `CLAIMS += [...]`, each returning judge(evidence, meaning, threshold, ...), their
+# thresholds as named constants here; each needs a flip case in tests/test_claims.py (FLIPS).
