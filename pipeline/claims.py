@@ -584,7 +584,9 @@ def fig12_judgement(stores) -> dict[str, dict]:
     ``settled`` if the store says so. Stable points must settle: where the store holds ``settled``, that;
     otherwise (and where ``settled`` is false) a stable point is judged only if its slowest linear mode
     (the largest Re λ, from the model at the point) has decayed by e^-DECAYED before the tail starts, and
-    then its amplitude must be below SETTLED and its run finished. The rest are counted as not judged."""
+    then its amplitude must be below SETTLED and its run finished. The rest are counted as not judged.
+    ``linear_off`` counts the points whose stored linear verdict (Routh–Hurwitz) is not the sign of the
+    model's eigenvalue margin there."""
     sim = D.role(stores["fig12"], "map")
     solver = D.science(sim.attrs).get("solver", {})
     tail_tn = float(solver["horizon_tn"]) * (1 - float(solver["tail"]))
@@ -597,12 +599,14 @@ def fig12_judgement(stores) -> dict[str, dict]:
         moving = ((amp > OSCILLATING) | ~finished) & ~settled
         q = _grid_params(sim, s.linear_stable)
         sys_ = systems.get(str(name))
-        decayed = stability.margin(sys_, q) * tail_tn / sys_.omega_n(q) < -DECAYED
+        margin = stability.margin(sys_, q)
+        decayed = margin * tail_tn / sys_.omega_n(q) < -DECAYED
         judged_stable = stable & (settled | decayed)
         ok_stable = settled | ((amp < SETTLED) & finished)
         out[str(name)] = {"unstable": int((~stable).sum()), "unstable_ok": int(moving[~stable].sum()),
                           "stable": int(judged_stable.sum()), "stable_ok": int(ok_stable[judged_stable].sum()),
-                          "not_judged": int((stable & ~judged_stable).sum())}
+                          "not_judged": int((stable & ~judged_stable).sum()),
+                          "linear_off": int((stable != (margin < 0)).sum())}
     return out
 
 
@@ -615,7 +619,9 @@ def fig12_agreement(stores) -> Verdict:
     return judge(good / total if total else np.nan, "share of judged map points whose simulation matches the linear "
                                                     f"verdict ({detail})", equal(1.0),
                  (all(v["unstable"] > 0 and v["stable"] > 0 for v in j.values()),
-                  "each system has judged stable and unstable points"))
+                  "each system has judged stable and unstable points"),
+                 (all(v["linear_off"] == 0 for v in j.values()),
+                  "the stored linear verdict is the sign of the eigenvalue margin at every map point"))
 
 
 def c3_fi_bounds_and_shrinks_cycles(stores) -> Verdict:

@@ -2,7 +2,8 @@
 
 Every figure with its caption, the config that made it and its dataset's path,
 and the paper's claims (pipeline/claims.py) each evaluated from the stored
-datasets: the claim, the evidence (a number), pass or fail. Reads only stored
+datasets: the claim, the evidence (a number), the threshold it is held to,
+what the number is, pass or fail. Reads only stored
 datasets and figures; computes nothing. A store that is incomplete, made by
 another config or code version, or damaged (its data do not read back as
 written) is left out with the reason, and its claims are not evaluated.
@@ -110,19 +111,20 @@ details pre {{ background: #f6f8fa; padding: 0.8em; overflow-x: auto; font-size:
 {"<p class='fail' id='left-out'>Left out, no claim judged on them (run make figures): "
  + html.escape(_left_out_text(left_out)) + "</p>" if left_out else ""}
 <h2>The paper's claims</h2>
-<table id="claims"><thead><tr><th>claim</th><th>evidence</th><th>what the number is</th><th>verdict</th>
-</tr></thead><tbody>"""]
+<table id="claims"><thead><tr><th>claim</th><th>evidence</th><th>threshold</th><th>what the number is</th>
+<th>verdict</th></tr></thead><tbody>"""]
     for claim, verdict, note in rows:
         figs = ", ".join(claim.figures)
         if verdict is None:
             parts.append(f"<tr><td>{html.escape(claim.text)} <span class='path'>({figs})</span></td>"
-                         f"<td class='num'>—</td><td class='na'>{html.escape(note)}</td>"
+                         f"<td class='num'>—</td><td class='num'>—</td><td class='na'>{html.escape(note)}</td>"
                          f"<td class='na verdict'>n/a</td></tr>")
         else:
             cls, word = ("pass", "pass") if verdict.holds else ("fail", "fail")
             parts.append(f"<tr><td>{html.escape(claim.text)} <span class='path'>({figs})</span></td>"
-                         f"<td class='num'>{verdict.evidence:.4g}</td><td>{html.escape(verdict.meaning)}</td>"
-                         f"<td class='{cls} verdict'>{word}</td></tr>")
+                         f"<td class='num'>{verdict.evidence:.4g}</td>"
+                         f"<td class='num threshold'>{html.escape(verdict.threshold)}</td>"
+                         f"<td>{html.escape(verdict.meaning)}</td><td class='{cls} verdict'>{word}</td></tr>")
     parts.append("</tbody></table><h2>Figures</h2>")
     for name, panels in stores.items():
         ds = next(iter(panels.values()))
@@ -156,7 +158,8 @@ def main(argv=None) -> Path:
     for claim, verdict, note in rows:
         status = "n/a " if verdict is None else ("pass" if verdict.holds else "FAIL")
         evidence = "" if verdict is None else f"{verdict.evidence:.4g}"
-        print(f"{status}  {evidence:>10}  {claim.text}")
+        threshold = "" if verdict is None else verdict.threshold
+        print(f"{status}  {evidence:>10}  {threshold:<20}  {claim.text}")
     print(f"wrote {out}")
     return out
 

@@ -6,48 +6,31 @@ import numpy as np
 import pytest
 
 from fistage.params import DEFAULTS
-from pipeline import dataset
+from pipeline import claims, dataset
 
 from test_boundary import alpha_pd_boundary_kd
 
 
-def stable_fraction(ds, system, **sel):
-    return float(ds.stable.sel(system=system, **sel).mean())
-
-
-def family_fractions(ds, system="beta"):
-    fam = [d for d in ds.stable.dims if d != "system"][0]
-    others = [d for d in ds.stable.dims if d not in ("system", fam)]
-    return ds[fam].values, ds.stable.sel(system=system).mean(others).values
+def holds(claim, **stores):
+    """A claim of the report (pipeline/claims.py) on these stores: its verdict, asserted to hold."""
+    v = claim(stores)
+    assert v.holds, (claim.__name__, v)
+    return v
 
 
 def test_fig03_the_friction_isolator_shrinks_the_stable_pd_region(figure):
-    ds = figure("fig03")["main"]
-    assert float(ds.ki) == 0.0
-    a, b = stable_fraction(ds, "alpha"), stable_fraction(ds, "beta")
-    assert b < 0.2 * a, (a, b)
-    assert ds.stable.sel(system="beta").sum() > 0            # β still has a stable region, around the defaults
+    panels = figure("fig03")
+    assert float(panels["main"].ki) == 0.0
+    holds(claims.fi_shrinks_pd, fig03=panels)                  # β smaller, and still with a stable region
 
 
 def test_fig05_the_friction_isolator_shrinks_the_stable_pid_region_in_both_planes(figure):
-    panels = figure("fig05")
-    for ds in panels.values():
-        both = ds.stability_class == 0
-        assert float(both.sel(system="beta").mean()) < 0.5 * float(both.sel(system="alpha").mean())
+    holds(claims.fi_shrinks_pid, fig05=figure("fig05"))
 
 
 def test_fig05_alpha_isolated_is_stable_iff_kp_times_kd_plus_sigma2_exceeds_m_alpha_ki(figure):
-    panels = figure("fig05")
-    p = DEFAULTS
-    for name, ds in panels.items():
-        a = ds.sel(system="alpha")
-        kp = a.kp if "kp" in a.dims else p.kp
-        kd = a.kd if "kd" in a.dims else p.kd
-        lhs, rhs = kp * (kd + p.sigma2), p.m_alpha * a.ki
-        criterion = (lhs > rhs).transpose(*a.stable_isolated.dims)
-        clear = (abs(lhs - rhs) > 1e-6 * rhs).transpose(*a.stable_isolated.dims)
-        assert clear.sum() > 0.9 * clear.size
-        np.testing.assert_array_equal(a.stable_isolated.values[clear.values], criterion.values[clear.values])
+    v = holds(claims.alpha_isolated_criterion, fig05=figure("fig05"))
+    assert "disagrees at 0 of" not in v.meaning                  # the printed form, without m_α, is wrong somewhere
 
 
 def test_fig05_classes_follow_the_two_flags(figure):
@@ -59,13 +42,15 @@ def test_fig05_classes_follow_the_two_flags(figure):
 
 
 def test_fig04_alpha_worst_case_reference_velocity_is_vs_over_root_2_not_vs(figure):
-    # Eq. 35: with σ0 large, the kd that α needs peaks at v_r = v_s/√2
-    ds = figure("fig04", "params.sigma0=1e10", "figure.axes.vr.points=[0.008,0.0118087,0.0167,0.022]")["main"]
-    a = ds.sel(system="alpha")
-    kd_needed = [float(np.nanmax(a.boundary_y.isel(vr=i).where(a.boundary_x.isel(vr=i) < 1e4)))
-                 for i in range(a.sizes["vr"])]
-    assert int(np.argmax(kd_needed)) == 1, kd_needed
-    assert kd_needed[1] > kd_needed[2]                        # v_s itself is not the worst case
+    holds(claims.alpha_worst_case_vr, fig04=figure("fig04"))
+    holds(claims.fig04_beta_narrower, fig04=figure("fig04"))
+    holds(claims.c1_same_patterns, fig04=figure("fig04"))
+    # Eq. 35: with σ0 large, the parabola through the top three of a family without v_s/√2 still finds it
+    ds = figure("fig04", "params.sigma0=1e10", "figure.axes.vr.points=[0.008,0.0105,0.0135,0.0167,0.022]")["main"]
+    need = claims.kd_needed(ds, "alpha")
+    peak, lo, hi = claims.parabola_peak(ds.vr.values, need)
+    assert abs(peak / (0.0167 / np.sqrt(2)) - 1) < claims.WORST_VR_RTOL, (peak, need)
+    assert need[3] < need.max()                                   # v_s itself is not the worst case
 
 
 def test_alpha_kd_requirement_peaks_at_vs_over_root_2_as_sigma0_grows():
@@ -82,37 +67,25 @@ def test_fig04_red_and_black_members_are_the_configured_vr_and_vs_over_root_2(fi
     assert np.isclose(ds.vr.values, 0.0167 / np.sqrt(2)).sum() == 1
 
 
-def test_fig06_larger_ki_shrinks_the_stable_kp_kd_region_and_the_default_hardly_moves_it(figure):
-    ds = figure("fig06")["main"]
-    for system in ("alpha", "beta"):
-        ki, frac = family_fractions(ds, system)
-        assert ki[0] == 0.0 and np.all(np.diff(frac) <= 0), frac
-    a = ds.stable.sel(system="alpha")
-    same = float((a.sel(ki=0.0) == a.sel(ki=1e6)).mean())
-    assert same > 0.9
+def test_fig06_larger_ki_shrinks_and_shifts_the_stable_kp_kd_region_and_the_default_hardly_moves_betas(figure):
+    panels = figure("fig06")
+    for claim in (claims.fig06_ki_shrinks, claims.fig06_ki_shifts_centre, claims.fig06_default_ki_hardly_moves_beta,
+                  claims.c1_pid_decided_by_pd):
+        holds(claim, fig06=panels)
+    alpha = claims.fig06_default_ki_hardly_moves_alpha({"fig06": panels})      # α's corner kp(kd + σ2) < m_α·ki moves
+    assert np.isfinite(alpha.evidence) and alpha.threshold == f"<= {claims.HARDLY:g}"
 
 
 def test_fig07_larger_vs_and_sigma2_and_smaller_fC_stabilise_beta_and_sigma0_saturates(figure):
     panels = figure("fig07")
-    _, vs = family_fractions(panels["vs"])
-    _, fc = family_fractions(panels["fC"])
-    _, s1 = family_fractions(panels["sigma1"])
-    _, s2 = family_fractions(panels["sigma2"])
-    s0_values, s0 = family_fractions(panels["sigma0"])
-    assert np.all(np.diff(vs) >= 0) and vs[-1] > vs[0]
-    assert np.all(np.diff(fc) <= 0) and fc[0] > fc[-1]
-    assert np.all(np.diff(s2) >= 0) and s2[-1] > s2[0]
-    assert s1[-1] < s1[0]                                      # σ1 plays a negative role
-    assert abs(s0[-1] - s0[-2]) < 0.2 * abs(s0[0] - s0[-1])    # the boundary stops changing for large σ0
+    for claim in (claims.fig07_vs_stabilises, claims.fig07_fC_destabilises, claims.fig07_sigma1_destabilises,
+                  claims.fig07_sigma2_stabilises, claims.fig07_sigma0_saturates):
+        holds(claim, fig07=panels)
     assert dataset.derived(panels["fC"]) == {"fS": "fC * 6.5 / 5.1"} and dataset.derived(panels["vs"]) == {"vr": "vs"}
 
 
 def test_fig08_beta_is_unstable_stable_unstable_along_kp_and_along_kd(figure):
-    for name, ds in figure("fig08").items():
-        s = ds.stable.sel(system="beta").values
-        changes = np.flatnonzero(np.diff(s.astype(int)))
-        assert not s[0] and not s[-1] and s.any(), name
-        assert len(changes) == 2, (name, changes)
+    holds(claims.beta_usu_transition, fig08=figure("fig08"))
 
 
 def test_fig08_eigenvalue_branches_are_continuous_and_lambda_z_is_singled_out(figure):
@@ -133,25 +106,16 @@ def test_fig08_eigenvalue_branches_are_continuous_and_lambda_z_is_singled_out(fi
 
 
 def test_fig09_larger_fi_stiffness_or_damping_widens_the_stable_gain_range(figure):
-    panels = figure("fig09")
-    for name in ("uk", "uc"):
-        _, frac = family_fractions(panels[name])
-        assert np.all(np.diff(frac) >= 0) and frac[-1] > 3 * frac[1], (name, frac)
+    holds(claims.fi_stiffness_damping_widen, fig09=figure("fig09"))
 
 
 def test_fig10_default_design_is_stable_and_stiffer_damper_fi_is_more_stable(figure):
     panels = figure("fig10")
-    k = panels["uk_uc"].stable.sel(system="beta")
-    assert bool(k.sel(uk=1.0, uc=1.0, method="nearest"))
-    assert float(k.where(k.uk > 1).where(k.uc > 1).mean()) > float(k.where(k.uk < 1).where(k.uc < 1).mean())
-    m = panels["ut_ub"].stable.sel(system="beta")
-    assert 0.02 < float(m.mean()) < 0.5                           # PID narrows the stable mass range
+    holds(claims.fig10_stiffer_damper_fi_is_more_stable, fig10=panels)
+    holds(claims.fig10_pid_narrows_masses, fig10=panels, fig11=figure("fig11"))
     assert np.isfinite(panels["ut_ub"].boundary_x.values).sum() > 10
 
 
 def test_fig11_lower_ki_or_more_fi_damping_allows_more_mass_combinations(figure):
-    panels = figure("fig11")
-    _, ki = family_fractions(panels["ki"])
-    _, uc = family_fractions(panels["uc"])
-    assert np.all(np.diff(ki) <= 0) and ki[0] > 2 * ki[-1]
-    assert np.all(np.diff(uc) >= 0) and uc[-1] > 2 * uc[0]
+    for claim in (claims.fig11_lower_ki_widens, claims.fig11_more_damping_widens):
+        holds(claim, fig11=figure("fig11"))

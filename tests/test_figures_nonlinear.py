@@ -5,51 +5,37 @@ import numpy as np
 
 from fistage import integrator, stability, systems
 from fistage.params import Params
-from pipeline import dataset
-
-OSCILLATING = 1e-4     # m/s: tail amplitude of ε̇ of a stick-slip or limit cycle (v_r = 1e-2 m/s)
-SETTLED = 1e-5         # m/s
+from pipeline import claims, dataset
 
 
-def cases(ds, system):
-    sub = ds.sel(system=system)
-    return {c: (int(sub.status.isel(case=c)), float(sub.amp_deps.isel(case=c))) for c in range(ds.sizes["case"])}
-
-
-def sustained(ds, system, case):
-    """Late over early oscillation amplitude of ε̇ in the tail: ≈ 1 sustained, ≪ 1 settling."""
-    x = ds.x_deps.sel(system=system).isel(case=case).values
-    tn = ds.tn.values
-    early, late = (tn > 0.5 * tn[-1]) & (tn < 0.6 * tn[-1]), tn > 0.9 * tn[-1]
-    return np.ptp(x[late]) / np.ptp(x[early])
+def holds(claim, **stores):
+    """A claim of the report (pipeline/claims.py) on these stores: its verdict, asserted to hold."""
+    v = claim(stores)
+    assert v.holds, (claim.__name__, v)
+    return v
 
 
 def test_fig13_cases_2_and_3_unstable_for_both_4_for_beta_only_and_alpha_2_runs_away(figure):
-    ds = figure("fig13")["main"]
-    a, b = cases(ds, "alpha"), cases(ds, "beta")
-    assert a[0][0] == b[0][0] == integrator.FINISHED and a[0][1] < SETTLED     # (1): both settle
-    assert sustained(ds, "beta", 0) < 0.5 and sustained(ds, "beta", 3) > 0.8
-    assert a[1][0] == integrator.DIVERGED                                   # (2): α runs away …
-    assert b[1][0] == integrator.FINISHED and b[1][1] > OSCILLATING         # … while β stays bounded
-    assert a[2][1] > OSCILLATING and b[2][1] > OSCILLATING                  # (3): both stick-slip
-    assert a[3][1] < SETTLED and b[3][1] > OSCILLATING                      # (4): β only
+    panels = figure("fig13")
+    for claim in (claims.fig13_cases, claims.fig13_stick_slip, claims.fig13_case4_smallest_error):
+        holds(claim, fig13=panels)
+    ds = panels["main"]
+    assert int(ds.status.sel(system="alpha").isel(case=1)) == integrator.DIVERGED
     assert float(ds.sel(system="beta").isel(case=2).stuck) > 0.0                 # stick-slip: time spent stuck
 
 
-def test_fig14_of_the_mass_scalings_only_ut_half_is_stable(figure):
-    ds = figure("fig14")["masses"]
-    amp = ds.amp_deps.sel(system="beta").values
-    cases = [dataset.case_params(ds, i) for i in range(ds.sizes["case"])]
-    stable = [i for i, a in enumerate(amp) if a < SETTLED]
-    assert len(stable) == 1 and cases[stable[0]] == {"ub": 1.0, "ut": 0.5}, list(zip(cases, amp))
-    assert np.all(np.delete(amp, stable) > 10 * OSCILLATING)
+def test_fig14_the_linear_analysis_predicts_every_case_and_of_the_masses_only_ut_half_is_stable(figure):
+    panels = figure("fig14")
+    for claim in (claims.fig14_only_ut_half, claims.fig14_linear_predicts, claims.fig14_fi_case4_smooth):
+        holds(claim, fig14=panels)
+    amp = panels["masses"].amp_deps.sel(system="beta").values
+    assert np.sum(amp > 10 * claims.OSCILLATING) == 3                           # the three unstable ones, clearly
 
 
-def test_fig15_beta_limit_cycle_is_much_smaller_than_alphas(figure):
+def test_fig15_beta_limit_cycle_is_much_smaller_than_alphas_and_the_bearing_sticks_in_4(figure):
     p = figure("fig15")
-    a = float(p["p1"].amp_deps.sel(system="alpha").isel(case=0))
-    b = float(p["p2"].amp_deps.sel(system="beta").isel(case=0))
-    assert a > OSCILLATING and b > OSCILLATING and b < 0.2 * a, (a, b)
+    holds(claims.fig15_cycle_ratio, fig15=p)
+    holds(claims.fig15_bearing_stick_slip, fig15=p)
     a_eps = float(p["p1"].amp_eps.sel(system="alpha").isel(case=0))
     b_eps = float(p["p2"].amp_eps.sel(system="beta").isel(case=0))
     assert b_eps < 0.5 * a_eps
@@ -77,27 +63,20 @@ def test_fig16_holds_the_two_limit_cycles_of_fig15(figure):
         x16 = p16[a].amp_deps.sel(system=sys_name).isel(case=0)
         x15 = p15[b].amp_deps.sel(system=sys_name).isel(case=0)
         assert float(x16) == float(x15) and np.isfinite(float(p16[a].period.sel(system=sys_name).isel(case=0)))
+    holds(claims.c3_fi_bounds_and_shrinks_cycles, fig13=figure("fig13"), fig16=p16)
 
 
 def test_fig12_unstable_points_oscillate_and_well_damped_stable_points_settle(figure):
     p = figure("fig12")
     lin, sim = dataset.role(p, "linear"), dataset.role(p, "map")
     assert sim.amp_eps.shape == (2, 12, 12) and lin.stable.shape == (2, 12, 12)
+    holds(claims.fig12_agreement, fig12=p)                   # the linear verdict is the margin's sign there, too
+    holds(claims.c3_linear_reliable, fig12=p, fig13=figure("fig13"), fig14=figure("fig14"))
     for name in ("alpha", "beta"):
-        s = sim.sel(system=name)
         q = Params(kp=sim.kp.values[:, None], kd=sim.kd.values[None, :])
-        stable = lin.stable.sel(system=name).values
-        margin = stability.margin(systems.get(name), q)
-        np.testing.assert_array_equal(stable, margin < 0)
-        # every linearly unstable point oscillates or runs away
-        moving = (s.amp_deps.values > OSCILLATING) | (s.status.values != integrator.FINISHED)
-        assert np.all(moving[~stable])
-        # every stable point whose slowest mode has decayed by e^-10 before the tail has settled
-        tail_start = 150.0 / systems.get(name).omega_n(q)
-        damped = stable & (margin * tail_start < -10)
-        assert damped.sum() >= 1
-        assert np.all(s.amp_deps.values[damped] < SETTLED)
-        assert np.all(s.status.values[stable] == integrator.FINISHED)
+        np.testing.assert_array_equal(lin.stable.sel(system=name).values, stability.margin(systems.get(name), q) < 0)
+        stable = sim.linear_stable.sel(system=name).values
+        assert np.all(sim.status.sel(system=name).values[stable] == integrator.FINISHED)
 
 
 def test_fig13_cases_are_indexed_by_the_parameters_they_set_with_time_in_seconds(figure):

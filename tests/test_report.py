@@ -51,6 +51,7 @@ def test_the_page_lists_every_claim_with_its_verdict_and_marks_missing_data(tmp_
     assert "Region of stable PD gain" in page                 # the caption, from fig03's config
     assert "not evaluated: no dataset for fig05" in page
     assert f"1 of {len(claims.CLAIMS)} claims hold" in page
+    assert "<td class='num threshold'>&lt; 1</td>" in page    # the evidence with the threshold it is held to
     flipped = report.render(pd_store(0.1, 0.6), tmp_path)
     assert flipped.count("class='fail verdict'") == 1 and f"0 of {len(claims.CLAIMS)} claims hold" in flipped
 
