@@ -146,6 +146,45 @@ def _alpha_default_ki_as_pd(s):
     return same_as("stable", "fig06", "main", {"system": "alpha", "ki": 1e6}, {"system": "alpha", "ki": 0.0})(s)
 
 
+def change_all(fig, panel, var, fn):
+    """A flip: ``fn(array, dataset)`` rewrites the whole of ``var`` (all systems) of one panel."""
+    return lambda s: edit(s, fig, panel, lambda ds: _replace(ds, var, lambda arr, da: fn(arr, ds)))
+
+
+def _first_finite(arr, ds, value=1e-3):
+    arr.flat[int(np.flatnonzero(np.isfinite(arr))[0])] = value
+
+
+def _pd_to(ki_of_index):
+    """Fig. 23's branch (a): its period doublings moved to ``ki_of_index(fig24's k_i)`` (one per doubling)."""
+    def flip(s):
+        ki = s["fig24"]["orbit"].ki.values
+
+        def fn(arr, ds):
+            pd = np.flatnonzero(ds.special_kind.values == "period_doubling")
+            arr[pd] = ki_of_index(ki)[: len(pd)]
+        return edit(s, "fig23", "a", lambda ds: _replace(ds, "special_ki", lambda arr, da: fn(arr, ds)))
+    return flip
+
+
+#: where Fig. 24's coarse orbit diagram changes its count (0 → 1, 1 → 92 between the grid's k_i)
+_AT_SPLITS = lambda ki: np.array([np.sqrt(ki[5] * ki[6]), np.sqrt(ki[1] * ki[2])])           # noqa: E731
+_OFF_SPLITS = lambda ki: np.array([np.sqrt(ki[5] * ki[6]), np.sqrt(ki[3] * ki[4])])          # noqa: E731
+
+
+def _orbits(pattern: dict):
+    """Fig. 24's section at k_i index i made a period-m orbit (m distinct points), ``pattern`` {i: m}."""
+    def base(s):
+        def fn(arr, da):
+            for i, m in pattern.items():
+                row = arr[_index(da, {"system": "beta"})][i]
+                n = int(np.isfinite(row).sum())
+                assert n >= 2 * m
+                row[:n] = 0.005 + 1e-3 * (np.arange(n) % m)
+        return edit(s, "fig24", "orbit", lambda ds: _replace(ds, "section_deps", fn))
+    return base
+
+
 IDENTITY = None
 
 #: claim name → [(base, flip), …]: ``base`` (None: the coarse stores) makes stores the claim holds on,
@@ -211,6 +250,30 @@ FLIPS = {
     "c3_linear_reliable": [(IDENTITY, _invert_map_linear)],
     "fig18_recovers": [(IDENTITY, _estimate_off("fig18", "steady_state", "fS"))],
     "fig19_recovers": [(IDENTITY, _estimate_off("fig19", "frf", "sigma0"))],
+    "fig22_curves_match_boundary": [(IDENTITY, change_all("fig22", "kp_kd", "boundary_hopf_distance", _first_finite))],
+    "fig22_boundary_supercritical": [(IDENTITY, change_all("fig22", "kp_kd", "hopf_criticality", lambda arr, ds:
+                                                          arr.__setitem__(ds.hopf_on_boundary.values, 1)))],
+    "fig22_subcritical_stretches": [(IDENTITY, lambda s: change_all("fig22", "vr20", "hopf_criticality", lambda arr, ds:
+                                     arr.fill(-1))(change_all("fig22", "vr5", "hopf_criticality", lambda arr, ds:
+                                                              arr.fill(-1))(s)))],
+    "fig23_trivial_multiplier": [(IDENTITY, change_all("fig23", "a", "trivial_error", _first_finite))],
+    "fig23_starts_at_hopf": [(IDENTITY, change_all("fig23", "a", "amp_deps", lambda arr, ds:
+                                                   arr.__setitem__(0, np.nanmax(arr))))],
+    "fig23_period_doubling_below_chaos": [(IDENTITY, change_all("fig23", "a", "special_ki", lambda arr, ds:
+                                           arr.__setitem__(ds.special_kind.values == "period_doubling", 9e6)))],
+    "fig24_exponents": [(IDENTITY, lambda s: edit(s, "fig24", "lyapunov", set_values(
+        "lyapunov_n", 0.0, system="beta", ki=float(s["fig24"]["lyapunov"].ki[6]))))],
+    "fig24_branches": [(IDENTITY, change_all("fig24", "lyapunov", "lyapunov_n", lambda arr, ds: arr.fill(0.0)))],
+    # the coarse diagram (8 k_i) has no room for the cascade: the base stores period 2 and 4 before the chaos
+    "fig24_route": [(_orbits({3: 2, 4: 4, 5: 4}), lambda s: edit(s, "fig24", "lyapunov", set_values(
+        "lyapunov_n", 0.05, system="beta", ki=float(s["fig24"]["lyapunov"].ki[2]))))],
+    "fig25_coexistence": [(IDENTITY, lambda s: edit(s, "fig25", next(k for k, v in s["fig25"].items()
+                                                                     if v.attrs.get(D.ROLE) == "coexistence"),
+                                                    set_values("coexist", False)))],
+    # the coarse branch (a) doubles twice within a grid step (not resolved): the base moves them onto the splits
+    "fig23_doublings_split_fig24": [(_pd_to(_AT_SPLITS), _pd_to(_OFF_SPLITS))],
+    "fig25_coexistence_is_subcritical": [(IDENTITY, lambda s: edit(s, "fig25", next(
+        k for k, v in s["fig25"].items() if v.attrs.get(D.ROLE) == "hopf"), set_values("hopf_criticality", -1)))],
 }
 
 
@@ -222,6 +285,7 @@ def coarse_stores(figure, c):
 def test_each_claim_holds_on_the_coarse_data_and_fails_when_a_stored_value_is_wrong(figure, claim):
     assert claim.name in FLIPS, f"{claim.name}: no flip case in tests/test_claims.py FLIPS"
     stores = coarse_stores(figure, claim)
+    before = claim.evaluate(stores).evidence
     for base, flip in FLIPS[claim.name]:
         good = base(stores) if base else stores
         right = claim.evaluate(good)
@@ -229,8 +293,7 @@ def test_each_claim_holds_on_the_coarse_data_and_fails_when_a_stored_value_is_wr
         assert right.threshold and np.isfinite(right.evidence), right
         wrong = claim.evaluate(flip(good))
         assert not wrong.holds, (claim.name, wrong)
-    again = claim.evaluate(stores)                        # the stored data were not changed in place
-    assert again.evidence == claim.evaluate(stores).evidence
+    np.testing.assert_equal(claim.evaluate(stores).evidence, before)   # the stored data were not changed in place
 
 
 def test_every_claim_is_named_once_and_every_flip_case_has_its_claim():
