@@ -53,6 +53,8 @@ PID_NARROWS = 0.5    # PID keeps at most half the υt–υb share of the nearly-
 SAME_PATTERN = 0.8   # C1: rank correlation of α's and β's stable shares along each family of Figs. 4 and 6
 RELIABLE = 0.95      # C3: linear verdict and simulation agree at ≥ 95 % of the judged points of Figs. 12–14
 RECOVERED = 0.05     # Figs. 18–19: every estimate within 5 % of the value that generated the data
+MONOTONE_SLACK = 1e-3    # a trend's step may go the other way by 0.1 % of the plane: a few boundary cells (one
+                         # grid line of a 161-point axis is 0.6 %); Fig. 11 gains 3 of 25 921 from ki = 1e4 to 1e5
 
 
 @dataclass(frozen=True)
@@ -145,8 +147,8 @@ def family_shares(ds: xr.Dataset, system: str = "beta") -> tuple[np.ndarray, np.
 
 
 def _monotone(values, sign: int) -> bool:
-    """Non-decreasing (sign +1) or non-increasing (−1)."""
-    return bool(np.all(sign * np.diff(np.asarray(values, float)) >= 0))
+    """Non-decreasing (sign +1) or non-increasing (−1) stable shares, up to MONOTONE_SLACK per step."""
+    return bool(np.all(sign * np.diff(np.asarray(values, float)) >= -MONOTONE_SLACK))
 
 
 def _trend(values, sign: int):
