@@ -25,3 +25,31 @@ def parameter_sets(draw, gains=True):
     )
 
 
+
+
+#: fields a grid strategy may put on an axis (the rest stay scalars)
+GRID_FIELDS = ("kp", "kd", "ki", "uk", "uc", "ut", "ub", "vr", "sigma0", "sigma1", "sigma2", "cfi", "kfi", "mt", "vs")
+
+
+@st.composite
+def parameter_grids(draw, max_dims=4, max_side=7):
+    """A random parameter set (:func:`parameter_sets`) with 1–4 of its fields spread over the axes
+    of a random grid, each field along its own axis or sharing one, some broadcast over several;
+    k_i sometimes includes 0 (PD points among PID ones)."""
+    p = draw(parameter_sets())
+    shape = tuple(draw(st.lists(st.integers(1, max_side), min_size=1, max_size=max_dims)))
+    chosen = draw(st.lists(st.sampled_from(GRID_FIELDS), min_size=1, max_size=4, unique=True))
+    changes = {}
+    for name in chosen:
+        axis = draw(st.integers(0, len(shape) - 1))
+        base = float(getattr(p, name))
+        factors = draw(st.lists(st.floats(-1.0, 1.0), min_size=shape[axis], max_size=shape[axis]))
+        values = base * 10.0 ** np.asarray(factors)
+        if name == "vr":
+            values = np.abs(values) * np.sign(base)
+        if name == "ki" and draw(st.booleans()):
+            values[draw(st.integers(0, len(values) - 1))] = 0.0
+        dims = [1] * len(shape)
+        dims[axis] = shape[axis]
+        changes[name] = values.reshape(dims)
+    return p.replace(**changes)

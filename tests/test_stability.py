@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from fistage import stability, systems
 
-from strategies import parameter_sets
+from strategies import parameter_grids, parameter_sets
 
 SYSTEMS = [systems.ALPHA, systems.BETA]
 
@@ -57,9 +57,78 @@ def test_fast_path_and_eigenvalues_agree_over_a_gain_grid_with_pd_and_pid_points
 
 def test_fast_path_blocks_give_the_same_answer_as_one_pass(defaults, monkeypatch):
     p = defaults.replace(kp=np.logspace(3, 6, 50)[:, None], kd=np.logspace(0, 3, 40)[None, :])
-    whole = stability.is_stable(systems.BETA, p)
+    whole = stability.is_stable_numpy(systems.BETA, p)
     monkeypatch.setattr(stability, "BLOCK", 7)
+    assert np.array_equal(stability.is_stable_numpy(systems.BETA, p), whole)
     assert np.array_equal(stability.is_stable(systems.BETA, p), whole)
+    for chunk in (1, 7, 40, 41, 10**6):        # chunks of one point, of part of a row, of rows, of everything
+        monkeypatch.setattr(stability, "CHUNK", chunk)
+        assert np.array_equal(stability.is_stable(systems.BETA, p), whole), chunk
+
+
+# -- the compiled path: the same coefficients, the same flags as the NumPy path, and as the eigenvalues
+
+CHARPOLY = {("alpha", False): stability._charpoly_alpha_pd, ("alpha", True): stability._charpoly_alpha_pid,
+            ("beta", False): stability._charpoly_beta_pd, ("beta", True): stability._charpoly_beta_pid}
+
+
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+@settings(max_examples=200, deadline=None)
+@given(p=parameter_sets(), pid=st.booleans(), isolated=st.booleans())
+def test_compiled_characteristic_polynomial_equals_the_numpy_one_bit_for_bit(system, p, pid, isolated):
+    q = p if pid else p.replace(ki=0.0)
+    inputs = [float(x) for x in stability._inputs(system, q, isolated)]
+    if system.name == "alpha":
+        inputs = inputs[:1] + inputs[4:]
+    coeffs = np.asarray(CHARPOLY[system.name, pid](*inputs))
+    want = system.charpoly(q, pid=pid, isolated=isolated)
+    assert coeffs.shape == want.shape
+    np.testing.assert_array_equal(coeffs / coeffs[0], want)
+
+
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+@settings(max_examples=200, deadline=None)
+@given(p=parameter_grids(), isolated=st.booleans())
+def test_compiled_path_gives_the_numpy_paths_flags_on_random_grids(system, p, isolated):
+    fast = stability.is_stable(system, p, isolated=isolated)
+    assert fast.shape == p.shape and fast.dtype == bool
+    assert np.array_equal(fast, stability.is_stable_numpy(system, p, isolated=isolated))
+
+
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+@settings(max_examples=60, deadline=None)
+@given(p=parameter_grids(max_dims=3, max_side=5))
+def test_compiled_path_classifies_random_grids_like_the_eigenvalues(system, p):
+    fast = stability.is_stable(system, p)
+    margin = stability.margin(system, p)
+    b = p.broadcast()
+    pid = b.ki != 0
+    scale = np.empty(p.shape)
+    for mask, flag in ((pid, True), (~pid, False)):   # |λ|max per point: what "on the boundary" is relative to
+        if mask.any():
+            scale[mask] = np.abs(stability.eigenvalues(system, b.take(mask), pid=flag)).max(axis=-1)
+    clear = np.abs(margin) >= 1e-9 * scale
+    assert np.array_equal(fast[clear], margin[clear] < 0)
+
+
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+def test_compiled_path_on_grid_layouts(system, defaults):
+    """Scalars, empty grids, long rows, length-one axes, a transposed (non-contiguous) field,
+    PD and PID points within one row, and a k_i on the last axis."""
+    kp, kd = np.logspace(3, 7, 2500), np.logspace(0, 4, 3)
+    cases = [
+        defaults,
+        defaults.replace(kp=np.zeros((0, 3)) + 2e4),
+        defaults.replace(kp=kp[:, None], kd=kd[None, :]),
+        defaults.replace(kp=kp[None, :], kd=kd[:, None]),                      # rows longer than a chunk
+        defaults.replace(kp=kp[:40, None, None], kd=np.ones((1, 1, 1)) * 150, ki=np.array([0.0, 1e6])[None, :, None]),
+        defaults.replace(kp=np.logspace(3, 7, 30).reshape(5, 6).T, kd=kd[None, :1]),  # a transposed field
+        defaults.replace(kp=kp[:50, None], ki=np.array([0.0, 1e5, 0.0, 1e6, 1e7])[None, :]),
+    ]
+    for p in cases:
+        want = stability.is_stable_numpy(system, p)
+        got = stability.is_stable(system, p)
+        assert got.shape == want.shape and np.array_equal(got, want), p.shape
 
 
 def test_pd_with_ki_zero_is_not_the_marginal_pid_form(defaults):
