@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import dask
 import matplotlib
 
 matplotlib.use("Agg")
@@ -988,10 +989,150 @@ def coexistence(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     return fig
 
 
+# -- the design atlas (Fig. 26): read lazily, reduced chunk by chunk ----------------------------------------
+
+#: the atlas's slices: (x, y, values away from the default design), each at the nearest grid values
+ATLAS_SLICES = (
+    ("kp", "kd", {}), ("kp", "kd", {"uk": 10.0}), ("kp", "kd", {"uc": 100.0}),
+    ("uk", "uc", {}), ("kp", "ki", {}), ("kd", "ki", {}),
+)
+ATLAS_CMAP = "viridis"
+ATLAS_LINE = "#1f4e8c"
+
+
+def atlas_reductions(ds: xr.Dataset, system: str) -> dict:
+    """What the atlas figure draws, as lazy dask results: the stable share along each dimension and
+    over the kp–kd and υk–υc planes (the other dimensions summed out), and slices through the default
+    design (Eq. 17, υ = 1; nearest grid values). Nothing is read from the store until it is computed."""
+    st = ds["stable"].sel(system=system)
+    dims = list(st.dims)
+    n = st.size
+    out = {("share", d): st.sum([o for o in dims if o != d], dtype="int64") / (n // st.sizes[d]) for d in dims}
+    for x, y in (("kp", "kd"), ("uk", "uc")):
+        if x in dims and y in dims:
+            rest = [o for o in dims if o not in (x, y)]
+            out[("share", x, y)] = st.sum(rest, dtype="int64") / (n // (st.sizes[x] * st.sizes[y]))
+    default = DEFAULTS.as_dict()
+    for i, (x, y, at) in enumerate(ATLAS_SLICES):
+        if x in dims and y in dims:
+            where = {d: at.get(d, default[d]) for d in dims if d not in (x, y)}
+            out[("slice", i)] = st.sel(where, method="nearest")
+    return out
+
+
+def _num(v: float) -> str:
+    """A value for a title: 0.1, 10, 2×10⁴."""
+    if v == 0 or 1e-2 <= abs(v) < 1e4:
+        return f"{v:.3g}"
+    e = int(np.floor(np.log10(abs(v))))
+    m = v / 10.0**e
+    return f"$10^{{{e}}}$" if abs(m - 1) < 5e-3 else f"${m:.3g}\\times10^{{{e}}}$"
+
+
+def _share_curve(ax, da: xr.DataArray, name: str, ds: xr.Dataset, default: float, top: float):
+    x = da[name].values
+    ax.plot(x, da.values, color=ATLAS_LINE, lw=1.3, marker="o", ms=2.0)
+    ax.set_xscale("log" if ds[name].attrs.get("scale") == "log" else "linear")
+    ax.set_xlim(x.min(), x.max())
+    ax.set_ylim(0, top)
+    if x.min() <= default <= x.max():
+        ax.axvline(default, color=BOUNDARY_COLOUR, lw=0.8, ls="--")
+    ax.set_xlabel(axis_label(ds[name]))
+    ax.grid(True, lw=0.3, alpha=0.5)
+
+
+def _slice_map(ax, da: xr.DataArray, x: str, y: str, ds: xr.Dataset) -> str:
+    """A slice: stable shaded, its grid boundary, the default gains starred; returns the fixed values."""
+    flag = da.transpose(y, x).values.astype(float)
+    xs, ys = ds[x].values, ds[y].values
+    if flag.any():
+        ax.contourf(xs, ys, flag, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
+    if 0 < flag.mean() < 1:
+        ax.contour(xs, ys, flag, levels=[0.5], colors=[ATLAS_LINE], linewidths=0.9)
+    _setup(ax, ds, x, y)
+    default = DEFAULTS.as_dict()
+    px, py = default[x], default[y]
+    if xs.min() <= px <= xs.max() and ys.min() <= py <= ys.max():
+        ax.plot(px, py, marker="*", ms=8, mfc="gold", mec="k", mew=0.6, ls="none", zorder=6)
+    ax.text(0.04, 0.95, f"{100 * float(flag.mean()):.0f} % stable", transform=ax.transAxes, va="top",
+            fontsize=6.5, bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.0))
+    fixed = [f"{SYMBOLS.get(k, k)} = {_num(float(da[k]))}" for k in ("kp", "kd", "ki", "uk", "uc")
+             if k in da.coords and da[k].ndim == 0]
+    return ", ".join(fixed)
+
+
+def atlas(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """The design atlas: the stable share along each swept dimension (top row), over the kp–kd and
+    υk–υc planes (left), and slices through the default design. Reads the store lazily: one
+    ``dask.compute`` for everything, every chunk read once, reduced and let go."""
+    ds = panels[D.MAIN] if D.MAIN in panels else next(iter(panels.values()))
+    system = str(ds["system"].values[0])
+    lazy = atlas_reductions(ds, system)
+    done = dict(zip(lazy, dask.compute(*lazy.values())))
+    dims = [d for d in ds["stable"].dims if d != "system"]
+    order = [d for d in ("kp", "kd", "ki", "uk", "uc") if d in dims] + [d for d in dims if d not in
+                                                                         ("kp", "kd", "ki", "uk", "uc")]
+    fig = plt.figure(figsize=(7.4, 8.4))
+    rows = [fig.add_gridspec(1, len(order), left=0.085, right=0.975, top=0.915, bottom=0.755, wspace=0.28),
+            fig.add_gridspec(1, 4, left=0.085, right=0.87, top=0.64, bottom=0.42, wspace=0.24),
+            fig.add_gridspec(1, 4, left=0.085, right=0.87, top=0.32, bottom=0.10, wspace=0.24)]
+    default = DEFAULTS.as_dict()
+    letters = iter("abcdefghijklmnopqrstuvwxyz")
+    top = 1.1 * max(float(done[("share", d)].max()) for d in order)
+    for i, d in enumerate(order):
+        ax = fig.add_subplot(rows[0][0, i])
+        _share_curve(ax, done[("share", d)], d, ds, default.get(d, np.nan), top)
+        ax.xaxis.set_major_locator(LogLocator(base=10, numticks=4))
+        ax.set_title(f"({next(letters)}) along {SYMBOLS.get(d, d)}", loc="left")
+        if i == 0:
+            ax.set_ylabel("stable share")
+        else:
+            ax.tick_params(labelleft=False)
+    cells = [(1, 0, ("share", "kp", "kd"))] + [(1, j + 1, ("slice", j)) for j in (0, 1, 2)]
+    cells += [(2, 0, ("share", "uk", "uc"))] + [(2, j - 2, ("slice", j)) for j in (3, 4, 5)]
+    mesh, previous_y = None, None
+    for row, col, key in cells:
+        if key not in done:
+            continue
+        ax = fig.add_subplot(rows[row][0, col])
+        if key[0] == "share":
+            x, y = key[1:]
+            mesh = ax.pcolormesh(ds[x].values, ds[y].values, done[key].transpose(y, x).values, cmap=ATLAS_CMAP,
+                                 vmin=0, vmax=1, shading="nearest", rasterized=True)
+            _setup(ax, ds, x, y)
+            others = ", ".join(SYMBOLS.get(d, d) for d in order if d not in key[1:])
+            ax.set_title(f"({next(letters)}) share over\n{others}", loc="left", fontsize=8.5)
+        else:
+            x, y, _ = ATLAS_SLICES[key[1]]
+            fixed = _slice_map(ax, done[key], x, y, ds)
+            first, _, rest = fixed.partition(", ")
+            ax.set_title(f"({next(letters)}) {first},\n{rest}", loc="left", fontsize=8)
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(LogLocator(base=10, numticks=4))
+        if y == previous_y and col > 0:
+            ax.set_ylabel("")
+            ax.tick_params(labelleft=False)
+        elif col > 0:                 # a new quantity on the y axis: its label closer, in the gap of the row
+            ax.yaxis.labelpad = 1
+        previous_y = y
+    if mesh is not None:
+        cax = fig.add_axes([0.895, 0.10, 0.016, 0.54])
+        fig.colorbar(mesh, cax=cax, label="stable share of the other dimensions")
+    handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"), plt.Line2D([], [], color=ATLAS_LINE, lw=0.9),
+               plt.Line2D([], [], marker="*", ms=8, mfc="gold", mec="k", ls="none"),
+               plt.Line2D([], [], color=BOUNDARY_COLOUR, lw=0.8, ls="--")]
+    fig.legend(handles, ["stable (slice)", "slice boundary (grid)", "default gains (Eq. 17)", "default value"],
+               loc="lower center", bbox_to_anchor=(0.5, 0.0), ncol=4, frameon=False)
+    n = int(np.prod([ds.sizes[d] for d in dims]))
+    share = float(done[("share", order[0])].mean())
+    fig.suptitle(f"{view.title}: {_num(n)} designs, {100 * share:.1f} % stable", y=0.975)
+    return fig
+
+
 KINDS = {"region": region, "families": families, "classes": classes, "locus": locus, "simmap": simmap,
          "timeseries": timeseries, "phase": phase, "cycles": cycles, "section": section, "lyapmap": lyapmap,
          "stribeck": stribeck, "frf": frf, "hopf": hopf, "branches": branches, "orbit": orbit,
-         "coexistence": coexistence}
+         "coexistence": coexistence, "atlas": atlas}
 
 
 def draw(view: View, panels: dict[str, xr.Dataset]) -> plt.Figure:

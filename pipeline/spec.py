@@ -73,6 +73,7 @@ PLOTS: dict[str, PlotKind] = {
     "branches": PlotKind(frozenset({"cycles"})),
     "orbit": PlotKind(frozenset({"poincare", "lyapunov"}), line=True),
     "coexistence": PlotKind(frozenset({"hopf", "coexistence"})),
+    "atlas": PlotKind(frozenset({"routh"}), None),
 }
 
 

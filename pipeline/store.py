@@ -265,9 +265,13 @@ def _labels(group, name: str, n: int) -> list[str]:
     return labels[:n] + [str(i) for i in range(len(labels), n)]
 
 
+#: A variable larger than this is checked block by block, never read whole into memory.
+WHOLE_READ_BYTES = 1 << 26
+
+
 def _verify_blocks(panel: str, group, progress, layout: dict) -> list[Damage]:
     """Every completed block of a panel read back and checked; each variable is read whole once
-    (only one that fails to read is read again block by block, to find the damaged blocks)."""
+    (only one that fails to read, or is larger than :data:`WHOLE_READ_BYTES`, is read block by block)."""
     done = np.asarray(progress[D.progress_array(panel)][...]).astype(bool)
     sums = np.asarray(progress[D.checksum_array(panel)][...])
     rows = int(layout["rows"])
@@ -282,6 +286,9 @@ def _verify_blocks(panel: str, group, progress, layout: dict) -> list[Damage]:
         if per == D.BLOCK:
             n_rows = array.shape[1]
             axis = (array.attrs.get("_ARRAY_DIMENSIONS") or [None, axis])[1]
+        if array.nbytes > WHOLE_READ_BYTES:
+            data[name] = array                  # large (a design atlas): read block by block below
+            continue
         try:
             data[name] = np.asarray(array[...])
         except Exception:
