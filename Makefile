@@ -12,7 +12,7 @@ SOURCES := $(shell find src pipeline -name '*.py' 2>/dev/null)
 CONF    := conf/config.yaml conf/params/default.yaml $(wildcard conf/cluster/*.yaml conf/solver/*.yaml) \
            $(wildcard conf/identification/*.yaml data/measurements/*.csv)
 
-.PHONY: all figures test bench survey report stores clean distclean venv $(FIGURES)
+.PHONY: all figures test bench survey report stores clean distclean venv atlas $(FIGURES)
 
 all: figures
 
@@ -37,6 +37,16 @@ else
 $(FIGURES): | $(STAMP)
 	$(PY) -m pipeline.compute figure=$@ $(ARGS)
 	$(PY) -m pipeline.plot figure=$@ $(ARGS)
+endif
+
+# The design atlas (Fig. 26): 1.35e8 grid points, a few minutes here. Not part of `make figures`, which has
+# a time budget of its own (README, "Design atlas"); `make atlas ARGS=cluster.address=tcp://…` runs it elsewhere.
+ifeq ($(strip $(ARGS)),)
+atlas: outputs/figures/fig26.png
+else
+atlas: | $(STAMP)
+	$(PY) -m pipeline.compute figure=fig26 $(ARGS)
+	$(PY) -m pipeline.plot figure=fig26 $(ARGS)
 endif
 
 test: $(STAMP)

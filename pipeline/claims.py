@@ -426,3 +426,97 @@ CLAIMS += [
           "stretch of the Hopf boundary (l1 > 0) — the normal form predicts where the linear map is optimistic.",
           ("fig25",), fig25_coexistence_is_subcritical),
 ]
+
+
+# -- Fig. 26, the design atlas: read lazily (a chunk at a time), never the whole grid at once -------------
+
+def _atlas(stores):
+    return stores["fig26"][D.MAIN].stable.sel(system="beta")
+
+
+def _share_along(st, name: str) -> np.ndarray:
+    """The stable share along one dimension: the other four summed out (dask, chunk by chunk)."""
+    return (st.sum([d for d in st.dims if d != name], dtype="int64") / (st.size // st.sizes[name])).values
+
+
+def atlas_kd_rises_then_falls(stores) -> Verdict:
+    share = _share_along(_atlas(stores), "kd")
+    top = int(np.argmax(share))
+    interior = 0 < top < len(share) - 1
+    return Verdict(float(share[-1] / share[top]), "stable share at the largest k_d over its maximum (interior; "
+                   "the smallest k_d below half of it)",
+                   interior and share[0] < 0.5 * share[top] and share[-1] < share[top])
+
+
+def atlas_ki_narrows(stores) -> Verdict:
+    share = _share_along(_atlas(stores), "ki")
+    return Verdict(float(share[-1] / share[0]), "stable share at the largest k_i over that at the smallest "
+                   "(non-increasing along k_i)", bool(np.all(np.diff(share) <= 0)) and share[-1] < share[0])
+
+
+#: the ranges of Fig. 9's families, over which a larger υ is claimed to widen the region
+FIG09_RANGE = {"uk": (0.3, 30.0), "uc": (0.3, 100.0)}
+
+
+def atlas_fi_widens(stores) -> Verdict:
+    st = _atlas(stores)
+    ok, gains = True, []
+    for name, (lo, hi) in FIG09_RANGE.items():
+        share = _share_along(st, name)
+        values = st[name].values
+        inside = (values >= lo) & (values <= hi)
+        ok &= inside.sum() >= 2 and bool(np.all(np.diff(share[inside]) >= 0))
+        gains.append(share[inside][-1] / max(share[inside][0], 1e-12))
+    return Verdict(float(min(gains)), "stable share at the top of Fig. 9's range over that at its bottom "
+                   "(smaller of υk, υc; non-decreasing inside the range)", ok and min(gains) > 1)
+
+
+def atlas_default_design_usu(stores) -> Verdict:
+    st = _atlas(stores)
+    default = D.params(stores["fig26"][D.MAIN])
+    changes, ends = [], True
+    for name in ("kp", "kd"):
+        at = {d: getattr(default, d) for d in st.dims if d != name}
+        s = st.sel(at, method="nearest").values
+        changes.append(int(np.count_nonzero(np.diff(s.astype(int)))))
+        ends &= (not s[0]) and (not s[-1])
+    return Verdict(float(max(changes)), "stability changes along kp and along kd through the default design "
+                   "(nearest grid values; each should be 2, both ends unstable)", changes == [2, 2] and ends)
+
+
+def atlas_matches_fig09(stores) -> Verdict:
+    st = _atlas(stores)
+    ki = float(D.params(stores["fig09"]["uk"]).ki)
+    compared, differ = 0, 0
+    for panel, ds in stores["fig09"].items():
+        (name,) = D.families(ds)
+        other = "uc" if name == "uk" else "uk"
+        lin = ds.stable.sel(system="beta")
+        for value in lin[name].values:
+            axes = {"ki": ki, name: float(value), other: 1.0}
+            picks = {d: np.flatnonzero(np.isclose(st[d].values, v, rtol=1e-12, atol=0)) for d, v in axes.items()}
+            kp = np.flatnonzero(np.isin(st.kp.values, lin.kp.values))
+            kd = np.flatnonzero(np.isin(st.kd.values, lin.kd.values))
+            if any(len(i) == 0 for i in picks.values()) or len(kp) < 2 or len(kd) < 2:
+                continue        # this member of Fig. 9 is not on the atlas's grid
+            a = st.isel({d: int(i[0]) for d, i in picks.items()}).isel(kp=kp, kd=kd).transpose("kp", "kd").values
+            b = lin.sel({name: value}).sel(kp=st.kp.values[kp], kd=st.kd.values[kd]).transpose("kp", "kd").values
+            compared += a.size
+            differ += int(np.count_nonzero(a != b))
+    return Verdict(float(differ), f"grid points where the atlas's slices and Fig. 9's panels differ, of {compared} "
+                   "at the same (kp, kd, ki, υk, υc)", compared > 0 and differ == 0)
+
+
+CLAIMS += [
+    Claim("Fig. 26: over the whole design atlas the stable share along kd rises to a maximum inside the range and "
+          "falls beyond it: β needs enough, but not too much, derivative gain (Figs. 3–5).", ("fig26",),
+          atlas_kd_rises_then_falls),
+    Claim("Fig. 26: the stable share falls as ki grows (Figs. 6, 11: reducing ki widens the stable range).",
+          ("fig26",), atlas_ki_narrows),
+    Claim("Fig. 26: a larger FI stiffness or damping widens the stable design space over Fig. 9's range (Figs. 9–10).",
+          ("fig26",), atlas_fi_widens),
+    Claim("Fig. 26: through the default design β is unstable–stable–unstable along kp and along kd (Fig. 8).",
+          ("fig26",), atlas_default_design_usu),
+    Claim("Fig. 26: the atlas's kp–kd slices equal Fig. 9's stable regions point for point where their values "
+          "coincide (two sweeps, one criterion).", ("fig26", "fig09"), atlas_matches_fig09),
+]

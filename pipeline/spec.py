@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import importlib.util
 import math
+import os
 import re
 import shutil
 from dataclasses import dataclass
@@ -439,6 +440,38 @@ def _check_bytes(specs: list[PanelSpec], outputs: Path) -> None:
            f"the store needs up to {need / 1e9:.3g} GB, and {where} has {free / 1e9:.3g} GB free")
 
 
+#: Bytes a block's result takes at once, per byte it stores, on its way from a worker's kernel to the
+#: store: the result, its serialised copy, and the copy the client receives and compresses (measured for
+#: the design atlas, README "Design atlas").
+BLOCK_COPIES = 4
+
+
+def block_points(spec: PanelSpec) -> int:
+    """Grid points of a panel's largest block (a dask task): whole rows of its first axis, at least one."""
+    lengths = [len(a.values) for a in spec.axes] or [1]
+    first = max(1, len(spec.cases)) if spec.cases else lengths[0]
+    inner = math.prod(lengths) // first if spec.cases else math.prod(lengths[1:])
+    if spec.kind.whole_first_axis:
+        return math.prod(lengths)
+    return min(first, max(1, spec.chunk_points // max(inner, 1))) * inner
+
+
+def _check_memory(specs: list[PanelSpec]) -> None:
+    """Refuse a sweep whose blocks would not fit in this machine's memory (a block's result passes
+    through the client here, wherever the workers run)."""
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    for s in specs:
+        if s.kind.whole is not None:
+            continue
+        per_point = sum(np.dtype(v.dtype).itemsize * (1 if v.grid_dims else 0) for v in s.kind.variables(s.options))
+        need = BLOCK_COPIES * block_points(s) * per_point
+        key = f"{s.key}.chunk_points" if s.key != "figure" else "figure.chunk_points"
+        _check(need < 0.5 * total, key,
+               f"panel {s.name!r} has blocks of {block_points(s)} points ({need / 1e9:.3g} GB in flight each, at "
+               f"least one whole row of its first axis {s.axes[0].name!r}), more than half of this machine's "
+               f"{total / 1e9:.3g} GB: lower chunk_points, or put a longer axis first")
+
+
 def _check_plot(plot: str, specs: list[PanelSpec], isolated: bool) -> None:
     """The plot kind can draw these panels: their roles, their number of family dimensions."""
     kind = PLOTS[plot]
@@ -513,6 +546,7 @@ def _resolve(cfg: DictConfig, check_plot: bool) -> Resolved:
         _check_plot(str(fig.plot), specs, bool(fig.isolated))
     outputs = Path(str(cfg.paths.outputs))
     _check_bytes(specs, outputs)
+    _check_memory(specs)
     sweep = Sweep(str(fig.name), params, tuple(specs))
     view = View(str(fig.name), str(fig.title), str(fig.caption), str(fig.plot), views)
     return Resolved(sweep, view, _cluster(cfg), outputs, science(cfg, sweep))

@@ -13,7 +13,7 @@ def defaults():
     return Params()
 
 
-RESOLUTION = {"fig08": 161, "fig12": 12, "fig21": 6, "fig24": 8, "fig25": 4}
+RESOLUTION = {"fig08": 161, "fig12": 12, "fig21": 6, "fig24": 8, "fig25": 4, "fig26": 5}
 #: Extra overrides that keep a figure's test computation short.
 QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=300001"),
          # branch (a) just past the onset of sticking and its first period doubling, (b) a short way from its Hopf point
