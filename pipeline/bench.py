@@ -34,6 +34,17 @@ def _best_rate(fn, n_points: int, repeats: int = 3) -> float:
     return n_points / best
 
 
+def _best_cpu_rate(fn, n_points: int, repeats: int = 5) -> float:
+    """Points per CPU second of this process (the fastest of ``repeats`` runs): a one-core rate that other
+    load on a shared machine cannot stretch, as it stretches wall time."""
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t0)
+    return n_points / max(best, 1e-9)
+
+
 def gain_grid(n: int, ki: float = 1e6) -> Params:
     """An n×n kp–kd grid spanning both sides of the boundary (PID, default ki)."""
     return Params(kp=np.logspace(3, 7, n)[:, None], kd=np.logspace(0, 4, n)[None, :], ki=ki)
@@ -59,9 +70,12 @@ def run(points: int, baseline_points: int) -> list[dict]:
         base_margin = per_point_margin(system, small)
         base_rate = _best_rate(lambda: per_point_margin(system, small), nb * nb, repeats=1)
         eig_rate = _best_rate(lambda: stability.margin(system, small), nb * nb)
-        fast_rate = _best_rate(lambda: stability.is_stable(system, big), n * n)
+        fast_rate = _best_rate(lambda: stability.is_stable_numpy(system, big), n * n)
+        stability.is_stable(system, small)                   # compile (or load the cache) outside the timing
+        compiled_rate = _best_rate(lambda: stability.is_stable(system, big), n * n, repeats=5)
         batched = stability.margin(system, small)
-        fast_small = stability.is_stable(system, small)
+        fast_small = stability.is_stable_numpy(system, small)
+        same = np.array_equal(stability.is_stable(system, big), stability.is_stable_numpy(system, big))
         results += [
             {"name": f"{system.name}: batched eigenvalues (margin)", "unit": "grid points/s", "rate": eig_rate,
              "baseline": "per-point numpy.linalg.eigvals loop", "baseline_rate": base_rate,
@@ -73,8 +87,54 @@ def run(points: int, baseline_points: int) -> list[dict]:
              "ratio": fast_rate / base_rate,
              "agreement": float(np.mean(fast_small == (base_margin < 0))),
              "agreement_of": "stable flag equal to margin < 0 of the per-point loop", "points": n * n},
+            _compiled_row(f"{system.name}: Routh–Hurwitz compiled (stable)", compiled_rate, base_rate, fast_rate,
+                          float(np.mean(stability.is_stable(system, small) == (base_margin < 0))) if same else 0.0,
+                          n * n, _best_cpu_rate(lambda: stability.is_stable(system, big), n * n)),
         ]
+    results.append(run_atlas())
     return results
+
+
+def _compiled_row(name: str, rate: float, base_rate: float, numpy_rate: float, agreement: float, points: int,
+                  cpu_rate: float) -> dict:
+    """A row of the compiled Routh path: against the per-point loop (the ratio), and beside the NumPy path;
+    with its rate per CPU second of one core."""
+    return {"name": name, "unit": "grid points/s", "rate": rate, "rate_per_cpu_second": cpu_rate,
+            "baseline": "per-point numpy.linalg.eigvals loop", "baseline_rate": base_rate, "ratio": rate / base_rate,
+            "numpy_rate": numpy_rate, "ratio_to_numpy": rate / numpy_rate,
+            "baseline_forms_s": {"per-point loop": 1 / base_rate, "NumPy fast path": 1 / numpy_rate},
+            "ratio_by_form": {"per-point loop": rate / base_rate, "NumPy fast path": rate / numpy_rate},
+            "agreement": agreement,
+            "agreement_of": "stable flag equal to margin < 0 of the per-point loop, and to the NumPy path's on "
+                            "every point (else 0)", "points": points}
+
+
+def atlas_block(ki: float = 1e6) -> Params:
+    """One block of the design atlas (conf/figure/fig26.yaml): β's 5-D grid at one ki value,
+    13 υk × 16 υc × 161 kp × 161 kd = 5.4e6 points."""
+    return Params(ki=ki, uk=np.logspace(-2, 2, 13)[:, None, None, None], uc=np.logspace(-2, 3, 16)[None, :, None, None],
+                  kp=np.logspace(3, 7, 161)[None, None, :, None], kd=np.logspace(0, 4, 161)[None, None, None, :])
+
+
+def run_atlas(baseline_points: int = 2000) -> dict:
+    """The atlas's kernel: the compiled Routh path on one block of Fig. 26's grid (one core), beside
+    the NumPy path on the same block and the per-point eigenvalue loop on a sample of it."""
+    p = atlas_block()
+    n = int(np.prod(p.shape))
+    stability.is_stable(systems.BETA, Params())                          # compile outside the timing
+    rate = _best_rate(lambda: stability.is_stable(systems.BETA, p), n, repeats=5)
+    numpy_rate = _best_rate(lambda: stability.is_stable_numpy(systems.BETA, p), n, repeats=1)
+    flags = stability.is_stable(systems.BETA, p)
+    same = np.array_equal(flags, stability.is_stable_numpy(systems.BETA, p))
+    pick = np.random.default_rng(26).choice(n, size=baseline_points, replace=False)
+    index = np.unravel_index(pick, p.shape)                              # views, indexed: no grid-sized copy
+    sample = Params(**{k: np.broadcast_to(v, p.shape)[index] if np.ndim(v) else v for k, v in p.as_dict().items()})
+    t0 = time.perf_counter()
+    loop = per_point_margin(systems.BETA, sample)
+    base_rate = baseline_points / (time.perf_counter() - t0)
+    agreement = float(np.mean(flags.ravel()[pick] == (loop < 0))) if same else 0.0
+    return _compiled_row("beta: atlas block, compiled Routh (Fig. 26, 5-D, one ki)", rate, base_rate, numpy_rate,
+                         agreement, n, _best_cpu_rate(lambda: stability.is_stable(systems.BETA, p), n))
 
 
 def fig12_points(n_side: int = 48) -> Params:
@@ -142,7 +202,7 @@ def run_hopf(n_side: int = 241) -> list[dict]:
     n×n grid does there (checked here against an n-sample line: the same seeds, else agreement 0).
 
     The baseline is that route in its fastest form: the Routh–Hurwitz flag (stability.is_stable, the
-    NumPy fast path) on the n×n grid of conf/figure/fig03.yaml, then boundary.refine at rtol
+    compiled fast path) on the n×n grid of conf/figure/fig03.yaml, then boundary.refine at rtol
     1e-6 bisecting on the same flag (bisection reads only the sign of what it is given). Its margin
     forms (margin grid and margin bisection, as linear panels do; flag grid with margin bisection)
     are timed beside it, must give the very same vertices, and are recorded. Every time is the best of
@@ -233,6 +293,8 @@ def main(argv=None) -> None:
     for r in results:
         print(f"{r['name']:<{width}}  {r['rate']:>12.3e}  {r['baseline_rate']:>11.3e}  {r['ratio']:>7.0f}×  "
               f"{100 * r['agreement']:.2f}%")
+        if "rate_per_cpu_second" in r:
+            print(f"{'    per CPU second (one core)':<{width}}  {r['rate_per_cpu_second']:>12.3e}")
         for form, ratio in r.get("ratio_by_form", {}).items():
             print(f"{'    against ' + form:<{width}}  {'':>12}  {1 / r['baseline_forms_s'][form]:>11.3e}  "
                   f"{ratio:>7.0f}×")

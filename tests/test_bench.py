@@ -11,7 +11,11 @@ def test_bench_records_rate_baseline_ratio_and_agreement_per_benchmark(tmp_path,
                 "--hopf-side", "61", "--out", str(out)])
     record = json.loads(out.read_text())
     names = [r["name"] for r in record["results"]]
-    assert len(names) == 12 and any("beta: Routh" in n for n in names) and any("RODAS5" in n for n in names)
+    assert len(names) == 15 and any("beta: Routh" in n for n in names) and any("RODAS5" in n for n in names)
+    compiled = [r for r in record["results"] if "compiled" in r["name"]]
+    assert len(compiled) == 3 and any("atlas" in r["name"] for r in compiled)
+    for r in compiled:      # beside the NumPy path, on the same points
+        assert r["numpy_rate"] > 0 and abs(r["ratio_to_numpy"] - r["rate"] / r["numpy_rate"]) < 1e-9 * r["rate"]
     assert sum("Hopf" in n for n in names) == 4
     for r in record["results"]:
         assert r["rate"] > 0 and r["baseline_rate"] > 0
