@@ -486,14 +486,14 @@ def atlas_default_design_usu(stores) -> Verdict:
 
 def atlas_matches_fig09(stores) -> Verdict:
     st = _atlas(stores)
-    ki = float(D.params(stores["fig09"]["uk"]).ki)
     compared, differ = 0, 0
     for panel, ds in stores["fig09"].items():
         (name,) = D.families(ds)
         other = "uc" if name == "uk" else "uk"
+        at = D.params(ds)                      # the panel's ki and the other scaling
         lin = ds.stable.sel(system="beta")
         for value in lin[name].values:
-            axes = {"ki": ki, name: float(value), other: 1.0}
+            axes = {"ki": float(at.ki), name: float(value), other: float(getattr(at, other))}
             picks = {d: np.flatnonzero(np.isclose(st[d].values, v, rtol=1e-12, atol=0)) for d, v in axes.items()}
             kp = np.flatnonzero(np.isin(st.kp.values, lin.kp.values))
             kd = np.flatnonzero(np.isin(st.kd.values, lin.kd.values))

@@ -81,7 +81,7 @@ def routh_stable(coeffs):
     return ok
 
 
-#: Points per block on the fast path: small enough for the temporaries to stay in cache.
+#: Points per block on the NumPy path: small enough for the temporaries to stay in cache.
 BLOCK = 16384
 
 
@@ -90,8 +90,8 @@ def is_stable(system: System, p: Params, *, isolated: bool = False):
 
     The same flags as :func:`is_stable_numpy`, bit for bit: the coefficients are those of
     :meth:`System.charpoly` in the same order of operations, and the Routh array that of
-    :func:`routh_stable`, stopped at the first failed test. Parameters enter in their own
-    (broadcast) shapes: a grid of 1e8 points needs no per-point copy of any field.
+    :func:`routh_stable`, every test ANDed. Parameters enter in their own (broadcast) shapes:
+    a grid of 1e8 points needs no per-point copy of any field.
     """
     shape = p.shape
     size = int(np.prod(shape, dtype=np.int64))
@@ -140,14 +140,14 @@ SYSTEM_KIND = {"alpha": 0, "beta": 1}
 CHUNK = 2048
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _stable_grid(kind, shape, buf, offsets, strides, out, chunk):
     """Routh–Hurwitz at every point of a grid, C order into ``out``.
 
     Input i at grid index (j_0, …, j_d) is ``buf[offsets[i] + Σ j_k·strides[i, k]]``. Whole rows
     along the last dimension are gathered into a contiguous chunk of about ``chunk`` points
     (an odometer walks the other dimensions), then evaluated by a branch-free loop the compiler
-    turns into SIMD code.
+    turns into SIMD code. It releases the GIL: threads of one worker run it side by side.
     """
     ndim = shape.size
     last = shape[ndim - 1]
