@@ -448,11 +448,14 @@ BLOCK_COPIES = 4
 
 def block_points(spec: PanelSpec) -> int:
     """Grid points of a panel's largest block (a dask task): whole rows of its first axis, at least one."""
-    lengths = [len(a.values) for a in spec.axes] or [1]
-    first = max(1, len(spec.cases)) if spec.cases else lengths[0]
-    inner = math.prod(lengths) // first if spec.cases else math.prod(lengths[1:])
+    lengths = [len(a.values) for a in spec.axes]
+    if spec.cases:                              # the grid's first axis is the case axis (pipeline.grid)
+        lengths = [len(spec.cases), *lengths]
+    if not lengths:
+        return 1
+    first, inner = lengths[0], math.prod(lengths[1:])
     if spec.kind.whole_first_axis:
-        return math.prod(lengths)
+        return first * inner
     return min(first, max(1, spec.chunk_points // max(inner, 1))) * inner
 
 
@@ -466,10 +469,11 @@ def _check_memory(specs: list[PanelSpec]) -> None:
         per_point = sum(np.dtype(v.dtype).itemsize * (1 if v.grid_dims else 0) for v in s.kind.variables(s.options))
         need = BLOCK_COPIES * block_points(s) * per_point
         key = f"{s.key}.chunk_points" if s.key != "figure" else "figure.chunk_points"
-        _check(need < 0.5 * total, key,
-               f"panel {s.name!r} has blocks of {block_points(s)} points ({need / 1e9:.3g} GB in flight each, at "
-               f"least one whole row of its first axis {s.axes[0].name!r}), more than half of this machine's "
-               f"{total / 1e9:.3g} GB: lower chunk_points, or put a longer axis first")
+        if need >= 0.5 * total:
+            first = "case" if s.cases else s.axes[0].name
+            raise ConfigError(key, f"panel {s.name!r} has blocks of {block_points(s)} points ({need / 1e9:.3g} GB "
+                              f"in flight each, at least one whole row of its first axis {first!r}), more than half "
+                              f"of this machine's {total / 1e9:.3g} GB: lower chunk_points, or put a longer axis first")
 
 
 def _check_plot(plot: str, specs: list[PanelSpec], isolated: bool) -> None:

@@ -7,7 +7,8 @@ import pytest
 
 from fistage import stability, systems
 from fistage.params import Params
-from pipeline import api, claims, plots, spec
+from pipeline import api, claims, conf, plots, spec
+from pipeline.run import grids
 from pipeline.spec import ConfigError
 
 #: Fig. 9's kp and kd axes at the test resolution (41, conftest.RESOLUTION's default), and decade grids
@@ -73,3 +74,13 @@ def test_the_atlas_limits_are_checked_before_any_work():
                               "figure.max_points=100000000000"])
     with pytest.raises(ConfigError, match="the store needs up to"):
         api.resolve("fig26", ["figure.axes.kp.num=1000001", "figure.max_points=10000000000000"])
+
+
+@pytest.mark.parametrize("name", conf.figures())
+def test_the_memory_check_counts_the_blocks_the_grid_cuts(name):
+    r = api.resolve(name)
+    gs = grids(r.sweep)
+    for p in r.sweep.panels:
+        if p.kind.whole is None:
+            g = gs[p.name]
+            assert spec.block_points(p) == max(b.stop - b.start for b in g.blocks()) * int(np.prod(g.shape[2:]))
