@@ -7,6 +7,7 @@ stored. A claim without an entry here fails its test."""
 
 import numpy as np
 import pytest
+from test_atlas import SMALL as SMALL_ATLAS
 
 from fistage import integrator
 from pipeline import claims
@@ -210,6 +211,19 @@ def _fig20_two_standard_errors(s):
     return edit(s, "fig20", "lyapunov", change)
 
 
+def _atlas_turned_round(s):
+    """The design atlas with every stored flag the other way."""
+    def change(ds):
+        ds["stable"] = ~ds.stable
+    return edit(s, "fig26", "main", change)
+
+
+def _fig09_member_off(s):
+    """One member of Fig. 9 (its first panel, β) stored with its flags the other way."""
+    panel = next(iter(s["fig09"]))
+    return edit(s, "fig09", panel, set_values("stable", lambda v: ~v, system="beta"))
+
+
 IDENTITY = None
 
 #: claim name → [(base, flip), …]: ``base`` (None: the coarse stores) makes stores the claim holds on,
@@ -312,11 +326,21 @@ FLIPS = {
                                              regime="sigma0"))],
     "fig15_chaotic_by_exponent": [(IDENTITY, _fig20_two_standard_errors)],
     "fig24_exponents_beyond_error": [(IDENTITY, _fig24_cycle_off_zero)],
+    "atlas_kd_rises_then_falls": [(IDENTITY, _atlas_turned_round)],
+    "atlas_ki_narrows": [(IDENTITY, _atlas_turned_round)],
+    "atlas_fi_widens": [(IDENTITY, _atlas_turned_round)],
+    "atlas_default_design_usu": [(IDENTITY, _atlas_turned_round)],
+    "atlas_matches_fig09": [(IDENTITY, _fig09_member_off)],
 }
 
 
+#: figures whose coarse store for the claims is not the conftest one: the atlas at test_atlas's small grid, which
+#: holds Fig. 9's axes and members (so the slices can be compared)
+COARSE = {"fig26": SMALL_ATLAS}
+
+
 def coarse_stores(figure, c):
-    return {f: figure(f) for f in c.figures}
+    return {f: figure(f, *COARSE.get(f, ())) for f in c.figures}
 
 
 @pytest.mark.parametrize("claim", claims.CLAIMS, ids=lambda c: c.name)
