@@ -12,16 +12,24 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
+from scipy.integrate import solve_ivp
 
-from fistage import boundary, hopf, simulation, stability, systems
+from fistage import boundary, hopf, integrator, kernels, simulation, stability, systems
 from fistage.params import Params
 
 from .analyses.hopf import vertex_distance
+
+try:      # optional, for the simulation rows: pip install numbalsoda (the `bench` extra; needs a Fortran compiler)
+    import numbalsoda
+except ImportError:
+    numbalsoda = None
 
 
 def _best_rate(fn, n_points: int, repeats: int = 3) -> float:
@@ -87,25 +95,245 @@ def _take(p: Params, index) -> Params:
     return p.take(index)
 
 
+def plain_model(system, p: Params):
+    """What a competent user writes for ``solve_ivp``: the right-hand side and its analytic Jacobian in
+    pure Python on float parameters (the same equations as :mod:`fistage.kernels`, design scalings applied)."""
+    P = [float(v) for v in kernels.pack(p).reshape(-1)[:kernels.N_PARAMS]]
+    mt, mb, fS, fC, kfi, cfi, vs, s0, s1, s2, ki, kp, kd, vr = P
+    exp = math.exp
+
+    def friction(v, z):
+        fk = fC + (fS - fC) * exp(-(v / vs) ** 2)
+        g = fk / s0
+        az = abs(v) / g
+        daz = math.copysign(1.0, v) * (g * vs ** 2 + 2.0 * v * v * (g - fC / s0)) / (g * g * vs ** 2) if v else 0.0
+        return az, daz
+
+    if system.name == "alpha":
+        m = mt + mb
+
+        def fun(t, x):
+            ei, e, de, z = x
+            v = de + vr
+            az, _ = friction(v, z)
+            zdot = v - az * z
+            return [ki * e, de, (-(s0 * z + s1 * zdot + s2 * v) - ei - kp * e - kd * de) / m, zdot]
+
+        def jac(t, x):
+            v = x[2] + vr
+            az, daz = friction(v, x[3])
+            azv = 1.0 - x[3] * daz
+            return [[0.0, ki, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0],
+                    [-1.0 / m, -kp / m, -(kd + s2 + s1 * azv) / m, -(s0 - s1 * az) / m],
+                    [0.0, 0.0, azv, -az]]
+        return fun, jac
+
+    def fun(t, x):
+        ei, e, eb, de, deb, z = x
+        v = deb + vr
+        az, _ = friction(v, z)
+        zdot = v - az * z
+        ffi = kfi * (eb - e) + cfi * (deb - de)
+        return [ki * e, de, deb, (ffi - ei - kp * e - kd * de) / mt, (-ffi - (s0 * z + s1 * zdot + s2 * v)) / mb, zdot]
+
+    def jac(t, x):
+        v = x[4] + vr
+        az, daz = friction(v, x[5])
+        azv = 1.0 - x[5] * daz
+        return [[0.0, ki, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+                [-1.0 / mt, -(kfi + kp) / mt, kfi / mt, -(cfi + kd) / mt, cfi / mt, 0.0],
+                [0.0, kfi / mb, -kfi / mb, cfi / mb, -(cfi + s2 + s1 * azv) / mb, -(s0 - s1 * az) / mb],
+                [0.0, 0.0, 0.0, 0.0, azv, -az]]
+    return fun, jac
+
+
+def plain_scipy(system, p: Params, tn, horizon_tn: float, rtol: float, atol: float,
+                divergence: float = simulation.SolverOptions.divergence) -> dict:
+    """One trajectory by the plain ``solve_ivp`` LSODA loop (:func:`plain_model`): the project's initial
+    state, horizon, tolerances (atol relative to the natural state sizes) and divergence bound (a terminal
+    event); samples at ``tn`` from the dense output. Returns ``x`` and ``status`` as :func:`simulation.simulate`."""
+    fun, jac = plain_model(system, p)
+    wn = float(system.omega_n(p))
+    scales = np.asarray(systems.state_scales(system, p), float).reshape(-1)
+    y0 = np.asarray(system.initial_state(p), float).reshape(-1)
+    ie, ide = system.index("eps"), system.index("deps")
+    be, bde = divergence * scales[ie], divergence * scales[ide]
+
+    def run_away(t, y):
+        return min(be - abs(y[ie]), bde - abs(y[ide]))
+
+    run_away.terminal = True
+    sol = solve_ivp(fun, (0.0, horizon_tn / wn), y0, method="LSODA", rtol=rtol, atol=atol * scales, jac=jac,
+                    dense_output=True, events=run_away)
+    ts = np.asarray(tn, float) / wn
+    x = np.full((len(ts), system.n), np.nan)
+    inside = ts <= sol.t[-1]
+    if sol.sol is not None and inside.any():
+        x[inside] = sol.sol(ts[inside]).T
+    status = {0: integrator.FINISHED, 1: integrator.DIVERGED}.get(sol.status, integrator.STEP_UNDERFLOW)
+    return {"x": x, "status": np.array(status)}
+
+
+#: chunks of the horizon numbalsoda is run in: the divergence bound is checked between them (and at
+#: every sample), since numbalsoda has no terminal event
+NUMBALSODA_CHUNKS = 32
+
+
+def _numbalsoda_rhs(system_id: int):
+    """The numba cfunc right-hand side numbalsoda calls, in states scaled by their natural sizes (so its
+    scalar atol is the project's atol relative to each state's size); data = (packed parameters, scales)."""
+    n, npar = kernels.N_STATES[system_id], kernels.N_PARAMS
+    MT, MB, FS, FC, KFI, CFI, VS, S0, S1, S2, KI, KP, KD, VR = range(npar)
+
+    if system_id == kernels.ALPHA:
+        def f(t, u, du, data):
+            p = numba.carray(data, (npar + n,))
+            ei, e, de, z = u[0] * p[npar], u[1] * p[npar + 1], u[2] * p[npar + 2], u[3] * p[npar + 3]
+            v = de + p[VR]
+            fk = p[FC] + (p[FS] - p[FC]) * np.exp(-(v / p[VS]) ** 2)
+            zdot = v - abs(v) * p[S0] / fk * z
+            ff = p[S0] * z + p[S1] * zdot + p[S2] * v
+            du[0] = p[KI] * e / p[npar]
+            du[1] = de / p[npar + 1]
+            du[2] = (-ff - ei - p[KP] * e - p[KD] * de) / (p[MT] + p[MB]) / p[npar + 2]
+            du[3] = zdot / p[npar + 3]
+    else:
+        def f(t, u, du, data):
+            p = numba.carray(data, (npar + n,))
+            ei, e, eb = u[0] * p[npar], u[1] * p[npar + 1], u[2] * p[npar + 2]
+            de, deb, z = u[3] * p[npar + 3], u[4] * p[npar + 4], u[5] * p[npar + 5]
+            v = deb + p[VR]
+            fk = p[FC] + (p[FS] - p[FC]) * np.exp(-(v / p[VS]) ** 2)
+            zdot = v - abs(v) * p[S0] / fk * z
+            ff = p[S0] * z + p[S1] * zdot + p[S2] * v
+            ffi = p[KFI] * (eb - e) + p[CFI] * (deb - de)
+            du[0] = p[KI] * e / p[npar]
+            du[1] = de / p[npar + 1]
+            du[2] = deb / p[npar + 2]
+            du[3] = (ffi - ei - p[KP] * e - p[KD] * de) / p[MT] / p[npar + 3]
+            du[4] = (-ffi - ff) / p[MB] / p[npar + 4]
+            du[5] = zdot / p[npar + 5]
+    return numba.cfunc(numbalsoda.lsoda_sig)(f)
+
+
+@numba.njit
+def _numbalsoda_chunks(lsoda, address, data, u0, grid, edges, rtol, atol, i_eps, i_deps, bound, mxstep):
+    """numbalsoda.lsoda over ``grid`` chunk by chunk (``edges``: indices of the chunk ends), restarting from
+    the last state; the run stops as diverged once |u[i_eps]| or |u[i_deps]| exceeds ``bound`` at an output.
+    Returns (the states at ``grid``, NaN after a stop; status)."""
+    out = np.full((grid.shape[0], u0.shape[0]), np.nan)
+    out[0] = u0
+    u = u0.copy()
+    for c in range(edges.shape[0] - 1):
+        i0, i1 = edges[c], edges[c + 1]
+        usol, ok = lsoda(address, u, grid[i0:i1 + 1], data, rtol, atol, mxstep)
+        for q in range(1, i1 - i0 + 1):
+            row = usol[q]
+            if not (np.isfinite(row).all() and ok):
+                return out, 2
+            out[i0 + q] = row
+            if abs(row[i_eps]) > bound or abs(row[i_deps]) > bound:
+                return out, 1
+        u = usol[i1 - i0].copy()
+    return out, 0
+
+
+class Numbalsoda:
+    """LSODA compiled (numbalsoda), right-hand side a numba cfunc, per trajectory; the divergence bound is
+    checked between :data:`NUMBALSODA_CHUNKS` chunks of the horizon and at every sample."""
+
+    def __init__(self, system):
+        self.system, self.rhs = system, _numbalsoda_rhs(kernels.SYSTEM_ID[system.name])
+
+    def run(self, p: Params, tn, horizon_tn: float, rtol: float, atol: float,
+            divergence: float = simulation.SolverOptions.divergence, max_steps: int = 400_000) -> list[dict]:
+        """Every point of ``p`` (1-D): ``x`` at ``tn`` and ``status``, as :func:`plain_scipy`."""
+        system, out = self.system, []
+        b = p.broadcast()
+        packed = kernels.pack(b)
+        for i in range(b.kp.size):
+            q = b.take(i)
+            wn = float(system.omega_n(q))
+            scales = np.asarray(systems.state_scales(system, q), float).reshape(-1)
+            data = np.ascontiguousarray(np.concatenate([packed[i], scales]))
+            ts = np.asarray(tn, float) / wn
+            edges_t = np.linspace(0.0, horizon_tn / wn, NUMBALSODA_CHUNKS + 1)
+            grid, inv = np.unique(np.concatenate([edges_t, ts]), return_inverse=True)
+            edges = np.searchsorted(grid, edges_t)
+            u0 = np.asarray(system.initial_state(q), float).reshape(-1) / scales
+            x, st = _numbalsoda_chunks(numbalsoda.lsoda, self.rhs.address, data, u0, grid, edges, rtol, atol,
+                                       system.index("eps"), system.index("deps"), divergence, max_steps)
+            out.append({"x": x[inv[edges_t.size:]] * scales,
+                        "status": np.array([integrator.FINISHED, integrator.DIVERGED, integrator.STEP_UNDERFLOW][st])})
+        return out
+
+
+#: what every simulation entry's agreement is measured against
+REFERENCE_TOL = 1e-10
+
+
+def _agreement(refs, runs) -> float:
+    """Fraction of points where a run has the reference's status and its tail amplitude of ε within 1 %
+    (or both below 1e-8 m); ``refs`` and ``runs`` are lists of (status, amp_eps)."""
+    ok = []
+    for (s_ref, a_ref), (s, a) in zip(refs, runs):
+        close = (np.isnan(a) and np.isnan(a_ref)) or abs(a - a_ref) <= 0.01 * abs(a_ref) + 1e-8
+        ok.append(int(s) == int(s_ref) and bool(close))
+    return float(np.mean(ok))
+
+
 def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
                    methods: tuple[str, ...] = ("rodas4", "rodas5")) -> list[dict]:
-    """Trajectories per second: the Rosenbrock ensemble kernels against a solve_ivp LSODA loop, same points."""
+    """Trajectories per second on the same random Fig. 12 points, at the figures' tolerances (rtol = atol =
+    1e-6, atol relative to the natural state sizes) and divergence bound: the Rosenbrock ensemble kernels,
+    numbalsoda when installed, the former baseline (:func:`fistage.simulation.simulate_reference`, NumPy on
+    scalars), each against the plain scipy loop (:func:`plain_scipy`), and every one's agreement with
+    LSODA at rtol = atol = :data:`REFERENCE_TOL`."""
     grid = fig12_points()
     rng = np.random.default_rng(12)
     chosen = rng.choice(48 * 48, size=points, replace=False)   # random order: the baseline subset is a fair sample
     idx = np.unravel_index(chosen, (48, 48))
     tn = np.linspace(horizon_tn / 2, horizon_tn, 3000)
+    rtol = atol = simulation.SolverOptions().rtol
+    agreement_of = (f"against LSODA at rtol = atol = {REFERENCE_TOL:g}: same status and tail amplitude of ε "
+                    "within 1 % (or both below 1e-8 m)")
+    baseline = ("plain scipy solve_ivp LSODA loop (pure-Python right-hand side and analytic Jacobian), same points, "
+                "tolerances and divergence bound")
     results = []
     for system in (systems.ALPHA, systems.BETA):
         p = _take(grid, idx)
-        base = _take(p, slice(0, baseline_points))       # the ratio compares integrators on the very same points
-        rtol = atol = simulation.SolverOptions().rtol
+        base = _take(p, slice(0, baseline_points))       # every rate on the very same points
+        one = [_take(base, i) for i in range(baseline_points)]
+
+        def summary(q, x, status):
+            amp = simulation.tail_metrics(system, x, tn, q, stick_velocity=1e-4, status=status)["amp_eps"]
+            return int(status), float(amp)
+
+        refs = [summary(q, **plain_scipy(system, q, tn, horizon_tn, REFERENCE_TOL, REFERENCE_TOL)) for q in one]
         t0 = time.perf_counter()
-        refs = [simulation.simulate_reference(system, _take(base, i), tn, horizon_tn, method="LSODA",
-                                              rtol=rtol, atol=atol) for i in range(baseline_points)]
+        plain = [plain_scipy(system, q, tn, horizon_tn, rtol, atol) for q in one]
         base_rate = baseline_points / (time.perf_counter() - t0)
-        ref_metrics = [simulation.tail_metrics(system, ref["x"], tn, _take(base, i), stick_velocity=1e-4,
-                                               status=ref["status"]) for i, ref in enumerate(refs)]
+
+        def row(label, rate, agreement, **extra):
+            return {"name": f"{system.name}: {label} (Fig. 12 points, t_n = {horizon_tn:g})", "unit": "trajectories/s",
+                    "rate": rate, "baseline": baseline, "baseline_rate": base_rate, "ratio": rate / base_rate,
+                    "agreement": agreement, "agreement_of": agreement_of, "points": baseline_points, **extra}
+
+        rows = [row("scipy LSODA loop, pure Python (the baseline)", base_rate,
+                    _agreement(refs, [summary(q, r["x"], r["status"]) for q, r in zip(one, plain)]))]
+        t0 = time.perf_counter()
+        former = [simulation.simulate_reference(system, q, tn, horizon_tn, rtol=rtol, atol=atol) for q in one]
+        rows.append(row("scipy LSODA loop, NumPy on scalars (former baseline)",
+                        baseline_points / (time.perf_counter() - t0),
+                        _agreement(refs, [summary(q, r["x"], r["status"]) for q, r in zip(one, former)])))
+        nbl_rate = None
+        if numbalsoda is not None:
+            nbl = Numbalsoda(system)
+            nbl.run(_take(base, slice(0, 1)), tn, horizon_tn, rtol, atol)      # compile outside the timing
+            nbl_rate = _best_rate(lambda: nbl.run(base, tn, horizon_tn, rtol, atol), baseline_points, repeats=5)
+            runs = nbl.run(base, tn, horizon_tn, rtol, atol)
+            rows.append(row("numbalsoda LSODA, numba cfunc right-hand side", nbl_rate,
+                            _agreement(refs, [summary(q, r["x"], r["status"]) for q, r in zip(one, runs)])))
         for method in methods:
             opts = simulation.SolverOptions(method=method, rtol=rtol, atol=atol)
             simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)  # compile outside the timing
@@ -114,19 +342,15 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
             rate = _best_rate(lambda: simulation.simulate(system, base, tn, horizon_tn, opts), baseline_points,
                               repeats=5)
             ours = simulation.simulate(system, base, tn, horizon_tn, opts)
-            m = simulation.tail_metrics(system, ours["x"], tn, base, stick_velocity=1e-4, status=ours["status"])
-            agree = []
-            for i, (ref, mr) in enumerate(zip(refs, ref_metrics)):
-                a, b = float(m["amp_eps"][i]), float(mr["amp_eps"])
-                same_status = int(ours["status"][i]) == int(ref["status"])
-                close = (np.isnan(a) and np.isnan(b)) or abs(a - b) <= 0.01 * abs(b) + 1e-3 * 1e-5
-                agree.append(same_status and close)
-            results.append({
-                "name": f"{system.name}: {method.upper()} ensemble (Fig. 12 points, t_n = {horizon_tn:g})",
-                "unit": "trajectories/s", "rate": rate, "baseline": "scipy solve_ivp LSODA loop, same tolerances",
-                "baseline_rate": base_rate, "ratio": rate / base_rate, "agreement": float(np.mean(agree)),
-                "agreement_of": "same status and tail amplitude of ε within 1 % (or both below 1e-8 m)",
-                "points": baseline_points, "rate_all_points": rate_all, "all_points": points})
+            steps = int(ours["steps"].sum())
+            extra = {"rate_all_points": rate_all, "all_points": points, "steps": steps,
+                     "ns_per_step": 1e9 * baseline_points / rate / steps}
+            if nbl_rate is not None:
+                extra["ratio_to_numbalsoda"] = rate / nbl_rate
+            rows.append(row(f"{method.upper()} ensemble", rate,
+                            _agreement(refs, [summary(q, ours["x"][i], ours["status"][i]) for i, q in enumerate(one)]),
+                            **extra))
+        results += rows
     return results
 
 
@@ -215,15 +439,15 @@ def _best_time(fn, min_runs: int = 3, budget: float = 0.2) -> float:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--points", type=int, default=1_000_000, help="grid points for the fast path")
+    ap.add_argument("--points", type=int, default=1_000_000, help="grid points for the fast path (0: skip)")
     ap.add_argument("--baseline-points", type=int, default=10_000, help="grid points for the per-point loop")
-    ap.add_argument("--sim-points", type=int, default=96, help="Fig. 12 points for the integrator")
+    ap.add_argument("--sim-points", type=int, default=96, help="Fig. 12 points for the integrator (0: skip)")
     ap.add_argument("--sim-baseline-points", type=int, default=16,
                     help="of those, points for the scipy loop (and the ratio)")
     ap.add_argument("--hopf-side", type=int, default=241, help="grid side of the Hopf baseline (0: skip)")
     ap.add_argument("--out", type=Path, default=Path("outputs/bench/results.json"))
     args = ap.parse_args(argv)
-    results = run(args.points, args.baseline_points)
+    results = run(args.points, args.baseline_points) if args.points > 0 else []
     if args.sim_points > 0:
         results += run_simulation(args.sim_points, min(args.sim_baseline_points, args.sim_points))
     if args.hopf_side > 0:
