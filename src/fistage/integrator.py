@@ -516,10 +516,11 @@ def flow(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, 
 
 
 @njit(cache=True)
-def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
+def integrate_each(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
                    A, C, B, E, gamma):
-    """An ensemble: row m of P, y0, t_end, ts, atol, h0, hmax, eps_bound, deps_bound is trajectory m;
-    ``i_eps``, ``i_deps`` are the indices of ε and ε̇ in the state (``System.index``)."""
+    """An ensemble, one trajectory after the other (:func:`integrate_one`): row m of P, y0, t_end, ts, atol,
+    h0, hmax, eps_bound, deps_bound is trajectory m; ``i_eps``, ``i_deps`` are the indices of ε and ε̇ in the
+    state (``System.index``). :func:`integrate_many` gives the same numbers faster."""
     m, n = y0.shape
     out = np.empty((m, ts.shape[1], n))
     status = np.empty(m, np.int64)
@@ -534,3 +535,418 @@ def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
         steps[r, 1] = rej
         t_reached[r] = tr
     return out, status, steps, t_reached
+
+
+# --- An ensemble in lanes ------------------------------------------------------------------------------------
+#
+# integrate_many advances LANES trajectories together, one step of each per pass: the stage arithmetic runs
+# over the lanes (arrays (…, LANES), lane last), so consecutive operations belong to independent trajectories
+# (the division chains of the right-hand side and of W's factors overlap instead of waiting on each other,
+# and the loops over lanes can be vectorised). Each lane keeps its own t, h, step counts and samples, and
+# when its trajectory ends the next one of the ensemble takes the lane, so a long trajectory never holds
+# the others. Every lane performs exactly the operations, in the same order, of the one-trajectory loop
+# (:func:`integrate`), so the results are bit for bit those of :func:`integrate_each`. What it leaves out:
+# the Jacobian's structural zeros (never stored, never zeroed), its entries that depend on the parameters
+# only (once per trajectory), the friction law's exponential at y (kept from f(y), computed at the end of
+# the previous step), and, where the tableau allows (RODAS4/5 are stiffly accurate), the sums that
+# repeat one another: a stage point that is the previous one plus k_{i−1}, the new solution that is the
+# last stage point plus k_s, the error estimate that is k_s.
+
+#: trajectories advanced together
+LANES = 4
+
+# the Jacobian entries of a lane, J[.., lane]: α (states ε_i, ε, ε̇, z) and β (ε_i, ε, ε_b, ε̇, ε̇_b, z).
+# J01 and the unit entries of the position rows are read from the parameters or left out (x·1 = x).
+A20, A21, A22, A23, A32, A33 = range(6)
+B30, B31, B32, B33, B34, B41, B42, B43, B44, B45, B54, B55 = range(12)
+N_JAC = 12
+
+
+@njit(cache=True)
+def shortcuts(A, B, E):
+    """Where the tableau lets a sum be replaced by one that is already done, exactly (same operations in the
+    same order): ``chain[i]`` if stage point i is stage point i−1 plus k_{i−1} (a_i,j = a_{i−1},j for
+    j < i − 1 and a_i,i−1 = 1), then ``last`` if y_new is the last stage point plus k_s, ``unit_error`` if
+    the error estimate is k_s alone (e = (0, …, 0, 1))."""
+    s = B.shape[0]
+    chain = np.zeros(s, np.bool_)
+    for i in range(2, s):
+        ok = A[i, i - 1] == 1.0
+        for j in range(i - 1):
+            ok = ok and A[i, j] == A[i - 1, j]
+        chain[i] = ok
+    last = s >= 2 and B[s - 1] == 1.0
+    for j in range(s - 1):
+        last = last and B[j] == A[s - 1, j]
+    unit = E[s - 1] == 1.0
+    for j in range(s - 1):
+        unit = unit and E[j] == 0.0
+    return chain, last, unit
+
+
+@njit(cache=True, inline="always")
+def _lane_friction(v, z, ex, P, r):
+    """:func:`fistage.kernels._friction` for the parameters of lane ``r`` (P[:, r]), the same operations, with
+    ex = exp(−(v/v_s)²) given."""
+    fk = P[kernels.FC, r] + (P[kernels.FS, r] - P[kernels.FC, r]) * ex
+    g = fk / P[kernels.S0, r]
+    az = abs(v) / g
+    sgn = 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
+    daz = sgn * (g * P[kernels.VS, r] ** 2 + 2.0 * v * v * (g - P[kernels.FC, r] / P[kernels.S0, r])) / (
+        g * g * P[kernels.VS, r] ** 2)
+    zdot = v - az * z
+    ff = P[kernels.S0, r] * z + P[kernels.S1, r] * zdot + P[kernels.S2, r] * v
+    return az, daz, zdot, ff
+
+
+@njit(cache=True, inline="always")
+def _lanes_rhs(system, X, P, out, AZ, DAZ, EX, keep, one=-1):
+    """:func:`fistage.kernels.rhs` of every lane (X[:, r] into out[:, r]; lane ``one`` alone if ≥ 0), the same
+    operations; with ``keep``, a_z and its slope at X go to AZ, DAZ (for the Jacobian at that state). The
+    exponentials are a loop of their own, so the loops around them can be vectorised."""
+    lo, hi = (0, LANES) if one < 0 else (one, one + 1)
+    iv = 2 if system == kernels.ALPHA else 4
+    for r in range(lo, hi):
+        EX[r] = -((X[iv, r] + P[kernels.VR, r]) / P[kernels.VS, r]) ** 2
+    for r in range(lo, hi):
+        EX[r] = np.exp(EX[r])
+    if system == kernels.ALPHA:
+        for r in range(lo, hi):
+            ei, e, de, z = X[0, r], X[1, r], X[2, r], X[3, r]
+            v = de + P[kernels.VR, r]
+            az, daz, zdot, ff = _lane_friction(v, z, EX[r], P, r)
+            u = -ei - P[kernels.KP, r] * e - P[kernels.KD, r] * de
+            out[0, r] = P[kernels.KI, r] * e
+            out[1, r] = de
+            out[2, r] = (-ff + u) / (P[kernels.MT, r] + P[kernels.MB, r])
+            out[3, r] = zdot
+            if keep:
+                AZ[r] = az
+                DAZ[r] = daz
+        return
+    for r in range(lo, hi):
+        ei, e, eb, de, deb, z = X[0, r], X[1, r], X[2, r], X[3, r], X[4, r], X[5, r]
+        v = deb + P[kernels.VR, r]
+        az, daz, zdot, ff = _lane_friction(v, z, EX[r], P, r)
+        ffi = P[kernels.KFI, r] * (eb - e) + P[kernels.CFI, r] * (deb - de)
+        u = -ei - P[kernels.KP, r] * e - P[kernels.KD, r] * de
+        out[0, r] = P[kernels.KI, r] * e
+        out[1, r] = de
+        out[2, r] = deb
+        out[3, r] = (ffi + u) / P[kernels.MT, r]
+        out[4, r] = (-ffi - ff) / P[kernels.MB, r]
+        out[5, r] = zdot
+        if keep:
+            AZ[r] = az
+            DAZ[r] = daz
+
+
+@njit(cache=True, inline="always")
+def _lane_jacobian_constants(system, P, J, r):
+    """The entries of :func:`fistage.kernels.jacobian` that depend on the parameters only, lane ``r``."""
+    if system == kernels.ALPHA:
+        m = P[kernels.MT, r] + P[kernels.MB, r]
+        J[A20, r] = -1.0 / m
+        J[A21, r] = -P[kernels.KP, r] / m
+    else:
+        mt, mb, k, c = P[kernels.MT, r], P[kernels.MB, r], P[kernels.KFI, r], P[kernels.CFI, r]
+        J[B30, r] = -1.0 / mt
+        J[B31, r] = -(k + P[kernels.KP, r]) / mt
+        J[B32, r] = k / mt
+        J[B33, r] = -(c + P[kernels.KD, r]) / mt
+        J[B34, r] = c / mt
+        J[B41, r] = k / mb
+        J[B42, r] = -k / mb
+        J[B43, r] = c / mb
+
+
+@njit(cache=True, inline="always")
+def _lane_factor(system, X, P, J, W, AZ, DAZ, h, gamma, r):
+    """:func:`factor_w` of lane ``r`` with a fresh Jacobian from a_z, ∂a_z/∂v kept at X: the same operations.
+    W[:, r] = (c, 1/c, d, …); False if W is singular."""
+    c = 1.0 / (gamma * h)
+    ic = 1.0 / c
+    az, daz = AZ[r], DAZ[r]
+    if system == kernels.ALPHA:
+        azv = 1.0 - X[3, r] * daz
+        m = P[kernels.MT, r] + P[kernels.MB, r]
+        J[A22, r] = -(P[kernels.KD, r] + P[kernels.S2, r] + P[kernels.S1, r] * azv) / m
+        J[A23, r] = -(P[kernels.S0, r] - P[kernels.S1, r] * az) / m
+        J[A32, r] = azv
+        J[A33, r] = -az
+        d = 1.0 / (c - J[A33, r])
+        a = (-J[A20, r] * P[kernels.KI, r] * ic * ic - J[A21, r] * ic + c - J[A22, r]
+             - J[A23, r] * J[A32, r] * d)
+        W[0, r], W[1, r], W[2, r], W[3, r] = c, ic, d, 1.0 / a
+        return not (a == 0.0 or not np.isfinite(a) or not np.isfinite(d))
+    azv = 1.0 - X[5, r] * daz
+    mb = P[kernels.MB, r]
+    J[B44, r] = -(P[kernels.CFI, r] + P[kernels.S2, r] + P[kernels.S1, r] * azv) / mb
+    J[B45, r] = -(P[kernels.S0, r] - P[kernels.S1, r] * az) / mb
+    J[B54, r] = azv
+    J[B55, r] = -az
+    d = 1.0 / (c - J[B55, r])
+    a33 = -J[B30, r] * P[kernels.KI, r] * ic * ic - J[B31, r] * ic + c - J[B33, r]
+    a34 = -J[B32, r] * ic - J[B34, r]
+    a43 = -J[B41, r] * ic - J[B43, r]
+    a44 = -J[B42, r] * ic + c - J[B44, r] - J[B45, r] * J[B54, r] * d
+    det = a33 * a44 - a34 * a43
+    W[0, r], W[1, r], W[2, r] = c, ic, d
+    W[3, r], W[4, r], W[5, r], W[6, r] = a44 / det, -a34 / det, -a43 / det, a33 / det
+    return not (det == 0.0 or not np.isfinite(det) or not np.isfinite(d))
+
+
+@njit(cache=True, inline="always")
+def _lane_solve(system, J, W, P, R, r):
+    """:func:`solve_w` of lane ``r`` in place on R[:, r]: the same operations."""
+    ic, d = W[1, r], W[2, r]
+    ki = P[kernels.KI, r]
+    if system == kernels.ALPHA:
+        r0, r1, r2, r3 = R[0, r], R[1, r], R[2, r], R[3, r]
+        rhs2 = r2 + J[A20, r] * r0 * ic + J[A20, r] * ki * r1 * ic * ic + J[A21, r] * r1 * ic + J[A23, r] * r3 * d
+        k2 = rhs2 * W[3, r]
+        k1 = (r1 + k2) * ic
+        R[0, r] = (r0 + ki * k1) * ic
+        R[1, r] = k1
+        R[3, r] = (r3 + J[A32, r] * k2) * d
+        R[2, r] = k2
+        return
+    r0, r1, r2, r3, r4, r5 = R[0, r], R[1, r], R[2, r], R[3, r], R[4, r], R[5, r]
+    rhs3 = r3 + J[B30, r] * (r0 * ic + ki * r1 * ic * ic) + J[B31, r] * r1 * ic + J[B32, r] * r2 * ic
+    rhs4 = r4 + J[B41, r] * r1 * ic + J[B42, r] * r2 * ic + J[B45, r] * r5 * d
+    k3 = W[3, r] * rhs3 + W[4, r] * rhs4
+    k4 = W[5, r] * rhs3 + W[6, r] * rhs4
+    k1 = (r1 + k3) * ic
+    R[0, r] = (r0 + ki * k1) * ic
+    R[1, r] = k1
+    R[2, r] = (r2 + k4) * ic
+    R[5, r] = (r5 + J[B54, r] * k4) * d
+    R[3, r] = k3
+    R[4, r] = k4
+
+
+@njit(cache=True, inline="always")
+def _lane_start(system, q, lane, P, y0, t_end, ts, out, h0, PL, Y, F0, JL, AZ, DAZ, EX, T, H, HMIN, ISAMP, ACC,
+                REJ, LASTREJ, TRAJ):
+    """Trajectory ``q`` takes lane ``lane``: what :func:`integrate` does before its loop."""
+    n = y0.shape[1]
+    for i in range(P.shape[1]):
+        PL[i, lane] = P[q, i]
+    for i in range(n):
+        Y[i, lane] = y0[q, i]
+    for s_ in range(ts.shape[1]):
+        for i in range(n):
+            out[q, s_, i] = np.nan
+    _lane_jacobian_constants(system, PL, JL, lane)
+    _lanes_rhs(system, Y, PL, F0, AZ, DAZ, EX, True, lane)
+    T[lane] = 0.0
+    H[lane] = min(h0[q], t_end[q])
+    isample = 0
+    while isample < ts.shape[1] and ts[q, isample] <= 0.0:
+        for i in range(n):
+            out[q, isample, i] = Y[i, lane]
+        isample += 1
+    ISAMP[lane] = isample
+    ACC[lane] = 0
+    REJ[lane] = 0
+    LASTREJ[lane] = False
+    HMIN[lane] = 1e-14 * max(t_end[q], 1e-300)
+    TRAJ[lane] = q
+
+
+@njit(cache=True, _nrt=False)
+def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
+                     deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, ws):
+    """The ensemble loop in lanes (see the comment above :data:`LANES`); ``ws`` from :func:`_lane_workspace`."""
+    (PL, Y, YN, F0, F1, R, K, JL, WL, AZ0, DAZ0, AZ1, DAZ1, EX, T, H, HMIN, ERR, FIN, OK, ISAMP, ACC, REJ,
+     LASTREJ, TRAJ) = ws
+    m, n = y0.shape
+    s = B.shape[0]
+    nxt = 0
+    live = 0
+    for lane in range(LANES):
+        if nxt < m:
+            _lane_start(system, nxt, lane, P, y0, t_end, ts, out, h0, PL, Y, F0, JL, AZ0, DAZ0, EX, T, H, HMIN,
+                        ISAMP, ACC, REJ, LASTREJ, TRAJ)
+            nxt += 1
+            live += 1
+        else:
+            TRAJ[lane] = -1
+            for i in range(n):                     # an idle lane computes on a harmless copy of lane 0
+                Y[i, lane] = Y[i, 0]
+                F0[i, lane] = F0[i, 0]
+            for i in range(PL.shape[0]):
+                PL[i, lane] = PL[i, 0]
+            for i in range(JL.shape[0]):
+                JL[i, lane] = JL[i, 0]
+            AZ0[lane], DAZ0[lane], T[lane], H[lane] = AZ0[0], DAZ0[0], T[0], H[0]
+    while live > 0:
+        # before the step, per lane: the loop's condition, the step budget, the last step to t_end
+        for lane in range(LANES):
+            while TRAJ[lane] >= 0:
+                q = TRAJ[lane]
+                verdict = ACCEPT
+                if not T[lane] < t_end[q]:
+                    verdict = FINISHED
+                elif ACC[lane] + REJ[lane] >= max_steps:
+                    verdict = BUDGET
+                if verdict == ACCEPT:
+                    if T[lane] + H[lane] > t_end[q]:
+                        H[lane] = t_end[q] - T[lane]
+                    break
+                status[q], steps[q, 0], steps[q, 1], t_reached[q] = verdict, ACC[lane], REJ[lane], T[lane]
+                if nxt < m:
+                    _lane_start(system, nxt, lane, P, y0, t_end, ts, out, h0, PL, Y, F0, JL, AZ0, DAZ0, EX, T, H,
+                                HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
+                    nxt += 1
+                else:
+                    TRAJ[lane] = -1
+                    live -= 1
+        if live == 0:
+            break
+        # the step, every lane: W = I/(γh) − J at y, the stages, y_new and the error norm
+        for lane in range(LANES):
+            OK[lane] = _lane_factor(system, Y, PL, JL, WL, AZ0, DAZ0, H[lane], gamma, lane)
+        for st in range(s):
+            if st == 0:
+                for i in range(n):
+                    for lane in range(LANES):
+                        R[i, lane] = F0[i, lane]
+            else:
+                if chain[st]:
+                    for i in range(n):
+                        for lane in range(LANES):
+                            YN[i, lane] = YN[i, lane] + K[st - 1, i, lane]
+                else:
+                    for i in range(n):
+                        for lane in range(LANES):
+                            acc = Y[i, lane]
+                            for j in range(st):
+                                acc += A[st, j] * K[j, i, lane]
+                            YN[i, lane] = acc
+                _lanes_rhs(system, YN, PL, R, AZ1, DAZ1, EX, False)
+                for i in range(n):
+                    for lane in range(LANES):
+                        acc = 0.0
+                        for j in range(st):
+                            acc += C[st, j] * K[j, i, lane]
+                        R[i, lane] += acc / H[lane]
+            for lane in range(LANES):
+                _lane_solve(system, JL, WL, PL, R, lane)
+            for i in range(n):
+                for lane in range(LANES):
+                    K[st, i, lane] = R[i, lane]
+        for lane in range(LANES):
+            ERR[lane] = 0.0
+            FIN[lane] = True
+        for i in range(n):
+            for lane in range(LANES):
+                if last:
+                    acc = YN[i, lane] + K[s - 1, i, lane]
+                else:
+                    acc = Y[i, lane]
+                    for j in range(s):
+                        acc += B[j] * K[j, i, lane]
+                if unit_error:
+                    est = K[s - 1, i, lane]
+                else:
+                    est = 0.0
+                    for j in range(s):
+                        est += E[j] * K[j, i, lane]
+                YN[i, lane] = acc
+                if not np.isfinite(acc):
+                    FIN[lane] = False
+                sc = atol[TRAJ[lane] if TRAJ[lane] >= 0 else 0, i] + rtol * max(abs(Y[i, lane]), abs(acc))
+                ERR[lane] += (est / sc) ** 2
+        for lane in range(LANES):
+            ERR[lane] = np.sqrt(ERR[lane] / n)
+        _lanes_rhs(system, YN, PL, F1, AZ1, DAZ1, EX, True)     # f(y_new), a_z at y_new: used if accepted
+        # after the step, per lane: the verdict, samples, the divergence test
+        for lane in range(LANES):
+            q = TRAJ[lane]
+            if q < 0:
+                continue
+            h = H[lane]
+            verdict, h_next = ACCEPT, h
+            if not OK[lane]:
+                verdict = NOT_FINITE
+            else:
+                verdict, h_next = control(ERR[lane], FIN[lane], h, HMIN[lane], hmax[q], LASTREJ[lane])
+                if verdict != ACCEPT:
+                    REJ[lane] += 1
+                    LASTREJ[lane] = True
+                    H[lane] = h_next
+                    if verdict == RETRY:
+                        continue
+            if verdict == ACCEPT:
+                t = T[lane]
+                t1 = t + h
+                isample = ISAMP[lane]
+                while isample < ts.shape[1] and ts[q, isample] <= t1:
+                    th = (ts[q, isample] - t) / h            # cubic Hermite on [t, t + h]
+                    h00 = (1 + 2 * th) * (1 - th) ** 2
+                    h10 = th * (1 - th) ** 2
+                    h01 = th * th * (3 - 2 * th)
+                    h11 = th * th * (th - 1)
+                    for i in range(n):
+                        out[q, isample, i] = (h00 * Y[i, lane] + h10 * h * F0[i, lane] + h01 * YN[i, lane]
+                                              + h11 * h * F1[i, lane])
+                    isample += 1
+                ISAMP[lane] = isample
+                T[lane] = t1
+                for i in range(n):
+                    Y[i, lane] = YN[i, lane]
+                    F0[i, lane] = F1[i, lane]
+                AZ0[lane], DAZ0[lane] = AZ1[lane], DAZ1[lane]
+                ACC[lane] += 1
+                H[lane] = h_next
+                LASTREJ[lane] = False
+                if abs(Y[i_eps, lane]) > eps_bound[q] or abs(Y[i_deps, lane]) > deps_bound[q]:
+                    verdict = DIVERGED
+                else:
+                    continue
+            status[q], steps[q, 0], steps[q, 1], t_reached[q] = verdict, ACC[lane], REJ[lane], T[lane]
+            if nxt < m:
+                _lane_start(system, nxt, lane, P, y0, t_end, ts, out, h0, PL, Y, F0, JL, AZ0, DAZ0, EX, T, H, HMIN,
+                            ISAMP, ACC, REJ, LASTREJ, TRAJ)
+                nxt += 1
+            else:
+                TRAJ[lane] = -1
+                live -= 1
+
+
+@njit(cache=True)
+def _lane_workspace(n, s):
+    L = LANES
+    return (np.zeros((kernels.N_PARAMS, L)), np.zeros((n, L)), np.zeros((n, L)), np.zeros((n, L)), np.zeros((n, L)),
+            np.zeros((n, L)), np.zeros((s, n, L)), np.zeros((N_JAC, L)), np.zeros((8, L)), np.zeros(L), np.zeros(L),
+            np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L),
+            np.ones(L, np.bool_), np.ones(L, np.bool_), np.zeros(L, np.int64), np.zeros(L, np.int64),
+            np.zeros(L, np.int64), np.zeros(L, np.bool_), np.full(L, -1, np.int64))
+
+
+@njit(cache=True)
+def integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
+                    A, C, B, E, gamma):
+    """:func:`integrate_each` (same arguments, same results bit for bit) with :data:`LANES` trajectories
+    advanced together."""
+    m, n = y0.shape
+    out = np.empty((m, ts.shape[1], n))
+    status = np.empty(m, np.int64)
+    steps = np.empty((m, 2), np.int64)
+    t_reached = np.empty(m)
+    chain, last, unit_error = shortcuts(A, B, E)
+    _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
+                     A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error,
+                     _lane_workspace(n, B.shape[0]))
+    return out, status, steps, t_reached
+
+
+def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
+                   A, C, B, E, gamma):
+    """An ensemble: row m of P, y0, t_end, ts, atol, h0, hmax, eps_bound, deps_bound is trajectory m;
+    ``i_eps``, ``i_deps`` are the indices of ε and ε̇ in the state (``System.index``). Returns (samples
+    (m, len ts, n), status, steps (m, 2): accepted and rejected, time reached). Advanced in lanes
+    (:func:`integrate_lanes`); bit for bit :func:`integrate_each`."""
+    return integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
+                           deps_bound, A, C, B, E, gamma)
