@@ -539,27 +539,45 @@ def integrate_each(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
 
 # --- An ensemble in lanes ------------------------------------------------------------------------------------
 #
-# integrate_many advances LANES trajectories together, one step of each per pass: the stage arithmetic runs
-# over the lanes (arrays (…, LANES), lane last), so consecutive operations belong to independent trajectories
-# (the division chains of the right-hand side and of W's factors overlap instead of waiting on each other,
-# and the loops over lanes can be vectorised). Each lane keeps its own t, h, step counts and samples, and
-# when its trajectory ends the next one of the ensemble takes the lane, so a long trajectory never holds
-# the others. Every lane performs exactly the operations, in the same order, of the one-trajectory loop
-# (:func:`integrate`), so the results are bit for bit those of :func:`integrate_each`. What it leaves out:
-# the Jacobian's structural zeros (never stored, never zeroed), its entries that depend on the parameters
-# only (once per trajectory), the friction law's exponential at y (kept from f(y), computed at the end of
-# the previous step), and, where the tableau allows (RODAS4/5 are stiffly accurate), the sums that
-# repeat one another: a stage point that is the previous one plus k_{i−1}, the new solution that is the
-# last stage point plus k_s, the error estimate that is k_s.
+# integrate_many advances LANES trajectories together, one step of each per pass. Every number a lane needs
+# lives in one flat work array V, row after row of LANES values (V[row·LANES + lane]), rows at fixed
+# offsets, so the stage arithmetic is loops over lanes that the compiler vectorises (the accesses are
+# provably disjoint; compiled with error_model="numpy", so a division is a division, not a test for zero
+# and a branch). Each lane keeps its own t, h, step counts and samples, and when its trajectory ends the
+# next one of the ensemble takes the lane, so a long trajectory never holds the others. Every lane performs
+# exactly the operations, in the same order, of the one-trajectory loop (:func:`integrate`), so the results
+# are bit for bit those of :func:`integrate_each`. What it leaves out: the Jacobian's structural zeros
+# (never stored, never zeroed), its entries that depend on the parameters only (once per trajectory), the
+# friction law's exponential at y (kept from f(y), computed at the end of the previous step), and where
+# the tableau allows (RODAS4/5 are stiffly accurate) the sums that repeat one another: a stage point that
+# is the previous one plus k_{i−1}, the new solution that is the last stage point plus k_s, the error
+# estimate that is k_s.
 
-#: trajectories advanced together
-LANES = 4
-
-# the Jacobian entries of a lane, J[.., lane]: α (states ε_i, ε, ε̇, z) and β (ε_i, ε, ε_b, ε̇, ε̇_b, z).
-# J01 and the unit entries of the position rows are read from the parameters or left out (x·1 = x).
+#: trajectories advanced together (8: the loops over lanes vectorise; 4 is too short a loop to)
+LANES = 8
+_NMAX, _SMAX = 6, 8                    # the most states and stages a lane has room for
+# rows of V: parameters, y, y_new (stage points on the way), f(y), f(y_new), a stage right-hand side, atol,
+# the stages k (_SMAX × _NMAX), the Jacobian's entries, W's numbers, and one row each of: a_z and ∂a_z/∂v at y
+# and at y_new, exp(−(v/v_s)²), h, the error norm, a running sum
+_OP = 0
+_OY = _OP + kernels.N_PARAMS
+_OYN = _OY + _NMAX
+_OF0 = _OYN + _NMAX
+_OF1 = _OF0 + _NMAX
+_OR = _OF1 + _NMAX
+_OATOL = _OR + _NMAX
+_OK = _OATOL + _NMAX
+_OJ = _OK + _SMAX * _NMAX
+_OW = _OJ + 12
+_OAZ0, _ODAZ0, _OAZ1, _ODAZ1, _OEX, _OH, _OERR, _OSUM, _OG, _OZDOT, _OFF = range(_OW + 8, _OW + 19)
+_ROWS = _OW + 19
+# the Jacobian's entries, rows _OJ + …: α (states ε_i, ε, ε̇, z) and β (ε_i, ε, ε_b, ε̇, ε̇_b, z); J01 = k_i
+# and the unit entries of the position rows are read from the parameters or left out (x·1 = x)
 A20, A21, A22, A23, A32, A33 = range(6)
 B30, B31, B32, B33, B34, B41, B42, B43, B44, B45, B54, B55 = range(12)
-N_JAC = 12
+# W's numbers, rows _OW + …: c = 1/(γh), 1/c, d = 1/(c − J_zz), then α 1/a, or β the 2 × 2 inverse (4), and a
+# or det
+_WC, _WIC, _WD, _W0, _W1, _W2, _W3, _WDET = range(8)
 
 
 @njit(cache=True)
@@ -585,166 +603,188 @@ def shortcuts(A, B, E):
 
 
 @njit(cache=True, inline="always")
-def _lane_friction(v, z, ex, P, r):
-    """:func:`fistage.kernels._friction` for the parameters of lane ``r`` (P[:, r]), the same operations, with
-    ex = exp(−(v/v_s)²) given."""
-    fk = P[kernels.FC, r] + (P[kernels.FS, r] - P[kernels.FC, r]) * ex
-    g = fk / P[kernels.S0, r]
-    az = abs(v) / g
-    sgn = 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
-    daz = sgn * (g * P[kernels.VS, r] ** 2 + 2.0 * v * v * (g - P[kernels.FC, r] / P[kernels.S0, r])) / (
-        g * g * P[kernels.VS, r] ** 2)
-    zdot = v - az * z
-    ff = P[kernels.S0, r] * z + P[kernels.S1, r] * zdot + P[kernels.S2, r] * v
-    return az, daz, zdot, ff
+def _ix(row, r):
+    return row * LANES + r
 
 
-@njit(cache=True, inline="always")
-def _lanes_rhs(system, X, P, out, AZ, DAZ, EX, keep, one=-1):
-    """:func:`fistage.kernels.rhs` of every lane (X[:, r] into out[:, r]; lane ``one`` alone if ≥ 0), the same
-    operations; with ``keep``, a_z and its slope at X go to AZ, DAZ (for the Jacobian at that state). The
-    exponentials are a loop of their own, so the loops around them can be vectorised."""
-    lo, hi = (0, LANES) if one < 0 else (one, one + 1)
+@njit(cache=True, inline="always", error_model="numpy")
+def _p(V, i, r):
+    return V[_ix(_OP + i, r)]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lanes_rhs(system, V, ox, oout, keep, lo, hi):
+    """:func:`fistage.kernels.rhs` (with kernels._friction) of lanes lo…hi−1, state rows ``ox`` into rows
+    ``oout``: the same operations. With ``keep``, a_z and its slope go to rows _OAZ1, _ODAZ1 (for the
+    Jacobian at that state). Each loop is branch-free over the lanes (the exponentials a loop of their
+    own), so that it vectorises."""
     iv = 2 if system == kernels.ALPHA else 4
     for r in range(lo, hi):
-        EX[r] = -((X[iv, r] + P[kernels.VR, r]) / P[kernels.VS, r]) ** 2
+        V[_ix(_OEX, r)] = -((V[_ix(ox + iv, r)] + _p(V, kernels.VR, r)) / _p(V, kernels.VS, r)) ** 2
     for r in range(lo, hi):
-        EX[r] = np.exp(EX[r])
+        V[_ix(_OEX, r)] = np.exp(V[_ix(_OEX, r)])
+    for r in range(lo, hi):
+        z = V[_ix(ox + iv + 1, r)]
+        v = V[_ix(ox + iv, r)] + _p(V, kernels.VR, r)
+        fc, s0 = _p(V, kernels.FC, r), _p(V, kernels.S0, r)
+        fk = fc + (_p(V, kernels.FS, r) - fc) * V[_ix(_OEX, r)]
+        g = fk / s0
+        az = abs(v) / g
+        zdot = v - az * z
+        V[_ix(_OG, r)], V[_ix(_OAZ1, r)], V[_ix(_OZDOT, r)] = g, az, zdot
+        V[_ix(_OFF, r)] = s0 * z + _p(V, kernels.S1, r) * zdot + _p(V, kernels.S2, r) * v
+    if keep:
+        for r in range(lo, hi):
+            v = V[_ix(ox + iv, r)] + _p(V, kernels.VR, r)
+            fc, s0, vs, g = _p(V, kernels.FC, r), _p(V, kernels.S0, r), _p(V, kernels.VS, r), V[_ix(_OG, r)]
+            sgn = 1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
+            V[_ix(_ODAZ1, r)] = sgn * (g * vs ** 2 + 2.0 * v * v * (g - fc / s0)) / (g * g * vs ** 2)
     if system == kernels.ALPHA:
         for r in range(lo, hi):
-            ei, e, de, z = X[0, r], X[1, r], X[2, r], X[3, r]
-            v = de + P[kernels.VR, r]
-            az, daz, zdot, ff = _lane_friction(v, z, EX[r], P, r)
-            u = -ei - P[kernels.KP, r] * e - P[kernels.KD, r] * de
-            out[0, r] = P[kernels.KI, r] * e
-            out[1, r] = de
-            out[2, r] = (-ff + u) / (P[kernels.MT, r] + P[kernels.MB, r])
-            out[3, r] = zdot
-            if keep:
-                AZ[r] = az
-                DAZ[r] = daz
-        return
-    for r in range(lo, hi):
-        ei, e, eb, de, deb, z = X[0, r], X[1, r], X[2, r], X[3, r], X[4, r], X[5, r]
-        v = deb + P[kernels.VR, r]
-        az, daz, zdot, ff = _lane_friction(v, z, EX[r], P, r)
-        ffi = P[kernels.KFI, r] * (eb - e) + P[kernels.CFI, r] * (deb - de)
-        u = -ei - P[kernels.KP, r] * e - P[kernels.KD, r] * de
-        out[0, r] = P[kernels.KI, r] * e
-        out[1, r] = de
-        out[2, r] = deb
-        out[3, r] = (ffi + u) / P[kernels.MT, r]
-        out[4, r] = (-ffi - ff) / P[kernels.MB, r]
-        out[5, r] = zdot
-        if keep:
-            AZ[r] = az
-            DAZ[r] = daz
+            ei, e, de = V[_ix(ox, r)], V[_ix(ox + 1, r)], V[_ix(ox + 2, r)]
+            u = -ei - _p(V, kernels.KP, r) * e - _p(V, kernels.KD, r) * de
+            V[_ix(oout, r)] = _p(V, kernels.KI, r) * e
+            V[_ix(oout + 1, r)] = de
+            V[_ix(oout + 2, r)] = (-V[_ix(_OFF, r)] + u) / (_p(V, kernels.MT, r) + _p(V, kernels.MB, r))
+            V[_ix(oout + 3, r)] = V[_ix(_OZDOT, r)]
+    else:
+        for r in range(lo, hi):
+            ei, e, eb = V[_ix(ox, r)], V[_ix(ox + 1, r)], V[_ix(ox + 2, r)]
+            de, deb = V[_ix(ox + 3, r)], V[_ix(ox + 4, r)]
+            ffi = _p(V, kernels.KFI, r) * (eb - e) + _p(V, kernels.CFI, r) * (deb - de)
+            u = -ei - _p(V, kernels.KP, r) * e - _p(V, kernels.KD, r) * de
+            V[_ix(oout, r)] = _p(V, kernels.KI, r) * e
+            V[_ix(oout + 1, r)] = de
+            V[_ix(oout + 2, r)] = deb
+            V[_ix(oout + 3, r)] = (ffi + u) / _p(V, kernels.MT, r)
+            V[_ix(oout + 4, r)] = (-ffi - V[_ix(_OFF, r)]) / _p(V, kernels.MB, r)
+            V[_ix(oout + 5, r)] = V[_ix(_OZDOT, r)]
 
 
-@njit(cache=True, inline="always")
-def _lane_jacobian_constants(system, P, J, r):
+@njit(cache=True, inline="always", error_model="numpy")
+def _lane_jacobian_constants(system, V, r):
     """The entries of :func:`fistage.kernels.jacobian` that depend on the parameters only, lane ``r``."""
     if system == kernels.ALPHA:
-        m = P[kernels.MT, r] + P[kernels.MB, r]
-        J[A20, r] = -1.0 / m
-        J[A21, r] = -P[kernels.KP, r] / m
+        m = _p(V, kernels.MT, r) + _p(V, kernels.MB, r)
+        V[_ix(_OJ + A20, r)] = -1.0 / m
+        V[_ix(_OJ + A21, r)] = -_p(V, kernels.KP, r) / m
     else:
-        mt, mb, k, c = P[kernels.MT, r], P[kernels.MB, r], P[kernels.KFI, r], P[kernels.CFI, r]
-        J[B30, r] = -1.0 / mt
-        J[B31, r] = -(k + P[kernels.KP, r]) / mt
-        J[B32, r] = k / mt
-        J[B33, r] = -(c + P[kernels.KD, r]) / mt
-        J[B34, r] = c / mt
-        J[B41, r] = k / mb
-        J[B42, r] = -k / mb
-        J[B43, r] = c / mb
+        mt, mb, k, c = _p(V, kernels.MT, r), _p(V, kernels.MB, r), _p(V, kernels.KFI, r), _p(V, kernels.CFI, r)
+        V[_ix(_OJ + B30, r)] = -1.0 / mt
+        V[_ix(_OJ + B31, r)] = -(k + _p(V, kernels.KP, r)) / mt
+        V[_ix(_OJ + B32, r)] = k / mt
+        V[_ix(_OJ + B33, r)] = -(c + _p(V, kernels.KD, r)) / mt
+        V[_ix(_OJ + B34, r)] = c / mt
+        V[_ix(_OJ + B41, r)] = k / mb
+        V[_ix(_OJ + B42, r)] = -k / mb
+        V[_ix(_OJ + B43, r)] = c / mb
 
 
-@njit(cache=True, inline="always")
-def _lane_factor(system, X, P, J, W, AZ, DAZ, h, gamma, r):
-    """:func:`factor_w` of lane ``r`` with a fresh Jacobian from a_z, ∂a_z/∂v kept at X: the same operations.
-    W[:, r] = (c, 1/c, d, …); False if W is singular."""
-    c = 1.0 / (gamma * h)
-    ic = 1.0 / c
-    az, daz = AZ[r], DAZ[r]
-    if system == kernels.ALPHA:
-        azv = 1.0 - X[3, r] * daz
-        m = P[kernels.MT, r] + P[kernels.MB, r]
-        J[A22, r] = -(P[kernels.KD, r] + P[kernels.S2, r] + P[kernels.S1, r] * azv) / m
-        J[A23, r] = -(P[kernels.S0, r] - P[kernels.S1, r] * az) / m
-        J[A32, r] = azv
-        J[A33, r] = -az
-        d = 1.0 / (c - J[A33, r])
-        a = (-J[A20, r] * P[kernels.KI, r] * ic * ic - J[A21, r] * ic + c - J[A22, r]
-             - J[A23, r] * J[A32, r] * d)
-        W[0, r], W[1, r], W[2, r], W[3, r] = c, ic, d, 1.0 / a
-        return not (a == 0.0 or not np.isfinite(a) or not np.isfinite(d))
-    azv = 1.0 - X[5, r] * daz
-    mb = P[kernels.MB, r]
-    J[B44, r] = -(P[kernels.CFI, r] + P[kernels.S2, r] + P[kernels.S1, r] * azv) / mb
-    J[B45, r] = -(P[kernels.S0, r] - P[kernels.S1, r] * az) / mb
-    J[B54, r] = azv
-    J[B55, r] = -az
-    d = 1.0 / (c - J[B55, r])
-    a33 = -J[B30, r] * P[kernels.KI, r] * ic * ic - J[B31, r] * ic + c - J[B33, r]
-    a34 = -J[B32, r] * ic - J[B34, r]
-    a43 = -J[B41, r] * ic - J[B43, r]
-    a44 = -J[B42, r] * ic + c - J[B44, r] - J[B45, r] * J[B54, r] * d
-    det = a33 * a44 - a34 * a43
-    W[0, r], W[1, r], W[2, r] = c, ic, d
-    W[3, r], W[4, r], W[5, r], W[6, r] = a44 / det, -a34 / det, -a43 / det, a33 / det
-    return not (det == 0.0 or not np.isfinite(det) or not np.isfinite(d))
+@njit(cache=True, inline="always", error_model="numpy")
+def _lanes_factor(system, V, gamma, w):
+    """:func:`factor_w` of every lane with a fresh Jacobian from a_z, ∂a_z/∂v kept at y (rows _OAZ0, _ODAZ0):
+    the same operations; W's numbers into rows _OW + …, with a (α) or det (β) for the singularity test."""
+    alpha = system == kernels.ALPHA
+    for r in range(w if alpha else 0):
+        c = 1.0 / (gamma * V[_ix(_OH, r)])
+        ic = 1.0 / c
+        az, daz = V[_ix(_OAZ0, r)], V[_ix(_ODAZ0, r)]
+        if True:
+            azv = 1.0 - V[_ix(_OY + 3, r)] * daz
+            m = _p(V, kernels.MT, r) + _p(V, kernels.MB, r)
+            j22 = -(_p(V, kernels.KD, r) + _p(V, kernels.S2, r) + _p(V, kernels.S1, r) * azv) / m
+            j23 = -(_p(V, kernels.S0, r) - _p(V, kernels.S1, r) * az) / m
+            j33 = -az
+            V[_ix(_OJ + A22, r)], V[_ix(_OJ + A23, r)], V[_ix(_OJ + A32, r)], V[_ix(_OJ + A33, r)] = j22, j23, azv, j33
+            d = 1.0 / (c - j33)
+            a = (-V[_ix(_OJ + A20, r)] * _p(V, kernels.KI, r) * ic * ic - V[_ix(_OJ + A21, r)] * ic + c - j22
+                 - j23 * azv * d)
+            V[_ix(_OW + _WC, r)], V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)] = c, ic, d
+            V[_ix(_OW + _W0, r)], V[_ix(_OW + _WDET, r)] = 1.0 / a, a
+    for r in range(0 if alpha else w):
+        c = 1.0 / (gamma * V[_ix(_OH, r)])
+        ic = 1.0 / c
+        az, daz = V[_ix(_OAZ0, r)], V[_ix(_ODAZ0, r)]
+        if True:
+            azv = 1.0 - V[_ix(_OY + 5, r)] * daz
+            mb = _p(V, kernels.MB, r)
+            j44 = -(_p(V, kernels.CFI, r) + _p(V, kernels.S2, r) + _p(V, kernels.S1, r) * azv) / mb
+            j45 = -(_p(V, kernels.S0, r) - _p(V, kernels.S1, r) * az) / mb
+            j55 = -az
+            V[_ix(_OJ + B44, r)], V[_ix(_OJ + B45, r)], V[_ix(_OJ + B54, r)], V[_ix(_OJ + B55, r)] = j44, j45, azv, j55
+            d = 1.0 / (c - j55)
+            a33 = -V[_ix(_OJ + B30, r)] * _p(V, kernels.KI, r) * ic * ic - V[_ix(_OJ + B31, r)] * ic + c - V[
+                _ix(_OJ + B33, r)]
+            a34 = -V[_ix(_OJ + B32, r)] * ic - V[_ix(_OJ + B34, r)]
+            a43 = -V[_ix(_OJ + B41, r)] * ic - V[_ix(_OJ + B43, r)]
+            a44 = -V[_ix(_OJ + B42, r)] * ic + c - j44 - j45 * azv * d
+            det = a33 * a44 - a34 * a43
+            V[_ix(_OW + _WC, r)], V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)] = c, ic, d
+            V[_ix(_OW + _W0, r)], V[_ix(_OW + _W1, r)] = a44 / det, -a34 / det
+            V[_ix(_OW + _W2, r)], V[_ix(_OW + _W3, r)] = -a43 / det, a33 / det
+            V[_ix(_OW + _WDET, r)] = det
 
 
-@njit(cache=True, inline="always")
-def _lane_solve(system, J, W, P, R, r):
-    """:func:`solve_w` of lane ``r`` in place on R[:, r]: the same operations."""
-    ic, d = W[1, r], W[2, r]
-    ki = P[kernels.KI, r]
-    if system == kernels.ALPHA:
-        r0, r1, r2, r3 = R[0, r], R[1, r], R[2, r], R[3, r]
-        rhs2 = r2 + J[A20, r] * r0 * ic + J[A20, r] * ki * r1 * ic * ic + J[A21, r] * r1 * ic + J[A23, r] * r3 * d
-        k2 = rhs2 * W[3, r]
-        k1 = (r1 + k2) * ic
-        R[0, r] = (r0 + ki * k1) * ic
-        R[1, r] = k1
-        R[3, r] = (r3 + J[A32, r] * k2) * d
-        R[2, r] = k2
-        return
-    r0, r1, r2, r3, r4, r5 = R[0, r], R[1, r], R[2, r], R[3, r], R[4, r], R[5, r]
-    rhs3 = r3 + J[B30, r] * (r0 * ic + ki * r1 * ic * ic) + J[B31, r] * r1 * ic + J[B32, r] * r2 * ic
-    rhs4 = r4 + J[B41, r] * r1 * ic + J[B42, r] * r2 * ic + J[B45, r] * r5 * d
-    k3 = W[3, r] * rhs3 + W[4, r] * rhs4
-    k4 = W[5, r] * rhs3 + W[6, r] * rhs4
-    k1 = (r1 + k3) * ic
-    R[0, r] = (r0 + ki * k1) * ic
-    R[1, r] = k1
-    R[2, r] = (r2 + k4) * ic
-    R[5, r] = (r5 + J[B54, r] * k4) * d
-    R[3, r] = k3
-    R[4, r] = k4
+@njit(cache=True, inline="always", error_model="numpy")
+def _lanes_solve(system, V, w):
+    """:func:`solve_w` of every lane in place on rows _OR + …: the same operations."""
+    alpha = system == kernels.ALPHA
+    for r in range(w if alpha else 0):
+        ic, d = V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)]
+        ki = _p(V, kernels.KI, r)
+        if True:
+            r0, r1, r2, r3 = V[_ix(_OR, r)], V[_ix(_OR + 1, r)], V[_ix(_OR + 2, r)], V[_ix(_OR + 3, r)]
+            j20 = V[_ix(_OJ + A20, r)]
+            rhs2 = (r2 + j20 * r0 * ic + j20 * ki * r1 * ic * ic + V[_ix(_OJ + A21, r)] * r1 * ic
+                    + V[_ix(_OJ + A23, r)] * r3 * d)
+            k2 = rhs2 * V[_ix(_OW + _W0, r)]
+            k1 = (r1 + k2) * ic
+            V[_ix(_OR, r)] = (r0 + ki * k1) * ic
+            V[_ix(_OR + 1, r)] = k1
+            V[_ix(_OR + 3, r)] = (r3 + V[_ix(_OJ + A32, r)] * k2) * d
+            V[_ix(_OR + 2, r)] = k2
+    for r in range(0 if alpha else w):
+        ic, d = V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)]
+        ki = _p(V, kernels.KI, r)
+        if True:
+            r0, r1, r2 = V[_ix(_OR, r)], V[_ix(_OR + 1, r)], V[_ix(_OR + 2, r)]
+            r3, r4, r5 = V[_ix(_OR + 3, r)], V[_ix(_OR + 4, r)], V[_ix(_OR + 5, r)]
+            rhs3 = (r3 + V[_ix(_OJ + B30, r)] * (r0 * ic + ki * r1 * ic * ic) + V[_ix(_OJ + B31, r)] * r1 * ic
+                    + V[_ix(_OJ + B32, r)] * r2 * ic)
+            rhs4 = (r4 + V[_ix(_OJ + B41, r)] * r1 * ic + V[_ix(_OJ + B42, r)] * r2 * ic
+                    + V[_ix(_OJ + B45, r)] * r5 * d)
+            k3 = V[_ix(_OW + _W0, r)] * rhs3 + V[_ix(_OW + _W1, r)] * rhs4
+            k4 = V[_ix(_OW + _W2, r)] * rhs3 + V[_ix(_OW + _W3, r)] * rhs4
+            k1 = (r1 + k3) * ic
+            V[_ix(_OR, r)] = (r0 + ki * k1) * ic
+            V[_ix(_OR + 1, r)] = k1
+            V[_ix(_OR + 2, r)] = (r2 + k4) * ic
+            V[_ix(_OR + 5, r)] = (r5 + V[_ix(_OJ + B54, r)] * k4) * d
+            V[_ix(_OR + 3, r)] = k3
+            V[_ix(_OR + 4, r)] = k4
 
 
-@njit(cache=True, inline="always")
-def _lane_start(system, q, lane, P, y0, t_end, ts, out, h0, PL, Y, F0, JL, AZ, DAZ, EX, T, H, HMIN, ISAMP, ACC,
-                REJ, LASTREJ, TRAJ):
+@njit(cache=True, error_model="numpy")
+def _lane_start(system, q, lane, V, P, y0, atol, t_end, ts, out, h0, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ):
     """Trajectory ``q`` takes lane ``lane``: what :func:`integrate` does before its loop."""
     n = y0.shape[1]
     for i in range(P.shape[1]):
-        PL[i, lane] = P[q, i]
+        V[_ix(_OP + i, lane)] = P[q, i]
     for i in range(n):
-        Y[i, lane] = y0[q, i]
+        V[_ix(_OY + i, lane)] = y0[q, i]
+        V[_ix(_OATOL + i, lane)] = atol[q, i]
     for s_ in range(ts.shape[1]):
         for i in range(n):
             out[q, s_, i] = np.nan
-    _lane_jacobian_constants(system, PL, JL, lane)
-    _lanes_rhs(system, Y, PL, F0, AZ, DAZ, EX, True, lane)
+    _lane_jacobian_constants(system, V, lane)
+    _lanes_rhs(system, V, _OY, _OF0, True, lane, lane + 1)
+    V[_ix(_OAZ0, lane)], V[_ix(_ODAZ0, lane)] = V[_ix(_OAZ1, lane)], V[_ix(_ODAZ1, lane)]
     T[lane] = 0.0
-    H[lane] = min(h0[q], t_end[q])
+    V[_ix(_OH, lane)] = min(h0[q], t_end[q])
     isample = 0
     while isample < ts.shape[1] and ts[q, isample] <= 0.0:
         for i in range(n):
-            out[q, isample, i] = Y[i, lane]
+            out[q, isample, i] = V[_ix(_OY + i, lane)]
         isample += 1
     ISAMP[lane] = isample
     ACC[lane] = 0
@@ -754,175 +794,166 @@ def _lane_start(system, q, lane, P, y0, t_end, ts, out, h0, PL, Y, F0, JL, AZ, D
     TRAJ[lane] = q
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy")
+def _lane_end(system, verdict, lane, nxt, w, V, P, y0, atol, t_end, ts, out, h0, status, steps, t_reached, T, HMIN,
+              ISAMP, ACC, REJ, LASTREJ, TRAJ):
+    """Lane ``lane``'s trajectory ends with ``verdict``. The next one (``nxt``) takes the lane if there is one;
+    if not, the last of the ``w`` lanes in use moves into it, so the lanes in use stay 0…w−1 (callers go through
+    the lanes downwards). Returns (the next trajectory still to start, the lanes in use)."""
+    q = TRAJ[lane]
+    status[q], steps[q, 0], steps[q, 1], t_reached[q] = verdict, ACC[lane], REJ[lane], T[lane]
+    if nxt < y0.shape[0]:
+        _lane_start(system, nxt, lane, V, P, y0, atol, t_end, ts, out, h0, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
+        return nxt + 1, w
+    w -= 1
+    if lane != w:
+        for row in range(_ROWS):
+            V[_ix(row, lane)] = V[_ix(row, w)]
+        T[lane], HMIN[lane], ISAMP[lane], ACC[lane] = T[w], HMIN[w], ISAMP[w], ACC[w]
+        REJ[lane], LASTREJ[lane], TRAJ[lane] = REJ[w], LASTREJ[w], TRAJ[w]
+    TRAJ[w] = -1
+    return nxt, w
+
+
+@njit(cache=True, _nrt=False, error_model="numpy")
 def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
-                     deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, ws):
-    """The ensemble loop in lanes (see the comment above :data:`LANES`); ``ws`` from :func:`_lane_workspace`."""
-    (PL, Y, YN, F0, F1, R, K, JL, WL, AZ0, DAZ0, AZ1, DAZ1, EX, T, H, HMIN, ERR, FIN, OK, ISAMP, ACC, REJ,
-     LASTREJ, TRAJ) = ws
+                     deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, V, T, HMIN,
+                     ISAMP, ACC, REJ, LASTREJ, TRAJ):
+    """The ensemble loop in lanes (see the comment above :data:`LANES`); V and the per-lane arrays are work space."""
     m, n = y0.shape
     s = B.shape[0]
     nxt = 0
-    live = 0
-    for lane in range(LANES):
-        if nxt < m:
-            _lane_start(system, nxt, lane, P, y0, t_end, ts, out, h0, PL, Y, F0, JL, AZ0, DAZ0, EX, T, H, HMIN,
-                        ISAMP, ACC, REJ, LASTREJ, TRAJ)
-            nxt += 1
-            live += 1
-        else:
-            TRAJ[lane] = -1
-            for i in range(n):                     # an idle lane computes on a harmless copy of lane 0
-                Y[i, lane] = Y[i, 0]
-                F0[i, lane] = F0[i, 0]
-            for i in range(PL.shape[0]):
-                PL[i, lane] = PL[i, 0]
-            for i in range(JL.shape[0]):
-                JL[i, lane] = JL[i, 0]
-            AZ0[lane], DAZ0[lane], T[lane], H[lane] = AZ0[0], DAZ0[0], T[0], H[0]
-    while live > 0:
+    w = min(LANES, m)                              # lanes in use: 0…w−1
+    for lane in range(w):
+        _lane_start(system, nxt, lane, V, P, y0, atol, t_end, ts, out, h0, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
+        nxt += 1
+    while w > 0:
         # before the step, per lane: the loop's condition, the step budget, the last step to t_end
-        for lane in range(LANES):
-            while TRAJ[lane] >= 0:
+        for lane in range(w - 1, -1, -1):
+            while lane < w:
                 q = TRAJ[lane]
-                verdict = ACCEPT
                 if not T[lane] < t_end[q]:
                     verdict = FINISHED
                 elif ACC[lane] + REJ[lane] >= max_steps:
                     verdict = BUDGET
-                if verdict == ACCEPT:
-                    if T[lane] + H[lane] > t_end[q]:
-                        H[lane] = t_end[q] - T[lane]
-                    break
-                status[q], steps[q, 0], steps[q, 1], t_reached[q] = verdict, ACC[lane], REJ[lane], T[lane]
-                if nxt < m:
-                    _lane_start(system, nxt, lane, P, y0, t_end, ts, out, h0, PL, Y, F0, JL, AZ0, DAZ0, EX, T, H,
-                                HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
-                    nxt += 1
                 else:
-                    TRAJ[lane] = -1
-                    live -= 1
-        if live == 0:
+                    if T[lane] + V[_ix(_OH, lane)] > t_end[q]:
+                        V[_ix(_OH, lane)] = t_end[q] - T[lane]
+                    break
+                nxt, w = _lane_end(system, verdict, lane, nxt, w, V, P, y0, atol, t_end, ts, out, h0, status, steps,
+                                   t_reached, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
+        if w == 0:
             break
         # the step, every lane: W = I/(γh) − J at y, the stages, y_new and the error norm
-        for lane in range(LANES):
-            OK[lane] = _lane_factor(system, Y, PL, JL, WL, AZ0, DAZ0, H[lane], gamma, lane)
+        _lanes_factor(system, V, gamma, w)
         for st in range(s):
             if st == 0:
                 for i in range(n):
-                    for lane in range(LANES):
-                        R[i, lane] = F0[i, lane]
+                    for r in range(w):
+                        V[_ix(_OR + i, r)] = V[_ix(_OF0 + i, r)]
             else:
-                if chain[st]:
-                    for i in range(n):
-                        for lane in range(LANES):
-                            YN[i, lane] = YN[i, lane] + K[st - 1, i, lane]
-                else:
-                    for i in range(n):
-                        for lane in range(LANES):
-                            acc = Y[i, lane]
-                            for j in range(st):
-                                acc += A[st, j] * K[j, i, lane]
-                            YN[i, lane] = acc
-                _lanes_rhs(system, YN, PL, R, AZ1, DAZ1, EX, False)
                 for i in range(n):
-                    for lane in range(LANES):
-                        acc = 0.0
+                    if chain[st]:                  # the previous stage point + k_{i−1}
+                        for r in range(w):
+                            V[_ix(_OYN + i, r)] = V[_ix(_OYN + i, r)] + V[_ix(_OK + (st - 1) * _NMAX + i, r)]
+                    else:                          # y + Σ_j a_ij·k_j
+                        for r in range(w):
+                            V[_ix(_OYN + i, r)] = V[_ix(_OY + i, r)]
                         for j in range(st):
-                            acc += C[st, j] * K[j, i, lane]
-                        R[i, lane] += acc / H[lane]
-            for lane in range(LANES):
-                _lane_solve(system, JL, WL, PL, R, lane)
+                            a = A[st, j]
+                            for r in range(w):
+                                V[_ix(_OYN + i, r)] += a * V[_ix(_OK + j * _NMAX + i, r)]
+                _lanes_rhs(system, V, _OYN, _OR, False, 0, w)
+                for i in range(n):                 # + Σ_j (c_ij/h)·k_j
+                    for r in range(w):
+                        V[_ix(_OSUM, r)] = 0.0
+                    for j in range(st):
+                        c = C[st, j]
+                        for r in range(w):
+                            V[_ix(_OSUM, r)] += c * V[_ix(_OK + j * _NMAX + i, r)]
+                    for r in range(w):
+                        V[_ix(_OR + i, r)] += V[_ix(_OSUM, r)] / V[_ix(_OH, r)]
+            _lanes_solve(system, V, w)
             for i in range(n):
-                for lane in range(LANES):
-                    K[st, i, lane] = R[i, lane]
-        for lane in range(LANES):
-            ERR[lane] = 0.0
-            FIN[lane] = True
+                for r in range(w):
+                    V[_ix(_OK + st * _NMAX + i, r)] = V[_ix(_OR + i, r)]
+        for r in range(w):
+            V[_ix(_OERR, r)] = 0.0
         for i in range(n):
-            for lane in range(LANES):
-                if last:
-                    acc = YN[i, lane] + K[s - 1, i, lane]
-                else:
-                    acc = Y[i, lane]
-                    for j in range(s):
-                        acc += B[j] * K[j, i, lane]
-                if unit_error:
-                    est = K[s - 1, i, lane]
-                else:
-                    est = 0.0
-                    for j in range(s):
-                        est += E[j] * K[j, i, lane]
-                YN[i, lane] = acc
-                if not np.isfinite(acc):
-                    FIN[lane] = False
-                sc = atol[TRAJ[lane] if TRAJ[lane] >= 0 else 0, i] + rtol * max(abs(Y[i, lane]), abs(acc))
-                ERR[lane] += (est / sc) ** 2
-        for lane in range(LANES):
-            ERR[lane] = np.sqrt(ERR[lane] / n)
-        _lanes_rhs(system, YN, PL, F1, AZ1, DAZ1, EX, True)     # f(y_new), a_z at y_new: used if accepted
+            ks = _OK + (s - 1) * _NMAX + i
+            if last:                               # y_new: the last stage point + k_s
+                for r in range(w):
+                    V[_ix(_OYN + i, r)] = V[_ix(_OYN + i, r)] + V[_ix(ks, r)]
+            else:
+                for r in range(w):
+                    V[_ix(_OYN + i, r)] = V[_ix(_OY + i, r)]
+                for j in range(s):
+                    b = B[j]
+                    for r in range(w):
+                        V[_ix(_OYN + i, r)] += b * V[_ix(_OK + j * _NMAX + i, r)]
+            if unit_error:                         # the error estimate: k_s
+                for r in range(w):
+                    V[_ix(_OSUM, r)] = V[_ix(ks, r)]
+            else:
+                for r in range(w):
+                    V[_ix(_OSUM, r)] = 0.0
+                for j in range(s):
+                    e = E[j]
+                    for r in range(w):
+                        V[_ix(_OSUM, r)] += e * V[_ix(_OK + j * _NMAX + i, r)]
+            for r in range(w):
+                sc = V[_ix(_OATOL + i, r)] + rtol * max(abs(V[_ix(_OY + i, r)]), abs(V[_ix(_OYN + i, r)]))
+                V[_ix(_OERR, r)] += (V[_ix(_OSUM, r)] / sc) ** 2
+        for r in range(w):
+            V[_ix(_OERR, r)] = np.sqrt(V[_ix(_OERR, r)] / n)
+        _lanes_rhs(system, V, _OYN, _OF1, True, 0, w)   # f(y_new), a_z at y_new: used if accepted
         # after the step, per lane: the verdict, samples, the divergence test
-        for lane in range(LANES):
+        for lane in range(w - 1, -1, -1):
             q = TRAJ[lane]
-            if q < 0:
+            h = V[_ix(_OH, lane)]
+            det, d = V[_ix(_OW + _WDET, lane)], V[_ix(_OW + _WD, lane)]
+            if det == 0.0 or not np.isfinite(det) or not np.isfinite(d):
+                nxt, w = _lane_end(system, NOT_FINITE, lane, nxt, w, V, P, y0, atol, t_end, ts, out, h0, status, steps,
+                                t_reached, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
                 continue
-            h = H[lane]
-            verdict, h_next = ACCEPT, h
-            if not OK[lane]:
-                verdict = NOT_FINITE
-            else:
-                verdict, h_next = control(ERR[lane], FIN[lane], h, HMIN[lane], hmax[q], LASTREJ[lane])
-                if verdict != ACCEPT:
-                    REJ[lane] += 1
-                    LASTREJ[lane] = True
-                    H[lane] = h_next
-                    if verdict == RETRY:
-                        continue
-            if verdict == ACCEPT:
-                t = T[lane]
-                t1 = t + h
-                isample = ISAMP[lane]
-                while isample < ts.shape[1] and ts[q, isample] <= t1:
-                    th = (ts[q, isample] - t) / h            # cubic Hermite on [t, t + h]
-                    h00 = (1 + 2 * th) * (1 - th) ** 2
-                    h10 = th * (1 - th) ** 2
-                    h01 = th * th * (3 - 2 * th)
-                    h11 = th * th * (th - 1)
-                    for i in range(n):
-                        out[q, isample, i] = (h00 * Y[i, lane] + h10 * h * F0[i, lane] + h01 * YN[i, lane]
-                                              + h11 * h * F1[i, lane])
-                    isample += 1
-                ISAMP[lane] = isample
-                T[lane] = t1
+            finite = True
+            for i in range(n):
+                if not np.isfinite(V[_ix(_OYN + i, lane)]):
+                    finite = False
+            verdict, h_next = control(V[_ix(_OERR, lane)], finite, h, HMIN[lane], hmax[q], LASTREJ[lane])
+            if verdict != ACCEPT:
+                REJ[lane] += 1
+                LASTREJ[lane] = True
+                V[_ix(_OH, lane)] = h_next
+                if verdict != RETRY:
+                    nxt, w = _lane_end(system, verdict, lane, nxt, w, V, P, y0, atol, t_end, ts, out, h0, status, steps,
+                                    t_reached, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
+                continue
+            t = T[lane]
+            t1 = t + h
+            isample = ISAMP[lane]
+            while isample < ts.shape[1] and ts[q, isample] <= t1:
+                th = (ts[q, isample] - t) / h            # cubic Hermite on [t, t + h]
+                h00 = (1 + 2 * th) * (1 - th) ** 2
+                h10 = th * (1 - th) ** 2
+                h01 = th * th * (3 - 2 * th)
+                h11 = th * th * (th - 1)
                 for i in range(n):
-                    Y[i, lane] = YN[i, lane]
-                    F0[i, lane] = F1[i, lane]
-                AZ0[lane], DAZ0[lane] = AZ1[lane], DAZ1[lane]
-                ACC[lane] += 1
-                H[lane] = h_next
-                LASTREJ[lane] = False
-                if abs(Y[i_eps, lane]) > eps_bound[q] or abs(Y[i_deps, lane]) > deps_bound[q]:
-                    verdict = DIVERGED
-                else:
-                    continue
-            status[q], steps[q, 0], steps[q, 1], t_reached[q] = verdict, ACC[lane], REJ[lane], T[lane]
-            if nxt < m:
-                _lane_start(system, nxt, lane, P, y0, t_end, ts, out, h0, PL, Y, F0, JL, AZ0, DAZ0, EX, T, H, HMIN,
-                            ISAMP, ACC, REJ, LASTREJ, TRAJ)
-                nxt += 1
-            else:
-                TRAJ[lane] = -1
-                live -= 1
-
-
-@njit(cache=True)
-def _lane_workspace(n, s):
-    L = LANES
-    return (np.zeros((kernels.N_PARAMS, L)), np.zeros((n, L)), np.zeros((n, L)), np.zeros((n, L)), np.zeros((n, L)),
-            np.zeros((n, L)), np.zeros((s, n, L)), np.zeros((N_JAC, L)), np.zeros((8, L)), np.zeros(L), np.zeros(L),
-            np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L), np.zeros(L),
-            np.ones(L, np.bool_), np.ones(L, np.bool_), np.zeros(L, np.int64), np.zeros(L, np.int64),
-            np.zeros(L, np.int64), np.zeros(L, np.bool_), np.full(L, -1, np.int64))
+                    out[q, isample, i] = (h00 * V[_ix(_OY + i, lane)] + h10 * h * V[_ix(_OF0 + i, lane)]
+                                          + h01 * V[_ix(_OYN + i, lane)] + h11 * h * V[_ix(_OF1 + i, lane)])
+                isample += 1
+            ISAMP[lane] = isample
+            T[lane] = t1
+            for i in range(n):
+                V[_ix(_OY + i, lane)] = V[_ix(_OYN + i, lane)]
+                V[_ix(_OF0 + i, lane)] = V[_ix(_OF1 + i, lane)]
+            V[_ix(_OAZ0, lane)], V[_ix(_ODAZ0, lane)] = V[_ix(_OAZ1, lane)], V[_ix(_ODAZ1, lane)]
+            ACC[lane] += 1
+            V[_ix(_OH, lane)] = h_next
+            LASTREJ[lane] = False
+            if abs(V[_ix(_OY + i_eps, lane)]) > eps_bound[q] or abs(V[_ix(_OY + i_deps, lane)]) > deps_bound[q]:
+                nxt, w = _lane_end(system, DIVERGED, lane, nxt, w, V, P, y0, atol, t_end, ts, out, h0, status, steps,
+                                t_reached, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
 
 
 @njit(cache=True)
@@ -931,14 +962,19 @@ def integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i
     """:func:`integrate_each` (same arguments, same results bit for bit) with :data:`LANES` trajectories
     advanced together."""
     m, n = y0.shape
+    s = B.shape[0]
     out = np.empty((m, ts.shape[1], n))
     status = np.empty(m, np.int64)
     steps = np.empty((m, 2), np.int64)
     t_reached = np.empty(m)
+    if n > _NMAX or s > _SMAX or P.shape[1] != kernels.N_PARAMS:
+        raise ValueError("integrate_lanes: too many states or stages for a lane")
     chain, last, unit_error = shortcuts(A, B, E)
+    L = LANES
     _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
-                     A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error,
-                     _lane_workspace(n, B.shape[0]))
+                     A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, np.zeros(_ROWS * L),
+                     np.zeros(L), np.zeros(L), np.zeros(L, np.int64), np.zeros(L, np.int64), np.zeros(L, np.int64),
+                     np.zeros(L, np.bool_), np.full(L, -1, np.int64))
     return out, status, steps, t_reached
 
 
