@@ -343,8 +343,17 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
                               repeats=5)
             ours = simulation.simulate(system, base, tn, horizon_tn, opts)
             steps = int(ours["steps"].sum())
+            # the same kernel one trajectory after the other (integrator.integrate_each, the loop before
+            # the lanes; bit for bit the same numbers)
+            k = simulation.run_inputs(system, base, horizon_tn, opts)
+            args = (k.system_id, k.P, k.y0, k.t_end, np.ascontiguousarray(tn[None, :] / k.wn[:, None]), k.atol,
+                    k.rtol, k.h0, k.hmax, k.max_steps, k.i_eps, k.i_deps, k.eps_bound, k.deps_bound, *k.tableau)
+            integrator.integrate_each(*args)
+            rate_each = _best_rate(lambda: integrator.integrate_each(*args), baseline_points, repeats=5)
             extra = {"rate_all_points": rate_all, "all_points": points, "steps": steps,
-                     "ns_per_step": 1e9 * baseline_points / rate / steps}
+                     "ns_per_step": 1e9 * baseline_points / rate / steps, "rate_one_by_one": rate_each,
+                     "ns_per_step_one_by_one": 1e9 * baseline_points / rate_each / steps,
+                     "ratio_to_one_by_one": rate / rate_each}
             if nbl_rate is not None:
                 extra["ratio_to_numbalsoda"] = rate / nbl_rate
             rows.append(row(f"{method.upper()} ensemble", rate,
@@ -457,6 +466,12 @@ def main(argv=None) -> None:
     for r in results:
         print(f"{r['name']:<{width}}  {r['rate']:>12.3e}  {r['baseline_rate']:>11.3e}  {r['ratio']:>7.0f}×  "
               f"{100 * r['agreement']:.2f}%")
+        if "ns_per_step" in r:
+            extra = f"    {r['ns_per_step']:.0f} ns/step (one trajectory after the other: " \
+                    f"{r['ns_per_step_one_by_one']:.0f}, {r['ratio_to_one_by_one']:.2f}× now)"
+            if "ratio_to_numbalsoda" in r:
+                extra += f"; {r['ratio_to_numbalsoda']:.2f}× numbalsoda"
+            print(extra)
         for form, ratio in r.get("ratio_by_form", {}).items():
             print(f"{'    against ' + form:<{width}}  {'':>12}  {1 / r['baseline_forms_s'][form]:>11.3e}  "
                   f"{ratio:>7.0f}×")

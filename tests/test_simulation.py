@@ -289,3 +289,47 @@ def test_simulate_and_largest_exponent_check_their_options_first():
         simulation.simulate(systems.ALPHA, Params(), TN, 150.0, simulation.SolverOptions(rtol=2.0))
     with pytest.raises(ValueError, match=r"^method: "):
         lyapunov.largest_exponent(systems.BETA, Params(), 300.0, 100.0, simulation.SolverOptions(method="euler"))
+
+
+# -- the ensemble in lanes --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("method", ["rodas4", "rodas5"])
+@pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
+@pytest.mark.parametrize("m", [1, 3, integrator.LANES + 5])
+def test_the_ensemble_in_lanes_equals_one_trajectory_after_the_other_bit_for_bit(system, method, m):
+    """integrate_many (lanes, refilled and compacted as trajectories end) against integrate_each, the
+    one-trajectory loop: every sample, status, step count and end time equal to the last bit, on a mix of
+    settling, oscillating and runaway points and a step budget that some exhaust."""
+    rng = np.random.default_rng(m)
+    p = Params(kp=np.exp(rng.uniform(np.log(3e3), np.log(3e6), m)), kd=np.exp(rng.uniform(np.log(10), np.log(1e4), m)),
+               ki=np.where(np.arange(m) % 4 == 3, 5e7, 1e6))
+    budget = None
+    for max_steps in (400_000, None):                # then a budget that the longer half exhausts
+        opts = simulation.SolverOptions(method=method, max_steps=max_steps or budget)
+        k = simulation.run_inputs(system, p, 60.0, opts)
+        ts = np.ascontiguousarray(np.linspace(0.0, 60.0, 301)[None, :] / k.wn[:, None])
+        args = (k.system_id, k.P, k.y0, k.t_end, ts, k.atol, k.rtol, k.h0, k.hmax, k.max_steps, k.i_eps, k.i_deps,
+                k.eps_bound, k.deps_bound, *k.tableau)
+        lanes, each = integrator.integrate_many(*args), integrator.integrate_each(*args)
+        for a, b in zip(lanes, each):
+            np.testing.assert_array_equal(a, b)
+        budget = max(int(np.median(each[2].sum(axis=1))), 1)
+        if m > integrator.LANES:
+            assert {integrator.FINISHED, integrator.DIVERGED} <= set(each[1].tolist())
+            if max_steps is None:
+                assert integrator.BUDGET in each[1].tolist()
+
+
+def test_the_tableau_shortcuts_are_found_where_the_tableau_allows_them():
+    for tab in (integrator.RODAS4, integrator.RODAS5):
+        A, C, B, E = tab.arrays()
+        chain, last, unit = integrator.shortcuts(A, B, E)
+        assert last and unit                # stiffly accurate: y_new = last stage point + k_s, error k_s
+        chained = {"RODAS4": [5], "RODAS5": [6, 7]}[tab.name]   # stage points that are the previous + k
+        assert np.flatnonzero(chain).tolist() == chained
+    A, C, B, E = integrator.RODAS4.arrays()
+    B2, E2 = B.copy(), E.copy()
+    B2[0] += 1e-3
+    E2[0] = 0.5
+    _, last, unit = integrator.shortcuts(A, B2, E2)
+    assert not last and not unit

@@ -689,40 +689,38 @@ def _lanes_factor(system, V, gamma, w):
         c = 1.0 / (gamma * V[_ix(_OH, r)])
         ic = 1.0 / c
         az, daz = V[_ix(_OAZ0, r)], V[_ix(_ODAZ0, r)]
-        if True:
-            azv = 1.0 - V[_ix(_OY + 3, r)] * daz
-            m = _p(V, kernels.MT, r) + _p(V, kernels.MB, r)
-            j22 = -(_p(V, kernels.KD, r) + _p(V, kernels.S2, r) + _p(V, kernels.S1, r) * azv) / m
-            j23 = -(_p(V, kernels.S0, r) - _p(V, kernels.S1, r) * az) / m
-            j33 = -az
-            V[_ix(_OJ + A22, r)], V[_ix(_OJ + A23, r)], V[_ix(_OJ + A32, r)], V[_ix(_OJ + A33, r)] = j22, j23, azv, j33
-            d = 1.0 / (c - j33)
-            a = (-V[_ix(_OJ + A20, r)] * _p(V, kernels.KI, r) * ic * ic - V[_ix(_OJ + A21, r)] * ic + c - j22
-                 - j23 * azv * d)
-            V[_ix(_OW + _WC, r)], V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)] = c, ic, d
-            V[_ix(_OW + _W0, r)], V[_ix(_OW + _WDET, r)] = 1.0 / a, a
+        azv = 1.0 - V[_ix(_OY + 3, r)] * daz
+        m = _p(V, kernels.MT, r) + _p(V, kernels.MB, r)
+        j22 = -(_p(V, kernels.KD, r) + _p(V, kernels.S2, r) + _p(V, kernels.S1, r) * azv) / m
+        j23 = -(_p(V, kernels.S0, r) - _p(V, kernels.S1, r) * az) / m
+        j33 = -az
+        V[_ix(_OJ + A22, r)], V[_ix(_OJ + A23, r)], V[_ix(_OJ + A32, r)], V[_ix(_OJ + A33, r)] = j22, j23, azv, j33
+        d = 1.0 / (c - j33)
+        a = (-V[_ix(_OJ + A20, r)] * _p(V, kernels.KI, r) * ic * ic - V[_ix(_OJ + A21, r)] * ic + c - j22
+             - j23 * azv * d)
+        V[_ix(_OW + _WC, r)], V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)] = c, ic, d
+        V[_ix(_OW + _W0, r)], V[_ix(_OW + _WDET, r)] = 1.0 / a, a
     for r in range(0 if alpha else w):
         c = 1.0 / (gamma * V[_ix(_OH, r)])
         ic = 1.0 / c
         az, daz = V[_ix(_OAZ0, r)], V[_ix(_ODAZ0, r)]
-        if True:
-            azv = 1.0 - V[_ix(_OY + 5, r)] * daz
-            mb = _p(V, kernels.MB, r)
-            j44 = -(_p(V, kernels.CFI, r) + _p(V, kernels.S2, r) + _p(V, kernels.S1, r) * azv) / mb
-            j45 = -(_p(V, kernels.S0, r) - _p(V, kernels.S1, r) * az) / mb
-            j55 = -az
-            V[_ix(_OJ + B44, r)], V[_ix(_OJ + B45, r)], V[_ix(_OJ + B54, r)], V[_ix(_OJ + B55, r)] = j44, j45, azv, j55
-            d = 1.0 / (c - j55)
-            a33 = -V[_ix(_OJ + B30, r)] * _p(V, kernels.KI, r) * ic * ic - V[_ix(_OJ + B31, r)] * ic + c - V[
-                _ix(_OJ + B33, r)]
-            a34 = -V[_ix(_OJ + B32, r)] * ic - V[_ix(_OJ + B34, r)]
-            a43 = -V[_ix(_OJ + B41, r)] * ic - V[_ix(_OJ + B43, r)]
-            a44 = -V[_ix(_OJ + B42, r)] * ic + c - j44 - j45 * azv * d
-            det = a33 * a44 - a34 * a43
-            V[_ix(_OW + _WC, r)], V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)] = c, ic, d
-            V[_ix(_OW + _W0, r)], V[_ix(_OW + _W1, r)] = a44 / det, -a34 / det
-            V[_ix(_OW + _W2, r)], V[_ix(_OW + _W3, r)] = -a43 / det, a33 / det
-            V[_ix(_OW + _WDET, r)] = det
+        azv = 1.0 - V[_ix(_OY + 5, r)] * daz
+        mb = _p(V, kernels.MB, r)
+        j44 = -(_p(V, kernels.CFI, r) + _p(V, kernels.S2, r) + _p(V, kernels.S1, r) * azv) / mb
+        j45 = -(_p(V, kernels.S0, r) - _p(V, kernels.S1, r) * az) / mb
+        j55 = -az
+        V[_ix(_OJ + B44, r)], V[_ix(_OJ + B45, r)], V[_ix(_OJ + B54, r)], V[_ix(_OJ + B55, r)] = j44, j45, azv, j55
+        d = 1.0 / (c - j55)
+        a33 = -V[_ix(_OJ + B30, r)] * _p(V, kernels.KI, r) * ic * ic - V[_ix(_OJ + B31, r)] * ic + c - V[
+            _ix(_OJ + B33, r)]
+        a34 = -V[_ix(_OJ + B32, r)] * ic - V[_ix(_OJ + B34, r)]
+        a43 = -V[_ix(_OJ + B41, r)] * ic - V[_ix(_OJ + B43, r)]
+        a44 = -V[_ix(_OJ + B42, r)] * ic + c - j44 - j45 * azv * d
+        det = a33 * a44 - a34 * a43
+        V[_ix(_OW + _WC, r)], V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)] = c, ic, d
+        V[_ix(_OW + _W0, r)], V[_ix(_OW + _W1, r)] = a44 / det, -a34 / det
+        V[_ix(_OW + _W2, r)], V[_ix(_OW + _W3, r)] = -a43 / det, a33 / det
+        V[_ix(_OW + _WDET, r)] = det
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -732,36 +730,34 @@ def _lanes_solve(system, V, w):
     for r in range(w if alpha else 0):
         ic, d = V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)]
         ki = _p(V, kernels.KI, r)
-        if True:
-            r0, r1, r2, r3 = V[_ix(_OR, r)], V[_ix(_OR + 1, r)], V[_ix(_OR + 2, r)], V[_ix(_OR + 3, r)]
-            j20 = V[_ix(_OJ + A20, r)]
-            rhs2 = (r2 + j20 * r0 * ic + j20 * ki * r1 * ic * ic + V[_ix(_OJ + A21, r)] * r1 * ic
-                    + V[_ix(_OJ + A23, r)] * r3 * d)
-            k2 = rhs2 * V[_ix(_OW + _W0, r)]
-            k1 = (r1 + k2) * ic
-            V[_ix(_OR, r)] = (r0 + ki * k1) * ic
-            V[_ix(_OR + 1, r)] = k1
-            V[_ix(_OR + 3, r)] = (r3 + V[_ix(_OJ + A32, r)] * k2) * d
-            V[_ix(_OR + 2, r)] = k2
+        r0, r1, r2, r3 = V[_ix(_OR, r)], V[_ix(_OR + 1, r)], V[_ix(_OR + 2, r)], V[_ix(_OR + 3, r)]
+        j20 = V[_ix(_OJ + A20, r)]
+        rhs2 = (r2 + j20 * r0 * ic + j20 * ki * r1 * ic * ic + V[_ix(_OJ + A21, r)] * r1 * ic
+                + V[_ix(_OJ + A23, r)] * r3 * d)
+        k2 = rhs2 * V[_ix(_OW + _W0, r)]
+        k1 = (r1 + k2) * ic
+        V[_ix(_OR, r)] = (r0 + ki * k1) * ic
+        V[_ix(_OR + 1, r)] = k1
+        V[_ix(_OR + 3, r)] = (r3 + V[_ix(_OJ + A32, r)] * k2) * d
+        V[_ix(_OR + 2, r)] = k2
     for r in range(0 if alpha else w):
         ic, d = V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)]
         ki = _p(V, kernels.KI, r)
-        if True:
-            r0, r1, r2 = V[_ix(_OR, r)], V[_ix(_OR + 1, r)], V[_ix(_OR + 2, r)]
-            r3, r4, r5 = V[_ix(_OR + 3, r)], V[_ix(_OR + 4, r)], V[_ix(_OR + 5, r)]
-            rhs3 = (r3 + V[_ix(_OJ + B30, r)] * (r0 * ic + ki * r1 * ic * ic) + V[_ix(_OJ + B31, r)] * r1 * ic
-                    + V[_ix(_OJ + B32, r)] * r2 * ic)
-            rhs4 = (r4 + V[_ix(_OJ + B41, r)] * r1 * ic + V[_ix(_OJ + B42, r)] * r2 * ic
-                    + V[_ix(_OJ + B45, r)] * r5 * d)
-            k3 = V[_ix(_OW + _W0, r)] * rhs3 + V[_ix(_OW + _W1, r)] * rhs4
-            k4 = V[_ix(_OW + _W2, r)] * rhs3 + V[_ix(_OW + _W3, r)] * rhs4
-            k1 = (r1 + k3) * ic
-            V[_ix(_OR, r)] = (r0 + ki * k1) * ic
-            V[_ix(_OR + 1, r)] = k1
-            V[_ix(_OR + 2, r)] = (r2 + k4) * ic
-            V[_ix(_OR + 5, r)] = (r5 + V[_ix(_OJ + B54, r)] * k4) * d
-            V[_ix(_OR + 3, r)] = k3
-            V[_ix(_OR + 4, r)] = k4
+        r0, r1, r2 = V[_ix(_OR, r)], V[_ix(_OR + 1, r)], V[_ix(_OR + 2, r)]
+        r3, r4, r5 = V[_ix(_OR + 3, r)], V[_ix(_OR + 4, r)], V[_ix(_OR + 5, r)]
+        rhs3 = (r3 + V[_ix(_OJ + B30, r)] * (r0 * ic + ki * r1 * ic * ic) + V[_ix(_OJ + B31, r)] * r1 * ic
+                + V[_ix(_OJ + B32, r)] * r2 * ic)
+        rhs4 = (r4 + V[_ix(_OJ + B41, r)] * r1 * ic + V[_ix(_OJ + B42, r)] * r2 * ic
+                + V[_ix(_OJ + B45, r)] * r5 * d)
+        k3 = V[_ix(_OW + _W0, r)] * rhs3 + V[_ix(_OW + _W1, r)] * rhs4
+        k4 = V[_ix(_OW + _W2, r)] * rhs3 + V[_ix(_OW + _W3, r)] * rhs4
+        k1 = (r1 + k3) * ic
+        V[_ix(_OR, r)] = (r0 + ki * k1) * ic
+        V[_ix(_OR + 1, r)] = k1
+        V[_ix(_OR + 2, r)] = (r2 + k4) * ic
+        V[_ix(_OR + 5, r)] = (r5 + V[_ix(_OJ + B54, r)] * k4) * d
+        V[_ix(_OR + 3, r)] = k3
+        V[_ix(_OR + 4, r)] = k4
 
 
 @njit(cache=True, error_model="numpy")
