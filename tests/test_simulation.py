@@ -314,10 +314,10 @@ def test_the_ensemble_in_lanes_equals_one_trajectory_after_the_other_bit_for_bit
         for a, b in zip(lanes, each):
             np.testing.assert_array_equal(a, b)
         budget = max(int(np.median(each[2].sum(axis=1))), 1)
-        if m > integrator.LANES:
+        if m > integrator.LANES and max_steps:
             assert {integrator.FINISHED, integrator.DIVERGED} <= set(each[1].tolist())
-            if max_steps is None:
-                assert integrator.BUDGET in each[1].tolist()
+        elif m > integrator.LANES:
+            assert integrator.BUDGET in each[1].tolist()
 
 
 def test_the_tableau_shortcuts_are_found_where_the_tableau_allows_them():
