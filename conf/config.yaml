@@ -7,6 +7,8 @@ defaults:
   - cluster: local
   - solver: default
   - identification: default
+  - uncertainty: identified
+  - design: default
   - _self_
 
 paths:

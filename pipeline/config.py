@@ -145,6 +145,18 @@ class IdentificationConfig:
 
 
 @dataclass
+class UncertaintyConfig:
+    """A box of uncertain parameters (robust analysis, design): ``ranges`` maps any of fC, fS, vs, sigma0,
+    sigma1, sigma2, mt, mb, kfi, cfi and vr to ``[min, max]`` or ``{rel: r}`` (nominal·(1 ± r));
+    ``search`` overrides :class:`fistage.robust.SearchOptions`. Checked in :mod:`pipeline.uncertainty`."""
+
+    name: str = ""
+    description: str = ""
+    ranges: dict[str, Any] = field(default_factory=dict)
+    search: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
 class PathsConfig:
     outputs: str = "outputs"
 
@@ -156,6 +168,8 @@ class Config:
     cluster: ClusterConfig = field(default_factory=ClusterConfig)
     solver: Any = None                    # schema: solver_schema() (SolverOptions)
     identification: IdentificationConfig = field(default_factory=IdentificationConfig)
+    uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
+    design: Any = None                    # schema: pipeline.design.DesignConfig (read by make design only)
     paths: PathsConfig = field(default_factory=PathsConfig)
 
 
@@ -172,6 +186,7 @@ def register() -> None:
     cs.store(group="cluster", name="cluster_schema", node=ClusterConfig)
     cs.store(group="solver", name="solver_schema", node=solver_schema())
     cs.store(group="identification", name="identification_schema", node=IdentificationConfig)
+    cs.store(group="uncertainty", name="uncertainty_schema", node=UncertaintyConfig)
     resolvers = {"div": _div, "mul": lambda a, b: float(a) * float(b), "sqrt": lambda a: math.sqrt(float(a))}
     for name, fn in resolvers.items():
         if not OmegaConf.has_resolver(name):

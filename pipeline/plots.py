@@ -26,6 +26,7 @@ from .spec import View  # noqa: E402
 SYSTEM_TITLES = {"alpha": "System α (rigid stage)", "beta": "System β (with friction isolator)"}
 STABLE_COLOUR = "#cfe3f5"
 BOUNDARY_COLOUR = "#d62728"
+ROBUST_COLOUR = "#5b9bd5"
 CLASS_COLOURS = ("#f7d94c", "#f39c34", "#3b6fb6", "#bbbbbb")   # Fig. 5: yellow, orange, blue (+ grey)
 CLASS_LABELS = ("stable at $v_r$ and isolated", "unstable at $v_r$, stable isolated", "unstable in both",
                 "stable at $v_r$, unstable isolated")
@@ -988,10 +989,41 @@ def coexistence(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     return fig
 
 
+def robust_region(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Nominal stable region (light) and the region stable for every member of the uncertainty set
+    (dark), with both refined boundaries; a subplot per panel and system (and family member)."""
+    fig, cells = _layout(panels, expand_families=True)
+    for (pname, system, member), ax in cells:
+        ds = panels[pname]
+        sub = ds.sel(system=system).isel(member)
+        xname, yname = _stable_region(ax, ds, sub)
+        robust = sub["stable_robust"].transpose(yname, xname).values.astype(float)
+        ax.contourf(ds[xname].values, ds[yname].values, robust, levels=[0.5, 1.5], colors=[ROBUST_COLOUR])
+        ax.plot(sub.nominal_boundary_x.values, sub.nominal_boundary_y.values, color="0.35", lw=1.0, ls="--")
+        _boundary(ax, sub)
+        _setup(ax, ds, xname, yname)
+        _mark_default(ax, ds, xname, yname)
+        title = _title(view, pname, system, len(panels), _single_system(panels) is not None)
+        ax.set_title(title + (f"\n{_member_title(ds, member)}" if member else ""))
+        ax.text(0.03, 0.97, f"nominal {100 * float(sub.stable.mean()):.1f}%, robust "
+                f"{100 * float(sub.stable_robust.mean()):.1f}% of grid", transform=ax.transAxes,
+                va="top", fontsize=7, bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.5))
+    handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"),
+               plt.Rectangle((0, 0), 1, 1, fc=ROBUST_COLOUR, ec="none"),
+               plt.Line2D([], [], color="0.35", lw=1.0, ls="--"),
+               plt.Line2D([], [], color=BOUNDARY_COLOUR, lw=1.4),
+               plt.Line2D([], [], marker="*", ms=9, mfc="gold", mec="k", ls="none")]
+    fig.legend(handles, ["stable at the nominal parameters", "stable for every member of the set",
+                         "nominal boundary", "robust boundary (worst-case max Re λ = 0)", "default parameters"],
+               loc="outside lower center", ncol=3, frameon=False)
+    _suptitle(fig, panels, view)
+    return fig
+
+
 KINDS = {"region": region, "families": families, "classes": classes, "locus": locus, "simmap": simmap,
          "timeseries": timeseries, "phase": phase, "cycles": cycles, "section": section, "lyapmap": lyapmap,
          "stribeck": stribeck, "frf": frf, "hopf": hopf, "branches": branches, "orbit": orbit,
-         "coexistence": coexistence}
+         "coexistence": coexistence, "robust": robust_region}
 
 
 def draw(view: View, panels: dict[str, xr.Dataset]) -> plt.Figure:

@@ -73,6 +73,7 @@ PLOTS: dict[str, PlotKind] = {
     "branches": PlotKind(frozenset({"cycles"})),
     "orbit": PlotKind(frozenset({"poincare", "lyapunov"}), line=True),
     "coexistence": PlotKind(frozenset({"hopf", "coexistence"})),
+    "robust": PlotKind(frozenset({"robust"}), None),
 }
 
 
@@ -499,7 +500,8 @@ def _resolve(cfg: DictConfig, check_plot: bool) -> Resolved:
                f"no analysis takes options by that name; known: {', '.join(analyses.SETTINGS) or 'none'}")
         _check(kind_name in used, f"figure.options.{kind_name}", f"no panel of this figure runs {kind_name!r}")
     ident = _typed(IdentificationConfig, cfg.identification, "identification")
-    ctx = Context(bool(fig.isolated), float(fig.boundary_rtol), solver, ident, ROOT, Path(str(cfg.paths.outputs)))
+    ctx = Context(bool(fig.isolated), float(fig.boundary_rtol), solver, ident, ROOT, Path(str(cfg.paths.outputs)),
+                  uncertainty=OmegaConf.to_container(cfg.uncertainty, resolve=True), params=params)
     specs, views = [], {}
     for name, key, pc in _panel_configs(fig):
         spec, view = _panel(cfg, params, name, key, pc, ctx)

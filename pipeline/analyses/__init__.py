@@ -19,6 +19,7 @@ no code outside it branches on an analysis name.
 * ``hopf`` — Hopf curves continued from the linear boundary, with l1 and special points (Fig. 22).
 * ``cycles`` — limit-cycle branches by shooting continuation, with Floquet multipliers (Fig. 23).
 * ``coexistence`` — several initial states per grid point, their end states compared (Fig. 25).
+* ``robust`` — the worst-case margin over an uncertainty set per grid point, robust and nominal boundaries.
 
 A kind with settings of its own (``figure.options.<kind>``) names their schema in :data:`SETTINGS`;
 its ``options`` callable then takes ``(context, settings)``.
@@ -36,10 +37,11 @@ from .linear import LINEAR
 from .locus import LOCUS
 from .lyapunov import LYAPUNOV
 from .poincare import POINCARE
+from .robust import ROBUST
 from .simulate import MAP, TRAJECTORIES
 
 REGISTRY: dict[str, Analysis] = {a.name: a for a in (LINEAR, LOCUS, MAP, TRAJECTORIES, LYAPUNOV, POINCARE,
-                                                       IDENTIFICATION, HOPF, CYCLES, COEXISTENCE)}
+                                                       IDENTIFICATION, HOPF, CYCLES, COEXISTENCE, ROBUST)}
 #: kind → the schema of its ``figure.options.<kind>`` (a dataclass)
 SETTINGS: dict[str, type] = {POINCARE.name: poincare.Settings, COEXISTENCE.name: coexistence.Settings}
 

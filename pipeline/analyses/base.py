@@ -45,6 +45,8 @@ class Context:
     root: Any                    # the project directory (relative measurement paths resolve against it)
     outputs: Any = None          # paths.outputs: where every written file must stay (a Path)
     panel: PanelContext | None = None
+    uncertainty: Any = None      # the ``uncertainty`` group as plain data (checked by the kinds that use it)
+    params: Any = None           # the resolved params config (the nominal point of an uncertainty set)
 
 
 @dataclass(frozen=True)
