@@ -63,3 +63,9 @@ distclean: clean
 
 report: figures
 	$(PY) -m pipeline.report
+
+# A robust design over the uncertainty set (pipeline.design): writes outputs/design/design.json and
+# conf/params/designed.yaml (then params=designed runs any figure at the design).
+.PHONY: design
+design: $(STAMP)
+	$(PY) -m pipeline.design $(ARGS)

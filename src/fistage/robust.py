@@ -15,7 +15,8 @@ eigenvalue call, :func:`fistage.stability.margin`):
    interior worst cases — vr_min, vr_max, a log grid between them and vs/√2 of
    that corner (where the negative friction damping σ1·ρ_f·v²/v_s² peaks, the
    worst vr usually sits inside the range) — plus seeded random samples of the box;
-2. local: from the ``starts`` best distinct candidates of each point a compass
+2. local: the ``starts`` best candidates of each point each scan vr on a fine grid (the margin along
+   vr can have several humps), then a compass
    search (±step along every coordinate of the box normalised to [0, 1], the
    step halved when no move improves) climbs to a local maximum, respecting the
    bounds.
@@ -32,6 +33,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import differential_evolution
 
 from . import stability
 from .params import UNITS, Params
@@ -169,18 +171,21 @@ class SearchOptions:
     #: seeded uniform samples of the normalised box
     samples: int = 64
     #: vr values per corner, log-spaced over [vr_min, vr_max] (vs/√2 of the corner is added)
-    vr_grid: int = 5
+    vr_grid: int = 7
     #: at most this many corners (all of them when 2^(d−1) is not larger, else a seeded subset)
     max_corners: int = 256
-    #: local searches per point, from its best distinct candidates
-    starts: int = 1
+    #: local searches per point, from its best candidates
+    starts: int = 3
+    #: before the local search, each start scans vr over this many log-spaced values (0: no scan): the
+    #: margin along vr can have several humps near vs/√2, which a coarse grid straddles
+    vr_scan: int = 25
     #: compass-search step halvings (the final step is step/2^iterations of the box)
     iterations: int = 10
     step: float = 0.25
     seed: int = 0
 
     def check(self) -> None:
-        for name in ("samples", "vr_grid", "max_corners", "starts", "iterations"):
+        for name in ("samples", "vr_grid", "max_corners", "starts", "iterations", "vr_scan"):
             if getattr(self, name) < 0:
                 raise ValueError(f"{name}: must be ≥ 0 (got {getattr(self, name)})")
         if self.starts < 1:
@@ -262,6 +267,18 @@ def worst_case(system: System, p: Params, uset: UncertaintySet, options: SearchO
     order = np.argsort(-m, axis=1)[:, :options.starts]
     x = np.take_along_axis(u, order[..., None], axis=1)             # (G, S, d)
     fx = np.take_along_axis(m, order, axis=1)                       # (G, S)
+    if options.vr_scan > 0:
+        vr_i = uset.names.index("vr")
+        s = x.shape[1]
+        scan = np.repeat(x[:, :, None, :], options.vr_scan, axis=2)
+        scan[..., vr_i] = np.linspace(0.0, 1.0, options.vr_scan)
+        fs = evaluate(system, q, uset, uset.values(scan.reshape(g, -1, d))).reshape(g, s, options.vr_scan)
+        fs = np.where(np.isnan(fs), np.inf, fs)
+        j = np.argmax(fs, axis=2)
+        fj = np.take_along_axis(fs, j[..., None], axis=2)[..., 0]
+        better = fj > fx
+        x = np.where(better[..., None], np.take_along_axis(scan, j[..., None, None], axis=2)[:, :, 0], x)
+        fx = np.where(better, fj, fx)
     step = np.full(x.shape[:2], options.step)
     eye = np.eye(d)
     for _ in range(options.iterations):
@@ -294,3 +311,179 @@ def dense_worst(system: System, p: Params, uset: UncertaintySet, n: int = 10000,
     m = evaluate(system, p, uset, uset.values(u)[None])[0]
     i = int(np.nanargmax(m))
     return float(m[i]), uset.values(u[i])
+
+
+# -- robust design ----------------------------------------------------------------------------------
+
+#: What a design may choose: the gains, and for System β the FI stiffness and damping scalings.
+DESIGN_VARIABLES = ("kp", "kd", "ki", "uk", "uc")
+
+#: The search that certifies a design: far more candidates than the one the optimiser climbs with.
+CERTIFY = SearchOptions(samples=4096, vr_grid=33, max_corners=4096, starts=6, iterations=16, vr_scan=97, seed=7)
+
+
+def bandwidth(system: System, p: Params):
+    """ω_b = √(k_p/m_α) (rad/s), m_α = m_t + m_b at the nominal masses: the design's bandwidth measure
+    (monotone in k_p/m_α)."""
+    return np.sqrt(np.asarray(p.kp, float) / p.m_alpha)
+
+
+@dataclass(frozen=True)
+class DesignProblem:
+    """Choose ``variables`` (log-uniform within ``bounds``) at the nominal ``params`` over the set.
+
+    ``objective``: ``margin`` minimises the worst-case margin; ``bandwidth`` maximises ω_b subject to
+    worst-case margin ≤ −``required_margin``."""
+
+    system: System
+    params: Params
+    uset: UncertaintySet
+    bounds: tuple[tuple[str, float, float], ...]
+    objective: str = "margin"
+    required_margin: float = 0.0
+    search: SearchOptions = SearchOptions()
+
+    @property
+    def variables(self) -> tuple[str, ...]:
+        return tuple(b[0] for b in self.bounds)
+
+    def at(self, x: np.ndarray) -> Params:
+        """The parameters at design points ``x`` (…, k), log10 of the variables."""
+        x = np.asarray(x, float)
+        return self.params.replace(**{n: 10.0 ** x[..., i] for i, n in enumerate(self.variables)})
+
+    def log_bounds(self) -> list[tuple[float, float]]:
+        return [(math.log10(lo), math.log10(hi)) for _, lo, hi in self.bounds]
+
+    def worst(self, x: np.ndarray):
+        """Worst-case margin and the members attaining it at design points ``x`` (S, k)."""
+        return worst_case(self.system, self.at(x), self.uset, self.search)
+
+    def cost(self, x: np.ndarray) -> np.ndarray:
+        """What the optimiser minimises at ``x`` (S, k): the worst-case margin, or −log10 ω_b plus a
+        penalty that grows with the violation of the margin demand."""
+        m = self.worst(x)[0]
+        if self.objective == "margin":
+            return m
+        violation = np.maximum(0.0, m + self.required_margin)
+        return -np.log10(bandwidth(self.system, self.at(x))) + 10.0 * (violation > 0) + violation
+
+    def feasible(self, margin: float) -> bool:
+        return self.objective == "margin" or margin <= -self.required_margin
+
+
+def certify(problem: DesignProblem, x: np.ndarray, dense: int = 10000) -> dict:
+    """The worst-case margin of one design ``x`` (k,), by the optimiser's search, the certifying search
+    and ``dense`` seeded samples; the largest of the three, and the member that attains it."""
+    p = problem.at(np.asarray(x, float))
+    runs = {"search": worst_case(problem.system, p, problem.uset, problem.search),
+            "certify": worst_case(problem.system, p, problem.uset, CERTIFY),
+            "dense": dense_worst(problem.system, p, problem.uset, n=dense)}
+    which = max(runs, key=lambda k: runs[k][0])
+    return {"margin": float(runs[which][0]), "by": which,
+            "worst": dict(zip(problem.uset.names, map(float, runs[which][1]))),
+            "margins": {k: float(v[0]) for k, v in runs.items()},
+            "nominal_margin": float(stability.margin(problem.system, p))}
+
+
+def optimise(problem: DesignProblem, *, seed: int = 1, maxiter: int = 25, popsize: int = 10):
+    """Differential evolution over the log-bounds (scipy; vectorised: a generation in one batched search),
+    then a local compass refinement from its best point (:func:`refine`). Returns ``(x, cost, evaluations)``."""
+    bounds = problem.log_bounds()
+    count = [0]
+
+    def vec(xt):                         # scipy passes (k, S) when vectorized
+        xs = np.atleast_2d(np.asarray(xt, float).T)
+        count[0] += len(xs)
+        return problem.cost(xs)
+
+    de = differential_evolution(vec, bounds, seed=seed, maxiter=maxiter, popsize=popsize, polish=False,
+                                vectorized=True, updating="deferred", tol=1e-6, init="sobol")
+    x, f = refine(problem, de.x, float(de.fun), count)
+    return np.asarray(x, float), f, count[0]
+
+
+def refine(problem: DesignProblem, x: np.ndarray, f: float, count: list | None = None, *, iterations: int = 14,
+           step: float = 0.05):
+    """Local refinement: a compass search in the log-variables (±step·width along each, a whole pattern
+    in one batched search; the step halved when nothing improves), within the bounds."""
+    lb = np.array(problem.log_bounds())
+    span = lb[:, 1] - lb[:, 0]
+    k = len(x)
+    x = np.asarray(x, float).copy()
+    for _ in range(iterations):
+        trials = np.clip(np.concatenate([x + step * np.diag(span), x - step * np.diag(span)]), lb[:, 0], lb[:, 1])
+        ft = problem.cost(trials)
+        if count is not None:
+            count[0] += 2 * k
+        j = int(np.argmin(ft))
+        if ft[j] < f:
+            x, f = trials[j], float(ft[j])
+        else:
+            step /= 2
+    return x, f
+
+
+def backoff(problem: DesignProblem, x: np.ndarray, cert: dict, *, steps: int = 30):
+    """A bandwidth design whose certified margin misses the demand: bisect k_p (log) between its lower bound
+    and the design until the certified worst case meets it. Returns ``(x, cert)``."""
+    if problem.feasible(cert["margin"]) or "kp" not in problem.variables:
+        return x, cert
+    i = problem.variables.index("kp")
+    lo, hi = problem.log_bounds()[i][0], x[i]
+    best = None
+    for _ in range(steps):
+        mid = x.copy()
+        mid[i] = 0.5 * (lo + hi)
+        c = certify(problem, mid, dense=2000)
+        if problem.feasible(c["margin"]):
+            lo, best = mid[i], (mid, c)
+        else:
+            hi = mid[i]
+        if hi - lo < 1e-4:
+            break
+    if best is None:
+        return x, cert
+    return best[0], certify(problem, best[0])
+
+
+def pareto(problem: DesignProblem, n: int = 8, *, samples: int = 48, iterations: int = 8, seed: int = 3):
+    """The front of bandwidth against worst-case margin: at ``n`` values of k_p (log-spaced over its bounds)
+    the least worst-case margin over the other variables, by a seeded sample of their box and a compass
+    search from the best sample, all k_p values at once. Returns ``(kp, bandwidth, margin, x)``; the
+    non-dominated points are those where no larger k_p has a lower margin."""
+    names = problem.variables
+    if "kp" not in names:
+        raise ValueError("kp: a Pareto front of bandwidth needs kp among the design variables")
+    i = names.index("kp")
+    lb = np.array(problem.log_bounds())
+    kp = np.linspace(lb[i, 0], lb[i, 1], n)
+    rest = [j for j in range(len(names)) if j != i]
+    rng = np.random.default_rng(seed)
+    u = rng.random((samples, len(rest)))
+    x = np.empty((n, samples, len(names)))
+    x[..., i] = kp[:, None]
+    x[..., rest] = lb[rest, 0] + u * (lb[rest, 1] - lb[rest, 0])
+    m = problem.worst(x.reshape(-1, len(names)))[0].reshape(n, samples)
+    k = np.argmin(m, axis=1)
+    best = x[np.arange(n), k]
+    fbest = m[np.arange(n), k]
+    step = np.full(n, 0.25) * 1.0
+    span = lb[:, 1] - lb[:, 0]
+    for _ in range(iterations):
+        trials = []
+        for j in rest:
+            for sgn in (1.0, -1.0):
+                t = best.copy()
+                t[:, j] = np.clip(t[:, j] + sgn * step * span[j], lb[j, 0], lb[j, 1])
+                trials.append(t)
+        t = np.stack(trials, axis=1)                                  # (n, T, k)
+        ft = problem.worst(t.reshape(-1, len(names)))[0].reshape(n, -1)
+        j = np.argmin(ft, axis=1)
+        fj = ft[np.arange(n), j]
+        better = fj < fbest
+        best = np.where(better[:, None], t[np.arange(n), j], best)
+        fbest = np.where(better, fj, fbest)
+        step = np.where(better, step, step / 2)
+    p = problem.at(best)
+    return 10.0 ** kp, bandwidth(problem.system, p), fbest, best
