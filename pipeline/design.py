@@ -22,6 +22,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from omegaconf import OmegaConf
 
 from fistage import robust, systems
@@ -34,6 +35,8 @@ from .analyses.robust import resolve_set
 from .conf import compose
 from .spec import ROOT, ConfigError, resolve
 
+#: A run has settled when the tail amplitude of ε̇ is below this fraction of v_r.
+SETTLED = 1e-3
 KEYS = ("system", "objective", "required_margin", "bounds", "seed", "maxiter", "popsize", "pareto", "write_params")
 #: The params files that ship with the project and are never overwritten.
 SHIPPED = ("default.yaml", "identified.yaml")
@@ -149,12 +152,24 @@ def run(spec: DesignSpec) -> dict:
     x, cert = robust.backoff(pr, x, cert)
     p = pr.at(x)
     design = {n: float(getattr(p, n)) for n in pr.variables}
+    # validation by simulation: at the design and at the member attaining its worst case, from rest and a kick
+    worst = p.replace(**cert["worst"])
+    both = Params(**{n: np.array([float(getattr(p, n)), float(getattr(worst, n))]) for n in names()})
+    # long enough for the slowest certified mode to decay by e^-25 (at least 600 t_n, at most 2·10⁴)
+    wn = float(np.max(pr.system.omega_n(both)))
+    horizon = min(2e4, max(600.0, 25.0 * wn / max(abs(cert["margin"]), 1e-9)))
+    runs = robust.settling(pr.system, both, horizon_tn=horizon)
+    validation = {start: {member: {"status": int(r["status"][i]), "tail_amp_deps_over_vr": float(r["amp"][i])}
+                          for i, member in enumerate(("nominal", "worst"))} for start, r in runs.items()}
     record = {
         "system": pr.system.name, "objective": pr.objective, "required_margin": pr.required_margin,
         "uncertainty": spec.uncertainty, "ranges": [list(r) for r in pr.uset.ranges],
         "bounds": [list(b) for b in pr.bounds], "design": design,
         "bandwidth": float(robust.bandwidth(pr.system, p)), "certificate": cert,
         "feasible": bool(pr.feasible(cert["margin"])), "evaluations": int(evaluations),
+        "simulation": validation, "simulation_horizon_tn": horizon,
+        "settles": bool(all(v["status"] == 0 and v["tail_amp_deps_over_vr"] < SETTLED
+                            for r in validation.values() for v in r.values())),
         "seconds": round(time.perf_counter() - t0, 2),
         "settings": {"seed": spec.seed, "maxiter": spec.maxiter, "popsize": spec.popsize},
         "params": {n: float(getattr(p, n)) for n in names()},
@@ -175,6 +190,10 @@ def describe(record: dict, spec: DesignSpec) -> str:
              f"{c['margins']['certify']:.6g}, dense {c['margins']['dense']:.6g}); "
              f"nominal {c['nominal_margin']:.6g} 1/s",
              f"  worst case at {w}",
+             "  simulated at the design and at its worst case, from rest and from a kick: "
+             + ("every run settles" if record["settles"] else "NOT every run settles")
+             + " (tail amplitude of ε̇/vr ≤ "
+             + f"{max(v['tail_amp_deps_over_vr'] for r in record['simulation'].values() for v in r.values()):.2g})",
              f"  {record['evaluations']} design points in {record['seconds']} s; wrote {spec.outputs / 'design.json'} "
              f"and {spec.write_params} (use params={spec.write_params.stem})"]
     if not record["feasible"]:
@@ -189,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
         spec = read(argv)
         record = run(spec)
         print(describe(record, spec), flush=True)
-        return 0 if record["feasible"] else 1
+        return 0 if record["feasible"] and record["settles"] else 1
     return 2
 
 

@@ -1020,10 +1020,55 @@ def robust_region(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     return fig
 
 
+PARETO_STYLE = {"alpha": ("#1f77b4", "o", "System α: $k_d$, $k_i$ free"),
+                "beta": ("#d62728", "s", "System β: $k_d$, $k_i$ free"),
+                "beta_fi": ("#2ca02c", "D", "System β: $k_d$, $k_i$, $υ_k$, $υ_c$ free")}
+
+
+def pareto(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Bandwidth against the least worst-case margin, one line per front (filled markers: non-dominated),
+    and the design variables that attain each point."""
+    ds = D.role(panels, "pareto")
+    fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.6), layout="constrained")
+    front, kd_ax, ki_ax, fi_ax = axes.ravel()
+    for name in ds.front.values:
+        f = ds.sel(front=name)
+        colour, marker, label = PARETO_STYLE.get(str(name), ("k", "o", str(name)))
+        bw, m, nd = f.bandwidth.values, f.margin_worst.values, f.nondominated.values.astype(bool)
+        front.plot(bw, m, color=colour, lw=1.0, alpha=0.7)
+        front.plot(bw[nd], m[nd], ls="none", marker=marker, ms=5, color=colour, label=label)
+        front.plot(bw[~nd], m[~nd], ls="none", marker=marker, ms=5, mfc="white", color=colour)
+        kd_ax.plot(bw, f.kd.values, color=colour, marker=marker, ms=4, lw=1.0)
+        ki_ax.plot(bw, f.ki.values, color=colour, marker=marker, ms=4, lw=1.0)
+        if "uk" in str(f.front_variables.values):
+            fi_ax.plot(bw, f.uk.values, color=colour, marker=marker, ms=4, lw=1.0, label=r"$υ_k$")
+            fi_ax.plot(bw, f.uc.values, color=colour, marker=marker, ms=4, lw=1.0, ls="--", mfc="white",
+                       label=r"$υ_c$")
+    front.axhline(0.0, color="0.3", lw=0.8)
+    front.set_ylabel("least worst-case margin (1/s)")
+    front.set_title("(a) Pareto front (filled: non-dominated)")
+    front.legend(fontsize=7, frameon=False, loc="best")
+    for ax, label, title in ((kd_ax, r"$k_d$ (N·s/m)", "(b) derivative gain"),
+                             (ki_ax, r"$k_i$ (N/(m·s))", "(c) integral gain"),
+                             (fi_ax, "scaling (1)", r"(d) β, FI scalings $υ_k$, $υ_c$ (green front)")):
+        ax.set_yscale("log")
+        ax.set_ylabel(label)
+        ax.set_title(title)
+    if fi_ax.lines:
+        fi_ax.legend(fontsize=7, frameon=False, loc="best")
+    for ax in axes.ravel():
+        ax.set_xscale("log")
+        ax.set_xlabel(r"bandwidth $\sqrt{k_p/m_\alpha}$ (rad/s)")
+        ax.grid(True, which="major", lw=0.3, alpha=0.5)
+    fig.suptitle(view.title)
+    return fig
+
+
 KINDS = {"region": region, "families": families, "classes": classes, "locus": locus, "simmap": simmap,
          "timeseries": timeseries, "phase": phase, "cycles": cycles, "section": section, "lyapmap": lyapmap,
          "stribeck": stribeck, "frf": frf, "hopf": hopf, "branches": branches, "orbit": orbit,
-         "coexistence": coexistence, "robust": robust_region}
+         "coexistence": coexistence, "robust": robust_region,
+         "pareto": pareto}
 
 
 def draw(view: View, panels: dict[str, xr.Dataset]) -> plt.Figure:

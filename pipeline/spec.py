@@ -74,6 +74,7 @@ PLOTS: dict[str, PlotKind] = {
     "orbit": PlotKind(frozenset({"poincare", "lyapunov"}), line=True),
     "coexistence": PlotKind(frozenset({"hopf", "coexistence"})),
     "robust": PlotKind(frozenset({"robust"}), None),
+    "pareto": PlotKind(frozenset({"pareto"})),
 }
 
 

@@ -13,7 +13,7 @@ def defaults():
     return Params()
 
 
-RESOLUTION = {"fig08": 161, "fig12": 12, "fig21": 6, "fig24": 8, "fig25": 4}
+RESOLUTION = {"fig08": 161, "fig12": 12, "fig21": 6, "fig24": 8, "fig25": 4, "fig27": 8}
 #: Extra overrides that keep a figure's test computation short.
 QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=300001"),
          # branch (a) just past the onset of sticking and its first period doubling, (b) a short way from its Hopf point
@@ -22,7 +22,9 @@ QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=30000
                    "figure.continuation.samples=400"),
          "fig24": ("figure.solver.horizon_tn=800", "figure.solver.samples=40001",
                    "figure.solver.lyapunov_transient_tn=300"),
-         "fig25": ("figure.solver.horizon_tn=2000", "figure.solver.tail_samples=1000")}
+         "fig25": ("figure.solver.horizon_tn=2000", "figure.solver.tail_samples=1000"),
+         "fig28": ("figure.options.pareto.points=3", "+figure.options.pareto.samples=6",
+                   "+figure.options.pareto.iterations=2")}
 
 
 @pytest.fixture(scope="session")

@@ -20,6 +20,7 @@ no code outside it branches on an analysis name.
 * ``cycles`` — limit-cycle branches by shooting continuation, with Floquet multipliers (Fig. 23).
 * ``coexistence`` — several initial states per grid point, their end states compared (Fig. 25).
 * ``robust`` — the worst-case margin over an uncertainty set per grid point, robust and nominal boundaries.
+* ``pareto`` — the front of bandwidth against worst-case margin over an uncertainty set (Fig. 28).
 
 A kind with settings of its own (``figure.options.<kind>``) names their schema in :data:`SETTINGS`;
 its ``options`` callable then takes ``(context, settings)``.
@@ -27,7 +28,7 @@ its ``options`` callable then takes ``(context, settings)``.
 
 from __future__ import annotations
 
-from . import coexistence, poincare
+from . import coexistence, pareto, poincare
 from .base import Analysis, Context, run_block
 from .coexistence import COEXISTENCE
 from .cycles import CYCLES
@@ -36,14 +37,17 @@ from .identification import IDENTIFICATION
 from .linear import LINEAR
 from .locus import LOCUS
 from .lyapunov import LYAPUNOV
+from .pareto import PARETO
 from .poincare import POINCARE
 from .robust import ROBUST
 from .simulate import MAP, TRAJECTORIES
 
 REGISTRY: dict[str, Analysis] = {a.name: a for a in (LINEAR, LOCUS, MAP, TRAJECTORIES, LYAPUNOV, POINCARE,
-                                                       IDENTIFICATION, HOPF, CYCLES, COEXISTENCE, ROBUST)}
+                                                       IDENTIFICATION, HOPF, CYCLES, COEXISTENCE, ROBUST,
+                                                       PARETO)}
 #: kind → the schema of its ``figure.options.<kind>`` (a dataclass)
-SETTINGS: dict[str, type] = {POINCARE.name: poincare.Settings, COEXISTENCE.name: coexistence.Settings}
+SETTINGS: dict[str, type] = {POINCARE.name: poincare.Settings, COEXISTENCE.name: coexistence.Settings,
+                             PARETO.name: pareto.Settings}
 
 __all__ = ["REGISTRY", "SETTINGS", "Analysis", "Context", "get", "run_block"]
 

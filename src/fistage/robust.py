@@ -28,6 +28,7 @@ evaluated: the worst case it returns is attained by the parameters it returns.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
@@ -35,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import differential_evolution
 
-from . import stability
+from . import integrator, simulation, stability
 from .params import UNITS, Params
 from .systems import System
 
@@ -447,43 +448,83 @@ def backoff(problem: DesignProblem, x: np.ndarray, cert: dict, *, steps: int = 3
     return best[0], certify(problem, best[0])
 
 
-def pareto(problem: DesignProblem, n: int = 8, *, samples: int = 48, iterations: int = 8, seed: int = 3):
+def pareto(problem: DesignProblem, n: int = 8, *, samples: int = 48, iterations: int = 8, seed: int = 3,
+           rounds: int = 2):
     """The front of bandwidth against worst-case margin: at ``n`` values of k_p (log-spaced over its bounds)
-    the least worst-case margin over the other variables, by a seeded sample of their box and a compass
-    search from the best sample, all k_p values at once. Returns ``(kp, bandwidth, margin, x)``; the
-    non-dominated points are those where no larger k_p has a lower margin."""
+    the least worst-case margin over the other variables, all k_p values at once: a seeded sample of their
+    box, then ``rounds`` of (each k_p tries its neighbours' best point, then a compass search). Returns
+    ``(kp, bandwidth, margin, x)``."""
     names = problem.variables
     if "kp" not in names:
         raise ValueError("kp: a Pareto front of bandwidth needs kp among the design variables")
     i = names.index("kp")
+    k = len(names)
     lb = np.array(problem.log_bounds())
     kp = np.linspace(lb[i, 0], lb[i, 1], n)
-    rest = [j for j in range(len(names)) if j != i]
+    rest = [j for j in range(k) if j != i]
     rng = np.random.default_rng(seed)
     u = rng.random((samples, len(rest)))
-    x = np.empty((n, samples, len(names)))
+    x = np.empty((n, samples, k))
     x[..., i] = kp[:, None]
     x[..., rest] = lb[rest, 0] + u * (lb[rest, 1] - lb[rest, 0])
-    m = problem.worst(x.reshape(-1, len(names)))[0].reshape(n, samples)
-    k = np.argmin(m, axis=1)
-    best = x[np.arange(n), k]
-    fbest = m[np.arange(n), k]
-    step = np.full(n, 0.25) * 1.0
+    rows = np.arange(n)
+
+    def pick(cands):                                   # (n, T, k) → the best of each row, evaluated at once
+        f = problem.worst(cands.reshape(-1, k))[0].reshape(n, -1)
+        j = np.argmin(f, axis=1)
+        return cands[rows, j], f[rows, j]
+
+    best, fbest = pick(x)
     span = lb[:, 1] - lb[:, 0]
-    for _ in range(iterations):
-        trials = []
-        for j in rest:
-            for sgn in (1.0, -1.0):
-                t = best.copy()
-                t[:, j] = np.clip(t[:, j] + sgn * step * span[j], lb[j, 0], lb[j, 1])
-                trials.append(t)
-        t = np.stack(trials, axis=1)                                  # (n, T, k)
-        ft = problem.worst(t.reshape(-1, len(names)))[0].reshape(n, -1)
-        j = np.argmin(ft, axis=1)
-        fj = ft[np.arange(n), j]
-        better = fj < fbest
-        best = np.where(better[:, None], t[np.arange(n), j], best)
-        fbest = np.where(better, fj, fbest)
-        step = np.where(better, step, step / 2)
+    for r in range(rounds):
+        if r > 0:                                      # the neighbours' best, at this row's k_p
+            neigh = np.stack([best[np.clip(rows + d, 0, n - 1)] for d in (-1, 1)], axis=1)
+            neigh[..., i] = kp[:, None]
+            cand, fc = pick(neigh)
+            better = fc < fbest
+            best, fbest = np.where(better[:, None], cand, best), np.where(better, fc, fbest)
+        step = np.full(n, 0.25 / 2 ** r)
+        for _ in range(iterations):
+            trials = []
+            for j in rest:
+                for sgn in (1.0, -1.0):
+                    t = best.copy()
+                    t[:, j] = np.clip(t[:, j] + sgn * step * span[j], lb[j, 0], lb[j, 1])
+                    trials.append(t)
+            cand, fc = pick(np.stack(trials, axis=1))
+            better = fc < fbest
+            best, fbest = np.where(better[:, None], cand, best), np.where(better, fc, fbest)
+            step = np.where(better, step, step / 2)
     p = problem.at(best)
     return 10.0 ** kp, bandwidth(problem.system, p), fbest, best
+
+
+# -- validation by simulation ------------------------------------------------------------------------
+
+def settling(system: System, p: Params, *, kick: float = 5.0, horizon_tn: float = 600.0, tail: float = 0.2,
+             opts: simulation.SolverOptions = simulation.SolverOptions()) -> dict:
+    """Nonlinear runs (RODAS4, :mod:`fistage.simulation`) at every parameter set of ``p`` from rest (the
+    paper's start) and from a kick (the slipping equilibrium with ε̇, ε̇_b moved by ``kick``·v_r), to
+    ``horizon_tn``. Returns per start the status and the tail amplitude of ε̇ over the last ``tail`` of the
+    horizon divided by |v_r| (a settled run: ≪ 1; a hunting one: stick-slip or a limit cycle, ≳ 10⁻²)."""
+    o = dataclasses.replace(opts, horizon_tn=float(horizon_tn))
+    k = simulation.run_inputs(system, p, o.horizon_tn, o)
+    b = p.broadcast()
+    q = Params(**{n: np.ravel(v) for n, v in b.as_dict().items()})
+    eq = np.where((np.asarray(q.ki) == 0)[..., None], system.equilibrium(q, pid=False), system.equilibrium(q, pid=True))
+    eq = np.array(np.broadcast_to(eq, k.y0.shape), float)
+    vel = [system.index(s) for s in ("deps", "deps_b") if s in system.states]
+    vr = np.broadcast_to(np.asarray(q.vr, float), (k.y0.shape[0],))
+    eq[:, vel] += kick * vr[:, None]
+    tn = np.linspace((1.0 - tail) * horizon_tn, horizon_tn, 2001)
+    ts = np.ascontiguousarray(tn[None, :] / k.wn[:, None])
+    out = {}
+    for name, y0 in (("rest", k.y0), ("kick", np.ascontiguousarray(eq))):
+        x, status, _, _ = integrator.integrate_many(
+            k.system_id, k.P, y0, k.t_end, ts, k.atol, k.rtol, k.h0, k.hmax, k.max_steps, k.i_eps, k.i_deps,
+            k.eps_bound, k.deps_bound, *k.tableau)
+        de = x[..., system.index("deps")]
+        amp = 0.5 * (de.max(axis=-1) - de.min(axis=-1)) / np.abs(vr)
+        out[name] = {"status": status.reshape(k.shape), "amp": np.where(status == integrator.FINISHED, amp,
+                                                                          np.nan).reshape(k.shape)}
+    return out

@@ -1,0 +1,129 @@
+"""``pareto``: the front of bandwidth against worst-case margin over an uncertainty set (computed whole).
+
+For every system of the panel, the least worst-case margin over the other design variables (kd, ki)
+at each of ``points`` values of kp (:func:`fistage.robust.pareto`); for System β a second front that
+also frees the FI scalings υk, υc. The bandwidth is ω_b = √(kp/mα) at the nominal masses. Stored, per
+front and point: kp, the bandwidth, the least worst-case margin, the variables attaining it, and
+whether the point is non-dominated (no other point of the front has at least its bandwidth and at
+most its margin).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from fistage import robust, systems
+from fistage.params import Params
+
+from .base import Analysis, Context, OptionError
+from .robust import resolve_set, set_identity
+
+DESIGNED = ("kd", "ki", "uk", "uc")
+
+
+@dataclass
+class Settings:
+    """``figure.options.pareto``: the front's resolution and the design variables' bounds."""
+
+    points: int = 10
+    samples: int = 48
+    iterations: int = 8
+    rounds: int = 2
+    seed: int = 3
+    kp: list = field(default_factory=lambda: [3.0e3, 3.0e5])
+    kd: list = field(default_factory=lambda: [10.0, 3.0e3])
+    ki: list = field(default_factory=lambda: [1.0e4, 1.0e7])
+    uk: list = field(default_factory=lambda: [0.25, 4.0])
+    uc: list = field(default_factory=lambda: [0.25, 100.0])
+
+
+@dataclass(frozen=True)
+class ParetoOptions:
+    uset: robust.UncertaintySet
+    search: robust.SearchOptions
+    systems: tuple[str, ...]
+    bounds: tuple[tuple[str, float, float], ...]
+    points: int
+    samples: int
+    iterations: int
+    seed: int
+    rounds: int = 2
+
+
+def _options(ctx: Context, s: Settings) -> ParetoOptions:
+    uset, search = resolve_set(ctx.uncertainty, ctx.params)
+    key = "figure.options.pareto"
+    for name in ("points", "samples", "iterations", "rounds"):
+        if getattr(s, name) < (2 if name == "points" else 1):
+            raise OptionError(f"{key}.{name}", f"must be ≥ {2 if name == 'points' else 1} (got {getattr(s, name)})")
+    bounds = []
+    for name in ("kp", *DESIGNED):
+        b = list(getattr(s, name))
+        if len(b) != 2 or not all(isinstance(v, (int, float)) for v in b) or not 0 < b[0] < b[1]:
+            raise OptionError(f"{key}.{name}", f"must be [min, max] with 0 < min < max (got {b})")
+        bounds.append((name, float(b[0]), float(b[1])))
+    return ParetoOptions(uset, search, tuple(ctx.panel.systems), tuple(bounds), int(s.points), int(s.samples),
+                         int(s.iterations), int(s.seed), int(s.rounds))
+
+
+def _identity(o: ParetoOptions) -> dict:
+    return {**set_identity(o.uset, o.search), "systems": list(o.systems), "bounds": [list(b) for b in o.bounds],
+            "points": o.points, "samples": o.samples, "iterations": o.iterations, "seed": o.seed, "rounds": o.rounds}
+
+
+def fronts(o: ParetoOptions) -> list[tuple[str, str, tuple[str, ...]]]:
+    """(front name, system, design variables) of every front."""
+    out = [(s, s, ("kp", "kd", "ki")) for s in o.systems]
+    if "beta" in o.systems:
+        out.append(("beta_fi", "beta", ("kp", "kd", "ki", "uk", "uc")))
+    return out
+
+
+def nondominated(bandwidth: np.ndarray, margin: np.ndarray) -> np.ndarray:
+    """True where no other point has at least this bandwidth and at most this margin (one of them strictly)."""
+    b, m = np.asarray(bandwidth, float), np.asarray(margin, float)
+    ge, le = b[None, :] >= b[:, None], m[None, :] <= m[:, None]
+    strict = (b[None, :] > b[:, None]) | (m[None, :] < m[:, None])
+    return ~np.any(ge & le & strict, axis=1)
+
+
+@dataclass(frozen=True)
+class Fronts:
+    groups: dict
+
+
+def whole(params: Params, o: ParetoOptions) -> Fronts:
+    bounds = {n: (lo, hi) for n, lo, hi in o.bounds}
+    names, rows = [], []
+    for name, system, variables in fronts(o):
+        problem = robust.DesignProblem(systems.get(system), params, o.uset,
+                                       tuple((v, *bounds[v]) for v in variables), search=o.search)
+        kp, bw, margin, x = robust.pareto(problem, o.points, samples=o.samples, iterations=o.iterations,
+                                              seed=o.seed, rounds=o.rounds)
+        at = problem.at(x)
+        row = {"kp": kp, "bandwidth": bw, "margin_worst": margin, "nondominated": nondominated(bw, margin)}
+        for v in DESIGNED:
+            row[v] = np.broadcast_to(np.asarray(getattr(at, v), float), kp.shape).copy()
+        names.append(name)
+        rows.append(row)
+    meta = {"kp": ("N/m", "proportional gain k_p"), "bandwidth": ("rad/s", "bandwidth √(k_p/m_α)"),
+            "margin_worst": ("1/s", "least worst-case margin over the other design variables"),
+            "nondominated": ("1", "on the Pareto front (not dominated by another point of its front)"),
+            "kd": ("N·s/m", "derivative gain attaining it"), "ki": ("N/(m·s)", "integral gain attaining it"),
+            "uk": ("1", "FI stiffness scaling υ_k attaining it"), "uc": ("1", "FI damping scaling υ_c attaining it")}
+    data = {k: (("front", "point"), np.stack([r[k] for r in rows]), {"units": u, "long_name": ln})
+            for k, (u, ln) in meta.items()}
+    ds = xr.Dataset(data, coords={"front": np.array(names, dtype="U8"),
+                                  "front_system": ("front", np.array([f[1] for f in fronts(o)], dtype="U8")),
+                                  "front_variables": ("front", np.array([" ".join(f[2]) for f in fronts(o)],
+                                                                        dtype="U24"))},
+                    attrs={"role": "pareto", "uncertainty": " ".join(f"{n}=[{lo:g},{hi:g}]"
+                                                                     for n, lo, hi in o.uset.ranges)})
+    return Fronts({"pareto": ds})
+
+
+PARETO = Analysis("pareto", _options, identity=_identity, whole=whole, roles=("pareto",),
+                  config_groups=("uncertainty",))
