@@ -148,6 +148,8 @@ def test_the_robust_region_lies_inside_the_nominal_one_and_its_boundary_is_refin
             sub = ds.sel(system=system)
             x, y = sub.boundary_x.values, sub.boundary_y.values
             ok = np.isfinite(x)
+            mw = sub.margin_worst.values
+            assert ok.any() == bool(mw.min() < 0 < mw.max()), (name, system)     # a boundary wherever it changes sign
             if not ok.any():
                 continue
             xn, yn = ds.attrs["plane"].split()

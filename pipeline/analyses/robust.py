@@ -66,7 +66,7 @@ def boundary_block(system: str, base: dict, derived: dict, family: dict, plane: 
                    log: tuple[bool, bool], extra):
     """Refined robust boundary (margin_worst = 0) in one plane of a family member; runs on a worker."""
     rtol, uset, search = extra
-    (xn, xv), (yn, yv) = plane
+    (xn, xv), (yn, yv) = plane.items()
     sys_ = systems.get(system)
 
     def evaluate(xs, ys):
