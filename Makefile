@@ -7,10 +7,11 @@ PY    := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 ARGS  ?=
 
-FIGURES := fig03 fig04 fig05 fig06 fig07 fig08 fig09 fig10 fig11 fig12 fig13 fig14 fig15 fig16 fig18 fig19 fig20 fig21 fig22 fig23 fig24 fig25
+FIGURES := fig03 fig04 fig05 fig06 fig07 fig08 fig09 fig10 fig11 fig12 fig13 fig14 fig15 fig16 fig18 fig19 fig20 fig21 fig22 fig23 fig24 fig25 fig27 fig28
 SOURCES := $(shell find src pipeline -name '*.py' 2>/dev/null)
 CONF    := conf/config.yaml conf/params/default.yaml $(wildcard conf/cluster/*.yaml conf/solver/*.yaml) \
            $(wildcard conf/identification/*.yaml data/measurements/*.csv)
+CONF    += $(wildcard conf/uncertainty/*.yaml)
 
 .PHONY: all figures test bench survey report stores clean distclean venv $(FIGURES)
 

@@ -426,3 +426,67 @@ CLAIMS += [
           "stretch of the Hopf boundary (l1 > 0) — the normal form predicts where the linear map is optimistic.",
           ("fig25",), fig25_coexistence_is_subcritical),
 ]
+
+
+# -- robust design (Figs. 27–28, beyond the paper): a self-contained block -------------------------------
+
+def _robust_panels(stores):
+    return [(name, ds.sel(system=s), s) for name, ds in stores["fig27"].items() for s in ds.system.values]
+
+
+def fig27_robust_inside_nominal(stores) -> Verdict:
+    bad = 0
+    for _, sub, _ in _robust_panels(stores):
+        bad += int((sub.margin_worst < sub.margin - 1e-9).sum()) + int((sub.stable_robust & ~sub.stable).sum())
+    return Verdict(float(bad), "grid points where the worst case is better than the nominal point or robustly "
+                               "stable but nominally unstable (the nominal point lies in the set)", bad == 0)
+
+
+def fig27_robust_smaller_for_beta(stores) -> Verdict:
+    ratios = [float(sub.stable_robust.mean()) / float(sub.stable.mean())
+              for _, sub, s in _robust_panels(stores) if s == "beta" and float(sub.stable.mean()) > 0]
+    return Verdict(max(ratios), "robust over nominal stable share, β, largest of the kp–kd and kp–ki planes",
+                   bool(ratios) and max(ratios) < 1)
+
+
+def fig27_worst_velocity_inside(stores) -> Verdict:
+    """Where the robust verdict differs from the nominal one, the worst v_r sits inside the range near v_s/√2."""
+    near, total = 0, 0
+    for _, sub, _ in _robust_panels(stores):
+        differ = (sub.stable & ~sub.stable_robust).values
+        ratio = (sub.worst_vr / (sub.worst_vs / np.sqrt(2.0))).values[differ]
+        near += int(((ratio > 0.8) & (ratio < 1.25)).sum())
+        total += int(differ.sum())
+    share = near / max(total, 1)
+    return Verdict(share, f"share of the {total} points stable nominally but not robustly whose worst v_r is within "
+                          "0.8–1.25 × v_s/√2 (inside the 2–50 mm/s range)", total > 0 and share > 0.9)
+
+
+def fig28_fi_scalings_help(stores) -> Verdict:
+    ds = stores["fig28"]["pareto"]
+    gain = float(ds.margin_worst.sel(front="beta").min() - ds.margin_worst.sel(front="beta_fi").min())
+    return Verdict(gain, "best least worst-case margin of β, gains alone minus gains with υk, υc free (1/s)",
+                   gain >= 0)
+
+
+def fig28_bandwidth_costs_margin(stores) -> Verdict:
+    ds = stores["fig28"]["pareto"]
+    costs = [float(ds.margin_worst.sel(front=f).isel(point=-1) - ds.margin_worst.sel(front=f).min())
+             for f in ds.front.values]
+    return Verdict(min(costs), "least, over the fronts, of the margin lost from the front's best to its largest "
+                               "bandwidth (1/s)", min(costs) > 0)
+
+
+CLAIMS += [
+    Claim("Fig. 27: the gains stable for every member of the uncertainty set are stable at the nominal point, "
+          "and their worst-case margin is never better than the nominal one.", ("fig27",),
+          fig27_robust_inside_nominal),
+    Claim("Fig. 27: over the identified friction and v_r = 2–50 mm/s, β's robustly stable region is smaller "
+          "than its nominal one in both planes.", ("fig27",), fig27_robust_smaller_for_beta),
+    Claim("Fig. 27: where robustness changes the verdict, the worst reference velocity lies inside the range, "
+          "near v_s/√2.", ("fig27",), fig27_worst_velocity_inside),
+    Claim("Fig. 28: freeing the FI scalings υk, υc never loses worst-case margin for β.", ("fig28",),
+          fig28_fi_scalings_help),
+    Claim("Fig. 28: past the front's best margin, bandwidth costs worst-case margin (every front).", ("fig28",),
+          fig28_bandwidth_costs_margin),
+]

@@ -991,32 +991,39 @@ def coexistence(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
 
 def robust_region(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Nominal stable region (light) and the region stable for every member of the uncertainty set
-    (dark), with both refined boundaries; a subplot per panel and system (and family member)."""
-    fig, cells = _layout(panels, expand_families=True)
-    for (pname, system, member), ax in cells:
+    (dark), with both refined boundaries; a subplot per panel and system (and family member), two across."""
+    cells = [(p, s, m) for p, ds in panels.items() for m in _members(ds, True) for s in ds["system"].values]
+    ncols = min(2, len(cells))
+    nrows = math.ceil(len(cells) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.3 * ncols, 3.4 * nrows + 0.6), squeeze=False,
+                             layout="constrained")
+    for ax in axes.flat[len(cells):]:
+        ax.set_visible(False)
+    for (pname, system, member), ax in zip(cells, axes.flat):
         ds = panels[pname]
         sub = ds.sel(system=system).isel(member)
         xname, yname = _stable_region(ax, ds, sub)
         robust = sub["stable_robust"].transpose(yname, xname).values.astype(float)
-        ax.contourf(ds[xname].values, ds[yname].values, robust, levels=[0.5, 1.5], colors=[ROBUST_COLOUR])
-        ax.plot(sub.nominal_boundary_x.values, sub.nominal_boundary_y.values, color="0.35", lw=1.0, ls="--")
+        if robust.any():
+            ax.contourf(ds[xname].values, ds[yname].values, robust, levels=[0.5, 1.5], colors=[ROBUST_COLOUR])
+        ax.plot(sub.nominal_boundary_x.values, sub.nominal_boundary_y.values, color="0.25", lw=1.0, ls="--")
         _boundary(ax, sub)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
-        title = _title(view, pname, system, len(panels), _single_system(panels) is not None)
+        title = view.panels[pname].title or _title(view, pname, system, len(panels))
         ax.set_title(title + (f"\n{_member_title(ds, member)}" if member else ""))
-        ax.text(0.03, 0.97, f"nominal {100 * float(sub.stable.mean()):.1f}%, robust "
+        ax.text(0.03, 0.97, f"stable: nominal {100 * float(sub.stable.mean()):.1f}%, robust "
                 f"{100 * float(sub.stable_robust.mean()):.1f}% of grid", transform=ax.transAxes,
                 va="top", fontsize=7, bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.5))
     handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"),
                plt.Rectangle((0, 0), 1, 1, fc=ROBUST_COLOUR, ec="none"),
-               plt.Line2D([], [], color="0.35", lw=1.0, ls="--"),
+               plt.Line2D([], [], color="0.25", lw=1.0, ls="--"),
                plt.Line2D([], [], color=BOUNDARY_COLOUR, lw=1.4),
                plt.Line2D([], [], marker="*", ms=9, mfc="gold", mec="k", ls="none")]
     fig.legend(handles, ["stable at the nominal parameters", "stable for every member of the set",
-                         "nominal boundary", "robust boundary (worst-case max Re λ = 0)", "default parameters"],
-               loc="outside lower center", ncol=3, frameon=False)
-    _suptitle(fig, panels, view)
+                         "nominal boundary", "robust boundary (worst-case max Re λ = 0)", "default gains (Eq. 17)"],
+               loc="outside lower center", ncol=3, frameon=False, fontsize=8)
+    fig.suptitle(view.title)
     return fig
 
 

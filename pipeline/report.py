@@ -25,7 +25,7 @@ from . import identity
 from .claims import CLAIMS
 from .store import DamagedStore, StoreError, describe, open_complete
 
-BEYOND = {"fig20", "fig21", "fig22", "fig23", "fig24", "fig25"}
+BEYOND = {"fig20", "fig21", "fig22", "fig23", "fig24", "fig25", "fig27", "fig28"}
 
 
 def expected_hash(figure: str) -> str | None:

@@ -144,7 +144,7 @@ def test_the_robust_region_lies_inside_the_nominal_one_and_its_boundary_is_refin
         assert bool(np.all(ds.margin_worst >= ds.margin - 1e-9)), name
         assert not bool(np.any(ds.stable_robust & ~ds.stable)), name
         assert bool(np.all(ds.stable_robust == (ds.margin_worst < 0)))
-        for system in ("alpha", "beta"):
+        for system in ds.system.values:
             sub = ds.sel(system=system)
             x, y = sub.boundary_x.values, sub.boundary_y.values
             ok = np.isfinite(x)
