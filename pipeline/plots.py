@@ -1063,9 +1063,15 @@ def pareto(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.set_title(title)
     if fi_ax.lines:
         fi_ax.legend(fontsize=7, frameon=False, loc="best")
+    lo, hi = float(ds.bandwidth.min()), float(ds.bandwidth.max())
     for ax in axes.ravel():
         ax.set_xscale("log")
+        ax.set_xlim(lo / 1.08, hi * 1.08)
         ax.set_xlabel(r"bandwidth $\sqrt{k_p/m_\alpha}$ (rad/s)")
+        ticks = [v for v in (20, 50, 100, 200, 500, 1000) if lo / 1.1 <= v <= hi * 1.1]
+        ax.xaxis.set_major_locator(FixedLocator(ticks))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.grid(True, which="major", lw=0.3, alpha=0.5)
     fig.suptitle(view.title)
     return fig

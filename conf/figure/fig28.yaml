@@ -16,4 +16,5 @@ plot: pareto
 systems: [alpha, beta]
 options:
   pareto:
-    points: 10
+    points: 16
+    rounds: 3
