@@ -27,6 +27,7 @@ from .spec import View  # noqa: E402
 SYSTEM_TITLES = {"alpha": "System α (rigid stage)", "beta": "System β (with friction isolator)"}
 STABLE_COLOUR = "#cfe3f5"
 BOUNDARY_COLOUR = "#d62728"
+ROBUST_COLOUR = "#5b9bd5"
 CLASS_COLOURS = ("#f7d94c", "#f39c34", "#3b6fb6", "#bbbbbb")   # Fig. 5: yellow, orange, blue (+ grey)
 CLASS_LABELS = ("stable at $v_r$ and isolated", "unstable at $v_r$, stable isolated", "unstable in both",
                 "stable at $v_r$, unstable isolated")
@@ -1137,13 +1138,98 @@ def atlas(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     n = int(np.prod([ds.sizes[d] for d in dims]))
     share = float(done[("share", order[0])].mean())
     fig.suptitle(f"{view.title}: {_num(n)} designs, {100 * share:.1f} % stable", y=0.975)
+def robust_region(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Nominal stable region (light) and the region stable for every member of the uncertainty set
+    (dark), with both refined boundaries; a subplot per panel and system (and family member), two across."""
+    cells = [(p, s, m) for p, ds in panels.items() for m in _members(ds, True) for s in ds["system"].values]
+    ncols = min(2, len(cells))
+    nrows = math.ceil(len(cells) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.3 * ncols, 3.4 * nrows + 0.6), squeeze=False,
+                             layout="constrained")
+    for ax in axes.flat[len(cells):]:
+        ax.set_visible(False)
+    for (pname, system, member), ax in zip(cells, axes.flat):
+        ds = panels[pname]
+        sub = ds.sel(system=system).isel(member)
+        xname, yname = _stable_region(ax, ds, sub)
+        robust = sub["stable_robust"].transpose(yname, xname).values.astype(float)
+        if robust.any():
+            ax.contourf(ds[xname].values, ds[yname].values, robust, levels=[0.5, 1.5], colors=[ROBUST_COLOUR])
+        ax.plot(sub.nominal_boundary_x.values, sub.nominal_boundary_y.values, color="0.25", lw=1.0, ls="--")
+        _boundary(ax, sub)
+        _setup(ax, ds, xname, yname)
+        _mark_default(ax, ds, xname, yname)
+        title = view.panels[pname].title or _title(view, pname, system, len(panels))
+        ax.set_title(title + (f"\n{_member_title(ds, member)}" if member else ""))
+        ax.text(0.03, 0.97, f"stable: nominal {100 * float(sub.stable.mean()):.1f}%, robust "
+                f"{100 * float(sub.stable_robust.mean()):.1f}% of grid", transform=ax.transAxes,
+                va="top", fontsize=7, bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.5))
+    handles = [plt.Rectangle((0, 0), 1, 1, fc=STABLE_COLOUR, ec="none"),
+               plt.Rectangle((0, 0), 1, 1, fc=ROBUST_COLOUR, ec="none"),
+               plt.Line2D([], [], color="0.25", lw=1.0, ls="--"),
+               plt.Line2D([], [], color=BOUNDARY_COLOUR, lw=1.4),
+               plt.Line2D([], [], marker="*", ms=9, mfc="gold", mec="k", ls="none")]
+    fig.legend(handles, ["stable at the nominal parameters", "stable for every member of the set",
+                         "nominal boundary", "robust boundary (worst-case max Re λ = 0)", "default gains (Eq. 17)"],
+               loc="outside lower center", ncol=3, frameon=False, fontsize=8)
+    fig.suptitle(view.title)
+    return fig
+
+
+PARETO_STYLE = {"alpha": ("#1f77b4", "o", "System α: $k_d$, $k_i$ free"),
+                "beta": ("#d62728", "s", "System β: $k_d$, $k_i$ free"),
+                "beta_fi": ("#2ca02c", "D", "System β: $k_d$, $k_i$, $υ_k$, $υ_c$ free")}
+
+
+def pareto(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
+    """Bandwidth against the least worst-case margin, one line per front (filled markers: non-dominated),
+    and the design variables that attain each point."""
+    ds = D.role(panels, "pareto")
+    fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.6), layout="constrained")
+    front, kd_ax, ki_ax, fi_ax = axes.ravel()
+    for name in ds.front.values:
+        f = ds.sel(front=name)
+        colour, marker, label = PARETO_STYLE.get(str(name), ("k", "o", str(name)))
+        bw, m, nd = f.bandwidth.values, f.margin_worst.values, f.nondominated.values.astype(bool)
+        front.plot(bw, m, color=colour, lw=1.0, alpha=0.7)
+        front.plot(bw[nd], m[nd], ls="none", marker=marker, ms=5, color=colour, label=label)
+        front.plot(bw[~nd], m[~nd], ls="none", marker=marker, ms=5, mfc="white", color=colour)
+        kd_ax.plot(bw, f.kd.values, color=colour, marker=marker, ms=4, lw=1.0)
+        ki_ax.plot(bw, f.ki.values, color=colour, marker=marker, ms=4, lw=1.0)
+        if "uk" in str(f.front_variables.values):
+            fi_ax.plot(bw, f.uk.values, color=colour, marker=marker, ms=4, lw=1.0, label=r"$υ_k$")
+            fi_ax.plot(bw, f.uc.values, color=colour, marker=marker, ms=4, lw=1.0, ls="--", mfc="white",
+                       label=r"$υ_c$")
+    front.axhline(0.0, color="0.3", lw=0.8)
+    front.set_ylabel("least worst-case margin (1/s)")
+    front.set_title("(a) Pareto front (filled: non-dominated)")
+    front.legend(fontsize=7, frameon=False, loc="best")
+    for ax, label, title in ((kd_ax, r"$k_d$ (N·s/m)", "(b) derivative gain"),
+                             (ki_ax, r"$k_i$ (N/(m·s))", "(c) integral gain"),
+                             (fi_ax, "scaling (1)", r"(d) β, FI scalings $υ_k$, $υ_c$ (green front)")):
+        ax.set_yscale("log")
+        ax.set_ylabel(label)
+        ax.set_title(title)
+    if fi_ax.lines:
+        fi_ax.legend(fontsize=7, frameon=False, loc="best")
+    lo, hi = float(ds.bandwidth.min()), float(ds.bandwidth.max())
+    for ax in axes.ravel():
+        ax.set_xscale("log")
+        ax.set_xlim(lo / 1.08, hi * 1.08)
+        ax.set_xlabel(r"bandwidth $\sqrt{k_p/m_\alpha}$ (rad/s)")
+        ticks = [v for v in (20, 50, 100, 200, 500, 1000) if lo / 1.1 <= v <= hi * 1.1]
+        ax.xaxis.set_major_locator(FixedLocator(ticks))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.grid(True, which="major", lw=0.3, alpha=0.5)
+    fig.suptitle(view.title)
     return fig
 
 
 KINDS = {"region": region, "families": families, "classes": classes, "locus": locus, "simmap": simmap,
          "timeseries": timeseries, "phase": phase, "cycles": cycles, "section": section, "lyapmap": lyapmap,
          "stribeck": stribeck, "frf": frf, "hopf": hopf, "branches": branches, "orbit": orbit,
-         "coexistence": coexistence, "atlas": atlas}
+         "coexistence": coexistence, "atlas": atlas, "robust": robust_region, "pareto": pareto}
 
 
 def draw(view: View, panels: dict[str, xr.Dataset]) -> plt.Figure:

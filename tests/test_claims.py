@@ -224,6 +224,35 @@ def _fig09_member_off(s):
     return edit(s, "fig09", panel, set_values("stable", lambda v: ~v, system="beta"))
 
 
+def _each_fig27_panel(change):
+    """A flip: ``change(ds)`` on every panel of Fig. 27."""
+    def flip(s):
+        for panel in s["fig27"]:
+            s = edit(s, "fig27", panel, change)
+        return s
+    return flip
+
+
+def _set(var, value_of):
+    def change(ds):
+        ds[var] = value_of(ds)
+    return change
+
+
+def _front_last_at_best(ds, cost=None):
+    """Each front's last (widest-band) point at the front's best margin, or ``cost`` 1/s above the best of the
+    others."""
+    for f in ds.front.values:
+        m = ds.margin_worst.sel(front=f)
+        best = float(m.min()) if cost is None else float(m.isel(point=slice(None, -1)).min()) + cost
+        ds["margin_worst"].loc[{"front": f, "point": ds.point.values[-1]}] = best
+
+
+def _fronts_costing(s):
+    """The coarse fronts (3 kp values) may end at their best margin: the base has each end 5 1/s above it."""
+    return edit(s, "fig28", "pareto", lambda ds: _front_last_at_best(ds, 5.0))
+
+
 IDENTITY = None
 
 #: claim name → [(base, flip), …]: ``base`` (None: the coarse stores) makes stores the claim holds on,
@@ -331,6 +360,11 @@ FLIPS = {
     "atlas_fi_widens": [(IDENTITY, _atlas_turned_round)],
     "atlas_default_design_usu": [(IDENTITY, _atlas_turned_round)],
     "atlas_matches_fig09": [(IDENTITY, _fig09_member_off)],
+    "fig27_robust_inside_nominal": [(IDENTITY, _each_fig27_panel(_set("margin_worst", lambda ds: ds.margin - 1.0)))],
+    "fig27_robust_smaller_for_beta": [(IDENTITY, _each_fig27_panel(_set("stable_robust", lambda ds: ds.stable)))],
+    "fig27_worst_velocity_inside": [(IDENTITY, _each_fig27_panel(_set("worst_vr", lambda ds: 3.0 * ds.worst_vs)))],
+    "fig28_fi_scalings_help": [(IDENTITY, scaled("fig28", "pareto", "margin_worst", 0.0, front="beta_fi"))],
+    "fig28_bandwidth_costs_margin": [(_fronts_costing, lambda s: edit(s, "fig28", "pareto", _front_last_at_best))],
 }
 
 

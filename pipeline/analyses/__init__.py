@@ -21,6 +21,8 @@ no code outside it branches on an analysis name.
 * ``coexistence`` — several initial states per grid point, their end states compared (Fig. 25).
 * ``eq35`` — the critical k_d under PD as σ0 → ∞ and the worst-case v_r, Eq. 35 measured (Fig. 29).
 * ``routh`` — the stable flag alone, compiled Routh–Hurwitz, one byte per point (the design atlas, Fig. 26).
+* ``robust`` — the worst-case margin over an uncertainty set per grid point, robust and nominal boundaries.
+* ``pareto`` — the front of bandwidth against worst-case margin over an uncertainty set (Fig. 28).
 
 A kind with settings of its own (``figure.options.<kind>``) names their schema in :data:`SETTINGS`;
 its ``options`` callable then takes ``(context, settings)``.
@@ -28,7 +30,7 @@ its ``options`` callable then takes ``(context, settings)``.
 
 from __future__ import annotations
 
-from . import coexistence, eq35, lyapunov, poincare
+from . import coexistence, eq35, lyapunov, pareto, poincare
 from .base import Analysis, Context, run_block
 from .coexistence import COEXISTENCE
 from .cycles import CYCLES
@@ -38,15 +40,18 @@ from .identification import IDENTIFICATION
 from .linear import LINEAR
 from .locus import LOCUS
 from .lyapunov import LYAPUNOV
+from .pareto import PARETO
 from .poincare import POINCARE
+from .robust import ROBUST
 from .routh import ROUTH
 from .simulate import MAP, TRAJECTORIES
 
 REGISTRY: dict[str, Analysis] = {a.name: a for a in (LINEAR, LOCUS, MAP, TRAJECTORIES, LYAPUNOV, POINCARE,
-                                                       IDENTIFICATION, HOPF, CYCLES, COEXISTENCE, EQ35, ROUTH)}
+                                                       IDENTIFICATION, HOPF, CYCLES, COEXISTENCE, EQ35, ROUTH,
+                                                       ROBUST, PARETO)}
 #: kind → the schema of its ``figure.options.<kind>`` (a dataclass)
 SETTINGS: dict[str, type] = {POINCARE.name: poincare.Settings, COEXISTENCE.name: coexistence.Settings,
-                             EQ35.name: eq35.Settings, LYAPUNOV.name: lyapunov.Settings}
+                             EQ35.name: eq35.Settings, LYAPUNOV.name: lyapunov.Settings, PARETO.name: pareto.Settings}
 
 __all__ = ["REGISTRY", "SETTINGS", "Analysis", "Context", "get", "run_block"]
 
