@@ -24,15 +24,30 @@ $(STAMP): pyproject.toml requirements.lock
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $@
 
-figures: $(FIGURES)
+# Every figure that needs work, in one process (pipeline.figures: one interpreter, imports and dask
+# cluster for all of them): make first asks each figure's file target whether it is out of date, the
+# out-of-date ones are collected, then built together. Up to date: no Python starts at all.
+PENDING := outputs/.figures-pending
+ifeq ($(strip $(ARGS)),)
+figures: | $(STAMP)
+	@mkdir -p outputs && rm -f $(PENDING)
+	@$(MAKE) --no-print-directory COLLECT=$(abspath $(PENDING)) $(FIGURES:%=outputs/figures/%.png)
+	@if [ -s $(PENDING) ]; then $(PY) -m pipeline.figures $$(cat $(PENDING)) && rm -f $(PENDING); fi
+else
+figures: | $(STAMP)
+	$(PY) -m pipeline.figures $(FIGURES) $(ARGS)
+endif
 
 # Without ARGS a figure is a file target: up to date means no Python starts at all.
 # With ARGS the stages run (the compute stage reuses a matching cached store).
 ifeq ($(strip $(ARGS)),)
 $(FIGURES): fig%: outputs/figures/fig%.png
 outputs/figures/fig%.png: conf/figure/fig%.yaml $(CONF) $(SOURCES) | $(STAMP)
-	$(PY) -m pipeline.compute figure=fig$*
-	$(PY) -m pipeline.plot figure=fig$*
+ifdef COLLECT
+	@echo fig$* >> $(COLLECT)
+else
+	$(PY) -m pipeline.figures fig$*
+endif
 else
 $(FIGURES): | $(STAMP)
 	$(PY) -m pipeline.compute figure=$@ $(ARGS)

@@ -6,6 +6,7 @@ ratios hold on a noisy shared machine where absolute times do not. Results are
 printed and written to ``outputs/bench/results.json``.
 
     python -m pipeline.bench [--points N] [--out PATH]
+    python -m pipeline.bench --scaling      # also Fig. 12's task stage on 1 and on 2 worker processes
 """
 
 from __future__ import annotations
@@ -213,6 +214,74 @@ def _best_time(fn, min_runs: int = 3, budget: float = 0.2) -> float:
     return best
 
 
+def _task_stage(figure: str, outputs: Path, n_workers: int, workers_write: bool, overrides=()) -> tuple[float, Path]:
+    """Seconds of a figure's task stage — every block of every panel computed and written into a fresh
+    store, as ``pipeline.run`` does — on a LocalCluster of ``n_workers`` single-threaded processes
+    (started, and its workers' imports and compiled kernels loaded, before the clock starts)."""
+    from . import run as R  # noqa: PLC0415 (the pipeline's runner; the other benches need none of it)
+    from .cluster import client  # noqa: PLC0415
+    from .conf import compose  # noqa: PLC0415
+    from .spec import resolve  # noqa: PLC0415
+
+    resolved = resolve(compose([f"figure={figure}", f"paths.outputs={outputs}", f"cluster.n_workers={n_workers}",
+                                "cluster.progress=false", *overrides]))
+    sweep = resolved.sweep
+    gs = R.grids(sweep)
+    path = outputs / "data" / f"{figure}.zarr"
+    store = R.Store(path, gs, {p.name: p.kind.variables(p.options) for p in sweep.panels})
+    store.create({p.name: R._panel_template(p, gs[p.name]) for p in sweep.panels},
+                 R.root_attrs(resolved, "bench"))
+    todo = store.missing()
+    with client(resolved.cluster) as c:
+        for worker in c.scheduler_info()["workers"]:      # imports and compiled kernels loaded on every worker
+            for p in sweep.panels:
+                grid, block = gs[p.name], gs[p.name].blocks()[0]
+                c.submit(R.analyses.run_block, p.kind.kernel, p.options, grid.systems[block.system], grid.base,
+                         {k: v[:1] for k, v in grid.block_axes(block).items()}, grid.derived, grid.cases,
+                         workers=[worker], pure=False).result()
+        t0 = time.perf_counter()
+        R._run_blocks(c, sweep, gs, store, todo, False, workers_write)
+        return time.perf_counter() - t0, path
+
+
+def _same_bytes(a: Path, b: Path) -> bool:
+    """Two stores hold the same data: every chunk and array metadata file byte for byte (the attributes,
+    which hold creation times, aside)."""
+    def files(root: Path) -> dict[str, bytes]:
+        return {str(f.relative_to(root)): f.read_bytes() for f in sorted(root.rglob("*"))
+                if f.is_file() and f.name not in (".zattrs", ".zmetadata")}
+    return files(a) == files(b)
+
+
+def run_scaling(figure: str = "fig12", repeats: int = 1, overrides: tuple = ()) -> list[dict]:
+    """Fig. 12's task stage on 1 and on 2 worker processes, alternating, each run into a fresh store:
+    workers writing their own regions (the pipeline's way on a local cluster) and, beside it, every block
+    travelling back to be written here. Agreement: every store byte for byte that of the first."""
+    import tempfile  # noqa: PLC0415
+
+    times: dict[tuple[int, bool], float] = {}
+    with tempfile.TemporaryDirectory(prefix="fistage-bench-") as tmp:
+        first, same = None, True
+        for r in range(repeats):
+            for write in (True, False):
+                for n in (1, 2):
+                    out = Path(tmp) / f"{n}-{write}-{r}"
+                    dt, path = _task_stage(figure, out, n, write, overrides)
+                    times[n, write] = min(times.get((n, write), np.inf), dt)
+                    first = first or path
+                    same &= _same_bytes(first, path)
+    results = []
+    for write, how in ((True, "workers write their regions"), (False, "blocks written by the client")):
+        results.append({
+            "name": f"{figure}: task stage on 2 workers against 1 ({how})", "unit": "task stages/s",
+            "rate": 1.0 / times[2, write], "baseline": "the same on 1 worker", "baseline_rate": 1.0 / times[1, write],
+            "ratio": times[1, write] / times[2, write], "agreement": float(same),
+            "agreement_of": "every store byte for byte the same (chunks and array metadata)",
+            "seconds": {"1 worker": times[1, write], "2 workers": times[2, write]}, "points": figure,
+            "repeats": repeats})
+    return results
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=1_000_000, help="grid points for the fast path")
@@ -221,14 +290,19 @@ def main(argv=None) -> None:
     ap.add_argument("--sim-baseline-points", type=int, default=16,
                     help="of those, points for the scipy loop (and the ratio)")
     ap.add_argument("--hopf-side", type=int, default=241, help="grid side of the Hopf baseline (0: skip)")
+    ap.add_argument("--scaling", action="store_true",
+                    help="also Fig. 12's task stage on 1 and 2 worker processes (a few minutes)")
+    ap.add_argument("--scaling-repeats", type=int, default=1, help="runs of each, alternating (the fastest kept)")
+    ap.add_argument("--only-scaling", action="store_true", help="only the scaling rows")
     ap.add_argument("--out", type=Path, default=Path("outputs/bench/results.json"))
     args = ap.parse_args(argv)
-    results = run(args.points, args.baseline_points)
-    if args.sim_points > 0:
+    results = [] if args.only_scaling else run(args.points, args.baseline_points)
+    if args.sim_points > 0 and not args.only_scaling:
         results += run_simulation(args.sim_points, min(args.sim_baseline_points, args.sim_points))
-    if args.hopf_side > 0:
+    if args.hopf_side > 0 and not args.only_scaling:
         results += run_hopf(args.hopf_side)
-    width = max(len(r["name"]) for r in results)
+    scaling = run_scaling(repeats=args.scaling_repeats) if args.scaling or args.only_scaling else []
+    width = max((len(r["name"]) for r in results), default=10)
     print(f"{'benchmark':<{width}}  {'rate/s':>12}  {'baseline/s':>11}  {'ratio':>8}  agreement")
     for r in results:
         print(f"{r['name']:<{width}}  {r['rate']:>12.3e}  {r['baseline_rate']:>11.3e}  {r['ratio']:>7.0f}×  "
@@ -236,6 +310,10 @@ def main(argv=None) -> None:
         for form, ratio in r.get("ratio_by_form", {}).items():
             print(f"{'    against ' + form:<{width}}  {'':>12}  {1 / r['baseline_forms_s'][form]:>11.3e}  "
                   f"{ratio:>7.0f}×")
+    for r in scaling:
+        print(f"{r['name']}: {r['seconds']['1 worker']:.2f} s on 1 worker, {r['seconds']['2 workers']:.2f} s on 2: "
+              f"{r['ratio']:.2f}× (stores byte for byte the same: {'yes' if r['agreement'] == 1 else 'NO'})")
+    results += scaling
     args.out.parent.mkdir(parents=True, exist_ok=True)
     record = {"when": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "machine": platform.node(),
               "python": platform.python_version(), "single_process": True, "results": results}

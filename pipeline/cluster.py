@@ -8,9 +8,10 @@ otherwise. Joining ``cluster.address`` connects or ends, with one line, within
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import threading
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 
 from distributed import Client, LocalCluster
 
@@ -41,6 +42,14 @@ def _join(address: str, timeout: float) -> Client:
         if "error" in box else "no answer"
     raise ClusterError(f"cluster.address: could not join the dask scheduler at {address} within "
                        f"{timeout:g} s ({why}); is it running? (cluster.connect_timeout sets the wait)")
+
+
+def workers_write(cfg: ClusterConfig) -> bool:
+    """Whether the workers write their blocks into the store: ``cfg.workers_write``, else only those of a
+    local cluster (the same machine and paths; elsewhere the outputs may not be shared)."""
+    if cfg.workers_write is not None:
+        return bool(cfg.workers_write)
+    return not cfg.address and not cfg.jobqueue
 
 
 @contextmanager
@@ -82,6 +91,38 @@ def client(cfg: ClusterConfig):
     finally:
         c.close()
         cluster.close()
+
+
+class Shared:
+    """One cluster for many figures in one process (``python -m pipeline.figures``): called like
+    :func:`client`, it starts a cluster the first time a config asks for one and hands the same client
+    to every later figure with that cluster config (the progress setting aside); :meth:`close` (or
+    leaving a ``with`` block) closes them all."""
+
+    def __init__(self):
+        self._stack = ExitStack()
+        self._clients: dict[str, Client] = {}
+
+    @contextmanager
+    def __call__(self, cfg: ClusterConfig):
+        key = repr({k: v for k, v in dataclasses.asdict(cfg).items() if k != "progress"})
+        if key not in self._clients:
+            self._clients[key] = self._stack.enter_context(client(cfg))
+        yield self._clients[key]
+
+    @property
+    def started(self) -> int:
+        return len(self._clients)
+
+    def close(self) -> None:
+        self._clients.clear()
+        self._stack.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 JOBQUEUE_KINDS = {"slurm": "SLURMCluster", "pbs": "PBSCluster", "sge": "SGECluster", "lsf": "LSFCluster",

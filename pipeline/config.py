@@ -121,6 +121,10 @@ class ClusterConfig:
     dashboard_address: str = "127.0.0.1:0"
     #: Joining ``address``: connect, or stop with one line, within this many seconds.
     connect_timeout: float = 30.0
+    #: Workers write the blocks they compute into the store themselves (they must see ``paths.outputs``
+    #: at the same path); null: yes on a local cluster, no when joining ``address`` or on a batch system
+    #: (then the blocks travel back and this process writes them).
+    workers_write: Optional[bool] = None
 
 
 def solver_schema():

@@ -16,11 +16,22 @@ from distributed import as_completed
 
 from . import analyses, identity
 from . import dataset as D
-from .cluster import client
+from .cluster import client, workers_write
 from .grid import Grid
 from .progress import bar
 from .spec import PanelSpec, Resolved, Sweep
-from .store import DamagedStore, Store, StoreError, describe, locked, open_complete, provenance, template, write_whole
+from .store import (
+    BlockTarget,
+    DamagedStore,
+    Store,
+    StoreError,
+    describe,
+    locked,
+    open_complete,
+    provenance,
+    template,
+    write_whole,
+)
 
 
 def grids(sweep: Sweep) -> dict[str, Grid]:
@@ -39,14 +50,16 @@ def root_attrs(resolved: Resolved, config_hash: str) -> dict:
                         yaml.safe_dump(resolved.science, sort_keys=False, allow_unicode=True), provenance())
 
 
-def compute(resolved: Resolved) -> Path:
-    """Bring the figure's store up to date; return its path."""
+def compute(resolved: Resolved, clients=client) -> Path:
+    """Bring the figure's store up to date; return its path. ``clients(cluster config)`` gives the
+    context in which a dask client is used: by default a cluster started for this figure and closed
+    after it, or one shared by several figures (:class:`pipeline.cluster.Shared`)."""
     path = identity.store_path(resolved)
     with locked(path, resolved.sweep.figure):
         whole = [p for p in resolved.sweep.panels if p.kind.whole is not None]
         if whole:
             return _compute_whole(resolved, whole, path)
-        return _compute_grid(resolved, path)
+        return _compute_grid(resolved, path, clients)
 
 
 def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path) -> Path:
@@ -79,7 +92,7 @@ def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path) -> P
     return path
 
 
-def _compute_grid(resolved: Resolved, path: Path) -> Path:
+def _compute_grid(resolved: Resolved, path: Path, clients=client) -> Path:
     sweep = resolved.sweep
     name = sweep.figure
     digest = identity.digest(sweep)
@@ -107,9 +120,9 @@ def _compute_grid(resolved: Resolved, path: Path) -> Path:
     n_points = sum((b.stop - b.start) * math.prod(gs[b.panel].shape[2:]) for b in todo)
     print(f"{name}: {n_points} grid points in {len(todo)} blocks → {path}", flush=True)
     progress = resolved.cluster.progress
-    with client(resolved.cluster) as c:
+    with clients(resolved.cluster) as c:
         try:
-            _run_blocks(c, sweep, gs, store, todo, progress)
+            _run_blocks(c, sweep, gs, store, todo, progress, workers_write(resolved.cluster))
             _derive(c, sweep, gs, store, progress)
         except KeyboardInterrupt:
             done = total - len(store.missing())
@@ -127,21 +140,44 @@ def _moved_aside(name: str, path: Path, aside: Path | None) -> None:
               f"moved it aside to {aside}; recomputing", flush=True)
 
 
-def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progress: bool) -> None:
+def _write_block(target: BlockTarget, block, kernel, options, system, base, axes, derived, cases) -> int:
+    """One dask task that writes its own result: a block computed, then written into its region of the
+    store (its own chunks) where it ran; only its checksum travels back."""
+    return target.write(block, analyses.run_block(kernel, options, system, base, axes, derived, cases))
+
+
+def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progress: bool,
+                workers_write: bool = False) -> None:
+    """Every block on the cluster. With ``workers_write`` each block is written by the worker that
+    computed it (its region is its own chunks), otherwise here; either way it is marked complete here,
+    once written, a batch of finished blocks at a time (an interrupted run keeps every block marked)."""
     if not todo:
         return
     panels = {p.name: p for p in sweep.panels}
-    futures = {}
+    futures, writes = {}, set()
     for block in todo:
         grid, p = gs[block.panel], panels[block.panel]
-        fut = c.submit(analyses.run_block, p.kind.kernel, p.options, grid.systems[block.system],
-                       grid.base, grid.block_axes(block), grid.derived, grid.cases, pure=False)
+        args = (p.kind.kernel, p.options, grid.systems[block.system], grid.base, grid.block_axes(block),
+                grid.derived, grid.cases)
+        if workers_write and store.worker_writable(block.panel):
+            fut = c.submit(_write_block, store.target(block.panel), block, *args, pure=False)
+            writes.add(fut)
+        else:
+            fut = c.submit(analyses.run_block, *args, pure=False)
         futures[fut] = block
     try:
         with bar(total=len(todo), desc=f"{sweep.figure} grid", enabled=progress) as pbar:
-            for fut in as_completed(futures):
-                store.write(futures[fut], fut.result())
-                pbar.update(1)
+            for batch in as_completed(futures).batches():
+                written = []
+                try:
+                    for fut in batch:
+                        block = futures[fut]
+                        result = fut.result()
+                        written.append((block, result if fut in writes
+                                        else store.target(block.panel).write(block, result)))
+                finally:
+                    store.mark(written)
+                pbar.update(len(written))
     finally:
         for fut in futures:
             fut.cancel()

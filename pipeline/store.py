@@ -23,6 +23,7 @@ moved aside, never deleted (:func:`move_aside`).
 
 from __future__ import annotations
 
+import asyncio
 import datetime as _dt
 import errno
 import fcntl
@@ -42,6 +43,8 @@ import numpy as np
 import scipy
 import xarray as xr
 import zarr
+import zarr.api.asynchronous
+from zarr.core.sync import sync as zarr_sync
 
 import fistage
 from fistage.params import DEFAULTS, LONG_NAMES, UNITS
@@ -376,6 +379,40 @@ def _clear(path: Path) -> Path | None:
     return move_aside(path)
 
 
+@dataclass(frozen=True)
+class BlockTarget:
+    """A panel's block variables in a store on disk, as a worker needs them to write a block: the
+    store's path, the panel's group and (name, dtype, per grid point) of each variable in order."""
+
+    path: str
+    group: str | None
+    variables: tuple[tuple[str, str, bool], ...]
+
+    def write(self, block: Block, values: dict[str, np.ndarray]) -> int:
+        """Write one block's arrays into its region (whole chunks: blocks are cut along the chunks);
+        return the CRC-32 of what was written, in variable order. Marking it complete is the client's.
+        Every array is opened and written concurrently, in one call into zarr's event loop (one round
+        trip, not two per variable)."""
+        async def write_all() -> int:
+            root = await zarr.api.asynchronous.open_group(self.path, mode="r+", use_consolidated=False)
+            group = root if self.group is None else await root.getitem(self.group)
+            arrays = await asyncio.gather(*(group.getitem(name) for name, _, _ in self.variables))
+            crc, writes = 0, []
+            for (name, dtype, grid_dims), array in zip(self.variables, arrays):
+                if grid_dims:
+                    region = (block.system, slice(block.start, block.stop))
+                    shape = (block.stop - block.start, *array.shape[2:])
+                else:
+                    region, shape = (block.system,), array.shape[1:]
+                data = np.broadcast_to(np.asarray(values[name], dtype=dtype), shape)
+                writes.append(array.setitem(region, data))
+                crc = checksum(data, crc)
+            await asyncio.gather(*writes)
+            return crc
+
+        return zarr_sync(write_all())
+
+
 class Store:
     """A figure's zarr store on disk: one group per panel, and the ``_progress`` group."""
 
@@ -504,24 +541,36 @@ class Store:
         return bool(self._progress().attrs.get(D.whole_attr(panel)))
 
     # -- writing ------------------------------------------------------------------------
+    def target(self, panel: str) -> BlockTarget:
+        """Where a panel's blocks go, picklable: a worker that sees this path writes its blocks itself."""
+        return BlockTarget(str(self.path), D.group_name(panel),
+                           tuple((v.name, v.dtype, v.grid_dims) for v in self.variables[panel]))
+
+    def worker_writable(self, panel: str) -> bool:
+        """Its blocks own disjoint chunks (a variable per system row, written by every block of that
+        system, would have several writers at once unless there is one block per system)."""
+        return all(v.grid_dims for v in self.variables[panel]) or self.grids[panel].n_row_blocks == 1
+
     def write(self, block: Block, values: dict[str, np.ndarray]) -> None:
         """Write one block's arrays into its region, record their checksum, then mark it complete."""
-        grid = self.grids[block.panel]
-        group = self._group(block.panel, "r+")
-        crc = 0
-        for v in self.variables[block.panel]:
-            array = group[v.name]
-            if v.grid_dims:
-                region, shape = (block.system, slice(block.start, block.stop)), (block.stop - block.start,
-                                                                                  *array.shape[2:])
-            else:
-                region, shape = (block.system,), array.shape[1:]
-            data = np.broadcast_to(np.asarray(values[v.name], dtype=v.dtype), shape)
-            array[region] = data
-            crc = checksum(data, crc)
+        self.mark([(block, self.target(block.panel).write(block, values))])
+
+    def mark(self, written: list[tuple[Block, int]]) -> None:
+        """Record blocks already written into their regions (their data on disk): first every checksum,
+        then every completion mark, each record read and written once per panel."""
+        if not written:
+            return
         progress = self._progress("r+")
-        progress[D.checksum_array(block.panel)][grid.block_index(block)] = crc
-        progress[D.progress_array(block.panel)][grid.block_index(block)] = 1
+        by_panel: dict[str, list[tuple[Block, int]]] = {}
+        for block, crc in written:
+            by_panel.setdefault(block.panel, []).append((block, crc))
+        for record, value in ((D.checksum_array, None), (D.progress_array, 1)):
+            for panel, items in by_panel.items():
+                array = progress[record(panel)]
+                data = np.asarray(array[...]).copy()
+                for block, crc in items:
+                    data[self.grids[panel].block_index(block)] = crc if value is None else value
+                array[...] = data
 
     def read(self, panel: str, name: str) -> np.ndarray:
         return np.asarray(self._group(panel)[name][...])

@@ -1,0 +1,143 @@
+"""Several figures in one process: ``make figures`` (and ``make figNN``) without a fixed cost each.
+
+    python -m pipeline.figures fig03 fig12 fig24 [overrides…]
+    python -m pipeline.figures                      # every shipped figure
+
+Each figure's config is composed by Hydra (its compose API, once initialised), with the
+overrides given applied to every figure, exactly as ``pipeline.compute figure=figNN
+[overrides…]`` would compose it; every config is resolved and checked before any work (a
+bad one ends in one line and exit status 2). Then, figure after figure, the compute stage
+(:func:`pipeline.run.compute`: a current store is reused, an interrupted one resumed) and the
+plot stage (:func:`pipeline.plot.plot`) run here, sharing one interpreter, its imports, and
+one dask cluster, started when the first figure needs one (:class:`pipeline.cluster.Shared`)
+and closed at the end. The stores and figures are those of the two Hydra apps, byte for byte
+in their data (``tests/test_figures_onepass.py``). Multirun sweeps (``-m``) stay with the apps.
+"""
+
+from __future__ import annotations
+
+import pickle
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numba
+from hydra import initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+
+import fistage
+
+from . import analyses, cli, conf, identity, run
+from . import dataset as D
+from .cluster import Shared
+from .plot import plot
+from .spec import Resolved, resolve
+from .store import inspect
+
+
+def stale_kernel_caches() -> list[str]:
+    """The modules of :mod:`fistage` declaring cached numba functions (``cache=True``) whose on-disk
+    cache is missing or stale: no index at all, or an index of another numba version or source file
+    (numba's own test: the source's mtime and size)."""
+    out = []
+    for src in sorted(Path(fistage.__file__).parent.glob("*.py")):
+        if "cache=True" not in src.read_text():
+            continue
+        st = src.stat()
+        indexes = sorted((src.parent / "__pycache__").glob(f"{src.stem}.*.nbi"))
+        fresh = bool(indexes)
+        for index in indexes:
+            try:
+                with open(index, "rb") as f:
+                    version = pickle.load(f)
+                    stamp, _ = pickle.loads(f.read())
+                fresh &= version == numba.__version__ and stamp == (st.st_mtime, st.st_size)
+            except Exception:
+                fresh = False
+        if not fresh:
+            out.append(src.stem)
+    return out
+
+
+def warm_kernels(resolved: list[Resolved]) -> None:
+    """Compile, here and once, the kernels the figures' grid panels run on the workers, before any worker
+    starts (a cold cache otherwise compiles them in every worker at once): each panel's kernel over one
+    grid point, for the figures whose store is not complete. Only with a stale cache
+    (:func:`stale_kernel_caches`); a warm one is loaded by each worker in a fraction of a second."""
+    stale = stale_kernel_caches()
+    if not stale:
+        return
+    t0, done = time.perf_counter(), set()
+    for r in resolved:
+        state = inspect(identity.store_path(r))
+        if state.status == "complete" and state.attrs.get(D.HASH) == identity.digest(r.sweep):
+            continue
+        for p, grid in run.grids(r.sweep).items():
+            panel = next(q for q in r.sweep.panels if q.name == p)
+            key = (panel.kind.name, repr(panel.options))
+            if panel.kind.kernel is None or panel.kind.whole is not None or key in done:
+                continue
+            done.add(key)
+            one = {k: v[:1] for k, v in grid.block_axes(grid.blocks()[0]).items()}
+            analyses.run_block(panel.kind.kernel, panel.options, grid.systems[0], grid.base, one, grid.derived,
+                               grid.cases)
+    print(f"numba: compiled the kernels once here ({', '.join(stale)} not cached) in "
+          f"{time.perf_counter() - t0:.1f} s", flush=True)
+
+
+def _resolve_all(names: list[str], overrides: list[str]) -> list[Resolved]:
+    out = []
+    for name in names:
+        combo = [f"figure={name}", *overrides]
+        try:
+            out.append(resolve(conf.compose(combo)))
+        except conf.ConfDirError as exc:
+            cli.fail(str(exc))
+        except Exception as exc:
+            cli.fail(cli._config_message(exc, combo))
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if any(a in ("-h", "--help") for a in argv):
+        print(__doc__)
+        return
+    if any(a in ("-m", "--multirun") for a in argv):
+        cli.fail("-m: multirun sweeps run through python -m pipeline.compute / pipeline.plot")
+    overrides = [a for a in argv if "=" in a]
+    names = [a for a in argv if "=" not in a]
+    try:
+        where = str(conf.conf_dir())
+    except conf.ConfDirError as exc:
+        cli.fail(str(exc))
+    if any(o.lstrip("+~").split("=", 1)[0] in ("figure",) for o in overrides):
+        cli.fail("figure: name the figures as arguments (python -m pipeline.figures fig03 fig05), not figure=…")
+    t_start = time.perf_counter()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=where, version_base=None):
+        try:
+            known = conf.figures()
+            names = names or known
+            for name in names:
+                if name not in known:
+                    cli.fail(f"figure: unknown figure {name!r}; known: {', '.join(known)}")
+            resolved = _resolve_all(names, overrides)
+            with cli.guarded(), Shared() as clusters:
+                warm_kernels(resolved)
+                for r in resolved:
+                    t0 = time.perf_counter()
+                    run.compute(r, clusters)
+                    t1 = time.perf_counter()
+                    plot(r)
+                    print(f"{r.sweep.figure}: compute {t1 - t0:.1f} s, plot {time.perf_counter() - t1:.1f} s",
+                          flush=True)
+        finally:
+            GlobalHydra.instance().clear()
+    print(f"figures: {len(resolved)} in {time.perf_counter() - t_start:.1f} s in one process", flush=True)
+
+
+if __name__ == "__main__":
+    main()
