@@ -16,7 +16,8 @@ in their data (``tests/test_figures_onepass.py``). Multirun sweeps (``-m``) stay
 
 from __future__ import annotations
 
-import pickle
+import hashlib
+import json
 import signal
 import sys
 import time
@@ -36,54 +37,53 @@ from .spec import Resolved, resolve
 from .store import inspect
 
 
-def stale_kernel_caches() -> list[str]:
-    """The modules of :mod:`fistage` declaring cached numba functions (``cache=True``) whose on-disk
-    cache is missing or stale: no index at all, or an index of another numba version or source file
-    (numba's own test: the source's mtime and size)."""
-    out = []
+def _kernel_sources() -> str:
+    """sha256 of every :mod:`fistage` module declaring cached numba functions, and of numba's version:
+    what the compiled cache beside them depends on."""
+    h = hashlib.sha256(numba.__version__.encode())
     for src in sorted(Path(fistage.__file__).parent.glob("*.py")):
-        if "cache=True" not in src.read_text():
-            continue
-        st = src.stat()
-        indexes = sorted((src.parent / "__pycache__").glob(f"{src.stem}.*.nbi"))
-        fresh = bool(indexes)
-        for index in indexes:
-            try:
-                with open(index, "rb") as f:
-                    version = pickle.load(f)
-                    stamp, _ = pickle.loads(f.read())
-                fresh &= version == numba.__version__ and stamp == (st.st_mtime, st.st_size)
-            except Exception:
-                fresh = False
-        if not fresh:
-            out.append(src.stem)
-    return out
+        text = src.read_bytes()
+        if b"cache=True" in text:
+            h.update(src.name.encode() + text)
+    return h.hexdigest()
 
 
 def warm_kernels(resolved: list[Resolved]) -> None:
     """Compile, here and once, the kernels the figures' grid panels run on the workers, before any worker
-    starts (a cold cache otherwise compiles them in every worker at once): each panel's kernel over one
-    grid point, for the figures whose store is not complete. Only with a stale cache
-    (:func:`stale_kernel_caches`); a warm one is loaded by each worker in a fraction of a second."""
-    stale = stale_kernel_caches()
-    if not stale:
-        return
-    t0, done = time.perf_counter(), set()
+    starts (else every worker compiles them at once): each analysis kind's kernel over one grid point,
+    for the figures whose store is not current. Which kinds were warmed for which kernel sources is kept
+    beside numba's cache (``fistage/__pycache__/warm.json``), so a warm cache costs nothing here."""
+    cache = Path(fistage.__file__).parent / "__pycache__"
+    record = cache / "warm.json"
+    sources = _kernel_sources()
+    try:
+        seen = json.loads(record.read_text())
+        warmed = set(seen["kinds"]) if seen.get("sources") == sources else set()
+    except (OSError, ValueError, KeyError, TypeError):
+        warmed = set()
+    t0, done = time.perf_counter(), []
     for r in resolved:
         state = inspect(identity.store_path(r))
         if state.status == "complete" and state.attrs.get(D.HASH) == identity.digest(r.sweep):
             continue
-        for p, grid in run.grids(r.sweep).items():
-            panel = next(q for q in r.sweep.panels if q.name == p)
-            key = (panel.kind.name, repr(panel.options))
-            if panel.kind.kernel is None or panel.kind.whole is not None or key in done:
+        for name, grid in run.grids(r.sweep).items():
+            panel = next(q for q in r.sweep.panels if q.name == name)
+            key = f"{panel.kind.name}:{repr(panel.options)}"
+            if panel.kind.kernel is None or panel.kind.whole is not None or key in warmed:
                 continue
-            done.add(key)
             one = {k: v[:1] for k, v in grid.block_axes(grid.blocks()[0]).items()}
             analyses.run_block(panel.kind.kernel, panel.options, grid.systems[0], grid.base, one, grid.derived,
                                grid.cases)
-    print(f"numba: compiled the kernels once here ({', '.join(stale)} not cached) in "
-          f"{time.perf_counter() - t0:.1f} s", flush=True)
+            warmed.add(key)
+            done.append(panel.kind.name)
+    if done:
+        try:
+            cache.mkdir(exist_ok=True)
+            record.write_text(json.dumps({"sources": sources, "kinds": sorted(warmed)}))
+        except OSError:
+            pass                                   # a read-only install: warmed again next time
+        print(f"numba: kernels of {', '.join(sorted(set(done)))} compiled or loaded once here, before the workers, "
+              f"in {time.perf_counter() - t0:.1f} s", flush=True)
 
 
 def _resolve_all(names: list[str], overrides: list[str]) -> list[Resolved]:

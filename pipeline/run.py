@@ -58,12 +58,13 @@ def compute(resolved: Resolved, clients=client) -> Path:
     with locked(path, resolved.sweep.figure):
         whole = [p for p in resolved.sweep.panels if p.kind.whole is not None]
         if whole:
-            return _compute_whole(resolved, whole, path)
+            return _compute_whole(resolved, whole, path, clients)
         return _compute_grid(resolved, path, clients)
 
 
-def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path) -> Path:
-    """Analyses computed at once in this process (identification): no grid, no cluster."""
+def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path, clients=client) -> Path:
+    """Analyses computed at once, no grid: one panel in this process (identification: no cluster),
+    several (Fig. 23's two branches) as one task each on the cluster, side by side."""
     name = resolved.sweep.figure
     digest = identity.digest(resolved.sweep)
     try:
@@ -76,8 +77,17 @@ def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path) -> P
     except StoreError:
         pass
     groups, after = {}, []
-    for p in panels:
-        result = p.kind.whole(resolved.sweep.params, p.options)
+    if len(panels) > 1:
+        with clients(resolved.cluster) as c:
+            futures = [c.submit(p.kind.whole, resolved.sweep.params, p.options, pure=False) for p in panels]
+            try:
+                results = [f.result() for f in futures]
+            finally:
+                for f in futures:
+                    f.cancel()
+    else:
+        results = [panels[0].kind.whole(resolved.sweep.params, panels[0].options)]
+    for p, result in zip(panels, results):
         for group, ds in result.groups.items():
             role = str(ds.attrs.get(D.ROLE, group))
             groups[group] = ds.assign_attrs(D.panel_attrs(group, role, p.analysis, (), {}, {}))

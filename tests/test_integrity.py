@@ -203,17 +203,17 @@ def test_only_the_damaged_blocks_are_recomputed_and_then_the_derived_results_of_
     chunk(path, "margin", 0, 1).unlink()
     chunk(path, "margin", 1, 4).unlink()
     written, derived = [], []
-    write, add = Store.write, Store.add
+    mark, add = Store.mark, Store.add
 
-    def spy_write(self, block, values):
-        written.append((block.system, block.start))
-        write(self, block, values)
+    def spy_mark(self, blocks):              # every block written (by a worker or here) is marked here
+        written.extend((block.system, block.start) for block, _ in blocks)
+        mark(self, blocks)
 
     def spy_add(self, panel, ds):
         derived.append((panel, sorted(ds.data_vars)))
         add(self, panel, ds)
 
-    monkeypatch.setattr(Store, "write", spy_write)
+    monkeypatch.setattr(Store, "mark", spy_mark)
     monkeypatch.setattr(Store, "add", spy_add)
     run_stage.compute(api.resolve("fig03", ov))
     out = capsys.readouterr().out
@@ -237,14 +237,14 @@ def test_the_plot_command_refuses_a_store_with_a_deleted_chunk_in_one_line_with_
 
 def test_a_store_that_does_not_read_back_as_written_is_never_marked_complete_and_exits_3(
         reference, tmp_path, monkeypatch, capsys):
-    real = Store.write
+    real = Store.mark
 
-    def lossy(self, block, values):                     # a disk that loses one chunk as soon as it is written
-        real(self, block, values)
-        if (block.system, block.start) == (0, 2):
+    def lossy(self, blocks):                            # a disk that loses one chunk as soon as it is written
+        real(self, blocks)
+        if any((block.system, block.start) == (0, 2) for block, _ in blocks):
             chunk(self.path, "margin", 0, 1).unlink()
 
-    monkeypatch.setattr(Store, "write", lossy)
+    monkeypatch.setattr(Store, "mark", lossy)
     ov = overrides(tmp_path, "fig03")
     with pytest.raises(DamagedStore, match=r"block main\[alpha, rows 2:4 of kp\] is damaged .* not marked complete"):
         run_stage.compute(api.resolve("fig03", ov))

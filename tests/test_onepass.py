@@ -55,7 +55,8 @@ def test_one_process_gives_the_stores_of_per_figure_runs_that_write_every_block_
         assert fa.keys() == fb.keys()
         assert [k for k in fa if fa[k] != fb[k]] == []
     for fig in ("fig03", "fig12"):
-        assert (one / "figures" / f"{fig}.png").stat().st_size > 0
+        (png,) = (one / "figures").glob(f"{fig}*.png")
+        assert png.stat().st_size > 0
     again = run("pipeline.figures", "fig03", "fig12", f"paths.outputs={one}", *common)
     assert "fig03: cached" in again and "fig12: cached" in again and "dask:" not in again   # no cluster at all
 
@@ -113,3 +114,16 @@ def test_make_figures_builds_only_the_out_of_date_figures_in_one_process(tmp_pat
              if subprocess.run(["make", "-q", f"outputs/figures/{f}.png"], cwd=ROOT, env=ENV).returncode != 0]
     assert pending == stale
     assert "pipeline.compute" not in made.stdout and "pipeline.plot" not in made.stdout
+
+
+def test_fig23s_two_branches_side_by_side_on_worker_processes_equal_the_in_process_ones(tmp_path):
+    from conftest import QUICK
+
+    quick = [*QUICK["fig23"], "cluster.progress=false"]
+    run("pipeline.compute", "figure=fig23", f"paths.outputs={tmp_path / 'procs'}", *quick)
+    run("pipeline.compute", "figure=fig23", f"paths.outputs={tmp_path / 'here'}", *SERIAL, *quick)
+    a, b = stores(tmp_path / "procs"), stores(tmp_path / "here")
+    assert list(a) == list(b) and len(a) == 1
+    (name,) = a
+    fa, fb = data_files(a[name]), data_files(b[name])
+    assert fa.keys() == fb.keys() and [k for k in fa if fa[k] != fb[k]] == []
