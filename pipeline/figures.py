@@ -8,19 +8,23 @@ overrides given applied to every figure, exactly as ``pipeline.compute figure=fi
 [overrides…]`` would compose it; every config is resolved and checked before any work (a
 bad one ends in one line and exit status 2). Then, figure after figure, the compute stage
 (:func:`pipeline.run.compute`: a current store is reused, an interrupted one resumed) and the
-plot stage (:func:`pipeline.plot.plot`) run here, sharing one interpreter, its imports, and
-one dask cluster, started when the first figure needs one (:class:`pipeline.cluster.Shared`)
-and closed at the end. The stores and figures are those of the two Hydra apps, byte for byte
-in their data (``tests/test_figures_onepass.py``). Multirun sweeps (``-m``) stay with the apps.
+plot stage (:func:`pipeline.plot.plot`) run, sharing one interpreter, its imports, and one
+dask cluster, started when the first figure needs one (:class:`pipeline.cluster.Shared`) and
+closed at the end; each figure is drawn, as soon as its store is done, in one plotting process
+beside this one, while the next figures are computed. The stores are those of the two Hydra
+apps, byte for byte in their data (``tests/test_onepass.py``). Multirun sweeps (``-m``) stay
+with the apps.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import multiprocessing
 import signal
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numba
@@ -86,6 +90,17 @@ def warm_kernels(resolved: list[Resolved]) -> None:
               f"in {time.perf_counter() - t0:.1f} s", flush=True)
 
 
+def _plot(resolved: Resolved) -> int:
+    """The plot stage of one figure (in the plotting process): its exit status, having said why."""
+    t0 = time.perf_counter()
+    try:
+        plot(resolved)
+    except SystemExit as exc:                 # cli.fail: the one line is already on stderr
+        return int(exc.code or 0)
+    print(f"{resolved.sweep.figure}: plot {time.perf_counter() - t0:.1f} s", flush=True)
+    return 0
+
+
 def _resolve_all(names: list[str], overrides: list[str]) -> list[Resolved]:
     out = []
     for name in names:
@@ -125,15 +140,21 @@ def main(argv: list[str] | None = None) -> None:
                 if name not in known:
                     cli.fail(f"figure: unknown figure {name!r}; known: {', '.join(known)}")
             resolved = _resolve_all(names, overrides)
-            with cli.guarded(), Shared() as clusters:
+            # the plots are drawn in one other process (imports once), each as soon as its store is done,
+            # while this one goes on computing the next figures
+            with cli.guarded(), ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool, \
+                    Shared() as clusters:
                 warm_kernels(resolved)
+                plots = []
                 for r in resolved:
                     t0 = time.perf_counter()
                     run.compute(r, clusters)
-                    t1 = time.perf_counter()
-                    plot(r)
-                    print(f"{r.sweep.figure}: compute {t1 - t0:.1f} s, plot {time.perf_counter() - t1:.1f} s",
-                          flush=True)
+                    print(f"{r.sweep.figure}: compute {time.perf_counter() - t0:.1f} s", flush=True)
+                    plots.append(pool.submit(_plot, r))
+                codes = [f.result() for f in plots]
+            code = next((c for c in codes if c), 0)
+            if code:
+                sys.exit(code)
         finally:
             GlobalHydra.instance().clear()
     print(f"figures: {len(resolved)} in {time.perf_counter() - t_start:.1f} s in one process", flush=True)

@@ -16,7 +16,7 @@ kfi: 40000.0     # N/m, FI stiffness k_fi
 cfi: 2.0         # N·s/m, FI damping c_fi
 vs: 0.01616355881778566 # m/s, Stribeck velocity v_s; identified ± 0.000277 (95 % interval 0.0156015 … 0.0167256)
 sigma0: 2194460.2233858067 # N/m, bristle stiffness σ0; identified ± 5.22e+03 (95 % interval 2.18389e+06 … 2.20503e+06)
-sigma1: 240.3613958724088 # N·s/m, micro-damping σ1; identified ± 4.59 (95 % interval 231.061 … 249.661)
+sigma1: 240.36139587240885 # N·s/m, micro-damping σ1; identified ± 4.59 (95 % interval 231.061 … 249.661)
 sigma2: 13.731463739689186 # N·s/m, viscous friction σ2; identified ± 0.406 (95 % interval 12.9073 … 14.5557)
 ki: 1000000.0    # N/(m·s), integral gain k_i
 kp: 20000.0      # N/m, proportional gain k_p
