@@ -12,7 +12,7 @@ SOURCES := $(shell find src pipeline -name '*.py' 2>/dev/null)
 CONF    := conf/config.yaml conf/params/default.yaml $(wildcard conf/cluster/*.yaml conf/solver/*.yaml) \
            $(wildcard conf/identification/*.yaml data/measurements/*.csv)
 
-.PHONY: all figures test bench survey report stores clean distclean venv $(FIGURES)
+.PHONY: all figures clear-pending test bench survey report stores clean distclean venv $(FIGURES)
 
 all: figures
 
@@ -25,14 +25,17 @@ $(STAMP): pyproject.toml requirements.lock
 	touch $@
 
 # Every figure that needs work, in one process (pipeline.figures: one interpreter, imports and dask
-# cluster for all of them): make first asks each figure's file target whether it is out of date, the
-# out-of-date ones are collected, then built together. Up to date: no Python starts at all.
+# cluster for all of them): under `make figures` a figure's file target that is out of date only adds
+# its name to a list (COLLECT, a target-specific variable its prerequisites inherit); the listed ones
+# are then built together. Up to date: no Python starts at all.
 PENDING := outputs/.figures-pending
+PNGS    := $(FIGURES:%=outputs/figures/%.png)
 ifeq ($(strip $(ARGS)),)
-figures: | $(STAMP)
-	@mkdir -p outputs && rm -f $(PENDING)
-	@$(MAKE) --no-print-directory COLLECT=$(abspath $(PENDING)) $(FIGURES:%=outputs/figures/%.png)
+figures: COLLECT := 1
+figures: clear-pending $(PNGS) | $(STAMP)
 	@if [ -s $(PENDING) ]; then $(PY) -m pipeline.figures $$(cat $(PENDING)) && rm -f $(PENDING); fi
+clear-pending:
+	@rm -f $(PENDING)
 else
 figures: | $(STAMP)
 	$(PY) -m pipeline.figures $(FIGURES) $(ARGS)
@@ -43,11 +46,7 @@ endif
 ifeq ($(strip $(ARGS)),)
 $(FIGURES): fig%: outputs/figures/fig%.png
 outputs/figures/fig%.png: conf/figure/fig%.yaml $(CONF) $(SOURCES) | $(STAMP)
-ifdef COLLECT
-	@echo fig$* >> $(COLLECT)
-else
-	$(PY) -m pipeline.figures fig$*
-endif
+	$(if $(COLLECT),@mkdir -p outputs && echo fig$* >> $(PENDING),$(PY) -m pipeline.figures fig$*)
 else
 $(FIGURES): | $(STAMP)
 	$(PY) -m pipeline.compute figure=$@ $(ARGS)

@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> None:
     if any(a in ("-m", "--multirun") for a in argv):
         cli.fail("-m: multirun sweeps run through python -m pipeline.compute / pipeline.plot")
     overrides = [a for a in argv if "=" in a]
-    names = [a for a in argv if "=" not in a]
+    names = list(dict.fromkeys(a for a in argv if "=" not in a))      # each figure once
     try:
         where = str(conf.conf_dir())
     except conf.ConfDirError as exc:

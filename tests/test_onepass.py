@@ -2,6 +2,7 @@
 blocks: the same stores, byte for byte, as the per-figure Hydra apps writing every block in the client."""
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -109,7 +110,7 @@ def test_make_figures_builds_only_the_out_of_date_figures_in_one_process(tmp_pat
     made = subprocess.run(["make", "-n", "--no-print-directory", "figures"], cwd=ROOT, capture_output=True,
                           text=True, timeout=60, env=ENV)
     assert made.returncode == 0, made.stderr
-    pending = [ln.split()[1] for ln in made.stdout.splitlines() if ln.startswith("echo fig")]
+    pending = re.findall(r"echo (fig\d+) >>", made.stdout)
     stale = [f for f in figures.conf.figures()
              if subprocess.run(["make", "-q", f"outputs/figures/{f}.png"], cwd=ROOT, env=ENV).returncode != 0]
     assert pending == stale
