@@ -13,7 +13,7 @@ CONF    := conf/config.yaml conf/params/default.yaml $(wildcard conf/cluster/*.y
            $(wildcard conf/identification/*.yaml data/measurements/*.csv)
 CONF    += $(wildcard conf/uncertainty/*.yaml)
 
-.PHONY: all figures test bench survey report stores clean distclean venv atlas $(FIGURES)
+.PHONY: all figures clear-pending test bench survey report stores clean distclean venv atlas $(FIGURES)
 
 all: figures
 
@@ -25,15 +25,29 @@ $(STAMP): pyproject.toml requirements.lock
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $@
 
-figures: $(FIGURES)
+# Every figure that needs work, in one process (pipeline.figures: one interpreter, imports and dask
+# cluster for all of them): under `make figures` a figure's file target that is out of date only adds
+# its name to a list (COLLECT, a target-specific variable its prerequisites inherit); the listed ones
+# are then built together. Up to date: no Python starts at all.
+PENDING := outputs/.figures-pending
+PNGS    := $(FIGURES:%=outputs/figures/%.png)
+ifeq ($(strip $(ARGS)),)
+figures: COLLECT := 1
+figures: clear-pending $(PNGS) | $(STAMP)
+	@if [ -s $(PENDING) ]; then $(PY) -m pipeline.figures $$(cat $(PENDING)) && rm -f $(PENDING); fi
+clear-pending:
+	@rm -f $(PENDING)
+else
+figures: | $(STAMP)
+	$(PY) -m pipeline.figures $(FIGURES) $(ARGS)
+endif
 
 # Without ARGS a figure is a file target: up to date means no Python starts at all.
 # With ARGS the stages run (the compute stage reuses a matching cached store).
 ifeq ($(strip $(ARGS)),)
 $(FIGURES): fig%: outputs/figures/fig%.png
 outputs/figures/fig%.png: conf/figure/fig%.yaml $(CONF) $(SOURCES) | $(STAMP)
-	$(PY) -m pipeline.compute figure=fig$*
-	$(PY) -m pipeline.plot figure=fig$*
+	$(if $(COLLECT),@mkdir -p outputs && echo fig$* >> $(PENDING),$(PY) -m pipeline.figures fig$*)
 else
 $(FIGURES): | $(STAMP)
 	$(PY) -m pipeline.compute figure=$@ $(ARGS)
