@@ -25,6 +25,7 @@ from .spec import View  # noqa: E402
 
 SYSTEM_TITLES = {"alpha": "System α (rigid stage)", "beta": "System β (with friction isolator)"}
 STABLE_COLOUR = "#cfe3f5"
+FAMILY_STABLE_COLOUR = "#3b7dc4"
 BOUNDARY_COLOUR = "#d62728"
 CLASS_COLOURS = ("#f7d94c", "#f39c34", "#3b6fb6", "#bbbbbb")   # Fig. 5: yellow, orange, blue (+ grey)
 CLASS_LABELS = ("stable at $v_r$ and isolated", "unstable at $v_r$, stable isolated", "unstable in both",
@@ -196,14 +197,21 @@ def families(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                 colour, lw, z = BOUNDARY_COLOUR, 1.8, 4
             sub = ds.sel(system=system).isel({fname: i})
             label = f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname)}"
+            if "stable" in sub:                  # the stable side: each member's region, lightly (darker: more members)
+                ax.contourf(ds[xname].values, ds[yname].values,
+                            sub["stable"].transpose(yname, xname).values.astype(float), levels=[0.5, 1.5],
+                            colors=[FAMILY_STABLE_COLOUR], alpha=0.16, zorder=1)
             if not np.isfinite(sub["boundary_x"].values).any():
-                label += " (none in range)"
+                everywhere = "stable" in sub and bool(sub["stable"].all())
+                label += " (stable everywhere)" if everywhere else " (none in range)"
             _boundary(ax, sub, colour=colour, lw=lw, zorder=z, label=label)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
         ax.set_title(_title(view, pname, system, len(panels), _single_system(panels) is not None))
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, handlelength=1.4, borderpad=0.2,
                   labelspacing=0.25, fontsize=7)
+    fig.text(0.5, 0.0, "shaded: the stable side of each boundary (darker where stable for more members of the family)",
+             ha="center", va="top", fontsize=7.5)
     _suptitle(fig, panels, view)
     return fig
 
@@ -233,24 +241,33 @@ def classes(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
 
 
 def locus(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
-    """Non-dimensional root loci: a colour per branch, dashed where unstable, x at start, + at end."""
+    """Non-dimensional root loci: a colour per branch, dashed where that branch has Re λ > 0, x at start,
+    + at end; λ_z (the mode that lives in z) left out and named with its range."""
     fig, cells = _layout(panels, width=3.4, height=3.0)
     colours = plt.get_cmap("tab10").colors
     for (pname, system, _), ax in cells:
         ds = panels[pname]
         (axis,) = [d for d in ds["margin"].dims if d != "system"]
         sub = ds.sel(system=system)
-        stable = sub["stable"].values
         c = 0
+        drawn = []
         for b in range(sub.sizes["branch"]):
             re, im = sub["eig_re"].values[:, b], sub["eig_im"].values[:, b]
-            if np.all(np.isnan(re)) or bool(sub["lambda_z"].values[b]):
+            if np.all(np.isnan(re)):
+                continue
+            if not bool(sub["lambda_z"].values[b]):
+                drawn.append(re)
+            if bool(sub["lambda_z"].values[b]):
+                ax.text(0.03, 0.03, rf"$\lambda_z/\omega_n$ (left out): {re[0]:.3g} → {re[-1]:.3g}",
+                        transform=ax.transAxes, fontsize=6.5, va="bottom",
+                        bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.0))
                 continue
             colour = colours[c % len(colours)]
             c += 1
-            for mask, ls in ((stable, "-"), (~stable, "--")):
+            right = re > 0                                     # this branch in the right half-plane
+            for mask, ls in ((~right, "-"), (right, "--")):
                 seg_re, seg_im = np.where(mask, re, np.nan), np.where(mask, im, np.nan)
-                # join each run to its neighbour so the line is continuous where stability changes
+                # join each run to its neighbour so the line is continuous where the branch crosses the axis
                 edge = np.flatnonzero(np.diff(mask.astype(int)) != 0)
                 for e in edge:
                     seg_re[e:e + 2], seg_im[e:e + 2] = re[e:e + 2], im[e:e + 2]
@@ -261,6 +278,9 @@ def locus(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.axhline(0.0, color="0.8", lw=0.5, zorder=0)
         # branches span decades to the left (e.g. −k_d/m_t grows with k_d): linear near the axis, log beyond
         ax.set_xscale("symlog", linthresh=1.0, linscale=1.5)
+        if drawn:                                 # every drawn branch whole, with a margin either side
+            lo_re, hi_re = float(np.nanmin(drawn)), float(np.nanmax(drawn))
+            ax.set_xlim(min(2.0 * lo_re, -1.5), max(2.0 * hi_re, 1.5))
         ax.set_xlabel(r"Re $\lambda/\omega_n$ (linear in ±1, logarithmic beyond)")
         ax.set_ylabel(r"Im $\lambda/\omega_n$")
         lo, hi = float(ds[axis].min()), float(ds[axis].max())
@@ -269,7 +289,8 @@ def locus(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     handles = [plt.Line2D([], [], color="k", ls="-"), plt.Line2D([], [], color="k", ls="--"),
                plt.Line2D([], [], color="k", marker="x", ls="none"),
                plt.Line2D([], [], color="k", marker="+", ls="none")]
-    fig.legend(handles, ["stable", "unstable", "start", "end"], loc="outside lower center", ncol=4, frameon=False)
+    fig.legend(handles, ["Re λ < 0 (this branch stable)", "Re λ > 0 (this branch unstable)", "start", "end"],
+               loc="outside lower center", ncol=4, frameon=False)
     _suptitle(fig, panels, view)
     return fig
 

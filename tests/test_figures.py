@@ -132,6 +132,26 @@ def test_fig08_eigenvalue_branches_are_continuous_and_lambda_z_is_singled_out(fi
             np.testing.assert_array_equal(sub.stable.values, lam.real.max(axis=1) < 0)
 
 
+def test_fig08_lambda_z_is_the_mode_living_in_z_across_alphas_avoided_crossing(figure):
+    """Along k_d, α's −k_d/m_α pole meets −a_z/ω_n near k_d ≈ 5e3 in an avoided crossing: by eigenvalue
+    distance alone the drawn branch would end on λ_z. Tracked by eigenvector character, λ_z is the branch
+    with the largest participation of z at every step, and the drawn real branch ends at −k_d/(m_α ω_n)."""
+    ds = figure("fig08")["kd"]
+    for system, n in (("alpha", 4), ("beta", 6)):
+        sub = ds.sel(system=system)
+        z = int(np.flatnonzero(sub.lambda_z.values)[0])
+        pz = sub.participation_z.values[:, :n]
+        assert np.all(pz[:, z] >= pz.max(axis=1)) and np.all(pz[:, z] > 0.4)
+        np.testing.assert_allclose(pz.sum(axis=1), 1.0, atol=0.02)      # z's participations over the modes
+    sub = ds.sel(system="alpha")
+    z = int(np.flatnonzero(sub.lambda_z.values)[0])
+    kd = float(ds.kd[-1])
+    wn = np.sqrt(DEFAULTS.kp / DEFAULTS.m_alpha)
+    end = np.delete(sub.eig_re.values[-1, :4], z)
+    assert np.min(np.abs(end / (-kd / (DEFAULTS.m_alpha * wn)) - 1)) < 0.02, end     # the −k_d/m_α pole is drawn
+    assert abs(float(sub.eig_re.values[-1, z]) / float(sub.eig_re.values[0, z]) - 1) < 0.05   # λ_z stays ≈ −a_z/ω_n
+
+
 def test_fig09_larger_fi_stiffness_or_damping_widens_the_stable_gain_range(figure):
     panels = figure("fig09")
     for name in ("uk", "uc"):
