@@ -3,7 +3,7 @@ paper's claims they support, asserted from the stored numbers."""
 
 import numpy as np
 
-from fistage import integrator, stability, systems
+from fistage import integrator, simulation, stability, systems
 from fistage.params import Params
 from pipeline import dataset
 
@@ -79,7 +79,9 @@ def test_fig16_holds_the_two_limit_cycles_of_fig15(figure):
         assert float(x16) == float(x15) and np.isfinite(float(p16[a].period.sel(system=sys_name).isel(case=0)))
 
 
-def test_fig12_unstable_points_oscillate_and_well_damped_stable_points_settle(figure):
+def test_fig12_unstable_points_oscillate_and_stable_points_settle_or_decay_at_their_slowest_rate(figure):
+    """Two-sided: every linearly unstable point oscillates or runs away, every stable one settled or is still
+    decaying at a rate ≈ −max Re λ; each run to its end state says how it ended."""
     p = figure("fig12")
     lin, sim = dataset.role(p, "linear"), dataset.role(p, "map")
     assert sim.amp_eps.shape == (2, 12, 12) and lin.stable.shape == (2, 12, 12)
@@ -89,15 +91,51 @@ def test_fig12_unstable_points_oscillate_and_well_damped_stable_points_settle(fi
         stable = lin.stable.sel(system=name).values
         margin = stability.margin(systems.get(name), q)
         np.testing.assert_array_equal(stable, margin < 0)
-        # every linearly unstable point oscillates or runs away
-        moving = (s.amp_deps.values > OSCILLATING) | (s.status.values != integrator.FINISHED)
-        assert np.all(moving[~stable])
-        # every stable point whose slowest mode has decayed by e^-10 before the tail has settled
-        tail_start = 150.0 / systems.get(name).omega_n(q)
-        damped = stable & (margin * tail_start < -10)
-        assert damped.sum() >= 1
-        assert np.all(s.amp_deps.values[damped] < SETTLED)
-        assert np.all(s.status.values[stable] == integrator.FINISHED)
+        np.testing.assert_allclose(s.margin.values, margin, rtol=1e-12)
+        outcome, status = s.outcome.values, s.status.values
+        # every linearly unstable point oscillates or runs away, and none settles
+        moving = (s.amp_deps.values > OSCILLATING) | (status != integrator.FINISHED)
+        assert np.all(moving[~stable]) and not np.any(outcome[~stable] == simulation.SETTLED)
+        assert np.all((outcome == simulation.RAN_AWAY) == (status == integrator.DIVERGED))
+        # every stable point finished and settled, or is decaying on its slowest mode at its horizon
+        assert np.all(status[stable] == integrator.FINISHED)
+        assert set(np.unique(outcome[stable])) <= {simulation.SETTLED, simulation.DECAYING}
+        assert (outcome[stable] == simulation.SETTLED).sum() >= 1
+        decaying = stable & (outcome == simulation.DECAYING)
+        ratio = s.decay_rate.values[decaying] / -margin[decaying]
+        if ratio.size:
+            assert 0.9 < np.median(ratio) < 1.1 and np.all((ratio > 0.3) & (ratio < 2.0)), ratio
+            assert np.all(s.t_end.values[decaying] > 0.5 * s.horizon.values[decaying])
+        # a settled point is within solver.settle natural sizes of the equilibrium: its ε̇ ≪ v_r
+        assert np.all(s.amp_deps.values[outcome == simulation.SETTLED] < SETTLED)
+        # the horizon is long relative to the slowest linear mode: 10 e-folds, within [300, 20000] t_n
+        wn = systems.get(name).omega_n(q)
+        slow = simulation.slowest_rate(systems.get(name), q)
+        np.testing.assert_allclose(s.horizon.values, np.clip(10 * wn / slow, 300, 20000) / wn, rtol=1e-12)
+        # steady oscillations passed the tail test; the map is not all of one kind
+        assert (outcome[~stable] == simulation.STEADY).sum() >= 0.5 * (~stable).sum()
+
+
+def test_end_state_tells_settled_steady_and_decaying_windows_apart():
+    """The tail test on synthetic windows: a decayed offset, a cycle (whatever its phase in the window), a
+    slowly shrinking cycle, a drifting mid-range."""
+    t = np.linspace(0.0, 10.0, 2001)
+    dt = t[1] - t[0]
+    eq, scale = np.zeros(2), np.ones(2)
+
+    def judge(*rows):
+        return simulation.end_state(np.stack(rows, axis=-1), eq, scale, dt, settle=1e-3, steady_rtol=0.02)
+
+    out, rate = judge(1e-4 * np.exp(-t), 1e-4 * np.exp(-t))
+    assert out == simulation.SETTLED
+    out, _ = judge(np.sin(2 * np.pi * t / 1.37), 0.3 * np.cos(2 * np.pi * t / 1.37))
+    assert out == simulation.STEADY
+    out, rate = judge(np.exp(-0.2 * t) * np.sin(7 * t), np.exp(-0.2 * t) * np.cos(7 * t))
+    assert out == simulation.DECAYING and abs(rate - 0.2) < 0.02, rate
+    out, _ = judge(np.sin(7 * t) + 0.1 * t, np.cos(7 * t))
+    assert out == simulation.CHANGING
+    out, rate = judge(0.5 * np.exp(-0.3 * t), 0.2 * np.exp(-0.3 * t))     # no oscillation: decaying, not steady
+    assert out == simulation.DECAYING and abs(rate - 0.3) < 1e-6
 
 
 def test_fig13_cases_are_indexed_by_the_parameters_they_set_with_time_in_seconds(figure):

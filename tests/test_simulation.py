@@ -249,6 +249,8 @@ BAD_OPTIONS = [
     ("lyapunov_transient_tn", np.inf), ("lyapunov_transient_tn", np.nan),
     ("lyapunov_checkpoints", 1),
     ("poincare_points", 0),
+    ("settle", 0.0), ("settle", np.nan), ("steady_rtol", 0.0), ("steady_rtol", 1.0),
+    ("decay_folds", 0.0), ("decay_folds", -1.0), ("max_horizon_tn", 0.0), ("max_horizon_tn", np.inf),
 ]
 
 
@@ -264,7 +266,8 @@ def test_solver_options_defaults_are_the_solver_configs_valid_and_frozen():
     assert dataclasses.asdict(opts) == {
         "method": "rodas4", "rtol": 1e-6, "atol": 1e-6, "max_steps": 400000, "divergence": 1e4, "h0": 1e-7,
         "horizon_tn": 300.0, "tail": 0.5, "tail_samples": 3000, "samples": 3001, "stick_velocity": 1e-4,
-        "lyapunov_transient_tn": 200.0, "lyapunov_checkpoints": 20, "poincare_points": 4000}
+        "lyapunov_transient_tn": 200.0, "lyapunov_checkpoints": 20, "poincare_points": 4000,
+        "settle": 1e-3, "steady_rtol": 0.02, "decay_folds": 10.0, "max_horizon_tn": 20000.0}
     opts.check()
     opts.check(lyapunov=True)
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -289,3 +292,32 @@ def test_simulate_and_largest_exponent_check_their_options_first():
         simulation.simulate(systems.ALPHA, Params(), TN, 150.0, simulation.SolverOptions(rtol=2.0))
     with pytest.raises(ValueError, match=r"^method: "):
         lyapunov.largest_exponent(systems.BETA, Params(), 300.0, 100.0, simulation.SolverOptions(method="euler"))
+
+
+def test_a_run_to_the_end_state_starts_as_the_fixed_horizon_run_and_goes_on_only_where_undecided():
+    """Its first window is the fixed-horizon run's tail bit for bit; a point decided there stops; one still
+    decaying goes on from where it stopped and agrees with one long run; the horizon follows the slowest mode."""
+    opts = simulation.SolverOptions()
+    # α: a stick-slip cycle (steady at once), the default gains (settles), kp = 3e6 (decays slowly: ki/kp)
+    p = Params(kp=np.array([2e4, 2e4, 3e6]), kd=np.array([20.0, 200.0, 200.0]), ki=np.array([1e5, 1e6, 1e6]))
+    r = simulation.run_to_end_state(systems.ALPHA, p, opts)
+    tn = np.linspace(150.0, 300.0, 3000)
+    fixed = simulation.simulate(systems.ALPHA, p, tn, 300.0, opts)
+    assert list(r["outcome"]) == [simulation.STEADY, simulation.SETTLED, simulation.DECAYING]
+    np.testing.assert_array_equal(r["x"][:2], fixed["x"][:2])
+    wn = systems.ALPHA.omega_n(p)
+    np.testing.assert_allclose(r["t_end"][:2], 300.0 / wn[:2], rtol=1e-12)
+    assert r["t_end"][2] > 0.5 * r["horizon"][2] and r["horizon"][2] > 50 * 300.0 / wn[2]
+    np.testing.assert_allclose(r["horizon"][2], min(10 / simulation.slowest_rate(systems.ALPHA, p)[2],
+                                                     20000 / wn[2]), rtol=1e-12)
+    # the slowest mode of α at kp = 3e6 is the integral pole ≈ −ki/kp, and the decay is measured at its rate
+    assert abs(simulation.slowest_rate(systems.ALPHA, p)[2] / (1e6 / 3e6) - 1) < 0.05
+    margin = simulation.stability.margin(systems.ALPHA, p)[2]
+    assert abs(r["decay_rate"][2] / -margin - 1) < 0.05
+    # window after window from the last state: the same trajectory as one run to that time, within tolerance
+    q = Params(kp=3e6)
+    t_end_tn = float(r["t_end"][2] * wn[2])
+    w = t_end_tn - 150.0 + np.linspace(0.0, 150.0, 3000)
+    one = simulation.simulate(systems.ALPHA, q, w, t_end_tn, opts)["x"]
+    dev = np.abs(one - simulation.equilibrium_states(systems.ALPHA, q)).max()
+    np.testing.assert_allclose(r["x"][2], one, atol=0.02 * dev, rtol=0)

@@ -1,6 +1,7 @@
 """``map`` and ``trajectories``: nonlinear closed-loop simulations (Section 5).
 
-``map`` keeps only tail metrics per grid point (Fig. 12); ``trajectories``
+``map`` runs every grid point to its end state and keeps only tail metrics and how
+the run ended (Fig. 12); ``trajectories``
 keeps whole trajectories on a non-dimensional time grid, with their physical
 time, and their tail metrics (Figs. 13–16).
 """
@@ -67,14 +68,41 @@ def _metrics(sys_, x, tn, p, o: SolverOptions, status):
     return m
 
 
+OUTCOME = Variable("outcome", "int8", "1", "how the run to the end state ended",
+                   "; ".join(f"{k}: {v}" for k, v in simulation.OUTCOME_NAMES.items()) + " (fistage.simulation."
+                   "run_to_end_state: settled — every state within solver.settle natural sizes of the "
+                   "equilibrium; steady — the tail test; the horizon — solver.decay_folds e-folding times of "
+                   "the slowest linear mode, at most solver.max_horizon_tn)",
+                   attrs={"flag_values": list(simulation.OUTCOME_NAMES),
+                          "flag_meanings": " ".join(v.replace(" ", "_") for v in simulation.OUTCOME_NAMES.values())})
+
+
+def map_variables() -> list[Variable]:
+    """A map's variables: the tail metrics over the last window of a run to the end state, and how it ended."""
+    return metric_variables() + [
+        OUTCOME,
+        Variable("t_end", "float64", "s", "time simulated", "physical time the run reached"),
+        Variable("horizon", "float64", "s", "longest time allowed",
+                 "solver.decay_folds/|Re λ| of the slowest linear mode, within [horizon_tn, max_horizon_tn]/ω_n"),
+        Variable("decay_rate", "float64", "1/s", "measured decay rate of the deviation",
+                 "ln(d₁/d₂) over the halves of the last window, d the largest deviation of any state from the "
+                 "equilibrium in natural sizes; ≈ −max Re λ for a run decaying on its slowest mode"),
+        Variable("margin", "float64", "1/s", "stability margin max Re(λ)",
+                 "of the Jacobian at the slipping equilibrium, for comparison with decay_rate"),
+    ]
+
+
 def map_kernel(system: str, p: Params, o: SolverOptions) -> dict[str, np.ndarray]:
-    """Tail metrics of every grid point's trajectory; no trajectory is kept."""
+    """Tail metrics of every grid point's run to its end state (fistage.simulation.run_to_end_state) over its
+    last window, and how the run ended; no trajectory is kept."""
     sys_ = systems.get(system)
-    tn = tail_grid(o)
-    r = simulation.simulate(sys_, p, tn, float(o.horizon_tn), o)
-    out = _metrics(sys_, r["x"], tn, p.broadcast(), o, r["status"])
+    r = simulation.run_to_end_state(sys_, p, o)
+    out = _metrics(sys_, r["x"], r["tn"], p.broadcast(), o, r["status"])
     out["status"] = r["status"].astype("int8")
-    out["steps"] = r["steps"][..., 0]
+    out["steps"] = r["steps"]
+    for name in ("outcome", "t_end", "horizon", "decay_rate"):
+        out[name] = r[name]
+    out["margin"] = stability.margin(sys_, p)
     out["linear_stable"] = stability.is_stable(sys_, p)
     return out
 
@@ -89,6 +117,12 @@ def trajectory_variables(o: SolverOptions) -> list[Variable]:
         note = " (System β only; NaN for α)" if s.endswith("_b") else ""
         out.append(Variable(f"x_{s}", "float64", units, sym, f"trajectory sampled on tn{note}", extra=(TN,)))
     return out + metric_variables() + [
+        Variable("outcome", "int8", "1", "has the run reached its limit set",
+                 "the tail test over the tail (fistage.simulation.tail_outcome): "
+                 + OUTCOME.description.split(" (")[0],
+                 attrs=OUTCOME.attrs),
+        Variable("decay_rate", "float64", "1/s", "measured decay rate of the deviation over the tail",
+                 "as for a map"),
         Variable("omega_n", "float64", "rad/s", "principal natural frequency ω_n (Eq. 30)", "t = t_n/ω_n"),
         Variable(TIME, "float64", "s", "time t = t_n/ω_n", "physical time of each sample", extra=(TN,))]
 
@@ -103,6 +137,7 @@ def trajectory_kernel(system: str, p: Params, o: SolverOptions) -> dict[str, np.
            for s in TRAJECTORY_STATES}
     tail = tn >= float(o.horizon_tn) * (1.0 - float(o.tail))
     out.update(_metrics(sys_, x[..., tail, :], tn[tail], p.broadcast(), o, r["status"]))
+    out["outcome"], out["decay_rate"] = simulation.tail_outcome(sys_, p, x[..., tail, :], tn[tail], r["status"], o)
     out["status"] = r["status"].astype("int8")
     out["steps"] = r["steps"][..., 0]
     out["omega_n"] = np.broadcast_to(sys_.omega_n(p), p.shape)
@@ -116,13 +151,14 @@ def _solver(ctx: Context) -> SolverOptions:
 
 
 MAP = Analysis(
-    "map", _solver, lambda o: metric_variables(), map_kernel, plane=True,
-    identity=solver_identity(*INTEGRATION, "tail", "tail_samples", "stick_velocity"),
+    "map", _solver, lambda o: map_variables(), map_kernel, plane=True,
+    identity=solver_identity(*INTEGRATION, "tail", "tail_samples", "stick_velocity", "settle", "steady_rtol",
+                             "decay_folds", "max_horizon_tn"),
     config_groups=("solver",),
 )
 TRAJECTORIES = Analysis(
     "trajectories", _solver, trajectory_variables, trajectory_kernel,
     coords=lambda o: {TN: (trajectory_grid(o), {"units": "1", "long_name": "non-dimensional time t_n = ω_n·t"})},
-    identity=solver_identity(*INTEGRATION, "tail", "samples", "stick_velocity"),
+    identity=solver_identity(*INTEGRATION, "tail", "samples", "stick_velocity", "settle", "steady_rtol"),
     tail_start=tail_start, config_groups=("solver",),
 )

@@ -20,7 +20,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import integrator, kernels
+from . import integrator, kernels, stability
 from .params import Params
 from .systems import System, state_scales
 
@@ -61,6 +61,16 @@ class SolverOptions:
     lyapunov_checkpoints: int = 20
     #: Poincaré sections: at most this many crossings kept per trajectory
     poincare_points: int = 4000
+    #: run to the end state (maps): every state within this many natural sizes of the equilibrium over a
+    #: whole window counts as settled
+    settle: float = 1e-3
+    #: run to the end state: the two halves of a window whose amplitudes and means of every state agree
+    #: within this fraction of the amplitude are a steady (periodic or irregular) state — the tail test
+    steady_rtol: float = 0.02
+    #: run to the end state: at most this many e-folding times 1/|Re λ| of the slowest linear mode
+    decay_folds: float = 10.0
+    #: run to the end state: and never beyond this horizon (t_n), nor short of horizon_tn
+    max_horizon_tn: float = 20000.0
 
     def check(self, *, lyapunov: bool = False) -> None:
         """Raise ``ValueError("<field>: …")`` on a non-finite, non-numeric or out-of-range value or an
@@ -108,6 +118,10 @@ _RULES = (
     ("stick_velocity", lambda v: v >= 0, "≥ 0"),
     ("lyapunov_checkpoints", lambda v: v >= 2, "≥ 2"),
     ("poincare_points", lambda v: v >= 1, "≥ 1"),
+    ("settle", lambda v: v > 0, "> 0"),
+    ("steady_rtol", lambda v: 0 < v < 1, "in (0, 1)"),
+    ("decay_folds", lambda v: v > 0, "> 0"),
+    ("max_horizon_tn", lambda v: v > 0, "> 0"),
 )
 
 
@@ -214,6 +228,158 @@ def tail_metrics(system: System, x: np.ndarray, tn: np.ndarray, p: Params, *, st
         bad = np.asarray(status) != integrator.FINISHED
         out = {k: np.where(bad, np.nan, v) for k, v in out.items()}
     return out
+
+
+#: How a run to the end state ended (:func:`run_to_end_state`, :func:`end_state`): its outcome.
+SETTLED, STEADY, DECAYING, CHANGING, RAN_AWAY, FAILED = 0, 1, 2, 3, 4, 5
+OUTCOME_NAMES = {SETTLED: "settled", STEADY: "steady oscillation", DECAYING: "still decaying at the horizon",
+                 CHANGING: "still changing at the horizon", RAN_AWAY: "ran away", FAILED: "integration failed"}
+
+
+def equilibrium_states(system: System, p: Params) -> np.ndarray:
+    """The slipping equilibrium of every parameter set (p.shape + (n,)): Eq. 21 where k_i > 0, Eq. 20 (PD)
+    where k_i = 0 (its ε_i, absent from the PD model, is that of the PID one and is never compared)."""
+    b = p.broadcast()
+    pid = np.asarray(system.equilibrium(b, pid=True), float)
+    if np.all(np.asarray(b.ki) != 0):
+        return np.broadcast_to(pid, b.shape + (system.n,))
+    pd = np.asarray(system.equilibrium(b, pid=False), float)
+    return np.where((np.asarray(b.ki) == 0)[..., None], pd, pid)
+
+
+def slowest_rate(system: System, p: Params) -> np.ndarray:
+    """|Re λ| of the slowest linear mode at the slipping equilibrium (1/s), p.shape: the smallest |Re λ| of
+    the Jacobian's eigenvalues (PD where k_i = 0). Its inverse is the longest time constant of the linearisation."""
+    b = p.broadcast()
+    pd = np.asarray(b.ki) == 0
+    out = np.empty(b.shape)
+    for mask, pid in ((~pd, True), (pd, False)):
+        if mask.any():
+            q = b.take(mask)
+            out[mask] = np.abs(stability.eigenvalues(system, q, pid=pid).real).min(axis=-1)
+    return out
+
+
+def end_state(x: np.ndarray, eq: np.ndarray, scales: np.ndarray, dt: float | np.ndarray, *, settle: float,
+              steady_rtol: float) -> tuple[np.ndarray, np.ndarray]:
+    """The tail test on one window of samples ``x`` (S + (T, n)) equally spaced by ``dt`` (s, S): the outcome
+    (SETTLED, STEADY or DECAYING / CHANGING, i.e. undecided) and the decay rate (1/s) of the deviation
+    from the equilibrium ``eq`` (S + (n,)), in natural sizes ``scales`` (S + (n,)).
+
+    Settled: every state within ``settle`` natural sizes of the equilibrium over the whole window.
+    Steady: an oscillation (some state's amplitude at least ``settle`` natural sizes) whose two halves of
+    the window have, for every state, amplitudes (max − min)/2 and mid-ranges (max + min)/2 (exact over
+    any whole number of periods, unlike a mean) that agree within ``steady_rtol`` of the motion's size
+    (the largest amplitude of any state, in natural sizes) — a periodic or irregular steady state.
+    Otherwise DECAYING where the deviation shrank from the first half to the second, else CHANGING. The
+    decay rate is ln(d₁/d₂)/(half a window), with d the largest deviation of any state (in natural sizes)
+    over each half: ≈ −max Re λ for a run decaying on its slowest mode.
+    """
+    dev = (x - eq[..., None, :]) / scales[..., None, :]
+    half = x.shape[-2] // 2
+    first, second = dev[..., :half, :], dev[..., half:, :]
+    amp1, amp2 = (0.5 * (w.max(axis=-2) - w.min(axis=-2)) for w in (first, second))
+    mean1, mean2 = (0.5 * (w.max(axis=-2) + w.min(axis=-2)) for w in (first, second))   # mid-ranges
+    size = np.maximum(amp1, amp2).max(axis=-1, keepdims=True)       # the motion's size: its largest amplitude
+    steady = np.all((np.abs(amp2 - amp1) <= steady_rtol * size) & (np.abs(mean2 - mean1) <= steady_rtol * size),
+                    axis=-1) & (size[..., 0] >= settle)
+    d1, d2 = np.abs(first).max(axis=(-2, -1)), np.abs(second).max(axis=(-2, -1))
+    settled = d2 < settle
+    settled &= d1 < settle
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rate = np.log(d1 / d2) / (half * np.asarray(dt, float))
+    out = np.where(settled, SETTLED, np.where(steady, STEADY, np.where(d2 < d1, DECAYING, CHANGING)))
+    return out.astype(np.int8), rate
+
+
+def reference_sizes(system: System, p: Params) -> tuple[np.ndarray, np.ndarray]:
+    """The slipping equilibrium and the natural sizes a deviation from it is measured in, p.shape + (n,) each
+    (:func:`end_state`); under PD (k_i = 0) ε_i feeds nothing back and is not compared (an infinite size)."""
+    b = p.broadcast()
+    eq = np.broadcast_to(equilibrium_states(system, b), b.shape + (system.n,))
+    sizes = np.array(np.broadcast_to(state_scales(system, b), b.shape + (system.n,)), float)
+    sizes[np.asarray(b.ki) == 0, system.index("eps_i")] = np.inf
+    return eq, sizes
+
+
+def tail_outcome(system: System, p: Params, x: np.ndarray, tn: np.ndarray, status: np.ndarray,
+                 opts: SolverOptions) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`end_state` of samples ``x`` (S + (T, n)) at equally spaced ``tn`` (the tail of a trajectory),
+    RAN_AWAY or FAILED where ``status`` is not finished: has the run reached its limit set? Returns
+    (outcome, decay rate (1/s))."""
+    b = p.broadcast()
+    eq, sizes = reference_sizes(system, b)
+    dt = (tn[1] - tn[0]) / np.asarray(system.omega_n(b), float)
+    with np.errstate(invalid="ignore"):
+        out, rate = end_state(x, eq, sizes, dt, settle=float(opts.settle), steady_rtol=float(opts.steady_rtol))
+    ok = np.asarray(status) == integrator.FINISHED
+    out = np.where(ok, out, np.where(np.asarray(status) == integrator.DIVERGED, RAN_AWAY, FAILED)).astype(np.int8)
+    return out, np.where(ok, rate, np.nan)
+
+
+def run_to_end_state(system: System, p: Params, opts: SolverOptions = SolverOptions()) -> dict[str, np.ndarray]:
+    """Run every parameter set of ``p`` from rest until it has reached its end state (maps, Fig. 12).
+
+    First to ``horizon_tn``, as :func:`simulate`; then, from where it stopped, window after window (each
+    ``tail`` × ``horizon_tn`` long, sampled at ``tail_samples`` times) until the last window passes the tail
+    test (:func:`end_state`: settled, or a steady oscillation), the run diverges or fails, or it has used
+    ``decay_folds`` e-folding times of its slowest linear mode (:func:`slowest_rate`; never less than
+    ``horizon_tn``, never more than ``max_horizon_tn``). Returns, for the last window: ``x`` (S + (T, n)),
+    ``tn`` (T,: t_n within the window) and, per parameter set, ``status`` (the integrator's), ``outcome``
+    (:data:`OUTCOME_NAMES`), ``steps`` (accepted, summed over the windows), ``t_end`` (s, the time reached),
+    ``horizon`` (s, the longest it was allowed) and ``decay_rate`` (1/s, over the last window).
+    """
+    k = run_inputs(system, p, float(opts.horizon_tn), opts)
+    m = k.y0.shape[0]
+    b = p.broadcast()
+    flat = Params(**{name: np.ravel(v) for name, v in b.as_dict().items()})
+    eq, sizes = (np.ascontiguousarray(np.broadcast_to(a, (m, system.n))) for a in reference_sizes(system, flat))
+    slow = np.ravel(np.broadcast_to(slowest_rate(system, flat), (m,)))
+    window_tn = float(opts.horizon_tn) * float(opts.tail)
+    with np.errstate(divide="ignore"):
+        need_tn = np.where(slow > 0, float(opts.decay_folds) * k.wn / slow, np.inf)
+    limit_tn = np.maximum(np.minimum(need_tn, float(opts.max_horizon_tn)), float(opts.horizon_tn))
+    w = np.linspace(0.0, window_tn, int(opts.tail_samples))
+    # the first run: to horizon_tn, its last window sampled
+    ts = np.ascontiguousarray((float(opts.horizon_tn) - window_tn + w)[None, :] / k.wn[:, None])
+    x, status, steps, t_reached = integrator.integrate_many(
+        k.system_id, k.P, k.y0, k.t_end, ts, k.atol, k.rtol, k.h0, k.hmax, k.max_steps, k.i_eps, k.i_deps,
+        k.eps_bound, k.deps_bound, *k.tableau)
+    steps = steps[:, 0].copy()
+    done_tn = np.full(m, float(opts.horizon_tn))
+    dt = (w[1] - w[0]) / k.wn
+    outcome = np.full(m, CHANGING, np.int8)
+    rate = np.full(m, np.nan)
+
+    def judge(idx):
+        o, r = end_state(x[idx], eq[idx], sizes[idx], dt[idx], settle=float(opts.settle),
+                         steady_rtol=float(opts.steady_rtol))
+        ok = status[idx] == integrator.FINISHED
+        outcome[idx] = np.where(ok, o, np.where(status[idx] == integrator.DIVERGED, RAN_AWAY, FAILED))
+        rate[idx] = np.where(ok, r, np.nan)
+
+    judge(np.arange(m))
+    t_win = window_tn / k.wn
+    while True:
+        go = np.flatnonzero((outcome == DECAYING) | (outcome == CHANGING))
+        go = go[done_tn[go] + window_tn <= limit_tn[go] * (1 + 1e-12)]
+        if go.size == 0:
+            break
+        tw = np.ascontiguousarray(w[None, :] / k.wn[go, None])
+        y0 = np.ascontiguousarray(x[go, -1, :])                       # where the last window ended
+        xs, st, sp, tr = integrator.integrate_many(
+            k.system_id, k.P[go], y0, t_win[go], tw, k.atol[go], k.rtol, np.minimum(k.h0[go], t_win[go]),
+            t_win[go] / 20.0, k.max_steps, k.i_eps, k.i_deps, k.eps_bound[go], k.deps_bound[go], *k.tableau)
+        x[go], status[go] = xs, st
+        steps[go] += sp[:, 0]
+        t_reached[go] = done_tn[go] / k.wn[go] + tr
+        done_tn[go] += window_tn
+        judge(go)
+    t_end = np.where(status == integrator.FINISHED, done_tn / k.wn, t_reached)
+    shape = k.shape
+    return {"x": x.reshape(shape + x.shape[1:]), "tn": w, "status": status.reshape(shape),
+            "outcome": outcome.reshape(shape), "steps": steps.reshape(shape), "t_end": t_end.reshape(shape),
+            "horizon": (limit_tn / k.wn).reshape(shape), "decay_rate": rate.reshape(shape)}
 
 
 def simulate_reference(system: System, p: Params, tn: np.ndarray, horizon_tn: float, *, method: str = "LSODA",
