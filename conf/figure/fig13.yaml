@@ -11,9 +11,12 @@ caption: >-
   solid, default gains (Eq. 17); (2) red dotted, k_i = 4.5e6; (3) blue
   dash-dot, k_i = 1e5 and k_d = 2e1; (4) black dashed, k_d = 1e3.
 analysis: trajectories
+# long enough for every case to reach its limit set (the tail test, `outcome`): the
+# slowest, β (1), settles by t_n ≈ 450
 solver:
-  horizon_tn: 150.0
-  samples: 3001
+  horizon_tn: 600.0
+  samples: 12001
+  tail: 0.25
 plot: timeseries
 systems: [alpha, beta]
 panels:

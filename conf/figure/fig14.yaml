@@ -13,9 +13,14 @@ caption: >-
   (4) υk = 3 and υc = 0.25; υt & υb — (1) υb = 2, (2) υt = 2, (3) υb = 0.5,
   (4) υt = 0.5.
 analysis: trajectories
+# long enough for every case to reach its limit set (the tail test, `outcome`): υb = 2
+# grows at only 0.065 1/s and reaches its cycle after t_n ≈ 10^4; drawn on a time axis
+# linear to t_n = 100 and logarithmic beyond
 solver:
-  horizon_tn: 150.0
-  samples: 3001
+  horizon_tn: 20000.0
+  samples: 60001
+  tail: 0.05
+  max_steps: 2000000     # the stick-slip cases take ~1e6 steps to t_n = 2e4
 plot: timeseries
 systems: [beta]
 panels:

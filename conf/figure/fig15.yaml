@@ -14,10 +14,12 @@ caption: >-
   bearing states, k_i = 1e7, k_p = 2e4, k_d = 2e2.
 analysis: trajectories
 plot: phase
+# long enough for the limit set (the tail test, `outcome`): the cycles of (1) and (2)
+# drift in mean ε on a time scale of ~5 s (t_n ≈ 3000) before they close
 solver:
-  horizon_tn: 600.0
-  samples: 12001
-  tail: 0.2
+  horizon_tn: 6000.0
+  samples: 60001
+  tail: 0.1
 panels:
   p1:
     title: (1) System α

@@ -10,10 +10,12 @@ caption: >-
   k_d = 2e1): blue dotted, System α; red solid, System β.
 analysis: trajectories
 plot: cycles
+# long enough for the limit set (the tail test, `outcome`): the cycles of (1) and (2)
+# drift in mean ε on a time scale of ~5 s (t_n ≈ 3000) before they close
 solver:
-  horizon_tn: 600.0
-  samples: 12001
-  tail: 0.2
+  horizon_tn: 6000.0
+  samples: 60001
+  tail: 0.1
 panels:
   alpha:
     systems: [alpha]
