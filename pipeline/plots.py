@@ -138,9 +138,14 @@ def _suptitle(fig, panels: dict[str, xr.Dataset], view: View):
             fixed.append(f"{SYMBOLS.get(k, k)} = {float(ds[k]):g}" + (f" {units}" if units not in ("", "1") else ""))
     title = view.title
     single = _single_system(panels)
-    if single and len(panels) > 1:
+    if single and len(panels) > 1 and not _names_system(title, single):
         title = f"{title} — {SYSTEM_TITLES.get(single, single)}"
     fig.suptitle(title + (f"   ({', '.join(fixed)})" if fixed else ""))
+
+
+def _names_system(title: str, system: str) -> bool:
+    """Whether ``title`` already names ``system`` ("System β …"), so that it is not said twice."""
+    return SYSTEM_TITLES.get(system, system).split(" (")[0] in title
 
 
 def _stable_region(ax, ds: xr.Dataset, sub: xr.Dataset) -> tuple[str, str]:
@@ -304,11 +309,20 @@ STATE_LABELS = {"eps": r"$\varepsilon$ (m)", "deps": r"$\dot\varepsilon$ (m/s)",
 STATUS_TEXT = {1: "diverged", 2: "step size underflow", 3: "non-finite", 4: "step budget exhausted"}
 
 
+OUTCOME_COLOURS = {0: "#9ecae1", 1: "#f39c34", 2: "#74c476", 3: "#9467bd", 4: "#d62728", 5: "#7f7f7f"}
+OUTCOME_TEXT = {0: "settled", 1: "steady oscillation", 2: "still decaying at the horizon",
+                3: "still changing at the horizon", 4: "ran away", 5: "integration failed"}
+
+
 def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
-    """Fig. 12: linear stability region beside the simulated tail amplitude of ε, boundary over both."""
+    """Fig. 12: linear stability region, the simulated tail amplitude of ε and how each run to its end
+    state ended (settled, steady oscillation, still decaying or changing at its horizon, ran away), the
+    boundary over all three."""
     lin, sim = D.role(panels, "linear"), D.role(panels, "map")
     systems = list(sim["system"].values)
-    fig, axes = plt.subplots(len(systems), 2, figsize=(7.4, 3.0 * len(systems)), squeeze=False,
+    with_outcome = "outcome" in sim
+    ncols = 3 if with_outcome else 2
+    fig, axes = plt.subplots(len(systems), ncols, figsize=(3.7 * ncols, 3.0 * len(systems)), squeeze=False,
                              constrained_layout=True)
     _, xname, yname = _plane(lin)
     amp = sim["amp_eps"].values
@@ -316,13 +330,14 @@ def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     lo = max(float(np.quantile(finite, 0.01)), float(finite.max()) * 1e-7) if finite.size else 1e-9
     norm = LogNorm(vmin=lo, vmax=float(finite.max()) if finite.size else 1.0)
     mesh = None
+    present = set()
     for r, system in enumerate(systems):
-        a0, a1 = axes[r]
+        a0, a1 = axes[r][:2]
         l_sub = lin.sel(system=system)
         stable = l_sub["stable"].transpose(yname, xname).values.astype(float)
         a0.contourf(lin[xname].values, lin[yname].values, stable, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
         _boundary(a0, l_sub)
-        a0.set_title(f"{SYSTEM_TITLES[system]}: linear analysis")
+        a0.set_title(f"{SYSTEM_TITLES[system]}:\nlinear analysis")
         s_sub = sim.sel(system=system)
         z = np.clip(s_sub["amp_eps"].transpose(yname, xname).values, norm.vmin, None)
         mesh = a1.pcolormesh(sim[xname].values, sim[yname].values, z, norm=norm, cmap="magma", shading="nearest",
@@ -335,12 +350,30 @@ def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                     label="diverged / failed")
             a1.legend(loc="lower right", fontsize=7, framealpha=0.85)
         _boundary(a1, l_sub, colour=BOUNDARY_COLOUR, lw=1.3)
-        a1.set_title(f"{SYSTEM_TITLES[system]}: simulated")
-        for ax, ds in ((a0, lin), (a1, sim)):
+        a1.set_title(f"{SYSTEM_TITLES[system]}:\nsimulated tail amplitude of ε")
+        shown = [(a0, lin), (a1, sim)]
+        if with_outcome:
+            a2 = axes[r][2]
+            oc = s_sub["outcome"].transpose(yname, xname).values.astype(int)
+            present |= {int(v) for v in np.unique(oc)}
+            cmap = ListedColormap([OUTCOME_COLOURS[k] for k in sorted(OUTCOME_COLOURS)])
+            a2.pcolormesh(sim[xname].values, sim[yname].values, oc, cmap=cmap, vmin=-0.5,
+                          vmax=len(OUTCOME_COLOURS) - 0.5, shading="nearest", rasterized=True)
+            _boundary(a2, l_sub, colour="k", lw=1.1)
+            counts = {OUTCOME_TEXT[k]: int((oc == k).sum()) for k in sorted(OUTCOME_TEXT) if (oc == k).any()}
+            a2.set_title(f"{SYSTEM_TITLES[system]}:\nhow each run ended ({oc.size} runs)")
+            a2.text(0.02, 0.02, "\n".join(f"{k}: {v}" for k, v in counts.items()), transform=a2.transAxes,
+                    fontsize=6, va="bottom", bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.0))
+            shown.append((a2, sim))
+        for ax, ds in shown:
             _setup(ax, ds, xname, yname)
             _mark_default(ax, ds, xname, yname)
-    cb = fig.colorbar(mesh, ax=axes[:, 1], shrink=0.85)
+    cb = fig.colorbar(mesh, ax=axes[:, 1], shrink=0.85, location="right")
     cb.set_label(r"tail amplitude of $\varepsilon$, (max − min)/2 (m)")
+    if with_outcome:
+        handles = [plt.Rectangle((0, 0), 1, 1, fc=OUTCOME_COLOURS[k]) for k in sorted(present)]
+        fig.legend(handles, [OUTCOME_TEXT[k] for k in sorted(present)], loc="outside lower center",
+                   ncol=len(present), frameon=False, fontsize=7.5)
     _suptitle(fig, panels, view)
     return fig
 
@@ -356,7 +389,7 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ds = panels[pname]
         sub = ds.sel(system=system)
         tn = ds["tn"].values
-        bounded = []
+        bounded, runaway = [], []
         for c in range(sub.sizes["case"]):
             y = sub[f"x_{state}"].isel(case=c).values
             st = int(sub["status"].isel(case=c))
@@ -364,14 +397,35 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
             style = CASE_STYLES[c % len(CASE_STYLES)]
             if st != 0:
                 label += f" — {STATUS_TEXT.get(st, 'failed')}"
+                last = np.flatnonzero(np.isfinite(y))
+                if st == 1 and last.size:               # diverged: mark where it left the bounds
+                    i = int(last[-1])
+                    label += f" at $t_n$ = {tn[i]:.0f}"
+                    runaway.append(np.nanmax(np.abs(y)))
+                    ax.plot(tn[i], y[i], marker="^" if y[i] > 0 else "v", color=style["color"], ms=7, zorder=5)
+            elif "outcome" in sub:
+                label += f" — {OUTCOME_TEXT.get(int(sub['outcome'].isel(case=c)), '?')}"
             ax.plot(tn, y, label=label, **style)
             if st == 0:
                 bounded.append(np.nanmax(np.abs(y)))
         if bounded:
             lim = 1.15 * max(bounded)
-            ax.set_ylim(-lim, lim)
+            if runaway and max(runaway) > lim:
+                # a run-away case: linear over the bounded ones, logarithmic beyond, up to where it went
+                top = 2.0 * max(runaway)
+                ax.set_yscale("symlog", linthresh=lim, linscale=2.0)
+                ax.set_ylim(-top, top)
+                ax.axhspan(lim, top, color="0.93", zorder=0)
+                ax.axhspan(-top, -lim, color="0.93", zorder=0)
+                ax.text(0.995, 0.97, f"logarithmic beyond ±{lim:.2g}", transform=ax.transAxes, ha="right",
+                        va="top", fontsize=6.5, color="0.35")
+            else:
+                ax.set_ylim(-lim, lim)
         ax.set_xlim(tn[0], tn[-1])
-        ax.set_xlabel(r"$t_n = \omega_n t$")
+        if tn[-1] > 2000:                                  # a long run: its start linear, its approach to the limit log
+            ax.set_xscale("symlog", linthresh=100.0, linscale=1.5)
+            ax.set_xlim(0.0, tn[-1])
+        ax.set_xlabel(r"$t_n = \omega_n t$" + (" (linear to 100, logarithmic beyond)" if tn[-1] > 2000 else ""))
         ax.set_ylabel(STATE_LABELS.get(state, state))
         ax.set_title(_title(view, pname, system, len(panels), _single_system(panels) is not None), fontsize=9)
         ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, frameon=False)
@@ -401,9 +455,12 @@ def phase(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.set_ylabel(STATE_LABELS[ys])
         ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
         amp = float(sub[f"amp_{ys}"]) if f"amp_{ys}" in sub else float("nan")
+        units = sub[f"amp_{ys}"].attrs.get("units", "") if f"amp_{ys}" in sub else ""
+        reached = (f" ({OUTCOME_TEXT.get(int(sub['outcome']), '?')})" if "outcome" in sub else "")
         ax.set_title(f"{view.panels[pname].title or pname}\n"
                      + ", ".join(f"{SYMBOLS[k]} = {v:g}" for k, v in D.case_params(ds, 0).items())
-                     + (f"; tail amplitude {amp:.2g}" if np.isfinite(amp) else ""), fontsize=8.5)
+                     + (f"; tail amplitude of {STATE_LABELS[ys].split(' (')[0]} {amp:.2g} {units}" if np.isfinite(amp)
+                        else "") + reached, fontsize=8)
         ax.legend(loc="upper right", fontsize=6.5, framealpha=0.85)
     _suptitle(fig, panels, view)
     return fig
@@ -429,7 +486,7 @@ def cycles(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                 f"{float(sub['amp_deps']):.2g} m/s, period {1e3 * float(sub['period']):.3g} ms", **styles[system])
     ax.set_xlabel("time within the tail (ms)")
     ax.set_ylabel(STATE_LABELS["deps"])
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
+    fig.legend(loc="outside lower center", fontsize=7, frameon=False, ncol=1)   # below: it hides no peak
     _suptitle(fig, panels, view)
     return fig
 
@@ -474,7 +531,8 @@ def lyapmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         _boundary(ax, lin.sel(system=system), colour="k", lw=1.2)
         _setup(ax, lyap, xname, yname)
         _mark_default(ax, lyap, xname, yname)
-        ax.set_title(SYSTEM_TITLES.get(system, system))
+        ax.set_title(f"{lyap.sizes[xname]} × {lyap.sizes[yname]} runs" if _names_system(view.title, system)
+                     else SYSTEM_TITLES.get(system, system))
         fig.colorbar(mesh, ax=ax, label=r"$\lambda_{max}/\omega_n$")
     _suptitle(fig, panels, view)
     return fig
