@@ -14,14 +14,17 @@ caption: >-
 analysis: linear
 plot: lyapmap
 systems: [beta]
+# 64 × 64 runs: horizon 450 (the exponent averaged past the default transient of 200) keeps
+# the map to about a minute on two cores; against a horizon of 1000 the exponents differ
+# by ≤ 0.006 in λ/ω_n (median 0.001) on an 8 × 8 sample of this plane
 solver:
-  horizon_tn: 1000.0
+  horizon_tn: 450.0
   max_steps: 5000000
 # the plane of every panel; any other axis (e.g. one added by override) is a family
 plane: [kp, ki]
 axes:
-  kp: {scale: log, start: 5.0e3, stop: 2.0e5, num: 20}
-  ki: {scale: log, start: 1.0e5, stop: 3.0e7, num: 20}
+  kp: {scale: log, start: 5.0e3, stop: 2.0e5, num: 64}
+  ki: {scale: log, start: 1.0e5, stop: 3.0e7, num: 64}
 panels:
   linear:
     title: linear analysis
@@ -31,4 +34,4 @@ panels:
   lyapunov:
     title: largest Lyapunov exponent
     analysis: lyapunov
-    chunk_points: 10
+    chunk_points: 64     # one row per task
