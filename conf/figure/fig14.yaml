@@ -20,6 +20,7 @@ solver:
   horizon_tn: 20000.0
   samples: 60001
   tail: 0.05
+  tail_samples: 20000    # 20 per t_n over the tail, for its metrics and the tail test
   max_steps: 2000000     # the stick-slip cases take ~1e6 steps to t_n = 2e4
 plot: timeseries
 systems: [beta]

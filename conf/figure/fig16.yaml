@@ -16,6 +16,7 @@ solver:
   horizon_tn: 6000.0
   samples: 60001
   tail: 0.1
+  tail_samples: 12000    # 20 per t_n over the tail, for its metrics and the tail test
 panels:
   alpha:
     systems: [alpha]

@@ -128,16 +128,19 @@ def trajectory_variables(o: SolverOptions) -> list[Variable]:
 
 
 def trajectory_kernel(system: str, p: Params, o: SolverOptions) -> dict[str, np.ndarray]:
-    """Whole trajectories on the non-dimensional time grid, and their tail metrics."""
+    """Whole trajectories on the non-dimensional time grid, and their tail metrics and tail test from
+    ``tail_samples`` samples over the tail (a long horizon's grid may be too coarse for them)."""
     sys_ = systems.get(system)
     tn = trajectory_grid(o)
-    r = simulation.simulate(sys_, p, tn, float(o.horizon_tn), o)
-    x = r["x"]
+    tail_tn = tail_grid(o)                   # the tail metrics and the tail test: tail_samples over the tail
+    ts = np.union1d(tn, tail_tn)             # sampling never changes the steps: x on tn is that of tn alone
+    r = simulation.simulate(sys_, p, ts, float(o.horizon_tn), o)
+    x = r["x"][..., np.searchsorted(ts, tn), :]
+    xt = r["x"][..., np.searchsorted(ts, tail_tn), :]
     out = {f"x_{s}": (x[..., sys_.index(s)] if s in sys_.states else np.full(x.shape[:-1], np.nan))
            for s in TRAJECTORY_STATES}
-    tail = tn >= float(o.horizon_tn) * (1.0 - float(o.tail))
-    out.update(_metrics(sys_, x[..., tail, :], tn[tail], p.broadcast(), o, r["status"]))
-    out["outcome"], out["decay_rate"] = simulation.tail_outcome(sys_, p, x[..., tail, :], tn[tail], r["status"], o)
+    out.update(_metrics(sys_, xt, tail_tn, p.broadcast(), o, r["status"]))
+    out["outcome"], out["decay_rate"] = simulation.tail_outcome(sys_, p, xt, tail_tn, r["status"], o)
     out["status"] = r["status"].astype("int8")
     out["steps"] = r["steps"][..., 0]
     out["omega_n"] = np.broadcast_to(sys_.omega_n(p), p.shape)
@@ -159,6 +162,7 @@ MAP = Analysis(
 TRAJECTORIES = Analysis(
     "trajectories", _solver, trajectory_variables, trajectory_kernel,
     coords=lambda o: {TN: (trajectory_grid(o), {"units": "1", "long_name": "non-dimensional time t_n = ω_n·t"})},
-    identity=solver_identity(*INTEGRATION, "tail", "samples", "stick_velocity", "settle", "steady_rtol"),
+    identity=solver_identity(*INTEGRATION, "tail", "samples", "tail_samples", "stick_velocity", "settle",
+                             "steady_rtol"),
     tail_start=tail_start, config_groups=("solver",),
 )
