@@ -150,3 +150,21 @@ def test_fig13_cases_are_indexed_by_the_parameters_they_set_with_time_in_seconds
         sub = ds.sel(system=s).isel(case=2)
         np.testing.assert_allclose(sub.t.values * float(sub.omega_n), ds.tn.values, rtol=1e-12)
     assert float(ds.t.isel(case=0, system=0)[-1]) == float(ds.tn[-1]) / float(ds.omega_n.isel(case=0, system=0))
+
+
+def test_every_trajectory_figure_runs_until_its_limit_set_is_reached(figure):
+    """Figs. 13–16: every case has settled, oscillates steadily (the tail test) or ran away by its horizon."""
+    reached = {simulation.SETTLED, simulation.STEADY, simulation.RAN_AWAY}
+    for name in ("fig13", "fig14", "fig15", "fig16"):
+        for pname, ds in figure(name).items():
+            outcome = ds.outcome.values
+            assert set(np.unique(outcome)) <= reached, (name, pname, outcome)
+            assert np.all((outcome == simulation.RAN_AWAY) == (ds.status.values == integrator.DIVERGED))
+    # Fig. 15 (1) and (2): a closed cycle, its mid-range of ε no longer drifting over the tail
+    p = figure("fig15")
+    for pname, system in (("p1", "alpha"), ("p2", "beta")):
+        ds = p[pname]
+        x = ds.x_eps.sel(system=system).isel(case=0).values[ds.tn.values >= dataset.tail_start(ds)]
+        half = x.size // 2
+        mid = [0.5 * (w.max() + w.min()) for w in (x[:half], x[half:])]
+        assert abs(mid[1] - mid[0]) < 0.01 * 0.5 * np.ptp(x), (pname, mid)
