@@ -459,7 +459,7 @@ def phase(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         reached = (f" ({OUTCOME_TEXT.get(int(sub['outcome']), '?')})" if "outcome" in sub else "")
         ax.set_title(f"{view.panels[pname].title or pname}\n"
                      + ", ".join(f"{SYMBOLS[k]} = {v:g}" for k, v in D.case_params(ds, 0).items())
-                     + (f"; tail amplitude of {STATE_LABELS[ys].split(' (')[0]} {amp:.2g} {units}" if np.isfinite(amp)
+                     + (f"\ntail amplitude of {STATE_LABELS[ys].split(' (')[0]} {amp:.2g} {units}" if np.isfinite(amp)
                         else "") + reached, fontsize=8)
         ax.legend(loc="upper right", fontsize=6.5, framealpha=0.85)
     _suptitle(fig, panels, view)
