@@ -26,6 +26,7 @@ from .spec import View  # noqa: E402
 
 SYSTEM_TITLES = {"alpha": "System α (rigid stage)", "beta": "System β (with friction isolator)"}
 STABLE_COLOUR = "#cfe3f5"
+FAMILY_STABLE_COLOUR = "#3b7dc4"
 BOUNDARY_COLOUR = "#d62728"
 ROBUST_COLOUR = "#5b9bd5"
 CLASS_COLOURS = ("#f7d94c", "#f39c34", "#3b6fb6", "#bbbbbb")   # Fig. 5: yellow, orange, blue (+ grey)
@@ -139,9 +140,14 @@ def _suptitle(fig, panels: dict[str, xr.Dataset], view: View):
             fixed.append(f"{SYMBOLS.get(k, k)} = {float(ds[k]):g}" + (f" {units}" if units not in ("", "1") else ""))
     title = view.title
     single = _single_system(panels)
-    if single and len(panels) > 1:
+    if single and len(panels) > 1 and not _names_system(title, single):
         title = f"{title} — {SYSTEM_TITLES.get(single, single)}"
     fig.suptitle(title + (f"   ({', '.join(fixed)})" if fixed else ""))
+
+
+def _names_system(title: str, system: str) -> bool:
+    """Whether ``title`` already names ``system`` ("System β …"), so that it is not said twice."""
+    return SYSTEM_TITLES.get(system, system).split(" (")[0] in title
 
 
 def _stable_region(ax, ds: xr.Dataset, sub: xr.Dataset) -> tuple[str, str]:
@@ -198,14 +204,21 @@ def families(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                 colour, lw, z = BOUNDARY_COLOUR, 1.8, 4
             sub = ds.sel(system=system).isel({fname: i})
             label = f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname)}"
+            if "stable" in sub:                  # the stable side: each member's region, lightly (darker: more members)
+                ax.contourf(ds[xname].values, ds[yname].values,
+                            sub["stable"].transpose(yname, xname).values.astype(float), levels=[0.5, 1.5],
+                            colors=[FAMILY_STABLE_COLOUR], alpha=0.16, zorder=1)
             if not np.isfinite(sub["boundary_x"].values).any():
-                label += " (none in range)"
+                everywhere = "stable" in sub and bool(sub["stable"].all())
+                label += " (stable everywhere)" if everywhere else " (none in range)"
             _boundary(ax, sub, colour=colour, lw=lw, zorder=z, label=label)
         _setup(ax, ds, xname, yname)
         _mark_default(ax, ds, xname, yname)
         ax.set_title(_title(view, pname, system, len(panels), _single_system(panels) is not None))
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False, handlelength=1.4, borderpad=0.2,
                   labelspacing=0.25, fontsize=7)
+    fig.text(0.5, 0.0, "shaded: the stable side of each boundary (darker where stable for more members of the family)",
+             ha="center", va="top", fontsize=7.5)
     _suptitle(fig, panels, view)
     return fig
 
@@ -235,24 +248,33 @@ def classes(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
 
 
 def locus(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
-    """Non-dimensional root loci: a colour per branch, dashed where unstable, x at start, + at end."""
+    """Non-dimensional root loci: a colour per branch, dashed where that branch has Re λ > 0, x at start,
+    + at end; λ_z (the mode that lives in z) left out and named with its range."""
     fig, cells = _layout(panels, width=3.4, height=3.0)
     colours = plt.get_cmap("tab10").colors
     for (pname, system, _), ax in cells:
         ds = panels[pname]
         (axis,) = [d for d in ds["margin"].dims if d != "system"]
         sub = ds.sel(system=system)
-        stable = sub["stable"].values
         c = 0
+        drawn = []
         for b in range(sub.sizes["branch"]):
             re, im = sub["eig_re"].values[:, b], sub["eig_im"].values[:, b]
-            if np.all(np.isnan(re)) or bool(sub["lambda_z"].values[b]):
+            if np.all(np.isnan(re)):
+                continue
+            if not bool(sub["lambda_z"].values[b]):
+                drawn.append(re)
+            if bool(sub["lambda_z"].values[b]):
+                ax.text(0.03, 0.03, rf"$\lambda_z/\omega_n$ (left out): {re[0]:.3g} → {re[-1]:.3g}",
+                        transform=ax.transAxes, fontsize=6.5, va="bottom",
+                        bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.0))
                 continue
             colour = colours[c % len(colours)]
             c += 1
-            for mask, ls in ((stable, "-"), (~stable, "--")):
+            right = re > 0                                     # this branch in the right half-plane
+            for mask, ls in ((~right, "-"), (right, "--")):
                 seg_re, seg_im = np.where(mask, re, np.nan), np.where(mask, im, np.nan)
-                # join each run to its neighbour so the line is continuous where stability changes
+                # join each run to its neighbour so the line is continuous where the branch crosses the axis
                 edge = np.flatnonzero(np.diff(mask.astype(int)) != 0)
                 for e in edge:
                     seg_re[e:e + 2], seg_im[e:e + 2] = re[e:e + 2], im[e:e + 2]
@@ -263,6 +285,9 @@ def locus(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.axhline(0.0, color="0.8", lw=0.5, zorder=0)
         # branches span decades to the left (e.g. −k_d/m_t grows with k_d): linear near the axis, log beyond
         ax.set_xscale("symlog", linthresh=1.0, linscale=1.5)
+        if drawn:                                 # every drawn branch whole, with a margin either side
+            lo_re, hi_re = float(np.nanmin(drawn)), float(np.nanmax(drawn))
+            ax.set_xlim(min(2.0 * lo_re, -1.5), max(2.0 * hi_re, 1.5))
         ax.set_xlabel(r"Re $\lambda/\omega_n$ (linear in ±1, logarithmic beyond)")
         ax.set_ylabel(r"Im $\lambda/\omega_n$")
         lo, hi = float(ds[axis].min()), float(ds[axis].max())
@@ -271,7 +296,8 @@ def locus(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     handles = [plt.Line2D([], [], color="k", ls="-"), plt.Line2D([], [], color="k", ls="--"),
                plt.Line2D([], [], color="k", marker="x", ls="none"),
                plt.Line2D([], [], color="k", marker="+", ls="none")]
-    fig.legend(handles, ["stable", "unstable", "start", "end"], loc="outside lower center", ncol=4, frameon=False)
+    fig.legend(handles, ["Re λ < 0 (this branch stable)", "Re λ > 0 (this branch unstable)", "start", "end"],
+               loc="outside lower center", ncol=4, frameon=False)
     _suptitle(fig, panels, view)
     return fig
 
@@ -285,11 +311,20 @@ STATE_LABELS = {"eps": r"$\varepsilon$ (m)", "deps": r"$\dot\varepsilon$ (m/s)",
 STATUS_TEXT = {1: "diverged", 2: "step size underflow", 3: "non-finite", 4: "step budget exhausted"}
 
 
+OUTCOME_COLOURS = {0: "#9ecae1", 1: "#f39c34", 2: "#74c476", 3: "#9467bd", 4: "#d62728", 5: "#7f7f7f"}
+OUTCOME_TEXT = {0: "settled", 1: "steady oscillation", 2: "still decaying at the horizon",
+                3: "still changing at the horizon", 4: "ran away", 5: "integration failed"}
+
+
 def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
-    """Fig. 12: linear stability region beside the simulated tail amplitude of ε, boundary over both."""
+    """Fig. 12: linear stability region, the simulated tail amplitude of ε and how each run to its end
+    state ended (settled, steady oscillation, still decaying or changing at its horizon, ran away), the
+    boundary over all three."""
     lin, sim = D.role(panels, "linear"), D.role(panels, "map")
     systems = list(sim["system"].values)
-    fig, axes = plt.subplots(len(systems), 2, figsize=(7.4, 3.0 * len(systems)), squeeze=False,
+    with_outcome = "outcome" in sim
+    ncols = 3 if with_outcome else 2
+    fig, axes = plt.subplots(len(systems), ncols, figsize=(3.7 * ncols, 3.0 * len(systems)), squeeze=False,
                              constrained_layout=True)
     _, xname, yname = _plane(lin)
     amp = sim["amp_eps"].values
@@ -297,13 +332,14 @@ def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     lo = max(float(np.quantile(finite, 0.01)), float(finite.max()) * 1e-7) if finite.size else 1e-9
     norm = LogNorm(vmin=lo, vmax=float(finite.max()) if finite.size else 1.0)
     mesh = None
+    present = set()
     for r, system in enumerate(systems):
-        a0, a1 = axes[r]
+        a0, a1 = axes[r][:2]
         l_sub = lin.sel(system=system)
         stable = l_sub["stable"].transpose(yname, xname).values.astype(float)
         a0.contourf(lin[xname].values, lin[yname].values, stable, levels=[0.5, 1.5], colors=[STABLE_COLOUR])
         _boundary(a0, l_sub)
-        a0.set_title(f"{SYSTEM_TITLES[system]}: linear analysis")
+        a0.set_title(f"{SYSTEM_TITLES[system]}:\nlinear analysis")
         s_sub = sim.sel(system=system)
         z = np.clip(s_sub["amp_eps"].transpose(yname, xname).values, norm.vmin, None)
         mesh = a1.pcolormesh(sim[xname].values, sim[yname].values, z, norm=norm, cmap="magma", shading="nearest",
@@ -316,12 +352,30 @@ def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                     label="diverged / failed")
             a1.legend(loc="lower right", fontsize=7, framealpha=0.85)
         _boundary(a1, l_sub, colour=BOUNDARY_COLOUR, lw=1.3)
-        a1.set_title(f"{SYSTEM_TITLES[system]}: simulated")
-        for ax, ds in ((a0, lin), (a1, sim)):
+        a1.set_title(f"{SYSTEM_TITLES[system]}:\nsimulated tail amplitude of ε")
+        shown = [(a0, lin), (a1, sim)]
+        if with_outcome:
+            a2 = axes[r][2]
+            oc = s_sub["outcome"].transpose(yname, xname).values.astype(int)
+            present |= {int(v) for v in np.unique(oc)}
+            cmap = ListedColormap([OUTCOME_COLOURS[k] for k in sorted(OUTCOME_COLOURS)])
+            a2.pcolormesh(sim[xname].values, sim[yname].values, oc, cmap=cmap, vmin=-0.5,
+                          vmax=len(OUTCOME_COLOURS) - 0.5, shading="nearest", rasterized=True)
+            _boundary(a2, l_sub, colour="k", lw=1.1)
+            counts = {OUTCOME_TEXT[k]: int((oc == k).sum()) for k in sorted(OUTCOME_TEXT) if (oc == k).any()}
+            a2.set_title(f"{SYSTEM_TITLES[system]}:\nhow each run ended ({oc.size} runs)")
+            a2.text(0.02, 0.02, "\n".join(f"{k}: {v}" for k, v in counts.items()), transform=a2.transAxes,
+                    fontsize=6, va="bottom", bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.0))
+            shown.append((a2, sim))
+        for ax, ds in shown:
             _setup(ax, ds, xname, yname)
             _mark_default(ax, ds, xname, yname)
-    cb = fig.colorbar(mesh, ax=axes[:, 1], shrink=0.85)
+    cb = fig.colorbar(mesh, ax=axes[:, 1], shrink=0.85, location="right")
     cb.set_label(r"tail amplitude of $\varepsilon$, (max − min)/2 (m)")
+    if with_outcome:
+        handles = [plt.Rectangle((0, 0), 1, 1, fc=OUTCOME_COLOURS[k]) for k in sorted(present)]
+        fig.legend(handles, [OUTCOME_TEXT[k] for k in sorted(present)], loc="outside lower center",
+                   ncol=len(present), frameon=False, fontsize=7.5)
     _suptitle(fig, panels, view)
     return fig
 
@@ -337,7 +391,7 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ds = panels[pname]
         sub = ds.sel(system=system)
         tn = ds["tn"].values
-        bounded = []
+        bounded, runaway = [], []
         for c in range(sub.sizes["case"]):
             y = sub[f"x_{state}"].isel(case=c).values
             st = int(sub["status"].isel(case=c))
@@ -345,14 +399,35 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
             style = CASE_STYLES[c % len(CASE_STYLES)]
             if st != 0:
                 label += f" — {STATUS_TEXT.get(st, 'failed')}"
+                last = np.flatnonzero(np.isfinite(y))
+                if st == 1 and last.size:               # diverged: mark where it left the bounds
+                    i = int(last[-1])
+                    label += f" at $t_n$ = {tn[i]:.0f}"
+                    runaway.append(np.nanmax(np.abs(y)))
+                    ax.plot(tn[i], y[i], marker="^" if y[i] > 0 else "v", color=style["color"], ms=7, zorder=5)
+            elif "outcome" in sub:
+                label += f" — {OUTCOME_TEXT.get(int(sub['outcome'].isel(case=c)), '?')}"
             ax.plot(tn, y, label=label, **style)
             if st == 0:
                 bounded.append(np.nanmax(np.abs(y)))
         if bounded:
             lim = 1.15 * max(bounded)
-            ax.set_ylim(-lim, lim)
+            if runaway and max(runaway) > lim:
+                # a run-away case: linear over the bounded ones, logarithmic beyond, up to where it went
+                top = 2.0 * max(runaway)
+                ax.set_yscale("symlog", linthresh=lim, linscale=2.0)
+                ax.set_ylim(-top, top)
+                ax.axhspan(lim, top, color="0.93", zorder=0)
+                ax.axhspan(-top, -lim, color="0.93", zorder=0)
+                ax.text(0.995, 0.97, f"logarithmic beyond ±{lim:.2g}", transform=ax.transAxes, ha="right",
+                        va="top", fontsize=6.5, color="0.35")
+            else:
+                ax.set_ylim(-lim, lim)
         ax.set_xlim(tn[0], tn[-1])
-        ax.set_xlabel(r"$t_n = \omega_n t$")
+        if tn[-1] > 2000:                                  # a long run: its start linear, its approach to the limit log
+            ax.set_xscale("symlog", linthresh=100.0, linscale=1.5)
+            ax.set_xlim(0.0, tn[-1])
+        ax.set_xlabel(r"$t_n = \omega_n t$" + (" (linear to 100, logarithmic beyond)" if tn[-1] > 2000 else ""))
         ax.set_ylabel(STATE_LABELS.get(state, state))
         ax.set_title(_title(view, pname, system, len(panels), _single_system(panels) is not None), fontsize=9)
         ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, frameon=False)
@@ -382,9 +457,12 @@ def phase(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.set_ylabel(STATE_LABELS[ys])
         ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
         amp = float(sub[f"amp_{ys}"]) if f"amp_{ys}" in sub else float("nan")
+        units = sub[f"amp_{ys}"].attrs.get("units", "") if f"amp_{ys}" in sub else ""
+        reached = (f" ({OUTCOME_TEXT.get(int(sub['outcome']), '?')})" if "outcome" in sub else "")
         ax.set_title(f"{view.panels[pname].title or pname}\n"
                      + ", ".join(f"{SYMBOLS[k]} = {v:g}" for k, v in D.case_params(ds, 0).items())
-                     + (f"; tail amplitude {amp:.2g}" if np.isfinite(amp) else ""), fontsize=8.5)
+                     + (f"\ntail amplitude of {STATE_LABELS[ys].split(' (')[0]} {amp:.2g} {units}" if np.isfinite(amp)
+                        else "") + reached, fontsize=8)
         ax.legend(loc="upper right", fontsize=6.5, framealpha=0.85)
     _suptitle(fig, panels, view)
     return fig
@@ -410,7 +488,7 @@ def cycles(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                 f"{float(sub['amp_deps']):.2g} m/s, period {1e3 * float(sub['period']):.3g} ms", **styles[system])
     ax.set_xlabel("time within the tail (ms)")
     ax.set_ylabel(STATE_LABELS["deps"])
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.85)
+    fig.legend(loc="outside lower center", fontsize=7, frameon=False, ncol=1)   # below: it hides no peak
     _suptitle(fig, panels, view)
     return fig
 
@@ -466,7 +544,8 @@ def lyapmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         _boundary(ax, lin.sel(system=system), colour="k", lw=1.2)
         _setup(ax, lyap, xname, yname)
         _mark_default(ax, lyap, xname, yname)
-        ax.set_title(SYSTEM_TITLES.get(system, system))
+        ax.set_title(f"{lyap.sizes[xname]} × {lyap.sizes[yname]} runs" if _names_system(view.title, system)
+                     else SYSTEM_TITLES.get(system, system))
         fig.colorbar(mesh, ax=ax, label=r"$\lambda_{max}/\omega_n$")
     _suptitle(fig, panels, view)
     return fig
