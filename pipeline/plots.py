@@ -1217,6 +1217,9 @@ def atlas(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     n = int(np.prod([ds.sizes[d] for d in dims]))
     share = float(done[("share", order[0])].mean())
     fig.suptitle(f"{view.title}: {_num(n)} designs, {100 * share:.1f} % stable", y=0.975)
+    return fig
+
+
 def robust_region(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Nominal stable region (light) and the region stable for every member of the uncertainty set
     (dark), with both refined boundaries; a subplot per panel and system (and family member), two across."""

@@ -336,6 +336,8 @@ def test_the_tableau_shortcuts_are_found_where_the_tableau_allows_them():
     E2[0] = 0.5
     _, last, unit = integrator.shortcuts(A, B2, E2)
     assert not last and not unit
+
+
 def test_a_run_to_the_end_state_starts_as_the_fixed_horizon_run_and_goes_on_only_where_undecided():
     """Its first window is the fixed-horizon run's tail bit for bit; a point decided there stops; one still
     decaying goes on from where it stopped and agrees with one long run; the horizon follows the slowest mode."""
