@@ -25,7 +25,11 @@ from scipy.integrate import solve_ivp
 from fistage import boundary, hopf, integrator, kernels, simulation, stability, systems
 from fistage.params import Params
 
+from . import run as R
 from .analyses.hopf import vertex_distance
+from .cluster import client
+from .conf import compose
+from .spec import resolve
 
 try:      # optional, for the simulation rows: pip install numbalsoda (the `bench` extra; needs a Fortran compiler)
     import numbalsoda
@@ -511,11 +515,6 @@ def _task_stage(figure: str, outputs: Path, n_workers: int, workers_write: bool,
     """Seconds of a figure's task stage — every block of every panel computed and written into a fresh
     store, as ``pipeline.run`` does — on a LocalCluster of ``n_workers`` single-threaded processes
     (started, and its workers' imports and compiled kernels loaded, before the clock starts)."""
-    from . import run as R  # noqa: PLC0415 (the pipeline's runner; the other benches need none of it)
-    from .cluster import client  # noqa: PLC0415
-    from .conf import compose  # noqa: PLC0415
-    from .spec import resolve  # noqa: PLC0415
-
     resolved = resolve(compose([f"figure={figure}", f"paths.outputs={outputs}", f"cluster.n_workers={n_workers}",
                                 "cluster.progress=false", *overrides]))
     sweep = resolved.sweep

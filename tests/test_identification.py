@@ -62,17 +62,26 @@ def test_shipped_csvs_fit_back_to_every_table1_parameter_inside_its_95pc_interva
     assert 0.013 < stage2.residual_rms < 0.027
 
 
-def test_shipped_csvs_are_exactly_what_the_script_writes_for_the_seed_they_state(tmp_path):
+def test_shipped_csvs_are_what_the_script_writes_for_the_seed_they_state(tmp_path):
     header = STEADY_CSV.read_text().splitlines()[:2]
     assert header[0].startswith("# SYNTHETIC DATA") and "Table 1" in header[0]
     seed = int(re.search(r"seed (\d+)", header[1]).group(1))
     assert synthesize.main(["--out", str(tmp_path), "--seed", str(seed)]) == 0
     for shipped in (STEADY_CSV, FRF_CSV):
-        assert (tmp_path / shipped.name).read_bytes() == shipped.read_bytes()
+        # the comment lines to the byte; the numbers to round-off: the log-spaced velocities and frequencies come
+        # from NumPy's SIMD-dispatched power, whose last bit differs between CPUs (measured: 1 ulp on an AMD EPYC
+        # without AVX-512 against the machine that wrote the files)
+        mine, theirs = (tmp_path / shipped.name).read_text().splitlines(), shipped.read_text().splitlines()
+        assert [x for x in mine if x.startswith("#")] == [x for x in theirs if x.startswith("#")]
+        a, b = (np.genfromtxt(path, delimiter=",", comments="#", names=True)
+                for path in (tmp_path / shipped.name, shipped))
+        assert a.dtype.names == b.dtype.names and a.shape == b.shape
+        for name in a.dtype.names:
+            np.testing.assert_allclose(a[name], b[name], rtol=1e-14, atol=0)
     steady, frf = ident.synthetic_measurements(seed)
     v, f = ident.read_steady_state(STEADY_CSV)
-    np.testing.assert_array_equal(v, steady["velocity_m_s"])      # repr round trip: bit-exact
-    np.testing.assert_array_equal(f, steady["force_N"])
+    np.testing.assert_allclose(v, steady["velocity_m_s"], rtol=1e-14, atol=0)
+    np.testing.assert_allclose(f, steady["force_N"], rtol=1e-14, atol=0)
 
 
 def test_synthetic_data_spans_the_stribeck_velocity_and_the_resonance():

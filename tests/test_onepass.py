@@ -111,7 +111,9 @@ def test_make_figures_builds_only_the_out_of_date_figures_in_one_process(tmp_pat
                           text=True, timeout=60, env=ENV)
     assert made.returncode == 0, made.stderr
     pending = re.findall(r"echo (fig\d+) >>", made.stdout)
-    stale = [f for f in figures.conf.figures()
+    listed = re.search(r"^FIGURES := (.*)$", (ROOT / "Makefile").read_text(), re.M).group(1).split()
+    assert set(listed) <= set(figures.conf.figures())
+    stale = [f for f in listed
              if subprocess.run(["make", "-q", f"outputs/figures/{f}.png"], cwd=ROOT, env=ENV).returncode != 0]
     assert pending == stale
     assert "pipeline.compute" not in made.stdout and "pipeline.plot" not in made.stdout
