@@ -96,16 +96,22 @@ def member_tasks(grid: Grid, plane: tuple[str, str], margin: np.ndarray, extra) 
     return keys, tasks, family_names, family_shape
 
 
+def vertex_arrays(results: dict, n_systems: int, family_shape: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """The refined polylines of every (system, family member) key, NaN-padded to a common ``vertex`` length."""
+    n = max([1] + [len(bx) for bx, _ in results.values()])
+    bx = np.full((n_systems, *family_shape, n), np.nan)
+    by = np.full_like(bx, np.nan)
+    for key, (x, y) in results.items():
+        bx[key][: len(x)], by[key][: len(y)] = x, y
+    return bx, by
+
+
 def derive(run, grid: Grid, plane: tuple[str, str], o: LinearOptions, read) -> xr.Dataset:
     """The refined boundary of every system and family member, as ``boundary_x``/``boundary_y``."""
     xn, yn = plane
     keys, tasks, family_names, family_shape = member_tasks(grid, plane, read("margin"), float(o.boundary_rtol))
     results = dict(zip(keys, run(boundary_block, tasks, "boundaries")))
-    n = max([1] + [len(bx) for bx, _ in results.values()])
-    bx = np.full((len(grid.systems), *family_shape, n), np.nan)
-    by = np.full_like(bx, np.nan)
-    for key, (x, y) in results.items():
-        bx[key][: len(x)], by[key][: len(y)] = x, y
+    bx, by = vertex_arrays(results, len(grid.systems), family_shape)
     dims = (SYSTEM, *family_names, "vertex")
     return xr.Dataset({
         "boundary_x": (dims, bx, {"parameter": xn, "units": UNITS[xn], "long_name": f"boundary: {LONG_NAMES[xn]}",

@@ -82,11 +82,7 @@ def derive(run, grid: Grid, plane: tuple[str, str], o: RobustOptions, read) -> x
     keys, tasks, family_names, family_shape = linear.member_tasks(
         grid, plane, read("margin_worst"), (float(o.boundary_rtol), o.uset, o.search))
     results = dict(zip(keys, run(boundary_block, tasks, "robust boundaries")))
-    n = max([1] + [len(bx) for bx, _ in results.values()])
-    bx = np.full((len(grid.systems), *family_shape, n), np.nan)
-    by = np.full_like(bx, np.nan)
-    for key, (x, y) in results.items():
-        bx[key][: len(x)], by[key][: len(y)] = x, y
+    bx, by = linear.vertex_arrays(results, len(grid.systems), family_shape)
     dims = (SYSTEM, *family_names, "vertex")
     desc = ("vertices of the margin_worst = 0 polylines, NaN between polylines, located to relative "
             f"tolerance {o.boundary_rtol:g}")
