@@ -15,8 +15,9 @@ analysis: linear
 plot: lyapmap
 systems: [beta]
 # 64 × 64 runs: horizon 450 (the exponent averaged past the default transient of 200) keeps
-# the map to about a minute on two cores; against a horizon of 1000 the exponents differ
-# by ≤ 0.006 in λ/ω_n (median 0.001) on an 8 × 8 sample of this plane
+# the map to about a minute on two cores (an estimate). Measured on an 8 × 8 sample of this
+# plane at horizon 400 with a transient of 100, not at these settings: the exponents differ from
+# a horizon of 1000 by ≤ 0.006 in λ/ω_n (median 0.001)
 solver:
   horizon_tn: 450.0
   max_steps: 5000000
