@@ -107,3 +107,27 @@ def run_block(kernel: Callable, options, system: str, base: dict, axes: dict, de
               cases: list | None = None) -> dict:
     """One dask task: an analysis's kernel over one block of the grid."""
     return kernel(system, grid_params(base, axes, derived, cases), options)
+
+
+def numeric_options(cls, raw: dict, key_of: Callable[[str], str], what: str):
+    """``cls(**raw)`` for a dataclass of numeric settings, checked: an unknown key, a value that is not a number
+    (or not an integer where the default is one) and what ``cls.check()`` refuses (``"<field>: …"``) end in an
+    ``OptionError`` naming ``key_of(field)``."""
+    known = {f.name: type(f.default) for f in dataclasses.fields(cls)}
+    values = {}
+    for key, value in raw.items():
+        if key not in known:
+            raise OptionError(key_of(key), f"unknown {what} setting {key!r}; known: "
+                                           f"{', '.join(sorted(known))}")
+        kind = known[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or (kind is int and value != int(value)):
+            raise OptionError(key_of(key), f"must be {'an integer' if kind is int else 'a number'} "
+                                           f"(got {value!r})")
+        values[key] = kind(value)
+    options = cls(**values)
+    try:
+        options.check()
+    except ValueError as exc:
+        name, _, msg = str(exc).partition(": ")
+        raise OptionError(key_of(name), msg) from None
+    return options

@@ -24,7 +24,7 @@ from fistage.params import LONG_NAMES, UNITS, Params
 from ..dataset import SYSTEM
 from ..grid import Grid, parse_expression, point_params
 from . import linear
-from .base import Analysis, Context, OptionError
+from .base import Analysis, Context, OptionError, numeric_options
 
 POINT = "hopf_point"
 SPECIAL = "special"
@@ -219,24 +219,7 @@ def _options(ctx: Context) -> HopfOptions:
     def key_of(name: str) -> str:
         return where.get(name, f"figure.continuation.{name}")
 
-    known = {f.name for f in dataclasses.fields(hopf.ContinuationOptions)}
-    for key in raw:
-        if key not in known:
-            raise OptionError(key_of(key), f"unknown continuation setting {key!r}; known: "
-                                                            f"{', '.join(sorted(known))}")
-    values = {}
-    for key, value in raw.items():
-        kind = type(getattr(hopf.ContinuationOptions(), key))
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or (kind is int and value != int(value)):
-            raise OptionError(key_of(key), f"must be {'an integer' if kind is int else 'a number'} "
-                                                            f"(got {value!r})")
-        values[key] = kind(value)
-    cont = hopf.ContinuationOptions(**values)
-    try:
-        cont.check()
-    except ValueError as exc:
-        name, _, msg = str(exc).partition(": ")
-        raise OptionError(key_of(name), msg) from None
+    cont = numeric_options(hopf.ContinuationOptions, raw, key_of, "continuation")
     return HopfOptions(boundary_rtol=ctx.boundary_rtol, continuation=cont)
 
 

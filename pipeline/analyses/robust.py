@@ -23,7 +23,7 @@ from fistage.params import LONG_NAMES, UNITS, Params
 from ..dataset import SYSTEM, Variable
 from ..grid import Grid, point_params
 from . import linear
-from .base import Analysis, Context, OptionError, broadcast
+from .base import Analysis, Context, OptionError, broadcast, numeric_options
 
 
 @dataclass(frozen=True)
@@ -114,21 +114,7 @@ def resolve_set(raw: dict | None, nominal: Params, key: str = "uncertainty"
         name, _, msg = str(exc).partition(": ")
         raise OptionError(f"{key}.ranges.{name}", msg) from None
     search = dict(raw.get("search") or {})
-    known = {f.name for f in dataclasses.fields(robust.SearchOptions)}
-    for k, v in search.items():
-        if k not in known:
-            raise OptionError(f"{key}.search.{k}", f"unknown search setting; known: {', '.join(sorted(known))}")
-        want = float if k == "step" else int
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or (want is int and float(v) != int(v)):
-            raise OptionError(f"{key}.search.{k}", f"must be a{'' if want is float else 'n integer'} number "
-                                                    f"(got {v!r})")
-        search[k] = want(v)
-    opts = robust.SearchOptions(**search)
-    try:
-        opts.check()
-    except ValueError as exc:
-        name, _, msg = str(exc).partition(": ")
-        raise OptionError(f"{key}.search.{name}", msg) from None
+    opts = numeric_options(robust.SearchOptions, search, lambda k: f"{key}.search.{k}", "search")
     return uset, opts
 
 
