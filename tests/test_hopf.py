@@ -337,3 +337,58 @@ def test_bad_input_is_refused_with_a_clear_value_error():
         hopf.seeds_by_bisection(pl, "kd", 1e9)
     with pytest.raises(ValueError, match="h0: must lie in"):
         hopf.continue_hopf(pl, [(2e4, 158.4)], hopf.ContinuationOptions(h0=1.0))
+
+
+# -- the compiled driver against the Python-driven reference ----------------------------------------------------
+
+def assert_same_result(got, want, rtol=1e-10):
+    """Two HopfResults hold the same curves, values, ends and special points (floats to ``rtol``)."""
+    assert (got.skipped, len(got.curves), len(got.special)) == (want.skipped, len(want.curves), len(want.special))
+    assert got.wref == pytest.approx(want.wref, rel=rtol)
+    for a, b in zip(got.curves, want.curves):
+        assert a.ends == b.ends and len(a.x) == len(b.x)
+        np.testing.assert_array_equal(a.boundary, b.boundary)
+        for name in ("x", "y", "omega", "l1", "u", "t"):
+            va, vb = getattr(a, name), getattr(b, name)
+            scale = np.nanmax(np.abs(vb)) if name in ("l1", "u", "t") else np.abs(vb)
+            np.testing.assert_array_equal(np.isnan(va), np.isnan(vb), err_msg=name)
+            ok = ~np.isnan(vb)
+            assert np.all(np.abs(va - vb)[ok] <= rtol * np.broadcast_to(scale, vb.shape)[ok]), name
+    for s, t in zip(got.special, want.special):
+        assert (s.kind, s.curve) == (t.kind, t.curve)
+        assert (s.x, s.y, s.omega) == pytest.approx((t.x, t.y, t.omega), rel=rtol, abs=1e-300)
+
+
+DRIVER_PLANES = [  # Fig. 3's (PD) and Fig. 5's (PID) planes, the v_r = 5 and 20 mm/s planes of Fig. 22 (special points)
+    ("alpha", Params(ki=0.0), "kp", "kd", (1e3, 1e7, 1.0, 1e4), "kd", 2e4, None),
+    ("beta", Params(ki=0.0), "kp", "kd", (1e3, 1e7, 1.0, 1e4), "kd", 2e4, None),
+    ("beta", Params(ki=0.0, vr=0.005), "kp", "kd", (1e3, 1e7, 1.0, 1e4), "kd", 2e4, None),
+    ("beta", Params(ki=0.0, vr=0.02), "kp", "kd", (1e3, 1e7, 1.0, 1e4), "kd", 2e4, None),
+    ("alpha", Params(), "kp", "ki", (1e3, 1e7, 1e3, 1e9), "ki", 2e4, None),
+    ("beta", Params(), "kp", "ki", (1e3, 1e7, 1e3, 1e9), "ki", 2e4, None),
+    ("alpha", Params(), "kd", "ki", (1.0, 1e4, 1e3, 1e9), "ki", 200.0, None),
+    ("beta", Params(), "kd", "ki", (1.0, 1e4, 1e3, 1e9), "ki", 200.0, None),
+    # small steps: more points than the first trace buffers hold (they grow, the curve is traced again)
+    ("beta", Params(ki=0.0), "kp", "kd", (1e3, 1e7, 1.0, 1e4), "kd", 2e4,
+     hopf.ContinuationOptions(h0=1e-4, h_max=2e-4)),
+    ("beta", Params(ki=0.0), "kp", "kd", (1e3, 1e7, 1.0, 1e4), "kd", 2e4, hopf.ContinuationOptions(max_points=30)),
+]
+
+
+@pytest.mark.parametrize("system,base,x,y,box,along,at,options", DRIVER_PLANES)
+def test_compiled_driver_gives_the_reference_drivers_curves(system, base, x, y, box, along, at, options):
+    pl = hopf.plane(system, base, x, y, box)
+    seeds = hopf.seeds_by_bisection(pl, along, at, num=61)
+    for l1 in (True, False):
+        assert_same_result(hopf.continue_hopf(pl, seeds, options, l1=l1),
+                           hopf.continue_hopf_reference(pl, seeds, options, l1=l1))
+
+
+@pytest.mark.parametrize("system,x,y,box,ki", [PLANES[0], PLANES[1], PLANES[2], PLANES[3]])
+def test_compiled_driver_with_many_seeds_skips_them_as_the_reference_does(system, x, y, box, ki):
+    base = Params() if ki is None else Params(ki=ki)
+    pl = hopf.plane(system, base, x, y, box)
+    bx, by, _ = refined_boundary(pl)
+    ok = np.isfinite(bx)
+    seeds = list(zip(bx[ok], by[ok]))
+    assert_same_result(hopf.continue_hopf(pl, seeds), hopf.continue_hopf_reference(pl, seeds))

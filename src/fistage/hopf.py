@@ -1569,6 +1569,78 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
     return xyw, l1, rest, kinds[:found], spu[:found], spv[:found]
 
 
+@njit(cache=True)
+def _rows(a, need):
+    """``a`` (rows × 3) with room for ``need`` rows, its rows kept (doubled, so appends stay linear)."""
+    if need <= a.shape[0]:
+        return a
+    b = np.empty((max(need, 2 * a.shape[0]), 3))
+    b[:a.shape[0]] = a
+    return b
+
+
+@njit(cache=True)
+def _continue(XY, gf, gi, p0, fo, io, with_l1, cap):
+    """The whole continuation of :func:`continue_hopf` in one compiled call: every seed (internal
+    coordinates, rows of XY) to its curve by :func:`_trace_seed` (skipped near a curve already
+    traced), then every curve's values and special points by :func:`_finish`.
+
+    io[2] is max_points; the trace buffers hold ``cap`` points per direction and grow (×8, up to
+    max_points, kept for the later seeds) when they, not max_points, end a curve: the curve is traced
+    again. ω_ref is set in gf by the first seed with a complex pair. Returns (U, T, XYW, L1, REST,
+    starts, ends, sp_kind, sp_xyw, sp_curve): curve i is rows starts[i]:starts[i + 1] of the
+    per-point arrays (internal u, tangents, (x, y, ω), l1, boundary flag), ends[i] its end codes;
+    the special points _finish located, curve after curve (KINDS indices, their (x, y, ω), curve)."""
+    max_points = io[2]
+    iw = io.copy()
+    n_seeds = XY.shape[0]
+    U = np.empty((256, 3))
+    T = np.empty((256, 3))
+    starts = np.zeros(n_seeds + 1, np.int64)
+    ends = np.empty((n_seeds, 2), np.int64)
+    nc, total = 0, 0
+    cu, ct = np.empty((2 * cap + 2, 3)), np.empty((2 * cap + 2, 3))
+    fu, ft = np.empty((cap + 1, 3)), np.empty((cap + 1, 3))
+    for s in range(n_seeds):
+        while True:
+            iw[2] = cap
+            n, e0, e1 = _trace_seed(XY[s, 0], XY[s, 1], gf, gi, p0, fo, iw, U[:total], starts[:nc + 1],
+                                    cu, ct, fu, ft)
+            if not ((e0 == MAX_POINTS or e1 == MAX_POINTS) and n > 0 and cap < max_points):
+                break
+            cap = min(8 * cap, max_points)       # the buffers, not max_points, ended it: grow, trace again
+            cu, ct = np.empty((2 * cap + 2, 3)), np.empty((2 * cap + 2, 3))
+            fu, ft = np.empty((cap + 1, 3)), np.empty((cap + 1, 3))
+        if n > 0:
+            U = _rows(U, total + n)
+            T = _rows(T, total + n)
+            U[total:total + n] = cu[:n]
+            T[total:total + n] = ct[:n]
+            total += n
+            ends[nc, 0], ends[nc, 1] = e0, e1
+            nc += 1
+            starts[nc] = total
+    XYW = np.empty((total, 3))
+    L1 = np.empty(total)
+    REST = np.empty(total, np.bool_)
+    sp_kind = np.empty(3 * total, np.int64)
+    sp_xyw = np.empty((3 * total, 3))
+    sp_curve = np.empty(3 * total, np.int64)
+    found = 0
+    for ci in range(nc):
+        a, b = starts[ci], starts[ci + 1]
+        xyw, l1, rest, kinds, _, spv = _finish(U[a:b], T[a:b], gf, gi, p0, with_l1, fo[4], iw[1])
+        XYW[a:b] = xyw
+        L1[a:b] = l1
+        REST[a:b] = rest
+        for j in range(kinds.shape[0]):
+            sp_kind[found], sp_curve[found] = kinds[j], ci
+            sp_xyw[found] = spv[j]
+            found += 1
+    return (U[:total], T[:total], XYW, L1, REST, starts[:nc + 1], ends[:nc], sp_kind[:found], sp_xyw[:found],
+            sp_curve[:found])
+
+
 # -- the Python side --------------------------------------------------------------------------------------
 
 class _Tracer:
@@ -1625,15 +1697,14 @@ def _buffers(cap: int):
     return buf[:2 * cap + 2], buf[2 * cap + 2:4 * cap + 4], buf[4 * cap + 4:5 * cap + 5], buf[5 * cap + 5:]
 
 
-def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, *, l1: bool = True) -> HopfResult:
-    """Trace the Hopf curves through ``seeds`` (points (x, y) on or near them) inside the plane's box.
-
-    Each seed is corrected onto the curve (ω from the eigenvalues there), then traced both ways
-    until it leaves the box, closes, reaches ω = 0 or fails; a seed within
-    ``options.seed_distance`` of a curve already traced is skipped. ``l1`` computes the first
-    Lyapunov coefficient at every point and locates the generalized Hopf points."""
+def _setup(pl: Plane, seeds, options: ContinuationOptions | None):
+    """The checked options, the seeds inside the box in internal coordinates, and the packed plane
+    (gf with ω_ref unset, gi, p0) and options (fo, io) of the compiled driver."""
     o = options or ContinuationOptions()
-    o.check()
+    if o is not _CHECKED.get(id(o)):
+        o.check()
+        _CHECKED.clear()                       # one remembered: the options of the last call
+        _CHECKED[id(o)] = o
     xy = [(float(x), float(y)) for x, y in seeds]
     if not xy:
         raise ValueError("no seed given")
@@ -1649,6 +1720,48 @@ def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, 
     (lx, ly), (x0, x1, y0, y1) = pl.log, box
     XY = [((math.log(x / x0) / math.log(x1 / x0) if lx else (x - x0) / (x1 - x0)),
            (math.log(y / y0) / math.log(y1 / y0) if ly else (y - y0) / (y1 - y0))) for x, y in inside]
+    return o, len(xy), XY, gf, gi, p0, fo, io
+
+
+#: the last options object checked by :func:`_setup` (frozen: checked once, not on every call)
+_CHECKED: dict = {}
+
+
+def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, *, l1: bool = True) -> HopfResult:
+    """Trace the Hopf curves through ``seeds`` (points (x, y) on or near them) inside the plane's box.
+
+    Each seed is corrected onto the curve (ω from the eigenvalues there), then traced both ways
+    until it leaves the box, closes, reaches ω = 0 or fails; a seed within
+    ``options.seed_distance`` of a curve already traced is skipped. ``l1`` computes the first
+    Lyapunov coefficient at every point and locates the generalized Hopf points.
+
+    One compiled call (:func:`_continue`) does the tracing and the values along the curves; the
+    same numbers as :func:`continue_hopf_reference`, which drives the same kernels from Python."""
+    o, n_seeds, XY, gf, gi, p0, fo, io = _setup(pl, seeds, options)
+    U, T, XYW, L1, REST, starts, ends, sp_kind, sp_xyw, sp_curve = _continue(
+        np.array(XY), gf, gi, p0, fo, io, bool(l1), min(o.max_points, 2048))
+    if gf[G_WREF] <= 0:
+        raise ValueError("no seed converged onto a Hopf curve inside the box")
+    curves, special = [], []
+    sp = sp_curve.tolist()
+    for ci in range(len(starts) - 1):
+        a, b = int(starts[ci]), int(starts[ci + 1])
+        e = (ENDS[ends[ci, 0]], ENDS[ends[ci, 1]])
+        curves.append(Curve(XYW[a:b, 0], XYW[a:b, 1], XYW[a:b, 2], L1[a:b], REST[a:b], e, U[a:b], T[a:b]))
+        pts = [SpecialPoint("bogdanov_takens", float(XYW[k, 0]), float(XYW[k, 1]), float(XYW[k, 2]), ci)
+               for k, end in ((a, e[0]), (b - 1, e[1])) if end == "bogdanov_takens"]
+        pts += [SpecialPoint(KINDS[sp_kind[j]], float(sp_xyw[j, 0]), float(sp_xyw[j, 1]), float(sp_xyw[j, 2]), ci)
+                for j in range(len(sp)) if sp[j] == ci]
+        special += [s for s in pts if not any(s.kind == t.kind and _close(s.x, t.x) and _close(s.y, t.y)
+                                              for t in special)]
+    return HopfResult(pl, tuple(curves), tuple(special), float(gf[G_WREF]), n_seeds - len(curves))
+
+
+def continue_hopf_reference(pl: Plane, seeds, options: ContinuationOptions | None = None, *,
+                            l1: bool = True) -> HopfResult:
+    """:func:`continue_hopf` driven from Python, seed after seed and curve after curve (the
+    reference its compiled driver is tested against)."""
+    o, n_seeds, XY, gf, gi, p0, fo, io = _setup(pl, seeds, options)
     others, starts = np.empty((0, 3)), np.zeros(1, np.int64)
     curves_u = []
     cap = min(o.max_points, 2048)               # points per direction the buffers hold (grown on demand)
@@ -1666,7 +1779,7 @@ def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, 
             curves_u.append((cu[:n].copy(), ct[:n].copy(), (ENDS[e0], ENDS[e1])))
             others = np.concatenate([others, curves_u[-1][0]])
             starts = np.append(starts, len(others))
-    skipped = len(xy) - len(curves_u)
+    skipped = n_seeds - len(curves_u)
     if gf[G_WREF] <= 0:
         raise ValueError("no seed converged onto a Hopf curve inside the box")
     curves, special = [], []
