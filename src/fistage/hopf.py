@@ -465,9 +465,10 @@ def _cross(Ju, out):
 @njit(cache=True)
 def _work(n_params):
     """The corrector's work arrays: P (packed parameters), c (16 floats: coefficients and the
-    Jacobian's scratch), F (2), Ju (2×3), A (3×3), b, du (3)."""
+    Jacobian's scratch), F (2), Ju (2×3), A (3×3), b, du (3), M (3×3: the Newton matrix kept for the
+    chord steps)."""
     return (np.empty(n_params), np.zeros(16), np.empty(2), np.empty((2, 3)), np.empty((3, 3)), np.empty(3),
-            np.empty(3))
+            np.empty(3), np.empty((3, 3)))
 
 
 @njit(cache=True, inline="always")
@@ -495,11 +496,10 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     C·e_k² with C from the last two steps) the next one would be; in both cases the residual
     must be small too, measured as the distance |F_k|/|∇F_k| to each equation's zero set (near
     ω → 0 the scaled residual's rounding floor grows, its gradient with it)."""
-    P, c, F, Ju, A, b, du = wk
+    P, c, F, Ju, A, b, du, M = wk
     for k in range(3):
         out[k] = u[k]
     last = np.inf
-    M = np.empty((3, 3))
     for it in range(1, max_newton + 1):
         _jacobian(out, gf, gi, p0, P, c, F, Ju)
         for k in range(3):
@@ -725,7 +725,7 @@ def _routh(b, m, rw):
 def _test_point(u, gf, gi, p0, P, c, q, H, out):
     """At curve point u: out[0] = q(0) (zero–Hopf), out[1] = Δ_{m−1}(q) (a second pair with λ1 + λ2 = 0),
     both scaled by the size of q's terms, q = p/(s² + ω²); returns whether every root of q has Re < 0.
-    Work: q (8 floats), H (8×8; its last row serves the Routh array)."""
+    Work: q (8 floats), H (8×10; the Hurwitz matrix, and its last row the Routh array's 10 floats)."""
     n = _coeffs(u[0], u[1], gf, gi, p0, P, c)
     om = omega_of(u[2], gf)
     k = om * om
@@ -748,7 +748,7 @@ def tests(us, gf, gi, p0, out, stable_rest):
     P = np.empty(p0.shape[0])
     c = np.zeros(8)
     q = np.zeros(8)
-    H = np.zeros((8, 8))
+    H = np.zeros((8, 10))
     for i in range(us.shape[0]):
         stable_rest[i] = _test_point(us[i], gf, gi, p0, P, c, q, H, out[i])
 
@@ -1344,7 +1344,7 @@ def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
     P = np.empty(p0.shape[0])
     c = np.zeros(8)
     q = np.zeros(8)
-    H = np.zeros((8, 8))
+    H = np.zeros((8, 10))
     tv = np.empty(2)
     pred = np.empty(3)
     u = np.empty(3)
@@ -1522,14 +1522,22 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
     P = np.empty(p0.shape[0])
     c = np.zeros(8)
     q = np.zeros(8)
-    H = np.zeros((8, 8))
+    H = np.zeros((8, 10))
     xyw = np.empty((n, 3))
     l1 = np.full(n, np.nan)
     rest = np.empty(n, np.bool_)
     tv = np.empty((n, 2))
+    ui = np.empty(3)              # the point and its values copied in and out: no array views per point
+    vi = np.empty(3)
+    ti = np.empty(2)
     for i in range(n):
-        _xyw(cu[i], gf, xyw[i])
-        rest[i] = _test_point(cu[i], gf, gi, p0, P, c, q, H, tv[i])
+        for k in range(3):
+            ui[k] = cu[i, k]
+        _xyw(ui, gf, vi)
+        rest[i] = _test_point(ui, gf, gi, p0, P, c, q, H, ti)
+        for k in range(3):
+            xyw[i, k] = vi[k]
+        tv[i, 0], tv[i, 1] = ti[0], ti[1]
         if with_l1:
             _params_at(cu[i, 0], cu[i, 1], gf, gi, p0, P)
             l1[i] = _l1(gi[0], gi[1] != 0, P, xyw[i, 2])
@@ -1620,25 +1628,50 @@ def _continue(XY, gf, gi, p0, fo, io, with_l1, cap):
             ends[nc, 0], ends[nc, 1] = e0, e1
             nc += 1
             starts[nc] = total
-    XYW = np.empty((total, 3))
-    L1 = np.empty(total)
-    REST = np.empty(total, np.bool_)
+    # one float and one integer array out (numba unpickles a dtype for every array it returns):
+    # floats U, T, XYW (3 per point each), L1, REST, then the special points' (x, y, ω)
+    fl = np.empty(11 * total + 9 * total)
+    XYW = fl[6 * total:9 * total].reshape((total, 3))
+    fl[:3 * total] = U[:total].ravel()
+    fl[3 * total:6 * total] = T[:total].ravel()
     sp_kind = np.empty(3 * total, np.int64)
-    sp_xyw = np.empty((3 * total, 3))
     sp_curve = np.empty(3 * total, np.int64)
+    sp_xyw = np.empty((3 * total, 3))
     found = 0
     for ci in range(nc):
         a, b = starts[ci], starts[ci + 1]
         xyw, l1, rest, kinds, _, spv = _finish(U[a:b], T[a:b], gf, gi, p0, with_l1, fo[4], iw[1])
         XYW[a:b] = xyw
-        L1[a:b] = l1
-        REST[a:b] = rest
+        fl[9 * total + a:9 * total + b] = l1
+        for i in range(b - a):
+            fl[10 * total + a + i] = 1.0 if rest[i] else 0.0
         for j in range(kinds.shape[0]):
             sp_kind[found], sp_curve[found] = kinds[j], ci
             sp_xyw[found] = spv[j]
             found += 1
-    return (U[:total], T[:total], XYW, L1, REST, starts[:nc + 1], ends[:nc], sp_kind[:found], sp_xyw[:found],
-            sp_curve[:found])
+    fl[11 * total:11 * total + 3 * found] = sp_xyw[:found].ravel()
+    # integers: nc, total, found, starts (nc + 1), ends (2 per curve), sp_kind, sp_curve (found each)
+    it = np.empty(3 + nc + 1 + 2 * nc + 2 * found, np.int64)
+    it[0], it[1], it[2] = nc, total, found
+    it[3:4 + nc] = starts[:nc + 1]
+    it[4 + nc:4 + 3 * nc] = ends[:nc].ravel()
+    it[4 + 3 * nc:4 + 3 * nc + found] = sp_kind[:found]
+    it[4 + 3 * nc + found:] = sp_curve[:found]
+    return fl[:11 * total + 3 * found], it
+
+
+def _unpack(fl, it):
+    """The arrays of :func:`_continue`'s two: (U, T, XYW, L1, REST, starts, ends, sp_kind, sp_xyw, sp_curve)."""
+    nc, total, found = it[:3].tolist()
+    U = fl[:3 * total].reshape(total, 3)
+    T = fl[3 * total:6 * total].reshape(total, 3)
+    XYW = fl[6 * total:9 * total].reshape(total, 3)
+    L1 = fl[9 * total:10 * total]
+    REST = fl[10 * total:11 * total] != 0
+    sp_xyw = fl[11 * total:].reshape(found, 3)
+    starts = it[3:4 + nc]
+    ends = it[4 + nc:4 + 3 * nc].reshape(nc, 2)
+    return U, T, XYW, L1, REST, starts, ends, it[4 + 3 * nc:4 + 3 * nc + found], sp_xyw, it[4 + 3 * nc + found:]
 
 
 # -- the Python side --------------------------------------------------------------------------------------
@@ -1683,12 +1716,18 @@ def seeds_by_bisection(pl: Plane, along: str, at: float, num: int = 241, rtol: f
     if not (min(olo, ohi) <= at <= max(olo, ohi)):
         raise ValueError(f"{pl.y if k == 0 else pl.x}={at:g} lies outside the box [{olo:g}, {ohi:g}]")
     gf, gi, p0 = pl.packed
-    fixed = float(_to_unit(float(at), olo, ohi, pl.log[1 - k]))
+    at = float(at)
+    # Plane.to_internal and from_internal on Python floats (a few values: numpy's per-call cost dominates)
+    fixed = math.log(at / olo) / math.log(ohi / olo) if pl.log[1 - k] else (at - olo) / (ohi - olo)
     span = abs(math.log(hi / lo)) if pl.log[k] else abs(hi - lo) / max(abs(lo), abs(hi))
     out = np.empty(num)
     found = _bisect_line(k, fixed, int(num), span, float(rtol), gf, gi, p0, out)
-    mid = _from_unit(out[:found], lo, hi, pl.log[k])
-    return [(float(v), float(at)) if k == 0 else (float(at), float(v)) for v in mid]
+    if pl.log[k]:
+        scale = math.log(hi / lo)
+        mid = [lo * math.exp(u * scale) for u in out[:found].tolist()]
+    else:
+        mid = [lo + u * (hi - lo) for u in out[:found].tolist()]
+    return [(v, at) if k == 0 else (at, v) for v in mid]
 
 
 def _buffers(cap: int):
@@ -1700,11 +1739,16 @@ def _buffers(cap: int):
 def _setup(pl: Plane, seeds, options: ContinuationOptions | None):
     """The checked options, the seeds inside the box in internal coordinates, and the packed plane
     (gf with ω_ref unset, gi, p0) and options (fo, io) of the compiled driver."""
-    o = options or ContinuationOptions()
-    if o is not _CHECKED.get(id(o)):
+    o = options or DEFAULT_OPTIONS
+    known = _CHECKED.get(id(o))
+    if known is None or known[0] is not o:
         o.check()
-        _CHECKED.clear()                       # one remembered: the options of the last call
-        _CHECKED[id(o)] = o
+        fo = np.array([o.h0, o.h_min, o.h_max, o.grow, o.tol, o.max_turn, o.seed_distance])
+        io = np.array([o.easy, o.max_newton, o.max_points], np.int64)
+        if len(_CHECKED) > 8:
+            _CHECKED.clear()
+        known = _CHECKED[id(o)] = (o, fo, io)          # the compiled driver reads them, never writes
+    _, fo, io = known
     xy = [(float(x), float(y)) for x, y in seeds]
     if not xy:
         raise ValueError("no seed given")
@@ -1714,8 +1758,6 @@ def _setup(pl: Plane, seeds, options: ContinuationOptions | None):
         raise ValueError(f"no seed inside the box {pl.x} ∈ [{box[0]:g}, {box[1]:g}], "
                          f"{pl.y} ∈ [{box[2]:g}, {box[3]:g}]")
     gf, gi, p0 = pl.geometry(0.0)               # ω_ref: set by the first seed with a complex pair
-    fo = np.array([o.h0, o.h_min, o.h_max, o.grow, o.tol, o.max_turn, o.seed_distance])
-    io = np.array([o.easy, o.max_newton, o.max_points], np.int64)
     # the seeds' internal coordinates (Plane.to_internal, on Python floats: a few seeds)
     (lx, ly), (x0, x1, y0, y1) = pl.log, box
     XY = [((math.log(x / x0) / math.log(x1 / x0) if lx else (x - x0) / (x1 - x0)),
@@ -1723,8 +1765,9 @@ def _setup(pl: Plane, seeds, options: ContinuationOptions | None):
     return o, len(xy), XY, gf, gi, p0, fo, io
 
 
-#: the last options object checked by :func:`_setup` (frozen: checked once, not on every call)
+#: options objects checked by :func:`_setup` (frozen: checked once), with their packed (fo, io)
 _CHECKED: dict = {}
+DEFAULT_OPTIONS = ContinuationOptions()
 
 
 def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, *, l1: bool = True) -> HopfResult:
@@ -1738,8 +1781,8 @@ def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, 
     One compiled call (:func:`_continue`) does the tracing and the values along the curves; the
     same numbers as :func:`continue_hopf_reference`, which drives the same kernels from Python."""
     o, n_seeds, XY, gf, gi, p0, fo, io = _setup(pl, seeds, options)
-    U, T, XYW, L1, REST, starts, ends, sp_kind, sp_xyw, sp_curve = _continue(
-        np.array(XY), gf, gi, p0, fo, io, bool(l1), min(o.max_points, 2048))
+    U, T, XYW, L1, REST, starts, ends, sp_kind, sp_xyw, sp_curve = _unpack(*_continue(
+        np.array(XY), gf, gi, p0, fo, io, bool(l1), min(o.max_points, 2048)))
     if gf[G_WREF] <= 0:
         raise ValueError("no seed converged onto a Hopf curve inside the box")
     curves, special = [], []
@@ -1762,6 +1805,7 @@ def continue_hopf_reference(pl: Plane, seeds, options: ContinuationOptions | Non
     """:func:`continue_hopf` driven from Python, seed after seed and curve after curve (the
     reference its compiled driver is tested against)."""
     o, n_seeds, XY, gf, gi, p0, fo, io = _setup(pl, seeds, options)
+    io = io.copy()                              # its max_points slot is set to the buffers' size below
     others, starts = np.empty((0, 3)), np.zeros(1, np.int64)
     curves_u = []
     cap = min(o.max_points, 2048)               # points per direction the buffers hold (grown on demand)
