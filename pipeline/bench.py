@@ -581,6 +581,8 @@ def main(argv=None) -> None:
     ap.add_argument("--sim-points", type=int, default=96, help="Fig. 12 points for the integrator (0: skip)")
     ap.add_argument("--sim-baseline-points", type=int, default=16,
                     help="of those, points for the scipy loop (and the ratio)")
+    ap.add_argument("--sim-horizon", type=float, default=300.0,
+                    help="horizon of those runs in t_n (agreement is judged on its second half)")
     ap.add_argument("--hopf-side", type=int, default=241, help="grid side of the Hopf baseline (0: skip)")
     ap.add_argument("--scaling", action="store_true",
                     help="also Fig. 12's task stage on 1 and 2 worker processes (a few minutes)")
@@ -590,7 +592,8 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     results = [] if args.only_scaling or args.points <= 0 else run(args.points, args.baseline_points)
     if args.sim_points > 0 and not args.only_scaling:
-        results += run_simulation(args.sim_points, min(args.sim_baseline_points, args.sim_points))
+        results += run_simulation(args.sim_points, min(args.sim_baseline_points, args.sim_points),
+                                  horizon_tn=args.sim_horizon)
     if args.hopf_side > 0 and not args.only_scaling:
         results += run_hopf(args.hopf_side)
     scaling = run_scaling(repeats=args.scaling_repeats) if args.scaling or args.only_scaling else []

@@ -14,7 +14,7 @@ from pipeline import bench
 def test_bench_records_rate_baseline_ratio_and_agreement_per_benchmark(tmp_path, capsys):
     out = tmp_path / "results.json"
     bench.main(["--points", "10000", "--baseline-points", "400", "--sim-points", "4", "--sim-baseline-points", "2",
-                "--hopf-side", "61", "--out", str(out)])
+                "--sim-horizon", "40", "--hopf-side", "61", "--out", str(out)])
     record = json.loads(out.read_text())
     names = [r["name"] for r in record["results"]]
     compiled = [r for r in record["results"] if "compiled" in r["name"]]
@@ -32,6 +32,7 @@ def test_bench_records_rate_baseline_ratio_and_agreement_per_benchmark(tmp_path,
             # every integrator at the figure's tolerance against LSODA at 1e-10, on sensitive (stick-slip,
             # chaotic) points: reported, not required to be perfect; tests/test_simulation.py checks at 1e-10
             assert 0.0 <= r["agreement"] <= 1.0 and r["points"] == 2 and "1e-10" in r["agreement_of"]
+            assert "t_n = 40" in r["name"]
             if "RODAS" in r["name"]:
                 assert r["ns_per_step"] > 0 and r["steps"] > 0
         else:
@@ -42,7 +43,7 @@ def test_bench_records_rate_baseline_ratio_and_agreement_per_benchmark(tmp_path,
 def test_bench_can_run_the_simulation_rows_alone(tmp_path):
     out = tmp_path / "results.json"
     bench.main(["--points", "0", "--hopf-side", "0", "--sim-points", "1", "--sim-baseline-points", "1",
-                "--out", str(out)])
+                "--sim-horizon", "40", "--out", str(out)])
     names = [r["name"] for r in json.loads(out.read_text())["results"]]
     assert names and all("Fig. 12 points" in n for n in names)
 
