@@ -1,3 +1,4 @@
+import os
 import sys
 from pathlib import Path
 
@@ -15,7 +16,8 @@ def defaults():
 
 RESOLUTION = {"fig08": 161, "fig12": 12, "fig21": 6, "fig24": 8, "fig25": 4, "fig26": 5, "fig27": 8}
 #: Extra overrides that keep a figure's test computation short.
-QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=300001"),
+QUICK = {"fig12": ("+figure.solver.max_horizon_tn=3000",),    # runs to their end state, within t_n 300–3000
+         "fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=300001"),
          # branch (a) just past the onset of sticking and its first period doubling, (b) a short way from its Hopf point
          "fig23": ("figure.panels.a.continuation.stop=1.81e6", "figure.panels.a.continuation.doublings=0",
                    "figure.panels.b.continuation.stop=120", "figure.continuation.max_points=30",
@@ -32,7 +34,11 @@ def figure(tmp_path_factory):
     """A figure's stored panels, computed from its own config on a coarse grid (cached per session)."""
     from pipeline import api
 
-    out = tmp_path_factory.mktemp("outputs")
+    # under pytest-xdist (make test) the workers share one outputs folder: a figure one worker computed is a
+    # cached store for the other, and one being computed is waited for (the store lock, pipeline/store.py)
+    shared = tmp_path_factory.getbasetemp()
+    out = shared.parent / "figures" if os.environ.get("PYTEST_XDIST_WORKER") else shared / "figures"
+    out.mkdir(exist_ok=True)
     cache = {}
 
     def get(name, *extra):

@@ -74,6 +74,9 @@ def test_fig12_unstable_points_oscillate_and_stable_points_settle_or_decay_at_th
     assert sim.amp_eps.shape == (2, 12, 12) and lin.stable.shape == (2, 12, 12)
     holds(claims.fig12_agreement, fig12=p)                   # the linear verdict is the margin's sign there, too
     holds(claims.c3_linear_reliable, fig12=p, fig13=figure("fig13"), fig14=figure("fig14"))
+    solver = {**dataset.science(sim.attrs)["solver"], **(dataset.science(sim.attrs)["figure"].get("solver") or {})}
+    lo, hi = float(solver["horizon_tn"]), float(solver["max_horizon_tn"])
+    assert (lo, hi) == (300.0, 3000.0)                       # the shipped 300 t_n, capped by the tests' QUICK
     for name in ("alpha", "beta"):
         q = Params(kp=sim.kp.values[:, None], kd=sim.kd.values[None, :])
         s = sim.sel(system=name)
@@ -97,10 +100,10 @@ def test_fig12_unstable_points_oscillate_and_stable_points_settle_or_decay_at_th
             assert np.all(s.t_end.values[decaying] > 0.5 * s.horizon.values[decaying])
         # a settled point is within solver.settle natural sizes of the equilibrium: its ε̇ ≪ v_r
         assert np.all(s.amp_deps.values[outcome == simulation.SETTLED] < claims.SETTLED)
-        # the horizon is long relative to the slowest linear mode: 10 e-folds, within [300, 20000] t_n
+        # the horizon is long relative to the slowest linear mode: 10 e-folds, within [horizon_tn, max_horizon_tn]
         wn = systems.get(name).omega_n(q)
         slow = simulation.slowest_rate(systems.get(name), q)
-        np.testing.assert_allclose(s.horizon.values, np.clip(10 * wn / slow, 300, 20000) / wn, rtol=1e-12)
+        np.testing.assert_allclose(s.horizon.values, np.clip(10 * wn / slow, lo, hi) / wn, rtol=1e-12)
         # steady oscillations passed the tail test; the map is not all of one kind
         assert (outcome[~stable] == simulation.STEADY).sum() >= 0.5 * (~stable).sum()
 

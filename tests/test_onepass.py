@@ -41,7 +41,7 @@ def stores(out: Path) -> dict[str, Path]:
 
 def test_one_process_gives_the_stores_of_per_figure_runs_that_write_every_block_in_the_client(tmp_path):
     one, apart = tmp_path / "one", tmp_path / "apart"
-    common = ["figure.resolution=12"]
+    common = ["figure.resolution=12", "+figure.solver.max_horizon_tn=3000"]    # Fig. 12's runs kept short
     # one process, one LocalCluster of two worker processes, the workers writing their own blocks
     out = run("pipeline.figures", "fig03", "fig12", f"paths.outputs={one}", "cluster.progress=false", *common)
     assert out.count("dask: LocalCluster") == 1, out            # one cluster for both figures
