@@ -64,9 +64,11 @@ atlas: | $(STAMP)
 	$(PY) -m pipeline.plot figure=fig26 $(ARGS)
 endif
 
+# The suite on both cores (pytest-xdist): each test file runs whole on one worker, in its order.
+TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(PY) -m ruff check .
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 bench: $(STAMP)
 	$(PY) -m pipeline.bench
