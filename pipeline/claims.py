@@ -24,7 +24,7 @@ import numpy as np
 import xarray as xr
 from scipy.stats import spearmanr
 
-from fistage import integrator, stability, systems
+from fistage import integrator, robust, stability, systems
 from fistage.params import Params
 from fistage.sections import at_crossings, distinct_counts, upward_crossings
 
@@ -1320,6 +1320,34 @@ def fig28_bandwidth_costs_margin(stores) -> Verdict:
                              "bandwidth (1/s)", above(0.0))
 
 
+#: 1/s: how far a converged front may miss (a design beating its best point, a fall past it, a rise before it)
+FRONT_TOL = 0.05
+#: how far (relative) the front's best bandwidth may sit from the design optimum's (its k_p is polished)
+FRONT_KNEE_BW = 0.1
+
+
+def fig28_design_not_beyond_front(stores) -> Verdict:
+    """The design optimum over every variable (the search of ``make design`` at the front's bounds) beats no
+    front: each front's best point has at most its worst-case margin, at nearly its bandwidth."""
+    ds = stores["fig28"]["pareto"]
+    beyond = [float(ds.margin_worst.sel(front=f).min() - ds.design_margin.sel(front=f)) for f in ds.front.values]
+    knee_bw = [float(ds.bandwidth.sel(front=f).isel(point=int(ds.margin_worst.sel(front=f).argmin()))
+                     / ds.design_bandwidth.sel(front=f)) for f in ds.front.values]
+    return judge(max(beyond), "largest, over the fronts, of the front's best worst-case margin minus the design "
+                              "optimum's (1/s; > 0: the design lies beyond the front)", at_most(FRONT_TOL),
+                 (all(abs(r - 1) <= FRONT_KNEE_BW for r in knee_bw),
+                  f"every front's best point within {FRONT_KNEE_BW:.0%} of the design's bandwidth"))
+
+
+def fig28_fronts_monotone(stores) -> Verdict:
+    """Each front falls to its best point and rises past it: no point past the best is dominated by a neighbour
+    with more bandwidth and less margin, and none before it misses what its neighbour's gains reach."""
+    ds = stores["fig28"]["pareto"]
+    worst = max(robust.monotone_violation(ds.margin_worst.sel(front=f).values) for f in ds.front.values)
+    return judge(worst, "largest departure, over the fronts, of the least worst-case margin from monotone about "
+                        "the front's best point (1/s)", at_most(FRONT_TOL))
+
+
 CLAIMS += [
     Claim("Fig. 27: the gains stable for every member of the uncertainty set are stable at the nominal point, "
           "and their worst-case margin is never better than the nominal one.", ("fig27",),
@@ -1332,4 +1360,9 @@ CLAIMS += [
           fig28_fi_scalings_help),
     Claim("Fig. 28: past the front's best margin, bandwidth costs worst-case margin (every front).", ("fig28",),
           fig28_bandwidth_costs_margin),
+    Claim("Fig. 28: no design lies beyond its front: the best point of every front has at most the worst-case "
+          "margin of the design optimum (make design's search at the same bounds), at its bandwidth.", ("fig28",),
+          fig28_design_not_beyond_front),
+    Claim("Fig. 28: every front is monotone about its best point, so non-dominated past it.", ("fig28",),
+          fig28_fronts_monotone),
 ]

@@ -1264,8 +1264,8 @@ PARETO_STYLE = {"alpha": ("#1f77b4", "o", "System α: $k_d$, $k_i$ free"),
 
 
 def pareto(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
-    """Bandwidth against the least worst-case margin, one line per front (filled markers: non-dominated),
-    and the design variables that attain each point."""
+    """Bandwidth against the least worst-case margin, one line per front (filled markers: non-dominated; star:
+    the design optimum the front was continued from), and the design variables that attain each point."""
     ds = D.role(panels, "pareto")
     fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.6), layout="constrained")
     front, kd_ax, ki_ax, fi_ax = axes.ravel()
@@ -1276,6 +1276,9 @@ def pareto(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         front.plot(bw, m, color=colour, lw=1.0, alpha=0.7)
         front.plot(bw[nd], m[nd], ls="none", marker=marker, ms=5, color=colour, label=label)
         front.plot(bw[~nd], m[~nd], ls="none", marker=marker, ms=5, mfc="white", color=colour)
+        if "design_margin" in f:                       # the design optimum the front was continued from
+            front.plot(float(f.design_bandwidth), float(f.design_margin), ls="none", marker="*", ms=12, mfc=colour,
+                       mec="k", mew=0.7, zorder=5)
         kd_ax.plot(bw, f.kd.values, color=colour, marker=marker, ms=4, lw=1.0)
         ki_ax.plot(bw, f.ki.values, color=colour, marker=marker, ms=4, lw=1.0)
         if "uk" in str(f.front_variables.values):
@@ -1285,6 +1288,9 @@ def pareto(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     front.axhline(0.0, color="0.3", lw=0.8)
     front.set_ylabel("least worst-case margin (1/s)")
     front.set_title("(a) Pareto front (filled: non-dominated)")
+    if "design_margin" in ds:
+        front.plot([], [], ls="none", marker="*", ms=10, mfc="0.6", mec="k", mew=0.7,
+                   label="design optimum (make design's search)")
     front.legend(fontsize=7, frameon=False, loc="best")
     for ax, label, title in ((kd_ax, r"$k_d$ (N·s/m)", "(b) derivative gain"),
                              (ki_ax, r"$k_i$ (N/(m·s))", "(c) integral gain"),

@@ -24,7 +24,8 @@ QUICK = {"fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=30000
                    "figure.solver.lyapunov_transient_tn=300"),
          "fig25": ("figure.solver.horizon_tn=2000", "figure.solver.tail_samples=1000"),
          "fig28": ("figure.options.pareto.points=3", "+figure.options.pareto.samples=6",
-                   "+figure.options.pareto.iterations=2")}
+                   "+figure.options.pareto.iterations=2", "+figure.options.pareto.maxiter=3",
+                   "+figure.options.pareto.popsize=4")}
 
 
 @pytest.fixture(scope="session")

@@ -253,6 +253,17 @@ def _fronts_costing(s):
     return edit(s, "fig28", "pareto", lambda ds: _front_last_at_best(ds, 5.0))
 
 
+def _design_beyond_front(ds):
+    """β's design optimum 1 1/s better than its front's best point."""
+    ds["design_margin"].loc[{"front": "beta"}] = float(ds.margin_worst.sel(front="beta").min()) - 1.0
+
+
+def _front_zigzag(ds):
+    """β's front with a hump: its second point 1 1/s above both neighbours."""
+    m = ds.margin_worst.sel(front="beta").values
+    ds["margin_worst"].loc[{"front": "beta", "point": ds.point.values[1]}] = max(m[0], m[2]) + 1.0
+
+
 IDENTITY = None
 
 #: claim name → [(base, flip), …]: ``base`` (None: the coarse stores) makes stores the claim holds on,
@@ -365,6 +376,8 @@ FLIPS = {
     "fig27_worst_velocity_inside": [(IDENTITY, _each_fig27_panel(_set("worst_vr", lambda ds: 3.0 * ds.worst_vs)))],
     "fig28_fi_scalings_help": [(IDENTITY, scaled("fig28", "pareto", "margin_worst", 0.0, front="beta_fi"))],
     "fig28_bandwidth_costs_margin": [(_fronts_costing, lambda s: edit(s, "fig28", "pareto", _front_last_at_best))],
+    "fig28_design_not_beyond_front": [(IDENTITY, lambda s: edit(s, "fig28", "pareto", _design_beyond_front))],
+    "fig28_fronts_monotone": [(IDENTITY, lambda s: edit(s, "fig28", "pareto", _front_zigzag))],
 }
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from scipy.optimize import minimize
 
 from fistage import robust, stability, systems
 from fistage.params import Params
@@ -141,20 +142,71 @@ def test_nondominated_points():
     assert nondominated(bw, m).tolist() == [False, True, False, True]
 
 
-def test_the_pareto_front_is_no_worse_than_random_designs_at_its_kp():
-    """At each kp of the front, no seeded random (kd, ki) in the bounds has a lower worst-case margin."""
+#: kp over a narrow range about β's best worst-case margin (kp ≈ 5.5e4), where the front turns sharply
+BOUNDS = (("kp", 3.5e4, 7e4), ("kd", 10.0, 3e3), ("ki", 1e4, 1e7))
+#: how much margin (1/s) the tests let an optimiser's answer miss by
+FRONT_TOL = 0.05
+
+
+@pytest.fixture(scope="module")
+def small_front():
+    """β's gains-only front at 5 values of kp about its best point, continued from a short (weak) differential
+    evolution: the front's own refinement must find the optimum."""
     uset, search = identified()
-    problem = robust.DesignProblem(systems.ALPHA, Params(), uset, (("kp", 3e3, 3e5), ("kd", 10.0, 3e3),
-                                                                   ("ki", 1e4, 1e7)), search=search)
-    kp, bw, margin, x = robust.pareto(problem, 3)
-    assert np.allclose(bw, np.sqrt(kp / 1.5))
-    assert np.allclose(problem.worst(x)[0], margin)
+    problem = robust.DesignProblem(systems.BETA, Params(), uset, BOUNDS, search=search)
+    return problem, robust.pareto(problem, 5, samples=12, iterations=6, rounds=2, maxiter=5, popsize=5)
+
+
+def test_the_pareto_front_is_monotone_about_its_best_point_and_non_dominated_past_it(small_front):
+    problem, f = small_front
+    m = f.margin
+    j = int(np.argmin(m))
+    assert j == f.knee and np.all(np.diff(f.kp) > 0) and np.allclose(f.bandwidth, np.sqrt(f.kp / 1.5))
+    assert np.all(np.diff(m[:j + 1]) <= FRONT_TOL), m          # the margin falls towards the best point …
+    assert np.all(np.diff(m[j:]) >= -FRONT_TOL), m             # … and rises past it: no point dominated there
+    strict = m[j:] + FRONT_TOL * np.arange(len(m) - j)         # ties within the tolerance broken towards bandwidth
+    assert nondominated(f.bandwidth[j:], strict).all()
+    assert robust.monotone_violation(m) <= FRONT_TOL
+    assert robust.monotone_violation(np.array([-1.0, -3.0, -2.0, -2.5])) == pytest.approx(0.5)
+    assert np.allclose(problem.worst(f.x)[0], m)               # the margins are those of the points stored
+
+
+def test_no_design_is_beyond_the_pareto_front(small_front):
+    """The front's best point is the design optimum it was continued from (refined), and an independent
+    optimisation at the same bounds — differential evolution with another seed, then scipy's Nelder–Mead from
+    its result — reaches no better worst-case margin."""
+    problem, f = small_front
+    assert f.margin[f.knee] == f.margin.min() <= f.design_margin
+    assert np.isclose(f.kp, 10 ** f.design[0], rtol=0.2).any()          # the design's kp, polished, is a point
+    x, cost, _ = robust.optimise(problem, seed=11, maxiter=6, popsize=6)
+    lb = np.array(problem.log_bounds())
+    res = minimize(lambda z: float(problem.worst(np.clip(z, lb[:, 0], lb[:, 1])[None])[0][0]), x,
+                   method="Nelder-Mead", bounds=lb, options={"maxfev": 200, "xatol": 1e-5, "fatol": 1e-4})
+    other = min(cost, float(res.fun))
+    assert f.margin.min() <= other + FRONT_TOL, (f.margin.min(), other)
+
+
+def test_each_front_point_is_recertified_by_the_certifying_search_and_dense_sampling(small_front):
+    problem, f = small_front
+    p = problem.at(f.x)
+    certified, _ = robust.worst_case(problem.system, p, problem.uset, robust.CERTIFY)
+    assert np.all(certified >= f.margin - 1e-9)                # a larger search finds at least as bad a case …
+    assert np.all(certified - f.margin <= 0.5), certified - f.margin    # … but not a much worse one
+    for j in range(len(f.kp)):
+        q = Params(**{n: float(np.ravel(v)[j]) if np.ndim(v) else v for n, v in p.as_dict().items()})
+        dense, _ = robust.dense_worst(problem.system, q, problem.uset, n=3000, seed=40 + j)
+        assert dense <= certified[j] + 1e-9
+
+
+def test_the_pareto_front_is_no_worse_than_random_designs_at_its_kp(small_front):
+    """At each kp of the front, no seeded random (kd, ki) in the bounds has a lower worst-case margin."""
+    problem, f = small_front
     rng = np.random.default_rng(5)
-    kd = 10 ** rng.uniform(1, np.log10(3e3), (len(kp), 24))
-    ki = 10 ** rng.uniform(4, 7, (len(kp), 24))
-    p = Params(kp=np.repeat(kp, 24), kd=kd.ravel(), ki=ki.ravel())
-    m = robust.worst_case(systems.ALPHA, p, uset, search)[0].reshape(len(kp), 24)
-    assert np.all(margin <= m.min(axis=1) + 1e-9)
+    kd = 10 ** rng.uniform(1, np.log10(3e3), (len(f.kp), 24))   # kd, ki bounds as BOUNDS
+    ki = 10 ** rng.uniform(4, 7, (len(f.kp), 24))
+    p = Params(kp=np.repeat(f.kp, 24), kd=kd.ravel(), ki=ki.ravel())
+    m = robust.worst_case(systems.BETA, p, problem.uset, problem.search)[0].reshape(len(f.kp), 24)
+    assert np.all(f.margin <= m.min(axis=1) + 1e-9)
 
 
 def test_the_pareto_figure_stores_one_front_per_system_and_the_fi_front(figure):
@@ -162,3 +214,9 @@ def test_the_pareto_figure_stores_one_front_per_system_and_the_fi_front(figure):
     assert list(ds.front.values) == ["alpha", "beta", "beta_fi"]
     assert bool(np.all(np.diff(ds.bandwidth.values, axis=1) > 0))
     assert bool(ds.nondominated.any(dim="point").all())
+    for f in ds.front.values:
+        sub = ds.sel(front=f)
+        # the design optimum is a point of its front, and the front's best point is at least as good
+        assert np.isclose(sub.kp.values, float(sub.design_kp)).any()
+        assert float(sub.margin_worst.min()) <= float(sub.design_margin)
+        assert bool(np.all(sub.margin_certified >= sub.margin_worst - 1e-9))

@@ -1,11 +1,13 @@
 """``pareto``: the front of bandwidth against worst-case margin over an uncertainty set (computed whole).
 
 For every system of the panel, the least worst-case margin over the other design variables (kd, ki)
-at each of ``points`` values of kp (:func:`fistage.robust.pareto`); for System β a second front that
-also frees the FI scalings υk, υc. The bandwidth is ω_b = √(kp/mα) at the nominal masses. Stored, per
-front and point: kp, the bandwidth, the least worst-case margin, the variables attaining it, and
-whether the point is non-dominated (no other point of the front has at least its bandwidth and at
-most its margin).
+at each of ``points`` values of kp (:func:`fistage.robust.pareto`: continued from the design optimum,
+which is one of the points, then dominance passes); for System β a second front that also frees the FI
+scalings υk, υc. The bandwidth is ω_b = √(kp/mα) at the nominal masses. Stored, per front and point:
+kp, the bandwidth, the least worst-case margin, that margin re-certified by the certifying search
+(:data:`fistage.robust.CERTIFY`), the variables attaining it, and whether the point is non-dominated
+(no other point of the front has at least its bandwidth and at most its margin); per front, the design
+optimum it was continued from (``make design``'s optimisation at the same bounds).
 """
 
 from __future__ import annotations
@@ -33,6 +35,10 @@ class Settings:
     iterations: int = 8
     rounds: int = 2
     seed: int = 3
+    #: the design optimum the front is continued from: differential evolution as `make design` runs it
+    design_seed: int = 1
+    maxiter: int = 25
+    popsize: int = 10
     kp: list = field(default_factory=lambda: [3.0e3, 3.0e5])
     kd: list = field(default_factory=lambda: [10.0, 3.0e3])
     ki: list = field(default_factory=lambda: [1.0e4, 1.0e7])
@@ -51,14 +57,19 @@ class ParetoOptions:
     iterations: int
     seed: int
     rounds: int = 2
+    design_seed: int = 1
+    maxiter: int = 25
+    popsize: int = 10
 
 
 def _options(ctx: Context, s: Settings) -> ParetoOptions:
     uset, search = resolve_set(ctx.uncertainty, ctx.params)
     key = "figure.options.pareto"
-    for name in ("points", "samples", "iterations", "rounds"):
-        if getattr(s, name) < (2 if name == "points" else 1):
-            raise OptionError(f"{key}.{name}", f"must be ≥ {2 if name == 'points' else 1} (got {getattr(s, name)})")
+    least = {"points": 2, "samples": 1, "iterations": 1, "rounds": 1, "design_seed": 0, "maxiter": 1, "popsize": 4}
+    for name, lo in least.items():
+        v = getattr(s, name)
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            raise OptionError(f"{key}.{name}", f"must be an integer ≥ {lo} (got {v!r})")
     bounds = []
     for name in ("kp", *DESIGNED):
         b = list(getattr(s, name))
@@ -66,12 +77,14 @@ def _options(ctx: Context, s: Settings) -> ParetoOptions:
             raise OptionError(f"{key}.{name}", f"must be [min, max] with 0 < min < max (got {b})")
         bounds.append((name, float(b[0]), float(b[1])))
     return ParetoOptions(uset, search, tuple(ctx.panel.systems), tuple(bounds), int(s.points), int(s.samples),
-                         int(s.iterations), int(s.seed), int(s.rounds))
+                         int(s.iterations), int(s.seed), int(s.rounds), int(s.design_seed), int(s.maxiter),
+                         int(s.popsize))
 
 
 def _identity(o: ParetoOptions) -> dict:
     return {**set_identity(o.uset, o.search), "systems": list(o.systems), "bounds": [list(b) for b in o.bounds],
-            "points": o.points, "samples": o.samples, "iterations": o.iterations, "seed": o.seed, "rounds": o.rounds}
+            "points": o.points, "samples": o.samples, "iterations": o.iterations, "seed": o.seed, "rounds": o.rounds,
+            "design_seed": o.design_seed, "maxiter": o.maxiter, "popsize": o.popsize}
 
 
 def fronts(o: ParetoOptions) -> list[tuple[str, str, tuple[str, ...]]]:
@@ -97,25 +110,38 @@ class Fronts:
 
 def whole(params: Params, o: ParetoOptions) -> Fronts:
     bounds = {n: (lo, hi) for n, lo, hi in o.bounds}
-    names, rows = [], []
+    names, rows, design = [], [], []
     for name, system, variables in fronts(o):
         problem = robust.DesignProblem(systems.get(system), params, o.uset,
                                        tuple((v, *bounds[v]) for v in variables), search=o.search)
-        kp, bw, margin, x = robust.pareto(problem, o.points, samples=o.samples, iterations=o.iterations,
-                                              seed=o.seed, rounds=o.rounds)
-        at = problem.at(x)
-        row = {"kp": kp, "bandwidth": bw, "margin_worst": margin, "nondominated": nondominated(bw, margin)}
+        f = robust.pareto(problem, o.points, samples=o.samples, iterations=o.iterations, seed=o.seed,
+                          rounds=o.rounds, design_seed=o.design_seed, maxiter=o.maxiter, popsize=o.popsize)
+        at = problem.at(f.x)
+        # every point re-certified by the far larger search that certifies a design (all points at once)
+        certified = robust.worst_case(problem.system, at, o.uset, robust.CERTIFY)[0]
+        row = {"kp": f.kp, "bandwidth": f.bandwidth, "margin_worst": f.margin, "margin_certified": certified,
+               "nondominated": nondominated(f.bandwidth, f.margin)}
         for v in DESIGNED:
-            row[v] = np.broadcast_to(np.asarray(getattr(at, v), float), kp.shape).copy()
+            row[v] = np.broadcast_to(np.asarray(getattr(at, v), float), f.kp.shape).copy()
+        d = problem.at(f.design)
+        design.append({"design_kp": float(d.kp), "design_bandwidth": float(robust.bandwidth(problem.system, d)),
+                       "design_margin": f.design_margin, "dominance_passes": f.passes})
         names.append(name)
         rows.append(row)
     meta = {"kp": ("N/m", "proportional gain k_p"), "bandwidth": ("rad/s", "bandwidth √(k_p/m_α)"),
             "margin_worst": ("1/s", "least worst-case margin over the other design variables"),
+            "margin_certified": ("1/s", "worst-case margin of the point attaining it, by the certifying search"),
             "nondominated": ("1", "on the Pareto front (not dominated by another point of its front)"),
             "kd": ("N·s/m", "derivative gain attaining it"), "ki": ("N/(m·s)", "integral gain attaining it"),
             "uk": ("1", "FI stiffness scaling υ_k attaining it"), "uc": ("1", "FI damping scaling υ_c attaining it")}
     data = {k: (("front", "point"), np.stack([r[k] for r in rows]), {"units": u, "long_name": ln})
             for k, (u, ln) in meta.items()}
+    dmeta = {"design_kp": ("N/m", "k_p of the design optimum the front is continued from (make design's search)"),
+             "design_bandwidth": ("rad/s", "bandwidth of the design optimum"),
+             "design_margin": ("1/s", "worst-case margin of the design optimum"),
+             "dominance_passes": ("1", "dominance passes that re-solved a point")}
+    data.update({k: (("front",), np.array([r[k] for r in design]), {"units": u, "long_name": ln})
+                 for k, (u, ln) in dmeta.items()})
     ds = xr.Dataset(data, coords={"front": np.array(names, dtype="U8"),
                                   "front_system": ("front", np.array([f[1] for f in fronts(o)], dtype="U8")),
                                   "front_variables": ("front", np.array([" ".join(f[2]) for f in fronts(o)],

@@ -34,7 +34,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import differential_evolution
+from scipy.optimize import differential_evolution, minimize
 
 from . import integrator, simulation, stability
 from .params import UNITS, Params
@@ -448,55 +448,172 @@ def backoff(problem: DesignProblem, x: np.ndarray, cert: dict, *, steps: int = 3
     return best[0], certify(problem, best[0])
 
 
+@dataclass(frozen=True)
+class Front:
+    """A front of :func:`pareto`: per k_p value (``n``, increasing) the least worst-case margin the other variables
+    reach and the point ``x`` (log10 of the variables) attaining it; ``knee`` the index of the best point, which
+    is the design optimum (``design``, its margin ``design_margin``: the unconstrained optimisation the front
+    was continued from); ``passes`` the dominance passes run, ``violation`` the largest remaining departure
+    from a monotone front (1/s; 0 when none)."""
+
+    kp: np.ndarray
+    bandwidth: np.ndarray
+    margin: np.ndarray
+    x: np.ndarray
+    knee: int
+    design: np.ndarray
+    design_margin: float
+    passes: int
+    violation: float
+
+
+def monotone_violation(margin: np.ndarray) -> float:
+    """How far a front (margins along increasing k_p) is from monotone about its best point (1/s, ≥ 0): the
+    largest rise towards the best point from below it, or fall past it. Past the best point a fall means a
+    dominated point (its neighbour has more bandwidth and less margin); below it, a rise towards the best
+    point means the least margin at that k_p was missed (the neighbour's gains would do better)."""
+    m = np.asarray(margin, float)
+    j = int(np.argmin(m))
+    falls = m[j:-1] - m[j + 1:]                        # past the best point: must not fall
+    rises = m[1:j + 1] - m[:j]                         # before it: must not rise towards it
+    return float(max(0.0, falls.max(initial=0.0), rises.max(initial=0.0)))
+
+
+def _simplex(problem: DesignProblem, x: np.ndarray, f: float, free: list[int], scale: float, maxfev: int):
+    """Local refinement of one point ``x`` (k,) over the ``free`` coordinates: Nelder–Mead (scipy), within the
+    bounds, from a simplex of ``scale`` times each variable's log-width. The worst-case margin is largest where
+    two modes share the largest Re λ, a ridge on which a compass search along the axes stalls; the simplex
+    turns along it. Returns ``(x, f)``, the point unchanged unless the simplex found a lower margin."""
+    lb = np.array(problem.log_bounds())
+    span = lb[:, 1] - lb[:, 0]
+    free = list(free)
+    if not free or maxfev < 1:
+        return x, f
+    x = np.asarray(x, float)
+
+    def full(z):
+        y = x.copy()
+        y[free] = z
+        return np.clip(y, lb[:, 0], lb[:, 1])
+
+    def fun(z):
+        return float(problem.worst(full(z)[None])[0][0])
+
+    z0 = x[free]
+    simplex = [z0]
+    for a, j in enumerate(free):
+        v = z0.copy()
+        d = scale * span[j]
+        v[a] = v[a] + d if v[a] + d <= lb[j, 1] else v[a] - d
+        simplex.append(v)
+    r = minimize(fun, z0, method="Nelder-Mead", bounds=lb[free],
+                 options={"initial_simplex": np.array(simplex), "maxfev": int(maxfev), "xatol": 1e-4, "fatol": 1e-3})
+    if r.fun < f:
+        return full(r.x), float(r.fun)
+    return x, f
+
+
 def pareto(problem: DesignProblem, n: int = 8, *, samples: int = 48, iterations: int = 8, seed: int = 3,
-           rounds: int = 2):
-    """The front of bandwidth against worst-case margin: at ``n`` values of k_p (log-spaced over its bounds)
-    the least worst-case margin over the other variables, all k_p values at once: a seeded sample of their
-    box, then ``rounds`` of (each k_p tries its neighbours' best point, then a compass search). Returns
-    ``(kp, bandwidth, margin, x)``."""
+           rounds: int = 2, design: np.ndarray | None = None, design_seed: int = 1, maxiter: int = 25,
+           popsize: int = 10, tol: float = 1e-3) -> Front:
+    """The front of bandwidth against worst-case margin: at ``n`` values of k_p the least worst-case margin over
+    the other variables (an ε-constraint sweep, k_p fixed at each point), converged by continuation:
+
+    1. the design optimum over every variable (``design``, else :func:`optimise` with ``design_seed``,
+       ``maxiter``, ``popsize``: what ``make design`` runs at the same bounds), polished by Nelder–Mead over
+       every variable (:func:`_simplex`); the k_p grid (log-spaced over its bounds) has its nearest value moved
+       onto the polished optimum's k_p, so the front's best point is the design;
+    2. global candidates at every k_p: ``samples`` seeded points of the other variables' box, and the design's;
+    3. continuation outwards from the design, one k_p on each side at a time: each point starts from the best of
+       its own candidates, its inner neighbour's optimum and the secant predictor of its two inner neighbours,
+       then Nelder–Mead over the other variables (at most ``iterations``·10 evaluations per free variable);
+    4. up to ``rounds`` dominance passes: a point that breaks monotony about the best point (an outer neighbour
+       with less margin, :func:`monotone_violation`) is re-solved from that neighbour's optimum and replaced when
+       that improves it — nothing is dropped.
+
+    Every margin is the problem's worst-case search (deterministic), and the front is never worse at a point than
+    any candidate it evaluated there. Returns a :class:`Front`."""
     names = problem.variables
     if "kp" not in names:
         raise ValueError("kp: a Pareto front of bandwidth needs kp among the design variables")
+    if n < 2:
+        raise ValueError(f"n: a front needs ≥ 2 points (got {n})")
     i = names.index("kp")
     k = len(names)
     lb = np.array(problem.log_bounds())
-    kp = np.linspace(lb[i, 0], lb[i, 1], n)
-    rest = [j for j in range(k) if j != i]
-    rng = np.random.default_rng(seed)
-    u = rng.random((samples, len(rest)))
-    x = np.empty((n, samples, k))
-    x[..., i] = kp[:, None]
-    x[..., rest] = lb[rest, 0] + u * (lb[rest, 1] - lb[rest, 0])
-    rows = np.arange(n)
-
-    def pick(cands):                                   # (n, T, k) → the best of each row, evaluated at once
-        f = problem.worst(cands.reshape(-1, k))[0].reshape(n, -1)
-        j = np.argmin(f, axis=1)
-        return cands[rows, j], f[rows, j]
-
-    best, fbest = pick(x)
     span = lb[:, 1] - lb[:, 0]
-    for r in range(rounds):
-        if r > 0:                                      # the neighbours' best, at this row's k_p
-            neigh = np.stack([best[np.clip(rows + d, 0, n - 1)] for d in (-1, 1)], axis=1)
-            neigh[..., i] = kp[:, None]
-            cand, fc = pick(neigh)
-            better = fc < fbest
-            best, fbest = np.where(better[:, None], cand, best), np.where(better, fc, fbest)
-        step = np.full(n, 0.25 / 2 ** r)
-        for _ in range(iterations):
-            trials = []
-            for j in rest:
-                for sgn in (1.0, -1.0):
-                    t = best.copy()
-                    t[:, j] = np.clip(t[:, j] + sgn * step * span[j], lb[j, 0], lb[j, 1])
-                    trials.append(t)
-            cand, fc = pick(np.stack(trials, axis=1))
-            better = fc < fbest
-            best, fbest = np.where(better[:, None], cand, best), np.where(better, fc, fbest)
-            step = np.where(better, step, step / 2)
+    rest = [j for j in range(k) if j != i]
+    fev = 10 * iterations * len(rest)
+    rng = np.random.default_rng(seed)
+
+    # 1. the design optimum, polished, and the k_p grid through it
+    if design is None:
+        design, _, _ = optimise(dataclasses.replace(problem, objective="margin"), seed=design_seed,
+                                maxiter=maxiter, popsize=popsize)
+    design = np.clip(np.asarray(design, float), lb[:, 0], lb[:, 1])
+    design_margin = float(problem.worst(design[None])[0][0])
+    polished, polished_margin = _simplex(problem, design, design_margin, list(range(k)), 0.05, 10 * iterations * k)
+    kp = np.linspace(lb[i, 0], lb[i, 1], n)
+    knee = int(np.argmin(np.abs(kp - polished[i])))
+    kp[knee] = polished[i]
+
+    def at_kp(c, j):
+        c = np.array(c, float)
+        c[..., i] = kp[j]
+        return np.clip(c, lb[:, 0], lb[:, 1])
+
+    # 2. global candidates: seeded samples and the design, at every k_p (all evaluated at once)
+    u = rng.random((samples, len(rest)))
+    cand = np.empty((n, samples + 1, k))
+    cand[:, :samples, :][..., rest] = lb[rest, 0] + u * span[rest]
+    cand[:, samples, :] = polished
+    cand[..., i] = kp[:, None]
+    fc = problem.worst(cand.reshape(-1, k))[0].reshape(n, samples + 1)
+    j = np.argmin(fc, axis=1)
+    best, fbest = cand[np.arange(n), j].copy(), fc[np.arange(n), j].copy()
+    if polished_margin <= fbest[knee]:
+        best[knee], fbest[knee] = polished, polished_margin
+
+    # 3. continuation outwards from the design, the two sides' next points evaluated together
+    for w in range(1, max(knee, n - 1 - knee) + 1):
+        wave = [j for j in (knee - w, knee + w) if 0 <= j < n]
+        seeds = []
+        for j in wave:
+            out = -1 if j < knee else 1
+            inner, second = j - out, j - 2 * out
+            s = [best[j], at_kp(best[inner], j)]
+            if 0 <= second < n and (second - knee) * out >= 0:
+                # secant: the other variables extrapolated linearly in log k_p from the two inner points
+                slope = (best[inner] - best[second]) / (kp[inner] - kp[second])
+                s.append(at_kp(best[inner] + slope * (kp[j] - kp[inner]), j))
+            seeds.append(s)
+        width = max(len(s) for s in seeds)
+        seeds = np.array([s + [s[-1]] * (width - len(s)) for s in seeds])
+        f = problem.worst(seeds.reshape(-1, k))[0].reshape(len(wave), width)
+        for a, j in enumerate(wave):
+            b = int(np.argmin(f[a]))
+            x1, f1 = _simplex(problem, seeds[a, b], float(f[a, b]), rest, 0.03, fev)
+            if f1 < fbest[j]:
+                best[j], fbest[j] = x1, f1
+
+    # 4. dominance passes: re-solve a point from the outer neighbour that beats it
+    passes = 0
+    for _ in range(rounds):
+        j0 = int(np.argmin(fbest))
+        bad = [(j, o) for j in range(n) for o in ((j + 1,) if j > j0 else (j - 1,) if j < j0 else (j - 1, j + 1))
+               if 0 <= o < n and fbest[o] < fbest[j] - tol]
+        if not bad:
+            break
+        passes += 1
+        c = np.array([at_kp(best[o], j) for j, o in bad])
+        f = problem.worst(c)[0]
+        for (j, _), cj, fj in zip(bad, c, f):          # a point may be re-solved from both sides: keep the best
+            x1, f1 = _simplex(problem, cj, float(fj), rest, 0.03, fev)
+            if f1 < fbest[j]:
+                best[j], fbest[j] = x1, f1
     p = problem.at(best)
-    return 10.0 ** kp, bandwidth(problem.system, p), fbest, best
+    return Front(10.0 ** kp, np.asarray(bandwidth(problem.system, p), float), fbest, best, int(np.argmin(fbest)),
+                 design, design_margin, passes, monotone_violation(fbest))
 
 
 # -- validation by simulation ------------------------------------------------------------------------
