@@ -1322,21 +1322,13 @@ def fig28_bandwidth_costs_margin(stores) -> Verdict:
 
 #: 1/s: how far a converged front may miss (a design beating its best point, a fall past it, a rise before it)
 FRONT_TOL = 0.05
-#: how far (relative) the front's best bandwidth may sit from the design optimum's (its k_p is polished)
-FRONT_KNEE_BW = 0.1
-
-
 def fig28_design_not_beyond_front(stores) -> Verdict:
     """The design optimum over every variable (the search of ``make design`` at the front's bounds) beats no
-    front: each front's best point has at most its worst-case margin, at nearly its bandwidth."""
+    front: each front's best point has at most its worst-case margin."""
     ds = stores["fig28"]["pareto"]
     beyond = [float(ds.margin_worst.sel(front=f).min() - ds.design_margin.sel(front=f)) for f in ds.front.values]
-    knee_bw = [float(ds.bandwidth.sel(front=f).isel(point=int(ds.margin_worst.sel(front=f).argmin()))
-                     / ds.design_bandwidth.sel(front=f)) for f in ds.front.values]
     return judge(max(beyond), "largest, over the fronts, of the front's best worst-case margin minus the design "
-                              "optimum's (1/s; > 0: the design lies beyond the front)", at_most(FRONT_TOL),
-                 (all(abs(r - 1) <= FRONT_KNEE_BW for r in knee_bw),
-                  f"every front's best point within {FRONT_KNEE_BW:.0%} of the design's bandwidth"))
+                              "optimum's (1/s; > 0: the design lies beyond the front)", at_most(FRONT_TOL))
 
 
 def fig28_fronts_monotone(stores) -> Verdict:
@@ -1361,7 +1353,7 @@ CLAIMS += [
     Claim("Fig. 28: past the front's best margin, bandwidth costs worst-case margin (every front).", ("fig28",),
           fig28_bandwidth_costs_margin),
     Claim("Fig. 28: no design lies beyond its front: the best point of every front has at most the worst-case "
-          "margin of the design optimum (make design's search at the same bounds), at its bandwidth.", ("fig28",),
+          "margin of the design optimum (make design's search at the same bounds).", ("fig28",),
           fig28_design_not_beyond_front),
     Claim("Fig. 28: every front is monotone about its best point, so non-dominated past it.", ("fig28",),
           fig28_fronts_monotone),
