@@ -216,7 +216,6 @@ def test_the_pareto_figure_stores_one_front_per_system_and_the_fi_front(figure):
     assert bool(ds.nondominated.any(dim="point").all())
     for f in ds.front.values:
         sub = ds.sel(front=f)
-        # the design optimum is a point of its front, and the front's best point is at least as good
-        assert np.isclose(sub.kp.values, float(sub.design_kp)).any()
+        # the front's best point is at least as good as the design optimum it was continued from
         assert float(sub.margin_worst.min()) <= float(sub.design_margin)
         assert bool(np.all(sub.margin_certified >= sub.margin_worst - 1e-9))

@@ -11,6 +11,8 @@ caption: >-
   The Pareto front of bandwidth √(k_p/m_α) against the least worst-case stability margin over the
   uncertainty set that the other design variables can reach at that k_p: k_d, k_i for System α and
   β, and with the FI stiffness and damping scalings υk, υc free as well for β. Filled: non-dominated.
+  Star: the design optimum over every variable (make design's search at the same bounds), from which each
+  front is continued; the front's best point is that design, refined.
 analysis: pareto
 plot: pareto
 systems: [alpha, beta]
