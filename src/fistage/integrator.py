@@ -553,7 +553,9 @@ def integrate_each(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
 # is the previous one plus k_{i−1}, the new solution that is the last stage point plus k_s, the error
 # estimate that is k_s.
 
-#: trajectories advanced together (8: the loops over lanes vectorise; 4 is too short a loop to)
+#: trajectories advanced together (8: two AVX2 vectors per operation). The step runs over a constant number of
+#: lanes, all 8 or the first 4 (a loop of run-time length w leaves w mod 8 lanes to a scalar remainder loop,
+#: so with w < 8 nothing was vectorised), or 1 when one is left.
 LANES = 8
 _NMAX, _SMAX = 6, 8                    # the most states and stages a lane has room for
 # rows of V: parameters, y, y_new (stage points on the way), f(y), f(y_new), a stage right-hand side, atol,
@@ -811,6 +813,74 @@ def _lane_end(system, verdict, lane, nxt, w, V, P, y0, atol, t_end, ts, out, h0,
     return nxt, w
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _lanes_step(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl):
+    """One step of lanes 0…nl−1 from rows _OY, _OF0, _OH: W, the stages, y_new (rows _OYN), the error norm
+    (rows _OERR) and f(y_new) (rows _OF1)."""
+    _lanes_factor(system, V, gamma, nl)
+    for st in range(s):
+        if st == 0:
+            for i in range(n):
+                for r in range(nl):
+                    V[_ix(_OR + i, r)] = V[_ix(_OF0 + i, r)]
+        else:
+            for i in range(n):
+                if chain[st]:                  # the previous stage point + k_{i−1}
+                    for r in range(nl):
+                        V[_ix(_OYN + i, r)] = V[_ix(_OYN + i, r)] + V[_ix(_OK + (st - 1) * _NMAX + i, r)]
+                else:                          # y + Σ_j a_ij·k_j
+                    for r in range(nl):
+                        V[_ix(_OYN + i, r)] = V[_ix(_OY + i, r)]
+                    for j in range(st):
+                        a = A[st, j]
+                        for r in range(nl):
+                            V[_ix(_OYN + i, r)] += a * V[_ix(_OK + j * _NMAX + i, r)]
+            _lanes_rhs(system, V, _OYN, _OR, False, 0, nl)
+            for i in range(n):                 # + Σ_j (c_ij/h)·k_j
+                for r in range(nl):
+                    V[_ix(_OSUM, r)] = 0.0
+                for j in range(st):
+                    c = C[st, j]
+                    for r in range(nl):
+                        V[_ix(_OSUM, r)] += c * V[_ix(_OK + j * _NMAX + i, r)]
+                for r in range(nl):
+                    V[_ix(_OR + i, r)] += V[_ix(_OSUM, r)] / V[_ix(_OH, r)]
+        _lanes_solve(system, V, nl)
+        for i in range(n):
+            for r in range(nl):
+                V[_ix(_OK + st * _NMAX + i, r)] = V[_ix(_OR + i, r)]
+    for r in range(nl):
+        V[_ix(_OERR, r)] = 0.0
+    for i in range(n):
+        ks = _OK + (s - 1) * _NMAX + i
+        if last:                               # y_new: the last stage point + k_s
+            for r in range(nl):
+                V[_ix(_OYN + i, r)] = V[_ix(_OYN + i, r)] + V[_ix(ks, r)]
+        else:
+            for r in range(nl):
+                V[_ix(_OYN + i, r)] = V[_ix(_OY + i, r)]
+            for j in range(s):
+                b = B[j]
+                for r in range(nl):
+                    V[_ix(_OYN + i, r)] += b * V[_ix(_OK + j * _NMAX + i, r)]
+        if unit_error:                         # the error estimate: k_s
+            for r in range(nl):
+                V[_ix(_OSUM, r)] = V[_ix(ks, r)]
+        else:
+            for r in range(nl):
+                V[_ix(_OSUM, r)] = 0.0
+            for j in range(s):
+                e = E[j]
+                for r in range(nl):
+                    V[_ix(_OSUM, r)] += e * V[_ix(_OK + j * _NMAX + i, r)]
+        for r in range(nl):
+            sc = V[_ix(_OATOL + i, r)] + rtol * max(abs(V[_ix(_OY + i, r)]), abs(V[_ix(_OYN + i, r)]))
+            V[_ix(_OERR, r)] += (V[_ix(_OSUM, r)] / sc) ** 2
+    for r in range(nl):
+        V[_ix(_OERR, r)] = np.sqrt(V[_ix(_OERR, r)] / n)
+    _lanes_rhs(system, V, _OYN, _OF1, True, 0, nl)   # f(y_new), a_z at y_new: used if accepted
+
+
 @njit(cache=True, _nrt=False, error_model="numpy")
 def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
                      deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, V, T, HMIN,
@@ -840,69 +910,15 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
                                    t_reached, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
         if w == 0:
             break
-        # the step, every lane: W = I/(γh) − J at y, the stages, y_new and the error norm
-        _lanes_factor(system, V, gamma, w)
-        for st in range(s):
-            if st == 0:
-                for i in range(n):
-                    for r in range(w):
-                        V[_ix(_OR + i, r)] = V[_ix(_OF0 + i, r)]
-            else:
-                for i in range(n):
-                    if chain[st]:                  # the previous stage point + k_{i−1}
-                        for r in range(w):
-                            V[_ix(_OYN + i, r)] = V[_ix(_OYN + i, r)] + V[_ix(_OK + (st - 1) * _NMAX + i, r)]
-                    else:                          # y + Σ_j a_ij·k_j
-                        for r in range(w):
-                            V[_ix(_OYN + i, r)] = V[_ix(_OY + i, r)]
-                        for j in range(st):
-                            a = A[st, j]
-                            for r in range(w):
-                                V[_ix(_OYN + i, r)] += a * V[_ix(_OK + j * _NMAX + i, r)]
-                _lanes_rhs(system, V, _OYN, _OR, False, 0, w)
-                for i in range(n):                 # + Σ_j (c_ij/h)·k_j
-                    for r in range(w):
-                        V[_ix(_OSUM, r)] = 0.0
-                    for j in range(st):
-                        c = C[st, j]
-                        for r in range(w):
-                            V[_ix(_OSUM, r)] += c * V[_ix(_OK + j * _NMAX + i, r)]
-                    for r in range(w):
-                        V[_ix(_OR + i, r)] += V[_ix(_OSUM, r)] / V[_ix(_OH, r)]
-            _lanes_solve(system, V, w)
-            for i in range(n):
-                for r in range(w):
-                    V[_ix(_OK + st * _NMAX + i, r)] = V[_ix(_OR + i, r)]
-        for r in range(w):
-            V[_ix(_OERR, r)] = 0.0
-        for i in range(n):
-            ks = _OK + (s - 1) * _NMAX + i
-            if last:                               # y_new: the last stage point + k_s
-                for r in range(w):
-                    V[_ix(_OYN + i, r)] = V[_ix(_OYN + i, r)] + V[_ix(ks, r)]
-            else:
-                for r in range(w):
-                    V[_ix(_OYN + i, r)] = V[_ix(_OY + i, r)]
-                for j in range(s):
-                    b = B[j]
-                    for r in range(w):
-                        V[_ix(_OYN + i, r)] += b * V[_ix(_OK + j * _NMAX + i, r)]
-            if unit_error:                         # the error estimate: k_s
-                for r in range(w):
-                    V[_ix(_OSUM, r)] = V[_ix(ks, r)]
-            else:
-                for r in range(w):
-                    V[_ix(_OSUM, r)] = 0.0
-                for j in range(s):
-                    e = E[j]
-                    for r in range(w):
-                        V[_ix(_OSUM, r)] += e * V[_ix(_OK + j * _NMAX + i, r)]
-            for r in range(w):
-                sc = V[_ix(_OATOL + i, r)] + rtol * max(abs(V[_ix(_OY + i, r)]), abs(V[_ix(_OYN + i, r)]))
-                V[_ix(_OERR, r)] += (V[_ix(_OSUM, r)] / sc) ** 2
-        for r in range(w):
-            V[_ix(_OERR, r)] = np.sqrt(V[_ix(_OERR, r)] / n)
-        _lanes_rhs(system, V, _OYN, _OF1, True, 0, w)   # f(y_new), a_z at y_new: used if accepted
+        # the step, every lane: W = I/(γh) − J at y, the stages, y_new and the error norm. Over a constant
+        # number of lanes, LANES or half of it (whole AVX2 vectors, no scalar remainder loop), unless one is
+        # left; the lanes from w on hold a copy of a trajectory or nothing, and what they compute is never read
+        if w > LANES // 2:
+            _lanes_step(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES)
+        elif w > 1:
+            _lanes_step(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES // 2)
+        else:
+            _lanes_step(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, 1)
         # after the step, per lane: the verdict, samples, the divergence test
         for lane in range(w - 1, -1, -1):
             q = TRAJ[lane]
