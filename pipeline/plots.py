@@ -54,10 +54,12 @@ def axis_label(da: xr.DataArray) -> str:
     return f"{label} ({units})" if units and units != "1" else label
 
 
-def _fmt(value: float, name: str) -> str:
+def _fmt(value: float, name: str, units: str = "") -> str:
+    """A parameter value for a label: velocities in mm/s, others as 2e5 (no "e+05"), with ``units``."""
     if name in ("vr", "vs"):
         return f"{1e3 * value:.3g} mm/s"
-    return f"{value:.3g}"
+    text = _short_number(value) if value else "0"
+    return f"{text} {units}" if units and units != "1" else text
 
 
 def _setup(ax, ds, xname, yname):
@@ -203,7 +205,7 @@ def families(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
             if default is not None and np.isclose(v, default, rtol=1e-9, atol=0):
                 colour, lw, z = BOUNDARY_COLOUR, 1.8, 4
             sub = ds.sel(system=system).isel({fname: i})
-            label = f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname)}"
+            label = f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname, ds[fname].attrs.get('units', ''))}"
             if "stable" in sub:                  # the stable side: each member's region, lightly (darker: more members)
                 ax.contourf(ds[xname].values, ds[yname].values,
                             sub["stable"].transpose(yname, xname).values.astype(float), levels=[0.5, 1.5],
@@ -241,8 +243,10 @@ def classes(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.set_title(title + (f"\n{_member_title(ds, member)}" if member else ""))
     present = sorted({int(c) for ds in panels.values() for c in np.unique(ds["stability_class"].values)})
     handles = [plt.Rectangle((0, 0), 1, 1, fc=CLASS_COLOURS[c]) for c in present]
-    fig.legend(handles, [CLASS_LABELS[c] for c in present], loc="outside lower center", ncol=len(present),
-               frameon=False)
+    handles += [plt.Line2D([], [], color="k", lw=0.8),
+                plt.Line2D([], [], marker="*", ms=9, mfc="gold", mec="k", ls="none")]
+    fig.legend(handles, [CLASS_LABELS[c] for c in present] + ["boundary at $v_r$ (max Re λ = 0)", "default gains"],
+               loc="outside lower center", ncol=3, frameon=False)
     _suptitle(fig, panels, view)
     return fig
 
@@ -292,7 +296,7 @@ def locus(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.set_ylabel(r"Im $\lambda/\omega_n$")
         lo, hi = float(ds[axis].min()), float(ds[axis].max())
         ax.set_title(f"{SYSTEM_TITLES.get(system, system)}\nalong {SYMBOLS.get(axis, axis)}: "
-                     f"{lo:.3g} → {hi:.3g} {ds[axis].attrs.get('units', '')}")
+                     f"{_short_number(lo)} → {_short_number(hi)} {ds[axis].attrs.get('units', '')}")
     handles = [plt.Line2D([], [], color="k", ls="-"), plt.Line2D([], [], color="k", ls="--"),
                plt.Line2D([], [], color="k", marker="x", ls="none"),
                plt.Line2D([], [], color="k", marker="+", ls="none")]
