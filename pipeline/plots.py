@@ -396,8 +396,12 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         sub = ds.sel(system=system)
         tn = ds["tn"].values
         bounded, runaway = [], []
+        # the case with the largest tail motion underneath, the smallest on top, so that none is hidden
+        size = [float(np.nanmax(np.abs(sub[f"x_{state}"].isel(case=c).values[tn >= D.tail_start(ds)]), initial=0.0))
+                for c in range(sub.sizes["case"])]
+        depth = {c: 2 + r for r, c in enumerate(np.argsort(size)[::-1])}
         for c in range(sub.sizes["case"]):
-            y = sub[f"x_{state}"].isel(case=c).values
+            y = _scaled(state, sub[f"x_{state}"].isel(case=c).values)
             st = int(sub["status"].isel(case=c))
             label = view.panels[pname].case_labels[c]
             style = CASE_STYLES[c % len(CASE_STYLES)]
@@ -411,7 +415,7 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                     ax.plot(tn[i], y[i], marker="^" if y[i] > 0 else "v", color=style["color"], ms=7, zorder=5)
             elif "outcome" in sub:
                 label += f" — {OUTCOME_TEXT.get(int(sub['outcome'].isel(case=c)), '?')}"
-            ax.plot(tn, y, label=label, **style)
+            ax.plot(tn, y, label=label, zorder=depth[c], **style)
             if st == 0:
                 bounded.append(np.nanmax(np.abs(y)))
         if bounded:
@@ -423,7 +427,8 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                 ax.set_ylim(-top, top)
                 ax.axhspan(lim, top, color="0.93", zorder=0)
                 ax.axhspan(-top, -lim, color="0.93", zorder=0)
-                ax.text(0.995, 0.97, f"logarithmic beyond ±{lim:.2g}", transform=ax.transAxes, ha="right",
+                ax.text(0.995, 0.97, f"logarithmic beyond ±{lim:.2g} {DISPLAY_UNITS.get(state, (1, ''))[1]}",
+                        transform=ax.transAxes, ha="right",
                         va="top", fontsize=6.5, color="0.35")
             else:
                 ax.set_ylim(-lim, lim)
@@ -432,15 +437,41 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
             ax.set_xscale("symlog", linthresh=100.0, linscale=1.5)
             ax.set_xlim(0.0, tn[-1])
         ax.set_xlabel(r"$t_n = \omega_n t$" + (" (linear to 100, logarithmic beyond)" if tn[-1] > 2000 else ""))
-        ax.set_ylabel(STATE_LABELS.get(state, state))
+        ax.set_ylabel(_state_label(state))
         ax.set_title(_title(view, pname, system, len(panels), _single_system(panels) is not None), fontsize=9)
         ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, frameon=False)
     _suptitle(fig, panels, view)
     return fig
 
 
+#: Display units of the phase portraits and Poincaré sections: (factor from SI, unit) per state.
+DISPLAY_UNITS = {"eps": (1e6, "µm"), "eps_b": (1e6, "µm"), "deps": (1e3, "mm/s"), "deps_b": (1e3, "mm/s")}
+#: A limit set spanning less than this share of the portrait's width or height also gets an enlarged inset.
+SMALL_LIMIT_SET = 0.3
+
+
+def _state_label(state: str) -> str:
+    """The axis label of a state in its display unit (``DISPLAY_UNITS``), e.g. "ε̇ (mm/s)"."""
+    name = STATE_LABELS.get(state, state).split(" (")[0]
+    return f"{name} ({DISPLAY_UNITS[state][1]})" if state in DISPLAY_UNITS else STATE_LABELS.get(state, state)
+
+
+def _scaled(state: str, values):
+    return np.asarray(values) * DISPLAY_UNITS.get(state, (1.0, ""))[0]
+
+
+def _limit_set_share(x: np.ndarray, y: np.ndarray, tail: np.ndarray) -> float:
+    """The larger of the tail's width and height, each as a share of the whole portrait's (1 without a tail)."""
+    finite = np.isfinite(x) & np.isfinite(y)
+    late = tail & finite
+    if not late.any():
+        return 1.0
+    return max(float(np.ptp(v[late])) / max(float(np.ptp(v[finite])), 1e-300) for v in (x, y))
+
+
 def phase(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
-    """Fig. 15: phase portraits; the transient grey, the tail (limit cycle or attractor) red."""
+    """Fig. 15: phase portraits; the transient grey, the tail (limit cycle or attractor) red; a limit set that is
+    small against its transient is enlarged in an inset."""
     n = len(panels)
     ncols = min(2, n)
     fig, axes = plt.subplots(math.ceil(n / ncols), ncols, figsize=(4.2 * ncols, 3.4 * math.ceil(n / ncols)),
@@ -454,20 +485,27 @@ def phase(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         sub = ds.sel(system=system).isel(case=0)
         tn = ds["tn"].values
         tail = tn >= D.tail_start(ds)
-        x, y = sub[f"x_{xs}"].values, sub[f"x_{ys}"].values
+        x, y = _scaled(xs, sub[f"x_{xs}"].values), _scaled(ys, sub[f"x_{ys}"].values)
         ax.plot(x[~tail], y[~tail], color="0.7", lw=0.5, label="transient")
         ax.plot(x[tail], y[tail], color=BOUNDARY_COLOUR, lw=0.8, label="limit set (tail)")
-        ax.set_xlabel(STATE_LABELS[xs])
-        ax.set_ylabel(STATE_LABELS[ys])
-        ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
-        amp = float(sub[f"amp_{ys}"]) if f"amp_{ys}" in sub else float("nan")
-        units = sub[f"amp_{ys}"].attrs.get("units", "") if f"amp_{ys}" in sub else ""
+        ax.set_xlabel(_state_label(xs))
+        ax.set_ylabel(_state_label(ys))
+        amp = _scaled(ys, float(sub[f"amp_{ys}"])) if f"amp_{ys}" in sub else float("nan")
         reached = (f" ({OUTCOME_TEXT.get(int(sub['outcome']), '?')})" if "outcome" in sub else "")
-        ax.set_title(f"{view.panels[pname].title or pname}\n"
-                     + ", ".join(f"{SYMBOLS[k]} = {v:g}" for k, v in D.case_params(ds, 0).items())
-                     + (f"\ntail amplitude of {STATE_LABELS[ys].split(' (')[0]} {amp:.2g} {units}" if np.isfinite(amp)
-                        else "") + reached, fontsize=8)
+        order = ("ki", "kp", "kd")                                   # as the paper's caption lists them
+        case = sorted(D.case_params(ds, 0).items(), key=lambda kv: order.index(kv[0]) if kv[0] in order else 9)
+        gains = ", ".join(f"{SYMBOLS.get(k, k)} = {_short_number(v)}" for k, v in case)
+        ax.set_title(f"{view.panels[pname].title or pname}\n" + gains
+                     + (f"\ntail amplitude of {_state_label(ys).split(' (')[0]} {amp:.2g} {DISPLAY_UNITS[ys][1]}"
+                        if np.isfinite(amp) and ys in DISPLAY_UNITS else "") + reached, fontsize=8)
         ax.legend(loc="upper right", fontsize=6.5, framealpha=0.85)
+        if _limit_set_share(x, y, tail) < SMALL_LIMIT_SET:
+            ins = ax.inset_axes([0.60, 0.05, 0.38, 0.36])
+            ins.plot(x[tail], y[tail], color=BOUNDARY_COLOUR, lw=0.8)
+            ins.set_facecolor("white")
+            ins.tick_params(labelsize=6, length=2, pad=1.5)
+            ins.set_title("limit set, enlarged", fontsize=6.5, pad=2)
+            ax.indicate_inset_zoom(ins, edgecolor="0.35", lw=0.6)
     _suptitle(fig, panels, view)
     return fig
 
@@ -488,10 +526,11 @@ def cycles(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         t = sub[D.TIME].values
         y = sub["x_deps"].values
         keep = t >= (t[-1] - window) if window else slice(None)
-        ax.plot(1e3 * (t[keep] - t[keep][0]), y[keep], label=f"{SYSTEM_TITLES[system]}: amplitude "
-                f"{float(sub['amp_deps']):.2g} m/s, period {1e3 * float(sub['period']):.3g} ms", **styles[system])
+        ax.plot(1e3 * (t[keep] - t[keep][0]), _scaled("deps", y[keep]), label=f"{SYSTEM_TITLES[system]}: amplitude "
+                f"{_scaled('deps', float(sub['amp_deps'])):.2g} {DISPLAY_UNITS['deps'][1]}, period "
+                f"{1e3 * float(sub['period']):.3g} ms", **styles[system])
     ax.set_xlabel("time within the tail (ms)")
-    ax.set_ylabel(STATE_LABELS["deps"])
+    ax.set_ylabel(_state_label("deps"))
     fig.legend(loc="outside lower center", fontsize=7, frameon=False, ncol=1)   # below: it hides no peak
     _suptitle(fig, panels, view)
     return fig
@@ -508,11 +547,11 @@ def section(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         system = str(ds["system"].values[0])
         sub = ds.sel(system=system).isel(case=0)
         count = int(sub["n_crossings"])
-        x, y = sub["section_eps"].values[:count], sub["section_deps_b"].values[:count]
+        x = _scaled("eps", sub["section_eps"].values[:count])
+        y = _scaled("deps_b", sub["section_deps_b"].values[:count])
         ax.plot(x, y, ".", ms=1.6, color=BOUNDARY_COLOUR, alpha=0.7, rasterized=True)
-        ax.set_xlabel(STATE_LABELS["eps"])
-        ax.set_ylabel(STATE_LABELS["deps_b"])
-        ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
+        ax.set_xlabel(_state_label("eps"))
+        ax.set_ylabel(_state_label("deps_b"))
         exponent = ""
         if lyap is not None:
             case = D.case_params(ds, 0)
