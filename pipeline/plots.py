@@ -670,10 +670,9 @@ def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
 def _estimate_table(ax, ds, corner="upper left"):
     rows = []
     for i, name in enumerate(ds.parameter.values):
-        est, lo, hi = (float(ds[v].values[i]) for v in ("estimate", "ci_low", "ci_high"))
-        prior = float(ds.prior.values[i])
-        rows.append(f"{SYMBOLS.get(str(name), name)} = {est:.4g} [{lo:.4g}, {hi:.4g}] {ds.units.values[i]}"
-                    f"   (Table 1: {prior:.4g})")
+        est, lo, hi, prior = (_short_number(float(ds[v].values[i]), digits=4)
+                              for v in ("estimate", "ci_low", "ci_high", "prior"))
+        rows.append(f"{SYMBOLS.get(str(name), name)} = {est} [{lo}, {hi}] {ds.units.values[i]}   (Table 1: {prior})")
     pct = 100 * float(ds.attrs.get("confidence", 0.95))
     x, ha = (0.98, "right") if corner.endswith("right") else (0.02, "left")
     ax.text(x, 0.98, f"estimate [{pct:g} % interval]\n" + "\n".join(rows), transform=ax.transAxes, va="top",
@@ -690,7 +689,7 @@ def stribeck(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     ax.set_xscale("log")
     ax.set_xlabel(r"velocity $v$ (mm/s)")
     ax.set_ylabel(r"steady-state friction $f_{f,ss}$ (N)")
-    ax.legend(loc="lower right", fontsize=7.5)
+    ax.legend(loc="lower left", fontsize=7.5)               # the lower right holds the Stribeck minimum
     _estimate_table(ax, ds)
     fig.suptitle(view.title)
     return fig
@@ -706,6 +705,8 @@ def frf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel(r"$|G(j2\pi f)|$ (m/N)")
     ax.legend(loc="lower left", fontsize=7.5)
+    top = float(np.nanmax(np.concatenate([ds.magnitude.values, ds.magnitude_model.values])))
+    ax.set_ylim(top=12.0 * top)                                  # headroom: the estimates sit above the resonance
     _estimate_table(ax, ds, "upper right")
     fig.suptitle(view.title)
     return fig
@@ -1035,10 +1036,10 @@ END_STATE_LABELS = ("none reached by the horizon", "one end state", "two coexist
                     "four or more")
 
 
-def _short_number(v: float, _=None) -> str:
-    """A tick label: 2e6, 1.2e5, 45, 0.5 (no "e+06")."""
+def _short_number(v: float, _=None, digits: int = 3) -> str:
+    """A tick label: 2e6, 1.2e5, 45, 0.5 (no "e+06"), to ``digits`` significant digits."""
     k = int(np.floor(np.log10(abs(v)))) if v else 0
-    return f"{v / 10 ** k:.3g}e{k}" if abs(k) >= 3 else f"{v:.3g}"
+    return f"{v / 10 ** k:.{digits}g}e{k}" if abs(k) >= 3 else f"{v:.{digits}g}"
 
 
 def _narrow_log_ticks(axis, lo: float, hi: float) -> None:
