@@ -336,7 +336,6 @@ def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     lo = max(float(np.quantile(finite, 0.01)), float(finite.max()) * 1e-7) if finite.size else 1e-9
     norm = LogNorm(vmin=lo, vmax=float(finite.max()) if finite.size else 1.0)
     mesh = None
-    present = set()
     for r, system in enumerate(systems):
         a0, a1 = axes[r][:2]
         l_sub = lin.sel(system=system)
@@ -354,32 +353,29 @@ def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         if bad.any():
             a1.plot(xx[bad], yy[bad], "x", color="#1f9bff", ms=3.5, mew=0.9, ls="none", zorder=4,
                     label="diverged / failed")
-            a1.legend(loc="lower right", fontsize=7, framealpha=0.85)
         _boundary(a1, l_sub, colour=BOUNDARY_COLOUR, lw=1.3)
-        a1.set_title(f"{SYSTEM_TITLES[system]}:\nsimulated tail amplitude of ε")
+        a1.set_title(f"{SYSTEM_TITLES[system]}:\nsimulated tail amplitude of ε"
+                     + ("\n(blue ×: diverged or failed)" if bad.any() else ""))
         shown = [(a0, lin), (a1, sim)]
         if with_outcome:
             a2 = axes[r][2]
             oc = s_sub["outcome"].transpose(yname, xname).values.astype(int)
-            present |= {int(v) for v in np.unique(oc)}
             cmap = ListedColormap([OUTCOME_COLOURS[k] for k in sorted(OUTCOME_COLOURS)])
             a2.pcolormesh(sim[xname].values, sim[yname].values, oc, cmap=cmap, vmin=-0.5,
                           vmax=len(OUTCOME_COLOURS) - 0.5, shading="nearest", rasterized=True)
             _boundary(a2, l_sub, colour="k", lw=1.1)
-            counts = {OUTCOME_TEXT[k]: int((oc == k).sum()) for k in sorted(OUTCOME_TEXT) if (oc == k).any()}
+            kinds = [k for k in sorted(OUTCOME_TEXT) if (oc == k).any()]
             a2.set_title(f"{SYSTEM_TITLES[system]}:\nhow each run ended ({oc.size} runs)")
-            a2.text(0.02, 0.02, "\n".join(f"{k}: {v}" for k, v in counts.items()), transform=a2.transAxes,
-                    fontsize=6, va="bottom", bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.0))
+            # the counts beside the map, not over it
+            a2.legend([plt.Rectangle((0, 0), 1, 1, fc=OUTCOME_COLOURS[k]) for k in kinds],
+                      [f"{OUTCOME_TEXT[k]}: {int((oc == k).sum())}" for k in kinds], loc="upper left",
+                      bbox_to_anchor=(1.02, 1.0), fontsize=6.5, frameon=False, handlelength=1.2)
             shown.append((a2, sim))
         for ax, ds in shown:
             _setup(ax, ds, xname, yname)
             _mark_default(ax, ds, xname, yname)
     cb = fig.colorbar(mesh, ax=axes[:, 1], shrink=0.85, location="right")
     cb.set_label(r"tail amplitude of $\varepsilon$, (max − min)/2 (m)")
-    if with_outcome:
-        handles = [plt.Rectangle((0, 0), 1, 1, fc=OUTCOME_COLOURS[k]) for k in sorted(present)]
-        fig.legend(handles, [OUTCOME_TEXT[k] for k in sorted(present)], loc="outside lower center",
-                   ncol=len(present), frameon=False, fontsize=7.5)
     _suptitle(fig, panels, view)
     return fig
 
