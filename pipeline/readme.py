@@ -17,7 +17,7 @@ from typing import Callable
 import numpy as np
 
 from . import dataset as D
-from .claims import lyapunov_case, section_distinct
+from .claims import FIG22_DEFAULT, FIG22_VR, lyapunov_case, section_distinct
 
 
 def _g(x: float, digits: int = 3) -> str:
@@ -74,10 +74,99 @@ def _sigma1(sub, regime) -> float:
     return float((k.max() - k.min()) / np.median(k))
 
 
+def _list(values, fmt=_g) -> str:
+    values = [fmt(v) for v in values]
+    return values[0] if len(values) == 1 else ", ".join(values[:-1]) + " and " + values[-1] if values else "none"
+
+
+def hopf_block(stores) -> str:
+    """Fig. 22: how close the continued curves pass the refined grid vertices, the criticality on the boundary at
+    v_r = 10 mm/s, and the special points and subcritical stretches of β's boundary at v_r = 5 and 20 mm/s."""
+    panels = stores["fig22"]
+    worst = max(float(np.nanmax(np.where(np.isnan(d := ds.boundary_hopf_distance.values), 0.0, d)))
+                for ds in panels.values())
+    onb = sup = 0
+    for name in FIG22_DEFAULT:
+        ds = panels[name]
+        on, crit = ds.hopf_on_boundary.values, ds.hopf_criticality.values
+        onb += int((on & (crit != 0)).sum())
+        sup += int((on & (crit == -1)).sum())
+    rows = []
+    for name in FIG22_VR:
+        sub = panels[name].sel(system="beta")
+        meanings = sub.special_kind.attrs["flag_meanings"].split()
+        kind, sx, sy = sub.special_kind.values, sub.special_x.values, sub.special_y.values
+        points = [f"{meanings[int(k)].replace('_', ' ')} at ({_g(x)}, {_g(y, 4)})" for k, x, y in zip(kind, sx, sy)
+                  if k >= 0]
+        on, crit, hx = sub.hopf_on_boundary.values, sub.hopf_criticality.values, sub.hopf_x.values
+        red = hx[on & (crit == 1)]
+        stretch = f"subcritical for k_p {_g(red.min())}–{_g(red.max())}" if red.size else "nowhere subcritical"
+        rows.append(f"at v_r = {_g(1e3 * float(D.params(sub).vr))} mm/s the boundary is {stretch}; special points "
+                    f"(k_p N/m, k_d N·s/m): {'; '.join(points) or 'none'}")
+    return (f"The continued curves pass through every refined grid-boundary vertex to {_g(worst, 2)} relative; on the "
+            f"v_r = 10 mm/s planes {sup} of the {onb} Hopf points on the boundary are supercritical. β under PD: "
+            + "; ".join(rows) + " (Fig. 22's stores)")
+
+
+def cascade_block(stores) -> str:
+    """Fig. 23: each branch's special points in branch order, the stable intervals of the period-1 branches and
+    the period doublings of the cascade with the ratios of their intervals."""
+    groups: dict[str, list] = {}
+    for name, ds in stores["fig23"].items():
+        if ds.attrs.get(D.ROLE) == "cycles":
+            groups.setdefault(name.split("-pd")[0], []).append(ds)
+    out = []
+    for pname in sorted(groups):
+        group = sorted(groups[pname], key=lambda ds: int(ds.attrs.get("level", 0)))
+        first = group[0]
+        par = str(first.attrs["parameter"])
+        units = first[par].attrs.get("units", "")
+        specials = [f"{str(k).replace('_', ' ')} {_g(float(v), 4)}"
+                    for k, v in zip(first.special_kind.values, first[f"special_{par}"].values)]
+        stable = ", ".join(f"{_g(float(a), 4)}–{_g(float(b), 4)}"
+                           for a, b in zip(first.stable_from.values, first.stable_to.values))
+        text = (f"along {par} ({units}), period-1 branch: {', '.join(specials)}; stable over {stable or 'nothing'}")
+        starts = [float(ds[f"special_{par}"].values[0]) for ds in group[1:]]
+        if starts:
+            multiples = [int(ds.attrs.get("period_multiple", 2 ** (k + 1))) for k, ds in enumerate(group[1:])]
+            last = group[-1]
+            loses = np.flatnonzero((last.special_kind.values == "period_doubling")
+                                   & (last.special_unstable_after.values > last.special_unstable_before.values))
+            loses = loses[loses > 0]
+            if loses.size:
+                starts.append(float(last[f"special_{par}"].values[loses[0]]))
+                multiples.append(2 * multiples[-1])
+            ratios = [(starts[i + 1] - starts[i]) / (starts[i + 2] - starts[i + 1]) for i in range(len(starts) - 2)]
+            text += ("; the cascade: " + ", ".join(f"period {m} at {_g(v, 4)}" for m, v in zip(multiples, starts))
+                     + (f", ratios of successive intervals {_list(ratios, lambda r: f'{r:.3g}')}" if ratios else ""))
+        out.append(text)
+    return "Fig. 23's stores: " + "; ".join(out)
+
+
+def coexistence_block(stores) -> str:
+    """Fig. 25: where a linearly stable point keeps another end state, its amplitudes, and the generalized Hopf
+    points bounding the subcritical stretch of the continued boundary."""
+    co = D.role(stores["fig25"], "coexistence").sel(system="beta")
+    hp = D.role(stores["fig25"], "hopf").sel(system="beta")
+    both = (co.coexist & co.linear_stable).values
+    amp = co.amp_deps.max("initial").values[both]
+    meanings = hp.special_kind.attrs["flag_meanings"].split()
+    gh = hp.special_kind.values == meanings.index("generalized_hopf")
+    xname, yname = D.plane(co)
+    span = f" (largest tail amplitude of ε̇ {_g(1e3 * amp.min(), 2)}–{_g(1e3 * amp.max(), 2)} mm/s)" if amp.size else ""
+    return (f"At v_r = {_g(1e3 * float(D.params(co).vr))} mm/s, {int(both.sum())} linearly stable grid points of "
+            f"{co.sizes[xname]} × {co.sizes[yname]} keep an end state other "
+            f"than the equilibrium{span}; the generalized Hopf points on the continued boundary lie at "
+            f"k_p = {_list(sorted(hp.special_x.values[gh]))} N/m (Fig. 25's stores)")
+
+
 #: block name → (the figures it reads, the function that writes it)
 BLOCKS: dict[str, tuple[tuple[str, ...], Callable]] = {
     "lyapunov": (("fig20",), lyapunov_block),
     "eq35": (("fig29",), eq35_block),
+    "hopf": (("fig22",), hopf_block),
+    "cascade": (("fig23",), cascade_block),
+    "coexistence": (("fig25",), coexistence_block),
 }
 
 _BLOCK = re.compile(r"(<!-- report: (?P<name>[a-z0-9_]+) -->)(?P<body>.*?)(<!-- /report: (?P=name) -->)", re.S)
