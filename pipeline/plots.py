@@ -54,10 +54,12 @@ def axis_label(da: xr.DataArray) -> str:
     return f"{label} ({units})" if units and units != "1" else label
 
 
-def _fmt(value: float, name: str) -> str:
+def _fmt(value: float, name: str, units: str = "") -> str:
+    """A parameter value for a label: velocities in mm/s, others as 2e5 (no "e+05"), with ``units``."""
     if name in ("vr", "vs"):
         return f"{1e3 * value:.3g} mm/s"
-    return f"{value:.3g}"
+    text = _short_number(value) if value else "0"
+    return f"{text} {units}" if units and units != "1" else text
 
 
 def _setup(ax, ds, xname, yname):
@@ -203,7 +205,7 @@ def families(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
             if default is not None and np.isclose(v, default, rtol=1e-9, atol=0):
                 colour, lw, z = BOUNDARY_COLOUR, 1.8, 4
             sub = ds.sel(system=system).isel({fname: i})
-            label = f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname)}"
+            label = f"{SYMBOLS.get(fname, fname)} = {_fmt(v, fname, ds[fname].attrs.get('units', ''))}"
             if "stable" in sub:                  # the stable side: each member's region, lightly (darker: more members)
                 ax.contourf(ds[xname].values, ds[yname].values,
                             sub["stable"].transpose(yname, xname).values.astype(float), levels=[0.5, 1.5],
@@ -241,8 +243,10 @@ def classes(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.set_title(title + (f"\n{_member_title(ds, member)}" if member else ""))
     present = sorted({int(c) for ds in panels.values() for c in np.unique(ds["stability_class"].values)})
     handles = [plt.Rectangle((0, 0), 1, 1, fc=CLASS_COLOURS[c]) for c in present]
-    fig.legend(handles, [CLASS_LABELS[c] for c in present], loc="outside lower center", ncol=len(present),
-               frameon=False)
+    handles += [plt.Line2D([], [], color="k", lw=0.8),
+                plt.Line2D([], [], marker="*", ms=9, mfc="gold", mec="k", ls="none")]
+    fig.legend(handles, [CLASS_LABELS[c] for c in present] + ["boundary at $v_r$ (max Re λ = 0)", "default gains"],
+               loc="outside lower center", ncol=3, frameon=False)
     _suptitle(fig, panels, view)
     return fig
 
@@ -292,7 +296,7 @@ def locus(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         ax.set_ylabel(r"Im $\lambda/\omega_n$")
         lo, hi = float(ds[axis].min()), float(ds[axis].max())
         ax.set_title(f"{SYSTEM_TITLES.get(system, system)}\nalong {SYMBOLS.get(axis, axis)}: "
-                     f"{lo:.3g} → {hi:.3g} {ds[axis].attrs.get('units', '')}")
+                     f"{_short_number(lo)} → {_short_number(hi)} {ds[axis].attrs.get('units', '')}")
     handles = [plt.Line2D([], [], color="k", ls="-"), plt.Line2D([], [], color="k", ls="--"),
                plt.Line2D([], [], color="k", marker="x", ls="none"),
                plt.Line2D([], [], color="k", marker="+", ls="none")]
@@ -332,7 +336,6 @@ def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     lo = max(float(np.quantile(finite, 0.01)), float(finite.max()) * 1e-7) if finite.size else 1e-9
     norm = LogNorm(vmin=lo, vmax=float(finite.max()) if finite.size else 1.0)
     mesh = None
-    present = set()
     for r, system in enumerate(systems):
         a0, a1 = axes[r][:2]
         l_sub = lin.sel(system=system)
@@ -350,32 +353,29 @@ def simmap(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         if bad.any():
             a1.plot(xx[bad], yy[bad], "x", color="#1f9bff", ms=3.5, mew=0.9, ls="none", zorder=4,
                     label="diverged / failed")
-            a1.legend(loc="lower right", fontsize=7, framealpha=0.85)
         _boundary(a1, l_sub, colour=BOUNDARY_COLOUR, lw=1.3)
-        a1.set_title(f"{SYSTEM_TITLES[system]}:\nsimulated tail amplitude of ε")
+        a1.set_title(f"{SYSTEM_TITLES[system]}:\nsimulated tail amplitude of ε"
+                     + ("\n(blue ×: diverged or failed)" if bad.any() else ""))
         shown = [(a0, lin), (a1, sim)]
         if with_outcome:
             a2 = axes[r][2]
             oc = s_sub["outcome"].transpose(yname, xname).values.astype(int)
-            present |= {int(v) for v in np.unique(oc)}
             cmap = ListedColormap([OUTCOME_COLOURS[k] for k in sorted(OUTCOME_COLOURS)])
             a2.pcolormesh(sim[xname].values, sim[yname].values, oc, cmap=cmap, vmin=-0.5,
                           vmax=len(OUTCOME_COLOURS) - 0.5, shading="nearest", rasterized=True)
             _boundary(a2, l_sub, colour="k", lw=1.1)
-            counts = {OUTCOME_TEXT[k]: int((oc == k).sum()) for k in sorted(OUTCOME_TEXT) if (oc == k).any()}
+            kinds = [k for k in sorted(OUTCOME_TEXT) if (oc == k).any()]
             a2.set_title(f"{SYSTEM_TITLES[system]}:\nhow each run ended ({oc.size} runs)")
-            a2.text(0.02, 0.02, "\n".join(f"{k}: {v}" for k, v in counts.items()), transform=a2.transAxes,
-                    fontsize=6, va="bottom", bbox=dict(fc="white", ec="none", alpha=0.8, pad=1.0))
+            # the counts beside the map, not over it
+            a2.legend([plt.Rectangle((0, 0), 1, 1, fc=OUTCOME_COLOURS[k]) for k in kinds],
+                      [f"{OUTCOME_TEXT[k]}: {int((oc == k).sum())}" for k in kinds], loc="upper left",
+                      bbox_to_anchor=(1.02, 1.0), fontsize=6.5, frameon=False, handlelength=1.2)
             shown.append((a2, sim))
         for ax, ds in shown:
             _setup(ax, ds, xname, yname)
             _mark_default(ax, ds, xname, yname)
     cb = fig.colorbar(mesh, ax=axes[:, 1], shrink=0.85, location="right")
     cb.set_label(r"tail amplitude of $\varepsilon$, (max − min)/2 (m)")
-    if with_outcome:
-        handles = [plt.Rectangle((0, 0), 1, 1, fc=OUTCOME_COLOURS[k]) for k in sorted(present)]
-        fig.legend(handles, [OUTCOME_TEXT[k] for k in sorted(present)], loc="outside lower center",
-                   ncol=len(present), frameon=False, fontsize=7.5)
     _suptitle(fig, panels, view)
     return fig
 
@@ -392,8 +392,12 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         sub = ds.sel(system=system)
         tn = ds["tn"].values
         bounded, runaway = [], []
+        # the case with the largest tail motion underneath, the smallest on top, so that none is hidden
+        size = [float(np.nanmax(np.abs(sub[f"x_{state}"].isel(case=c).values[tn >= D.tail_start(ds)]), initial=0.0))
+                for c in range(sub.sizes["case"])]
+        depth = {c: 2 + r for r, c in enumerate(np.argsort(size)[::-1])}
         for c in range(sub.sizes["case"]):
-            y = sub[f"x_{state}"].isel(case=c).values
+            y = _scaled(state, sub[f"x_{state}"].isel(case=c).values)
             st = int(sub["status"].isel(case=c))
             label = view.panels[pname].case_labels[c]
             style = CASE_STYLES[c % len(CASE_STYLES)]
@@ -407,7 +411,7 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                     ax.plot(tn[i], y[i], marker="^" if y[i] > 0 else "v", color=style["color"], ms=7, zorder=5)
             elif "outcome" in sub:
                 label += f" — {OUTCOME_TEXT.get(int(sub['outcome'].isel(case=c)), '?')}"
-            ax.plot(tn, y, label=label, **style)
+            ax.plot(tn, y, label=label, zorder=depth[c], **style)
             if st == 0:
                 bounded.append(np.nanmax(np.abs(y)))
         if bounded:
@@ -419,7 +423,8 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
                 ax.set_ylim(-top, top)
                 ax.axhspan(lim, top, color="0.93", zorder=0)
                 ax.axhspan(-top, -lim, color="0.93", zorder=0)
-                ax.text(0.995, 0.97, f"logarithmic beyond ±{lim:.2g}", transform=ax.transAxes, ha="right",
+                ax.text(0.995, 0.97, f"logarithmic beyond ±{lim:.2g} {DISPLAY_UNITS.get(state, (1, ''))[1]}",
+                        transform=ax.transAxes, ha="right",
                         va="top", fontsize=6.5, color="0.35")
             else:
                 ax.set_ylim(-lim, lim)
@@ -428,15 +433,41 @@ def timeseries(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
             ax.set_xscale("symlog", linthresh=100.0, linscale=1.5)
             ax.set_xlim(0.0, tn[-1])
         ax.set_xlabel(r"$t_n = \omega_n t$" + (" (linear to 100, logarithmic beyond)" if tn[-1] > 2000 else ""))
-        ax.set_ylabel(STATE_LABELS.get(state, state))
+        ax.set_ylabel(_state_label(state))
         ax.set_title(_title(view, pname, system, len(panels), _single_system(panels) is not None), fontsize=9)
         ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=7, frameon=False)
     _suptitle(fig, panels, view)
     return fig
 
 
+#: Display units of the phase portraits and Poincaré sections: (factor from SI, unit) per state.
+DISPLAY_UNITS = {"eps": (1e6, "µm"), "eps_b": (1e6, "µm"), "deps": (1e3, "mm/s"), "deps_b": (1e3, "mm/s")}
+#: A limit set spanning less than this share of the portrait's width or height also gets an enlarged inset.
+SMALL_LIMIT_SET = 0.3
+
+
+def _state_label(state: str) -> str:
+    """The axis label of a state in its display unit (``DISPLAY_UNITS``), e.g. "ε̇ (mm/s)"."""
+    name = STATE_LABELS.get(state, state).split(" (")[0]
+    return f"{name} ({DISPLAY_UNITS[state][1]})" if state in DISPLAY_UNITS else STATE_LABELS.get(state, state)
+
+
+def _scaled(state: str, values):
+    return np.asarray(values) * DISPLAY_UNITS.get(state, (1.0, ""))[0]
+
+
+def _limit_set_share(x: np.ndarray, y: np.ndarray, tail: np.ndarray) -> float:
+    """The larger of the tail's width and height, each as a share of the whole portrait's (1 without a tail)."""
+    finite = np.isfinite(x) & np.isfinite(y)
+    late = tail & finite
+    if not late.any():
+        return 1.0
+    return max(float(np.ptp(v[late])) / max(float(np.ptp(v[finite])), 1e-300) for v in (x, y))
+
+
 def phase(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
-    """Fig. 15: phase portraits; the transient grey, the tail (limit cycle or attractor) red."""
+    """Fig. 15: phase portraits; the transient grey, the tail (limit cycle or attractor) red; a limit set that is
+    small against its transient is enlarged in an inset."""
     n = len(panels)
     ncols = min(2, n)
     fig, axes = plt.subplots(math.ceil(n / ncols), ncols, figsize=(4.2 * ncols, 3.4 * math.ceil(n / ncols)),
@@ -450,20 +481,27 @@ def phase(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         sub = ds.sel(system=system).isel(case=0)
         tn = ds["tn"].values
         tail = tn >= D.tail_start(ds)
-        x, y = sub[f"x_{xs}"].values, sub[f"x_{ys}"].values
+        x, y = _scaled(xs, sub[f"x_{xs}"].values), _scaled(ys, sub[f"x_{ys}"].values)
         ax.plot(x[~tail], y[~tail], color="0.7", lw=0.5, label="transient")
         ax.plot(x[tail], y[tail], color=BOUNDARY_COLOUR, lw=0.8, label="limit set (tail)")
-        ax.set_xlabel(STATE_LABELS[xs])
-        ax.set_ylabel(STATE_LABELS[ys])
-        ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
-        amp = float(sub[f"amp_{ys}"]) if f"amp_{ys}" in sub else float("nan")
-        units = sub[f"amp_{ys}"].attrs.get("units", "") if f"amp_{ys}" in sub else ""
+        ax.set_xlabel(_state_label(xs))
+        ax.set_ylabel(_state_label(ys))
+        amp = _scaled(ys, float(sub[f"amp_{ys}"])) if f"amp_{ys}" in sub else float("nan")
         reached = (f" ({OUTCOME_TEXT.get(int(sub['outcome']), '?')})" if "outcome" in sub else "")
-        ax.set_title(f"{view.panels[pname].title or pname}\n"
-                     + ", ".join(f"{SYMBOLS[k]} = {v:g}" for k, v in D.case_params(ds, 0).items())
-                     + (f"\ntail amplitude of {STATE_LABELS[ys].split(' (')[0]} {amp:.2g} {units}" if np.isfinite(amp)
-                        else "") + reached, fontsize=8)
+        order = ("ki", "kp", "kd")                                   # as the paper's caption lists them
+        case = sorted(D.case_params(ds, 0).items(), key=lambda kv: order.index(kv[0]) if kv[0] in order else 9)
+        gains = ", ".join(f"{SYMBOLS.get(k, k)} = {_short_number(v)}" for k, v in case)
+        ax.set_title(f"{view.panels[pname].title or pname}\n" + gains
+                     + (f"\ntail amplitude of {_state_label(ys).split(' (')[0]} {amp:.2g} {DISPLAY_UNITS[ys][1]}"
+                        if np.isfinite(amp) and ys in DISPLAY_UNITS else "") + reached, fontsize=8)
         ax.legend(loc="upper right", fontsize=6.5, framealpha=0.85)
+        if _limit_set_share(x, y, tail) < SMALL_LIMIT_SET:
+            ins = ax.inset_axes([0.60, 0.05, 0.38, 0.36])
+            ins.plot(x[tail], y[tail], color=BOUNDARY_COLOUR, lw=0.8)
+            ins.set_facecolor("white")
+            ins.tick_params(labelsize=6, length=2, pad=1.5)
+            ins.set_title("limit set, enlarged", fontsize=6.5, pad=2)
+            ax.indicate_inset_zoom(ins, edgecolor="0.35", lw=0.6)
     _suptitle(fig, panels, view)
     return fig
 
@@ -484,10 +522,11 @@ def cycles(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         t = sub[D.TIME].values
         y = sub["x_deps"].values
         keep = t >= (t[-1] - window) if window else slice(None)
-        ax.plot(1e3 * (t[keep] - t[keep][0]), y[keep], label=f"{SYSTEM_TITLES[system]}: amplitude "
-                f"{float(sub['amp_deps']):.2g} m/s, period {1e3 * float(sub['period']):.3g} ms", **styles[system])
+        ax.plot(1e3 * (t[keep] - t[keep][0]), _scaled("deps", y[keep]), label=f"{SYSTEM_TITLES[system]}: amplitude "
+                f"{_scaled('deps', float(sub['amp_deps'])):.2g} {DISPLAY_UNITS['deps'][1]}, period "
+                f"{1e3 * float(sub['period']):.3g} ms", **styles[system])
     ax.set_xlabel("time within the tail (ms)")
-    ax.set_ylabel(STATE_LABELS["deps"])
+    ax.set_ylabel(_state_label("deps"))
     fig.legend(loc="outside lower center", fontsize=7, frameon=False, ncol=1)   # below: it hides no peak
     _suptitle(fig, panels, view)
     return fig
@@ -504,11 +543,11 @@ def section(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         system = str(ds["system"].values[0])
         sub = ds.sel(system=system).isel(case=0)
         count = int(sub["n_crossings"])
-        x, y = sub["section_eps"].values[:count], sub["section_deps_b"].values[:count]
+        x = _scaled("eps", sub["section_eps"].values[:count])
+        y = _scaled("deps_b", sub["section_deps_b"].values[:count])
         ax.plot(x, y, ".", ms=1.6, color=BOUNDARY_COLOUR, alpha=0.7, rasterized=True)
-        ax.set_xlabel(STATE_LABELS["eps"])
-        ax.set_ylabel(STATE_LABELS["deps_b"])
-        ax.ticklabel_format(axis="both", style="sci", scilimits=(-2, 2))
+        ax.set_xlabel(_state_label("eps"))
+        ax.set_ylabel(_state_label("deps_b"))
         exponent = ""
         if lyap is not None:
             case = D.case_params(ds, 0)
@@ -627,10 +666,9 @@ def hopf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
 def _estimate_table(ax, ds, corner="upper left"):
     rows = []
     for i, name in enumerate(ds.parameter.values):
-        est, lo, hi = (float(ds[v].values[i]) for v in ("estimate", "ci_low", "ci_high"))
-        prior = float(ds.prior.values[i])
-        rows.append(f"{SYMBOLS.get(str(name), name)} = {est:.4g} [{lo:.4g}, {hi:.4g}] {ds.units.values[i]}"
-                    f"   (Table 1: {prior:.4g})")
+        est, lo, hi, prior = (_short_number(float(ds[v].values[i]), digits=4)
+                              for v in ("estimate", "ci_low", "ci_high", "prior"))
+        rows.append(f"{SYMBOLS.get(str(name), name)} = {est} [{lo}, {hi}] {ds.units.values[i]}   (Table 1: {prior})")
     pct = 100 * float(ds.attrs.get("confidence", 0.95))
     x, ha = (0.98, "right") if corner.endswith("right") else (0.02, "left")
     ax.text(x, 0.98, f"estimate [{pct:g} % interval]\n" + "\n".join(rows), transform=ax.transAxes, va="top",
@@ -647,7 +685,7 @@ def stribeck(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     ax.set_xscale("log")
     ax.set_xlabel(r"velocity $v$ (mm/s)")
     ax.set_ylabel(r"steady-state friction $f_{f,ss}$ (N)")
-    ax.legend(loc="lower right", fontsize=7.5)
+    ax.legend(loc="lower left", fontsize=7.5)               # the lower right holds the Stribeck minimum
     _estimate_table(ax, ds)
     fig.suptitle(view.title)
     return fig
@@ -663,6 +701,8 @@ def frf(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel(r"$|G(j2\pi f)|$ (m/N)")
     ax.legend(loc="lower left", fontsize=7.5)
+    top = float(np.nanmax(np.concatenate([ds.magnitude.values, ds.magnitude_model.values])))
+    ax.set_ylim(top=12.0 * top)                                  # headroom: the estimates sit above the resonance
     _estimate_table(ax, ds, "upper right")
     fig.suptitle(view.title)
     return fig
@@ -992,10 +1032,10 @@ END_STATE_LABELS = ("none reached by the horizon", "one end state", "two coexist
                     "four or more")
 
 
-def _short_number(v: float, _=None) -> str:
-    """A tick label: 2e6, 1.2e5, 45, 0.5 (no "e+06")."""
+def _short_number(v: float, _=None, digits: int = 3) -> str:
+    """A tick label: 2e6, 1.2e5, 45, 0.5 (no "e+06"), to ``digits`` significant digits."""
     k = int(np.floor(np.log10(abs(v)))) if v else 0
-    return f"{v / 10 ** k:.3g}e{k}" if abs(k) >= 3 else f"{v:.3g}"
+    return f"{v / 10 ** k:.{digits}g}e{k}" if abs(k) >= 3 else f"{v:.{digits}g}"
 
 
 def _narrow_log_ticks(axis, lo: float, hi: float) -> None:
