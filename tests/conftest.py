@@ -42,8 +42,8 @@ def figure(tmp_path_factory):
     """A figure's stored panels, computed from its own config on a coarse grid (cached per session)."""
     from pipeline import api
 
-    # under pytest-xdist (make test) the workers share one outputs folder: a figure one worker computed is a
-    # cached store for the other, and one being computed is waited for (the store lock, pipeline/store.py)
+    # under pytest-xdist (make test TEST_WORKERS=2) the workers share one outputs folder: a figure one worker
+    # computed is a cached store for the other, and one being computed is waited for (the store lock)
     shared = tmp_path_factory.getbasetemp()
     out = shared.parent / "figures" if os.environ.get("PYTEST_XDIST_WORKER") else shared / "figures"
     out.mkdir(exist_ok=True)
