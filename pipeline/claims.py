@@ -590,8 +590,7 @@ def fig12_judgement(stores) -> dict[str, dict]:
     ``linear_off`` counts the points whose stored linear verdict (Routh–Hurwitz) is not the sign of the
     model's eigenvalue margin there."""
     sim = D.role(stores["fig12"], "map")
-    science = D.science(sim.attrs)
-    solver = {**science.get("solver", {}), **(science.get("figure", {}).get("solver") or {})}   # as spec._solver
+    solver = D.solver(sim.attrs)
     tail_tn = float(solver["horizon_tn"]) * (1 - float(solver["tail"]))
     out = {}
     for name in sim.system.values:

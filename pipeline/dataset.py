@@ -163,6 +163,13 @@ def science(attrs) -> dict:
     return yaml.safe_load(attrs.get(CONFIG, "{}")) or {}
 
 
+def solver(attrs) -> dict:
+    """The solver settings the store was made with: the solver config, with the figure's own on top
+    (as ``spec._solver`` merges them)."""
+    cfg = science(attrs)
+    return {**(cfg.get("solver") or {}), **((cfg.get("figure") or {}).get("solver") or {})}
+
+
 def params(ds: xr.Dataset) -> Params:
     """The parameters the panel sits at: the params config, with the figure's fixed values
     (the scalar coordinates) on top."""

@@ -29,13 +29,10 @@ def lyapunov_block(stores) -> str:
     lam, se, lam_n = lyapunov_case(stores, "fig20", {"ki": 8e6})
     lam4, se4, _ = lyapunov_case(stores, "fig20", {"ki": 1e7})
     half, quarter, n = section_distinct(stores["fig20"]["chaos"])
-    cfg = D.science(lyap.attrs)
-    solver = cfg.get("solver", {})
-    fig = cfg.get("figure", {})
-    horizon = float(fig.get("solver", {}).get("horizon_tn", solver.get("horizon_tn")))
-    transient = float(fig.get("solver", {}).get("lyapunov_transient_tn", solver.get("lyapunov_transient_tn")))
-    blocks = int(fig.get("solver", {}).get("lyapunov_checkpoints", solver.get("lyapunov_checkpoints")))
-    starts = int(fig.get("options", {}).get("lyapunov", {}).get("starts", 1))
+    solver = D.solver(lyap.attrs)
+    horizon, transient = float(solver["horizon_tn"]), float(solver["lyapunov_transient_tn"])
+    blocks = int(solver["lyapunov_checkpoints"])
+    starts = int(D.science(lyap.attrs).get("figure", {}).get("options", {}).get("lyapunov", {}).get("starts", 1))
     return (f"for the chaotic case Fig. 15 (3) λ_max = {_g(lam)} ± {_g(se, 2)} 1/s (λ_max/ω_n = {_g(lam_n)}, "
             f"{_g(lam / se)} standard errors above zero; {starts} initial states × {blocks} blocks of "
             f"{(horizon - transient) / blocks:g} t_n after a transient of {transient:g} t_n; its Poincaré "

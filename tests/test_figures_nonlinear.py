@@ -74,7 +74,7 @@ def test_fig12_unstable_points_oscillate_and_stable_points_settle_or_decay_at_th
     assert sim.amp_eps.shape == (2, 12, 12) and lin.stable.shape == (2, 12, 12)
     holds(claims.fig12_agreement, fig12=p)                   # the linear verdict is the margin's sign there, too
     holds(claims.c3_linear_reliable, fig12=p, fig13=figure("fig13"), fig14=figure("fig14"))
-    solver = {**dataset.science(sim.attrs)["solver"], **(dataset.science(sim.attrs)["figure"].get("solver") or {})}
+    solver = dataset.solver(sim.attrs)
     lo, hi = float(solver["horizon_tn"]), float(solver["max_horizon_tn"])
     assert (lo, hi) == (300.0, 3000.0)                       # the shipped 300 t_n, capped by the tests' QUICK
     for name in ("alpha", "beta"):
