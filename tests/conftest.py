@@ -39,7 +39,8 @@ QUICK = {"fig12": ("+figure.solver.max_horizon_tn=3000",),    # runs to their en
 
 @pytest.fixture(scope="session")
 def figure(tmp_path_factory):
-    """A figure's stored panels, computed from its own config on a coarse grid (cached per session)."""
+    """A figure's stored panels, computed from its own config on a coarse grid (cached per session, handed out as
+    copies)."""
     from pipeline import api
 
     # under pytest-xdist (make test TEST_WORKERS=2) the workers share one outputs folder: a figure one worker
@@ -55,7 +56,9 @@ def figure(tmp_path_factory):
             overrides = [f"paths.outputs={out}", "cluster=threads", f"figure.resolution={RESOLUTION.get(name, 41)}",
                          f"identification.write_params={out / 'identified.yaml'}", *QUICK.get(name, ()), *extra]
             cache[key] = api.panels(api.run(name, overrides))
-        return cache[key]
+        # a copy per call: a test that edits a store in memory (``ds.load()`` returns the cached object itself)
+        # must not change what the next test of this process reads
+        return {panel: ds.copy(deep=True) for panel, ds in cache[key].items()}
 
     return get
 

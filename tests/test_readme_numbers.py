@@ -55,7 +55,7 @@ def test_the_figure_blocks_quote_the_stores_and_follow_a_changed_value(figure):
     moved = {**stores, "fig23": {**stores["fig23"], "a": a.assign(special_ki=a.special_ki * 1.5)}}
     assert f"hopf {1.5 * hopf_ki:.4g}" in readme.render(moved)["cascade"]
 
-    co = {k: v.load() for k, v in stores["fig25"].items()}
+    co = {k: v.copy(deep=True).load() for k, v in stores["fig25"].items()}
     name = next(k for k, v in co.items() if v.attrs.get(D.ROLE) == "coexistence")
     n = int((co[name].coexist & co[name].linear_stable).sum())
     assert f"{n} linearly stable grid points" in text["coexistence"]
@@ -63,12 +63,14 @@ def test_the_figure_blocks_quote_the_stores_and_follow_a_changed_value(figure):
     co[name]["coexist"].values[...] = stable                      # every stable point now keeps another end state
     assert f"{int(stable.sum())} linearly stable grid points" in readme.render({**stores, "fig25": co})["coexistence"]
 
-    kp_kd = stores["fig22"]["kp_kd"].load()
+    kp_kd = stores["fig22"]["kp_kd"].copy(deep=True).load()
     on = kp_kd.hopf_on_boundary.values & (kp_kd.hopf_criticality.values != 0)
     assert f"of the {int(on.sum()) + _on_boundary(stores['fig22']['kp_ki'])} Hopf points" in text["hopf"]
     kp_kd["hopf_criticality"].values[on] = 1                      # the boundary made subcritical
     flipped = readme.render({**stores, "fig22": {**stores["fig22"], "kp_kd": kp_kd}})["hopf"]
     assert flipped != text["hopf"]
+    # the edits were made on copies: the session's stores, which later tests read, are as computed
+    assert readme.render({"fig22": figure("fig22"), "fig23": figure("fig23"), "fig25": figure("fig25")}) == text
 
 
 def _on_boundary(ds) -> int:
