@@ -37,7 +37,7 @@ from .spec import ROOT, ConfigError, resolve
 
 #: A run has settled when the tail amplitude of ε̇ is below this fraction of v_r.
 SETTLED = 1e-3
-KEYS = ("system", "objective", "required_margin", "bounds", "seed", "maxiter", "popsize", "pareto", "write_params")
+KEYS = ("system", "objective", "required_margin", "bounds", "seed", "maxiter", "popsize", "write_params")
 #: The params files that ship with the project and are never overwritten.
 SHIPPED = ("default.yaml", "identified.yaml")
 

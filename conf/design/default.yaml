@@ -3,7 +3,7 @@
 system: beta               # alpha or beta
 objective: margin          # margin: minimise the worst-case margin; bandwidth: maximise kp/mα subject to
                            #   worst-case margin ≤ −required_margin
-required_margin: 2.0       # 1/s, for objective=bandwidth (and the Pareto front's lowest demand)
+required_margin: 2.0       # 1/s, for objective=bandwidth
 bounds:                    # log-uniform search boxes; a variable absent here stays at its params value
   kp: [3.0e3, 3.0e5]
   kd: [10.0, 3.0e3]
@@ -13,5 +13,4 @@ bounds:                    # log-uniform search boxes; a variable absent here st
 seed: 1
 maxiter: 25                # differential-evolution generations
 popsize: 10                # per variable
-pareto: 8                  # points of the bandwidth–margin Pareto front (0: none)
 write_params: conf/params/designed.yaml
