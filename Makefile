@@ -72,7 +72,7 @@ test: $(STAMP)
 	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 bench: $(STAMP)
-	$(PY) -m pipeline.bench
+	$(PY) -m pipeline.bench --readme README.md $(ARGS)
 
 # Every special point of the Hopf curves on the paper's linear planes (Figs. 3–7, 9–11), continued from
 # coarse seed grids; the stores are cached, the table also goes to outputs/survey/hopf.json.

@@ -3,9 +3,10 @@ against a plain baseline.
 
 Every rate is measured in this process, side by side with its baseline, so the
 ratios hold on a noisy shared machine where absolute times do not. Results are
-printed and written to ``outputs/bench/results.json``.
+printed and written to ``outputs/bench/results.json``; with ``--readme`` (``make bench``) the
+README's ``<!-- bench: NAME -->`` tables are rewritten from them (:func:`update_readme`).
 
-    python -m pipeline.bench [--points N] [--out PATH]
+    python -m pipeline.bench [--points N] [--out PATH] [--readme README.md]
     python -m pipeline.bench --scaling      # also Fig. 12's task stage on 1 and on 2 worker processes
 """
 
@@ -14,9 +15,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
+import re
+import shlex
+import subprocess
+import sys
 import time
 from pathlib import Path
+from typing import Callable
 
 import numba
 import numpy as np
@@ -94,22 +101,23 @@ def run(points: int, baseline_points: int) -> list[dict]:
              "baseline": "per-point numpy.linalg.eigvals loop", "baseline_rate": base_rate,
              "ratio": eig_rate / base_rate,
              "agreement": float(np.mean(np.isclose(batched, base_margin, rtol=1e-9, atol=1e-9))),
-             "agreement_of": "margin equal to the per-point loop's", "points": nb * nb},
+             "agreement_of": "margin equal to the per-point loop's", "points": nb * nb, "baseline_points": nb * nb},
             {"name": f"{system.name}: Routh–Hurwitz fast path (stable)", "unit": "grid points/s", "rate": fast_rate,
              "baseline": "per-point numpy.linalg.eigvals loop", "baseline_rate": base_rate,
              "ratio": fast_rate / base_rate,
              "agreement": float(np.mean(fast_small == (base_margin < 0))),
-             "agreement_of": "stable flag equal to margin < 0 of the per-point loop", "points": n * n},
+             "agreement_of": "stable flag equal to margin < 0 of the per-point loop", "points": n * n,
+             "baseline_points": nb * nb},
             _compiled_row(f"{system.name}: Routh–Hurwitz compiled (stable)", compiled_rate, base_rate, fast_rate,
                           float(np.mean(stability.is_stable(system, small) == (base_margin < 0))) if same else 0.0,
-                          n * n, _best_cpu_rate(lambda: stability.is_stable(system, big), n * n)),
+                          n * n, _best_cpu_rate(lambda: stability.is_stable(system, big), n * n), nb * nb),
         ]
     results.append(run_atlas())
     return results
 
 
 def _compiled_row(name: str, rate: float, base_rate: float, numpy_rate: float, agreement: float, points: int,
-                  cpu_rate: float) -> dict:
+                  cpu_rate: float, baseline_points: int) -> dict:
     """A row of the compiled Routh path: against the per-point loop (the ratio), and beside the NumPy path;
     with its rate per CPU second of one core."""
     return {"name": name, "unit": "grid points/s", "rate": rate, "rate_per_cpu_second": cpu_rate,
@@ -119,7 +127,7 @@ def _compiled_row(name: str, rate: float, base_rate: float, numpy_rate: float, a
             "ratio_by_form": {"per-point loop": rate / base_rate, "NumPy fast path": rate / numpy_rate},
             "agreement": agreement,
             "agreement_of": "stable flag equal to margin < 0 of the per-point loop, and to the NumPy path's on "
-                            "every point (else 0)", "points": points}
+                            "every point (else 0)", "points": points, "baseline_points": baseline_points}
 
 
 def atlas_block(ki: float = 1e6) -> Params:
@@ -147,7 +155,7 @@ def run_atlas(baseline_points: int = 2000) -> dict:
     base_rate = baseline_points / (time.perf_counter() - t0)
     agreement = float(np.mean(flags.ravel()[pick] == (loop < 0))) if same else 0.0
     return _compiled_row("beta: atlas block, compiled Routh (Fig. 26, 5-D, one ki)", rate, base_rate, numpy_rate,
-                         agreement, n, _best_cpu_rate(lambda: stability.is_stable(systems.BETA, p), n))
+                         agreement, n, _best_cpu_rate(lambda: stability.is_stable(systems.BETA, p), n), baseline_points)
 
 
 def fig12_points(n_side: int = 48) -> Params:
@@ -416,6 +424,7 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
             integrator.integrate_each(*args)
             rate_each = _best_rate(lambda: integrator.integrate_each(*args), baseline_points, repeats=5)
             extra = {"rate_all_points": rate_all, "all_points": points, "steps": steps,
+                     "steps_longest": int(ours["steps"].max()),
                      "ns_per_step": 1e9 * baseline_points / rate / steps, "rate_one_by_one": rate_each,
                      "ns_per_step_one_by_one": 1e9 * baseline_points / rate_each / steps,
                      "ratio_to_one_by_one": rate / rate_each}
@@ -430,9 +439,11 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
 
 #: samples of the continuation's seed line (:func:`run_hopf`)
 SEED_SAMPLES = 61
+#: runs of each form of the grid route and of each continuation in :func:`run_hopf`, interleaved
+HOPF_REPEATS = 15
 
 
-def run_hopf(n_side: int = 241) -> list[dict]:
+def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
     """Hopf curves of Fig. 3's plane (PD, kp–kd): the project's grid + bisection route against a
     bisection seed along kd at kp = 2e4 and pseudo-arclength continuation, same process.
 
@@ -444,7 +455,8 @@ def run_hopf(n_side: int = 241) -> list[dict]:
     1e-6 bisecting on the same flag (bisection reads only the sign of what it is given). Its margin
     forms (margin grid and margin bisection, as linear panels do; flag grid with margin bisection)
     are timed beside it, must give the very same vertices, and are recorded. Every time is the best of
-    repeated runs (at least 3, for at least 0.2 s), the route's and the continuation's alike."""
+    ``repeats`` runs, the same count for every form of the route and for both continuations, interleaved
+    (:func:`_best_times`) so that other load on the machine falls on all of them alike."""
     box = (1e3, 1e7, 1.0, 1e4)
     kp, kd = np.geomspace(box[0], box[1], n_side), np.geomspace(box[2], box[3], n_side)
     base = Params(ki=0.0)
@@ -462,28 +474,29 @@ def run_hopf(n_side: int = 241) -> list[dict]:
             m = grid(kp[:, None], kd[None, :])
             return boundary.refine(m, kp, kd, bisect, log_x=True, log_y=True, rtol=1e-6)
 
+        def continuation(l1=True):
+            return hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 2e4, num=SEED_SAMPLES), l1=l1)
+
         routes = {"Routh flag grid and bisection": (flag, flag), "Routh flag grid, margin bisection": (flag, margin),
                   "margin grid and bisection": (margin, margin)}
-        times, vertices = {}, {}
-        for name, (g, b) in routes.items():
-            times[name] = _best_time(lambda: grid_route(g, b))
-            vertices[name] = grid_route(g, b)
+        vertices = {name: grid_route(g, b) for name, (g, b) in routes.items()}
+        continuation()                                # compile (or load the cache) outside the timing
+        timed = {name: (lambda g=g, b=b: grid_route(g, b)) for name, (g, b) in routes.items()}
+        timed |= {("continuation", l1): (lambda l1=l1: continuation(l1)) for l1 in (False, True)}
+        best = _best_times(timed, repeats)
+        times = {name: best[name] for name in routes}
         fastest = min(times, key=times.get)
         bx, by = vertices[fastest]
         same = all(np.array_equal(v[0], bx, equal_nan=True) and np.array_equal(v[1], by, equal_nan=True)
                    for v in vertices.values())
         ok = np.isfinite(bx)
 
-        def continuation(l1=True):
-            return hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 2e4, num=SEED_SAMPLES), l1=l1)
-
         seeds = np.array(hopf.seeds_by_bisection(pl, "kd", 2e4, num=SEED_SAMPLES))
         seeds_grid = np.array(hopf.seeds_by_bisection(pl, "kd", 2e4, num=n_side))
         same &= seeds.shape == seeds_grid.shape and np.allclose(seeds, seeds_grid, rtol=1e-2)
 
-        continuation()                                # compile (or load the cache) outside the timing
         for l1 in (False, True):
-            ours = _best_time(lambda: continuation(l1))
+            ours = best["continuation", l1]
             d = vertex_distance(continuation(l1), bx, by, kp)
             what = "curve (x, y, ω) and special points, no l1" if not l1 else "curve with l1 and every special point"
             results.append({
@@ -496,18 +509,22 @@ def run_hopf(n_side: int = 241) -> list[dict]:
                 "agreement_of": "refined grid-boundary vertices within 1e-6 relative of the continued curve "
                                 "(and every form of the route giving the same vertices, and the seed line "
                                 f"the same seeds as one of {n_side} samples)",
-                "points": int(ok.sum())})
+                "points": int(ok.sum()), "grid_side": n_side, "repeats": repeats})
     return results
 
 
-def _best_time(fn, min_runs: int = 3, budget: float = 0.2) -> float:
-    """The fastest of repeated runs of ``fn`` (s): at least ``min_runs``, and more until ``budget`` seconds."""
-    best, spent, runs = np.inf, 0.0, 0
-    while runs < min_runs or spent < budget:
-        t0 = time.perf_counter()
-        fn()
-        dt = time.perf_counter() - t0
-        best, spent, runs = min(best, dt), spent + dt, runs + 1
+def _best_times(fns: dict, repeats: int) -> dict:
+    """The fastest of ``repeats`` runs of every function of ``fns`` (s), run in turn — round by round, every
+    other round in reverse order — so each gets the same count and other load falls on all alike."""
+    if repeats < 1:
+        raise ValueError(f"repeats must be at least 1, not {repeats}")
+    best = dict.fromkeys(fns, np.inf)
+    order = list(fns)
+    for r in range(repeats):
+        for key in order if r % 2 == 0 else order[::-1]:
+            t0 = time.perf_counter()
+            fns[key]()
+            best[key] = min(best[key], time.perf_counter() - t0)
     return best
 
 
@@ -562,6 +579,11 @@ def run_scaling(figure: str = "fig12", repeats: int = 1, overrides: tuple = ()) 
                     times[n, write] = min(times.get((n, write), np.inf), dt)
                     first = first or path
                     same &= _same_bytes(first, path)
+    return scaling_rows(figure, times, same, repeats)
+
+
+def scaling_rows(figure: str, times: dict[tuple[int, bool], float], same: bool, repeats: int) -> list[dict]:
+    """:func:`run_scaling`'s rows from its times (s) by (workers, workers write) and whether the stores agree."""
     results = []
     for write, how in ((True, "workers write their regions"), (False, "blocks written by the client")):
         results.append({
@@ -572,6 +594,252 @@ def run_scaling(figure: str = "fig12", repeats: int = 1, overrides: tuple = ()) 
             "seconds": {"1 worker": times[1, write], "2 workers": times[2, write]}, "points": figure,
             "repeats": repeats})
     return results
+
+
+# --- the README's measured blocks -------------------------------------------------------------------------------
+#
+# README.md marks each table make bench writes ``<!-- bench: NAME -->`` … ``<!-- /bench: NAME -->``;
+# :data:`README_BLOCKS` names the group of rows it shows and the function that writes it from a results record
+# (what :func:`main` writes to results.json). A block whose group did not run is left as it was.
+
+#: the goals the README's Speed section names, each checked in its block
+GOAL_NUMBALSODA = 4.0        # the ensemble kernel against numbalsoda, same points
+GOAL_HOPF = 100.0            # the continuation against the fastest form of the grid route
+GOAL_SCALING = 1.8           # Fig. 12's task stage on 2 workers against 1
+#: the size of the dask run "On a dask cluster at 1e10 points" (README, Design atlas) is estimated for
+ATLAS_ESTIMATE_POINTS = 1e10
+
+
+def _num(x: float) -> str:
+    """A rate or a time in three significant digits: 0.821, 173, 3.26e3, 2.93e7."""
+    if not np.isfinite(x):
+        return str(x)
+    if x != 0 and (abs(x) >= 999.5 or abs(x) < 9.995e-3):
+        m, e = f"{x:.2e}".split("e")
+        return f"{m}e{int(e)}"
+    return f"{x:.3g}"
+
+
+def _times(r: float) -> str:
+    """A ratio: 2.25×, 94.1×, 10 915×."""
+    return f"{r:.3g}×" if r < 999.5 else f"{r:,.0f}×".replace(",", " ")
+
+
+def _count(n: int) -> str:
+    """A count with thin groups of three: 5 391 568."""
+    return f"{n:,}".replace(",", " ")
+
+
+def _share(a: float, points: int) -> str:
+    """An agreement fraction of ``points``: 100 %, 15 of 16."""
+    return f"{100 * a:.3g} %" if points > 100 else f"{round(a * points)} of {points}"
+
+
+def _system(name: str) -> tuple[str, str]:
+    """A row's name split into its system (α or β) and the rest."""
+    head, rest = name.split(": ", 1)
+    return {"alpha": "α", "beta": "β"}.get(head, head), rest
+
+
+def _table(head: list[str], rows: list[list[str]]) -> str:
+    return "\n".join(["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+                     + ["| " + " | ".join(r) + " |" for r in rows])
+
+
+def _stamp(record: dict, group: str) -> str:
+    """Which command wrote the block, when, at which commit, and the machine's load around the group's rows."""
+    g = record["groups"][group]
+    commit = record.get("commit") or "unknown (not a git checkout)"
+    if record.get("uncommitted"):
+        commit += " with uncommitted changes"
+    cores = record.get("cpus")
+    by = f"`make bench` (`{record['command']}`)" if record.get("via_make") else f"`{record['command']}`"
+    return (f"Written by {by} on {g['started']}, commit {commit}, on {record['machine']}"
+            + (f" ({cores} cores)" if cores else "")
+            + f"; load average (1, 5, 15 min) {_load(g['load_start'])} when these rows began, "
+            f"{_load(g['load_end'])} when they ended.")
+
+
+def _load(avg) -> str:
+    return "unknown" if avg is None else " / ".join(f"{x:.2f}" for x in avg)
+
+
+def _rows(record: dict, group: str) -> list[dict]:
+    return [r for r in record["results"] if r.get("group") == group]
+
+
+def grid_block(record: dict) -> str:
+    """Every grid row: the per-point loop, the batched eigenvalues, the Routh–Hurwitz NumPy path, the compiled
+    Routh path, and the compiled path on one atlas block."""
+    rows, baselines = [], set()
+    for r in _rows(record, "grid"):
+        system, what = _system(r["name"])
+        key = (system, "atlas" in what)
+        if key not in baselines:       # the row's own baseline, once per system and once for the atlas sample
+            baselines.add(key)
+            where = "a sample of the atlas block" if key[1] else "its grid"
+            rows.append([f"{system}: per-point `numpy.linalg.eigvals` loop on {where} (the baseline)",
+                         _count(r["baseline_points"]), _num(r["baseline_rate"]), "—", "1×", "—",
+                         "—"])
+        cpu = _num(r["rate_per_cpu_second"]) if "rate_per_cpu_second" in r else "—"
+        numpy_ratio = _times(r["ratio_to_numpy"]) if "ratio_to_numpy" in r else "—"
+        rows.append([f"{system}: {what}", _count(r["points"]), _num(r["rate"]), cpu,
+                     _times(r["ratio"]), numpy_ratio, _share(r["agreement"], r["points"])])
+    return _table(["benchmark, grid points/s", "points", "rate (wall)", "per CPU second", "× per-point loop",
+                   "× NumPy path", "agreement"], rows)
+
+
+def routh_block(record: dict) -> str:
+    """The compiled Routh path's rows, and the core-seconds of the atlas run at 1e10 points at its rate."""
+    rows, atlas = [], None
+    for r in _rows(record, "grid"):
+        if "rate_per_cpu_second" not in r:
+            continue
+        system, what = _system(r["name"])
+        atlas = r if "atlas" in what else atlas
+        rows.append([f"{system}: {what}", _num(r["rate"]), _num(r["rate_per_cpu_second"]),
+                     _times(r["ratio_to_numpy"]), _times(r["ratio"])])
+    text = _table(["compiled Routh path", "rate (wall)", "per CPU second", "× NumPy path", "× per-point loop"], rows)
+    if atlas is not None:
+        big = f"{ATLAS_ESTIMATE_POINTS:.0e}".replace("e+", "e")
+        text += (f"\n\nAt the atlas block's rate per CPU second, {big} points take "
+                 f"{_num(ATLAS_ESTIMATE_POINTS / atlas['rate_per_cpu_second'])} core-seconds of compute.")
+    return text
+
+
+def hopf_block(record: dict) -> str:
+    """The continuation's rows against every form of the grid route, and the goal against the fastest."""
+    rows, forms, first = [], None, None
+    for r in _rows(record, "hopf"):
+        system, what = _system(r["name"])
+        first = first or r
+        forms = forms or list(r["ratio_by_form"])
+        what = what.replace(" by continuation (Fig. 3 plane, PD)", "")
+        fastest = min(r["baseline_forms_s"], key=r["baseline_forms_s"].get)
+        rows.append([f"{system}: {what}", _num(r["rate"]), f"{fastest}, {_num(r['baseline_rate'])}",
+                     *[_times(r["ratio_by_form"][f]) for f in forms],
+                     "yes" if r["ratio"] >= GOAL_HOPF else "no", _share(r["agreement"], r["points"])])
+    if first is None:
+        return ""
+    side = first.get("grid_side")
+    grid = f"{side} × {side} " if side else ""
+    return (f"Curves per second on Fig. 3's plane (PD); the baseline is the {grid}grid route (grid, then "
+            f"`boundary.refine` to rtol 1e-6) in each of its forms. Every time is the best of "
+            f"{first.get('repeats', '?')} runs, every form of the route and the continuation interleaved.\n\n"
+            + _table(["continuation", "curves/s", "fastest grid route, curves/s",
+                      *[f"× {f}" for f in forms], f"≥ {GOAL_HOPF:g}× the fastest?", "agreement (vertices)"], rows))
+
+
+_SIM_SUFFIX = re.compile(r" \(Fig\. 12 points, t_n = (?P<tn>[^)]*)\)$")
+
+
+def simulation_block(record: dict) -> str:
+    """Trajectories per second of every integrator on the same Fig. 12 points; then the kernels' ns per step,
+    lanes against one trajectory after the other, and the goal against numbalsoda."""
+    table: dict[str, dict[str, dict]] = {}
+    kernels_rows, first = [], None
+    for r in _rows(record, "simulation"):
+        system, what = _system(r["name"])
+        what = _SIM_SUFFIX.sub("", what)
+        first = first or r
+        table.setdefault(what, {})[system] = r
+        if "ns_per_step" in r:
+            nbl = r.get("ratio_to_numbalsoda")
+            kernels_rows.append([
+                f"{system}: {what}", _num(r["ns_per_step"]), _num(r["ns_per_step_one_by_one"]),
+                _times(r["ratio_to_one_by_one"]), _count(r["steps"]),
+                _count(r["steps_longest"]) if "steps_longest" in r else "—",
+                f"{_num(r['rate_all_points'])} on {r['all_points']}",
+                "not installed" if nbl is None
+                else f"{_times(nbl)} ({'met' if nbl >= GOAL_NUMBALSODA else 'not met'})"])
+    if first is None:
+        return ""
+    systems_seen = list(dict.fromkeys(s for per in table.values() for s in per))
+    rows = []
+    for what, per in table.items():
+        cells = [what]
+        for s in systems_seen:
+            r = per.get(s)
+            cells += ["—"] * 3 if r is None else [_num(r["rate"]), _times(r["ratio"]),
+                                                  _share(r["agreement"], r["points"])]
+        rows.append(cells)
+    head = ["trajectories/s"] + [c for s in systems_seen for c in (s, "× baseline", "agreement")]
+    horizon = _SIM_SUFFIX.search(first["name"])
+    horizon = f" to t_n = {horizon['tn']}" if horizon else ""
+    nbl_note = "" if any("numbalsoda" in w for w in table) else (
+        " numbalsoda is not installed here, so its row and the ratio to it are left out "
+        "(`.venv/bin/pip install -e '.[bench]'`).")
+    return (f"{first['points']} random Fig. 12 points{horizon}, at the figures' tolerances; agreement against "
+            f"LSODA at rtol = atol = {REFERENCE_TOL:g} (same status, tail amplitude of ε within 1 %).{nbl_note}\n\n"
+            + _table(head, rows) + "\n\n"
+            + _table(["ensemble kernel", "ns/step, lanes", "ns/step, one by one", "lanes × one by one", "steps",
+                      "longest trajectory's steps", "trajectories/s on all points",
+                      f"× numbalsoda (goal ≥ {GOAL_NUMBALSODA:g}×)"], kernels_rows))
+
+
+def scaling_block(record: dict) -> str:
+    """Fig. 12's task stage on 1 and on 2 workers, both ways of writing, and the goal."""
+    rows, first = [], None
+    for r in _rows(record, "scaling"):
+        first = first or r
+        how = r["name"].split("(", 1)[-1].rstrip(")")
+        rows.append([how, f"{r['seconds']['1 worker']:.3g} s", f"{r['seconds']['2 workers']:.3g} s",
+                     f"{r['ratio']:.3g}×", "met" if r["ratio"] >= GOAL_SCALING else "not met",
+                     "yes" if r["agreement"] == 1 else "NO"])
+    if first is None:
+        return ""
+    return (f"The task stage of `{first['points']}` (every block computed and written into a fresh store; the "
+            "cluster started and its workers' kernels loaded before the clock starts) on 1 and on 2 worker "
+            f"processes, the fastest of {first['repeats']} run(s) of each, alternating.\n\n"
+            + _table([f"{first['points']} task stage", "1 worker", "2 workers", "ratio",
+                      f"goal ≥ {GOAL_SCALING:g}×", "stores byte for byte the same"], rows))
+
+
+#: block name → (the group of rows it shows, the function that writes it)
+README_BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
+    "grid": ("grid", grid_block),
+    "routh": ("grid", routh_block),
+    "hopf": ("hopf", hopf_block),
+    "simulation": ("simulation", simulation_block),
+    "scaling": ("scaling", scaling_block),
+}
+
+_BENCH_BLOCK = re.compile(r"(<!-- bench: (?P<name>[A-Za-z0-9_-]+) -->)(?P<body>.*?)(<!-- /bench: (?P=name) -->)",
+                          re.S)
+
+
+def readme_blocks(path: Path) -> list[str]:
+    """The names of the bench blocks marked in ``path``; ValueError naming any without a writer."""
+    names = [m["name"] for m in _BENCH_BLOCK.finditer(Path(path).read_text(encoding="utf-8"))]
+    unknown = sorted(set(names) - set(README_BLOCKS))
+    if unknown:
+        raise ValueError(f"{path}: no writer for the bench block(s) {', '.join(unknown)} "
+                         f"(known: {', '.join(README_BLOCKS)})")
+    return names
+
+
+def render_blocks(record: dict) -> dict[str, str | None]:
+    """Every block's text from a results record (None where its group did not run)."""
+    ran = record.get("groups", {})
+    return {name: (_stamp(record, group) + "\n\n" + fn(record) if group in ran and _rows(record, group) else None)
+            for name, (group, fn) in README_BLOCKS.items()}
+
+
+def update_readme(path: Path, record: dict) -> dict[str, str | None]:
+    """Rewrite the bench blocks of ``path`` from ``record``; return each block's new text (None: left as it
+    was, its rows not run). A marked block with no writer is an error (ValueError naming it)."""
+    readme_blocks(path)
+    text = Path(path).read_text(encoding="utf-8")
+    new = render_blocks(record)
+
+    def sub(m):
+        body = new[m["name"]]
+        return m.group(0) if body is None else f"{m.group(1)}\n\n{body}\n\n{m.group(4)}"
+
+    out = _BENCH_BLOCK.sub(sub, text)
+    if out != text:
+        Path(path).write_text(out, encoding="utf-8")
+    return new
 
 
 def main(argv=None) -> None:
@@ -588,15 +856,42 @@ def main(argv=None) -> None:
                     help="also Fig. 12's task stage on 1 and 2 worker processes (a few minutes)")
     ap.add_argument("--scaling-repeats", type=int, default=1, help="runs of each, alternating (the fastest kept)")
     ap.add_argument("--only-scaling", action="store_true", help="only the scaling rows")
+    ap.add_argument("--hopf-repeats", type=int, default=HOPF_REPEATS,
+                    help="runs of each Hopf route and continuation, interleaved (the fastest kept)")
     ap.add_argument("--out", type=Path, default=Path("outputs/bench/results.json"))
+    ap.add_argument("--readme", type=Path, default=None,
+                    help="rewrite this file's <!-- bench: NAME --> blocks from the rows measured now (make bench)")
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = ap.parse_args(argv)
-    results = [] if args.only_scaling or args.points <= 0 else run(args.points, args.baseline_points)
+    if args.hopf_repeats < 1:
+        ap.error(f"--hopf-repeats must be at least 1, not {args.hopf_repeats}")
+    if args.readme is not None:
+        if not args.readme.is_file():
+            ap.error(f"--readme {args.readme}: no such file")
+        try:
+            readme_blocks(args.readme)        # before measuring: a misnamed block fails now, not after the runs
+        except ValueError as e:
+            ap.error(str(e))
+    groups: dict[str, dict] = {}
+
+    def measured(group: str, fn, *a, **kw) -> list[dict]:
+        """``fn``'s rows tagged with their group; the group's start time and the load average around it."""
+        started, load_start = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), _loadavg()
+        rows = fn(*a, **kw)
+        groups[group] = {"started": started, "load_start": load_start, "load_end": _loadavg()}
+        for r in rows:
+            r["group"] = group
+        return rows
+
+    results = [] if args.only_scaling or args.points <= 0 else measured("grid", run, args.points,
+                                                                        args.baseline_points)
     if args.sim_points > 0 and not args.only_scaling:
-        results += run_simulation(args.sim_points, min(args.sim_baseline_points, args.sim_points),
-                                  horizon_tn=args.sim_horizon)
+        results += measured("simulation", run_simulation, args.sim_points,
+                            min(args.sim_baseline_points, args.sim_points), horizon_tn=args.sim_horizon)
     if args.hopf_side > 0 and not args.only_scaling:
-        results += run_hopf(args.hopf_side)
-    scaling = run_scaling(repeats=args.scaling_repeats) if args.scaling or args.only_scaling else []
+        results += measured("hopf", run_hopf, args.hopf_side, args.hopf_repeats)
+    scaling = (measured("scaling", run_scaling, repeats=args.scaling_repeats)
+               if args.scaling or args.only_scaling else [])
     width = max((len(r["name"]) for r in results), default=10)
     print(f"{'benchmark':<{width}}  {'rate/s':>12}  {'baseline/s':>11}  {'ratio':>8}  agreement")
     for r in results:
@@ -618,10 +913,46 @@ def main(argv=None) -> None:
               f"{r['ratio']:.2f}× (stores byte for byte the same: {'yes' if r['agreement'] == 1 else 'NO'})")
     results += scaling
     args.out.parent.mkdir(parents=True, exist_ok=True)
+    commit, uncommitted = _commit()
     record = {"when": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "machine": platform.node(),
-              "python": platform.python_version(), "single_process": True, "results": results}
+              "python": platform.python_version(), "single_process": True, "cpus": os.cpu_count(),
+              "command": _command(argv), "via_make": bool(os.environ.get("MAKELEVEL")),
+              "commit": commit, "uncommitted": uncommitted, "groups": groups,
+              "results": results}
     args.out.write_text(json.dumps(record, indent=2))
     print(f"wrote {args.out}")
+    if args.readme is not None:
+        new = update_readme(args.readme, record)
+        written = [k for k, v in new.items() if v is not None]
+        kept = [k for k, v in new.items() if v is None]
+        print(f"{args.readme}: rewrote the bench block(s) {', '.join(written) or 'none'}"
+              + (f"; left {', '.join(kept)} as they were (not run this time)" if kept else ""))
+
+
+def _loadavg() -> list[float] | None:
+    """The machine's load average over 1, 5 and 15 minutes (None where the platform has none)."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except (AttributeError, OSError):
+        return None
+
+
+def _command(argv: list[str]) -> str:
+    """The command line of this run."""
+    return shlex.join(["python", "-m", "pipeline.bench", *argv])
+
+
+def _commit() -> tuple[str | None, bool]:
+    """The checkout's short commit and whether tracked files differ from it (None, False outside git)."""
+    root = Path(__file__).resolve().parent.parent
+
+    def git(*a):
+        return subprocess.run(["git", *a], cwd=root, capture_output=True, text=True, timeout=30, check=True).stdout
+
+    try:
+        return git("rev-parse", "--short", "HEAD").strip(), bool(git("status", "--porcelain", "--untracked-files=no"))
+    except (OSError, subprocess.SubprocessError):
+        return None, False
 
 
 if __name__ == "__main__":
