@@ -635,10 +635,18 @@ def _share(a: float, points: int) -> str:
     return f"{100 * a:.3g} %" if points > 100 else f"{round(a * points)} of {points}"
 
 
+#: how the README's tables call the grid rows (their names in results.json on the left)
+_GRID_LABELS = {"batched eigenvalues (margin)": "batched eigenvalues (`stability.margin`)",
+                "Routh–Hurwitz fast path (stable)": "Routh–Hurwitz, NumPy path (`stability.is_stable_numpy`)",
+                "Routh–Hurwitz compiled (stable)": "Routh–Hurwitz, compiled (`stability.is_stable`)",
+                "atlas block, compiled Routh (Fig. 26, 5-D, one ki)":
+                    "atlas block, compiled Routh–Hurwitz (Fig. 26, 5-D, one ki)"}
+
+
 def _system(name: str) -> tuple[str, str]:
-    """A row's name split into its system (α or β) and the rest."""
+    """A row's name split into its system (α or β) and the rest, as the README's tables call it."""
     head, rest = name.split(": ", 1)
-    return {"alpha": "α", "beta": "β"}.get(head, head), rest
+    return {"alpha": "α", "beta": "β"}.get(head, head), _GRID_LABELS.get(rest, rest)
 
 
 def _table(head: list[str], rows: list[list[str]]) -> str:
@@ -653,8 +661,7 @@ def _stamp(record: dict, group: str) -> str:
     if record.get("uncommitted"):
         commit += " with uncommitted changes"
     cores = record.get("cpus")
-    by = f"`make bench` (`{record['command']}`)" if record.get("via_make") else f"`{record['command']}`"
-    return (f"Written by {by} on {g['started']}, commit {commit}, on {record['machine']}"
+    return (f"Written by `{record['command']}` on {g['started']}, commit {commit}, on {record['machine']}"
             + (f" ({cores} cores)" if cores else "")
             + f"; load average (1, 5, 15 min) {_load(g['load_start'])} when these rows began, "
             f"{_load(g['load_end'])} when they ended.")
@@ -913,11 +920,10 @@ def main(argv=None) -> None:
               f"{r['ratio']:.2f}× (stores byte for byte the same: {'yes' if r['agreement'] == 1 else 'NO'})")
     results += scaling
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    commit, uncommitted = _commit()
+    commit, uncommitted = _commit(args.readme)
     record = {"when": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "machine": platform.node(),
               "python": platform.python_version(), "single_process": True, "cpus": os.cpu_count(),
-              "command": _command(argv), "via_make": bool(os.environ.get("MAKELEVEL")),
-              "commit": commit, "uncommitted": uncommitted, "groups": groups,
+              "command": _command(argv), "commit": commit, "uncommitted": uncommitted, "groups": groups,
               "results": results}
     args.out.write_text(json.dumps(record, indent=2))
     print(f"wrote {args.out}")
@@ -942,17 +948,21 @@ def _command(argv: list[str]) -> str:
     return shlex.join(["python", "-m", "pipeline.bench", *argv])
 
 
-def _commit() -> tuple[str | None, bool]:
-    """The checkout's short commit and whether tracked files differ from it (None, False outside git)."""
+def _commit(readme: Path | None = None) -> tuple[str | None, bool]:
+    """The checkout's short commit and whether tracked files other than ``readme`` (which a run rewrites)
+    differ from it (None, False outside git)."""
     root = Path(__file__).resolve().parent.parent
 
     def git(*a):
         return subprocess.run(["git", *a], cwd=root, capture_output=True, text=True, timeout=30, check=True).stdout
 
     try:
-        return git("rev-parse", "--short", "HEAD").strip(), bool(git("status", "--porcelain", "--untracked-files=no"))
+        head = git("rev-parse", "--short", "HEAD").strip()
+        changed = [line[3:] for line in git("status", "--porcelain", "--untracked-files=no").splitlines()]
     except (OSError, subprocess.SubprocessError):
         return None, False
+    mine = readme.resolve().relative_to(root).as_posix() if readme and readme.resolve().is_relative_to(root) else None
+    return head, any(path != mine for path in changed)
 
 
 if __name__ == "__main__":
