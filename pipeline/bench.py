@@ -631,8 +631,10 @@ def _count(n: int) -> str:
 
 
 def _share(a: float, points: int) -> str:
-    """An agreement fraction of ``points``: 100 %, 15 of 16."""
-    return f"{100 * a:.3g} %" if points > 100 else f"{round(a * points)} of {points}"
+    """An agreement fraction of ``points``: 100 %, 99.99 % (rounded down: never 100 % unless all), 15 of 16."""
+    if points <= 100:
+        return f"{round(a * points)} of {points}"
+    return "100 %" if a >= 1 else f"{math.floor(1e4 * a) / 100:.2f} %"
 
 
 #: how the README's tables call the grid rows (their names in results.json on the left)

@@ -162,6 +162,7 @@ def test_the_tables_numbers_are_the_records_and_follow_a_changed_rate(measured):
     grid = table_rows(block(text, "grid"))
     for r in (r for r in record["results"] if r["group"] == "grid"):
         cells = grid[label(r)]
+        assert cells[0] == f"{r['points']:,}".replace(",", " ") and cells[5] == "100 %"   # every point agrees
         assert number(cells[1]) == pytest.approx(r["rate"], rel=5e-3)
         assert number(cells[3]) == pytest.approx(r["ratio"], rel=5e-3, abs=0.5)
         if "rate_per_cpu_second" in r:
