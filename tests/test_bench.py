@@ -198,6 +198,22 @@ def test_the_tables_numbers_are_the_records_and_follow_a_changed_rate(measured):
     assert core_seconds == pytest.approx(bench.ATLAS_ESTIMATE_POINTS / row["rate_per_cpu_second"], rel=5e-3)
 
 
+def test_only_scaling_writes_the_scaling_block_alone(tmp_path, monkeypatch):
+    """The --only-scaling path from the run to the README (the task stages themselves take minutes: stood in for
+    by rows of given times, built as run_scaling builds them)."""
+    times = {(1, True): 30.0, (2, True): 16.0, (1, False): 31.0, (2, False): 20.0}
+    monkeypatch.setattr(bench, "run_scaling", lambda repeats: bench.scaling_rows("fig12", times, True, repeats))
+    out, readme = tmp_path / "results.json", tmp_path / "README.md"
+    readme.write_text(marked(bench.README_BLOCKS))
+    bench.main(["--only-scaling", "--scaling-repeats", "2", "--out", str(out), "--readme", str(readme)])
+    record, text = json.loads(out.read_text()), readme.read_text()
+    assert list(record["groups"]) == ["scaling"] and all(r["group"] == "scaling" for r in record["results"])
+    assert "--only-scaling --scaling-repeats 2" in block(text, "scaling") and "fastest of 2 run(s)" in text
+    assert table_rows(block(text, "scaling"))["workers write their regions"] == ["30 s", "16 s", "1.88×", "met", "yes"]
+    for name in set(bench.README_BLOCKS) - {"scaling"}:
+        assert block(text, name) == f"\n{UNTOUCHED}\n"
+
+
 def test_the_scaling_block_says_whether_the_goal_is_met():
     rows = bench.scaling_rows("fig12", {(1, True): 100.0, (2, True): 52.0, (1, False): 90.0, (2, False): 75.0},
                               True, 2)
