@@ -22,6 +22,10 @@ def defaults():
 
 
 RESOLUTION = {"fig08": 161, "fig12": 12, "fig21": 6, "fig24": 8, "fig25": 4, "fig26": 5, "fig27": 8}
+#: A lighter worst-case search over the uncertainty set (fewer samples, corners, velocities and steps) for the
+#: coarse robust-design figures; the searches the tests hold to dense sampling are in tests/test_robust.py
+SEARCH = ("+uncertainty.search.samples=16", "+uncertainty.search.max_corners=16", "+uncertainty.search.vr_grid=3",
+          "+uncertainty.search.vr_scan=9", "+uncertainty.search.iterations=6", "+uncertainty.search.starts=2")
 #: Extra overrides that keep a figure's test computation short.
 QUICK = {"fig12": ("+figure.solver.max_horizon_tn=3000",),    # runs to their end state, within t_n 300–3000
          "fig20": ("figure.solver.horizon_tn=3000", "figure.solver.samples=300001"),
@@ -32,7 +36,8 @@ QUICK = {"fig12": ("+figure.solver.max_horizon_tn=3000",),    # runs to their en
          "fig24": ("figure.solver.horizon_tn=800", "figure.solver.samples=40001",
                    "figure.solver.lyapunov_transient_tn=300"),
          "fig25": ("figure.solver.horizon_tn=2000", "figure.solver.tail_samples=1000"),
-         "fig28": ("figure.options.pareto.points=3", "+figure.options.pareto.samples=6",
+         "fig27": SEARCH,
+         "fig28": (*SEARCH, "figure.options.pareto.points=3", "+figure.options.pareto.samples=6",
                    "+figure.options.pareto.iterations=2", "+figure.options.pareto.maxiter=3",
                    "+figure.options.pareto.popsize=4")}
 

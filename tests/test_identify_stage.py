@@ -3,6 +3,7 @@
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -25,9 +26,8 @@ def run(*args):
 def test_fig18_and_fig19_recover_table_1_from_the_shipped_measurements(tmp_path):
     params_out = tmp_path / "identified.yaml"
     common = [f"paths.outputs={tmp_path}", f"identification.write_params={params_out}"]
-    first = run("pipeline.compute", "figure=fig18", *common)
+    first = run("pipeline.compute", "figure=fig18", *common)     # its plot: test_plots.py; its cache: test_sweeps
     assert first.returncode == 0, first.stderr
-    assert run("pipeline.plot", "figure=fig18", *common).returncode == 0
     import xarray as xr
 
     (store,) = (tmp_path / "data").glob("fig18*.zarr")
@@ -42,9 +42,6 @@ def test_fig18_and_fig19_recover_table_1_from_the_shipped_measurements(tmp_path)
     ss = xr.open_zarr(store, group="steady_state")
     assert written["fS"] == float(ss.estimate.sel(parameter="fS"))
     assert set(Params().as_dict()) <= set(written)
-    assert next((tmp_path / "figures").glob("fig18*.png")).stat().st_size > 20_000
-    again = run("pipeline.compute", "figure=fig18", *common)
-    assert "cached" in again.stdout
 
 
 def test_a_malformed_measurement_file_stops_with_one_line_naming_file_and_line(tmp_path):
@@ -99,25 +96,52 @@ EDGE_CASES = [
 ]
 
 
-@pytest.mark.parametrize("bad, says", [c[1:] for c in EDGE_CASES], ids=[c[0] for c in EDGE_CASES])
-def test_data_that_cannot_be_identified_stop_with_one_line_and_write_nothing(tmp_path, bad, says):
+def _edge_case(tmp_path, bad):
+    """The bad file written, a previous params config beside it; the stage's arguments."""
     key, columns = bad
     csv = tmp_path / "bad.csv"
     identification.write_csv(csv, columns)
     params_out = tmp_path / "out" / "identified.yaml"       # inside paths.outputs, as written params must be
     params_out.parent.mkdir()
     params_out.write_text("# the previous identification\n")
-    proc = subprocess.run(
-        [sys.executable, "-m", "pipeline.compute", "figure=fig18", f"paths.outputs={tmp_path / 'out'}",
-         f"identification.{key}={csv}", f"identification.write_params={params_out}", "cluster=threads"],
-        cwd=ROOT, capture_output=True, text=True, timeout=300)               # warnings not silenced: none may leak
-    assert proc.returncode == 2, proc.stderr
-    (line,) = proc.stderr.strip().splitlines()
+    return key, csv, params_out, ["figure=fig18", f"paths.outputs={tmp_path / 'out'}", f"identification.{key}={csv}",
+                                  f"identification.write_params={params_out}", "cluster=threads"]
+
+
+def _refused(tmp_path, key, csv, params_out, stderr, says):
+    (line,) = stderr.strip().splitlines()
     assert line.startswith(f"error: identification.{key}: {csv}: "), line
     for fragment in says:
         assert fragment in line, line
     assert not list((tmp_path / "out").rglob("*.zarr")), "a store was written"
     assert params_out.read_text() == "# the previous identification\n", "the params config was written"
+
+
+#: refused by the readers, while the command line is checked: in this process, through the check every stage
+#: runs first (pipeline.cli.preflight); the last case goes through a real compute stage below
+READER_CASES = [c for c in EDGE_CASES if c[0] != "every velocity far above vs"]
+
+
+@pytest.mark.parametrize("bad, says", [c[1:] for c in READER_CASES], ids=[c[0] for c in READER_CASES])
+def test_data_that_cannot_be_read_stop_with_one_line_and_write_nothing(tmp_path, bad, says, capsys):
+    from pipeline import cli
+
+    key, csv, params_out, args = _edge_case(tmp_path, bad)
+    with warnings.catch_warnings(record=True) as caught, pytest.raises(SystemExit) as exc:
+        warnings.simplefilter("always")
+        cli.preflight(args)
+    assert exc.value.code == 2
+    assert not caught, [str(w.message) for w in caught]                    # no warning leaks beside the line
+    _refused(tmp_path, key, csv, params_out, capsys.readouterr().err, says)
+
+
+def test_data_the_fit_cannot_identify_stop_the_compute_stage_with_one_line_and_write_nothing(tmp_path):
+    (_, bad, says), = [c for c in EDGE_CASES if c[0] == "every velocity far above vs"]
+    key, csv, params_out, args = _edge_case(tmp_path, bad)
+    proc = subprocess.run([sys.executable, "-m", "pipeline.compute", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)                                       # warnings not silenced: none may leak
+    assert proc.returncode == 2, proc.stderr
+    _refused(tmp_path, key, csv, params_out, proc.stderr, says)
 
 
 # -- the analysis itself ----------------------------------------------------------------------

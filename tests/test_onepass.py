@@ -17,8 +17,8 @@ from pipeline import figures
 
 ROOT = Path(__file__).resolve().parent.parent
 ENV = {**os.environ, "PYTHONWARNINGS": "ignore"}
-#: a linear sweep long enough to interrupt, cut in many blocks (as tests/test_robustness.py)
-LONG = ["figure.resolution=900", "figure.chunk_points=9000"]
+#: a linear sweep long enough to interrupt, cut in many blocks (90)
+LONG = ["figure.resolution=600", "figure.chunk_points=4000"]
 SERIAL = ["cluster=threads", "cluster.n_workers=1", "cluster.threads_per_worker=1", "cluster.workers_write=false"]
 
 
@@ -41,7 +41,7 @@ def stores(out: Path) -> dict[str, Path]:
 
 def test_one_process_gives_the_stores_of_per_figure_runs_that_write_every_block_in_the_client(tmp_path):
     one, apart = tmp_path / "one", tmp_path / "apart"
-    common = ["figure.resolution=12", "+figure.solver.max_horizon_tn=3000"]    # Fig. 12's runs kept short
+    common = ["figure.resolution=6", "+figure.solver.max_horizon_tn=3000"]     # Fig. 12's runs kept short
     # one process, one LocalCluster of two worker processes, the workers writing their own blocks
     out = run("pipeline.figures", "fig03", "fig12", f"paths.outputs={one}", "cluster.progress=false", *common)
     assert out.count("dask: LocalCluster") == 1, out            # one cluster for both figures
@@ -122,7 +122,7 @@ def test_make_figures_builds_only_the_out_of_date_figures_in_one_process(tmp_pat
 def test_fig23s_two_branches_side_by_side_on_worker_processes_equal_the_in_process_ones(tmp_path):
     from conftest import QUICK
 
-    quick = [*QUICK["fig23"], "cluster.progress=false"]
+    quick = [*QUICK["fig23"], "figure.continuation.max_points=12", "cluster.progress=false"]
     run("pipeline.compute", "figure=fig23", f"paths.outputs={tmp_path / 'procs'}", *quick)
     run("pipeline.compute", "figure=fig23", f"paths.outputs={tmp_path / 'here'}", *SERIAL, *quick)
     a, b = stores(tmp_path / "procs"), stores(tmp_path / "here")

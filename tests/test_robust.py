@@ -11,6 +11,7 @@ import yaml
 
 from fistage import robust, stability, systems
 from fistage.params import Params
+from pipeline import dataset as D
 from pipeline.analyses.base import OptionError
 from pipeline.analyses.robust import resolve_set
 
@@ -139,8 +140,10 @@ def test_the_search_is_vectorised_over_points_with_the_same_answer():
 
 def test_the_robust_region_lies_inside_the_nominal_one_and_its_boundary_is_refined(figure):
     panels = figure("fig27")
-    uset, search = shipped("identified")
     for name, ds in panels.items():
+        # the set and the search the store was made with (the tests' coarse run uses a lighter search)
+        uset, search = resolve_set(D.science(ds.attrs)["uncertainty"], Params())
+        assert uset == shipped("identified")[0]
         assert bool(np.all(ds.margin_worst >= ds.margin - 1e-9)), name
         assert not bool(np.any(ds.stable_robust & ~ds.stable)), name
         assert bool(np.all(ds.stable_robust == (ds.margin_worst < 0)))
