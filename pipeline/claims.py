@@ -1226,9 +1226,11 @@ def atlas_default_design_usu(stores) -> Verdict:
                  "grid values)", equal(2), (changes == [2, 2], "two along each"), (bool(ends), "both ends unstable"))
 
 
-def atlas_matches_fig09(stores) -> Verdict:
+def atlas_fig09_comparison(stores) -> tuple[int, int, int]:
+    """The atlas's kp–kd slices against Fig. 9's stable regions where (kp, kd, ki, υk, υc) coincide: the grid
+    points compared, how many differ, and how many of Fig. 9's members were on the atlas's grid."""
     st = _atlas(stores)
-    compared, differ = 0, 0
+    compared, differ, members = 0, 0, 0
     for panel, ds in stores["fig09"].items():
         (name,) = D.families(ds)
         other = "uc" if name == "uk" else "uk"
@@ -1245,6 +1247,12 @@ def atlas_matches_fig09(stores) -> Verdict:
             b = lin.sel({name: value}).sel(kp=st.kp.values[kp], kd=st.kd.values[kd]).transpose("kp", "kd").values
             compared += a.size
             differ += int(np.count_nonzero(a != b))
+            members += 1
+    return compared, differ, members
+
+
+def atlas_matches_fig09(stores) -> Verdict:
+    compared, differ, _ = atlas_fig09_comparison(stores)
     return judge(float(differ), f"grid points where the atlas's slices and Fig. 9's panels differ, of {compared} "
                  "at the same (kp, kd, ki, υk, υc)", equal(0), (compared > 0, "some points compared"))
 

@@ -14,14 +14,44 @@ import textwrap
 from pathlib import Path
 from typing import Callable
 
+import dask
 import numpy as np
 
+from fistage import robust
+
+from . import claims
 from . import dataset as D
+from .analyses.pareto import Settings
 from .claims import FIG22_DEFAULT, FIG22_VR, lyapunov_case, section_distinct
+from .plots import ATLAS_SLICES, atlas_reductions
 
 
 def _g(x: float, digits: int = 3) -> str:
     return f"{x:.{digits}g}"
+
+
+def _pct(x: float, digits: int = 2) -> str:
+    return f"{100 * x:.{digits}g} %"
+
+
+def identification_block(stores) -> str:
+    """Figs. 18–19: each identified value against the Table 1 value that generated the shipped synthetic
+    measurements, relative, and whether that value lies inside its interval (the claims' numbers)."""
+    parts, worst, outside, level = [], (0.0, ""), [], None
+    for figure, role, stage in (("fig18", "steady_state", "stage 1, Eq. 37"), ("fig19", "frf", "stage 2, Eq. 40")):
+        ds = D.role(stores[figure], role)
+        est, prior = ds.estimate.values, ds.prior.values
+        off = np.abs(est / prior - 1)
+        names = [str(n) for n in ds.parameter.values]
+        inside = (ds.ci_low.values <= prior) & (prior <= ds.ci_high.values)
+        outside += [n for n, ok in zip(names, inside) if not ok]
+        level = float(ds.attrs["confidence"])
+        parts.append(", ".join(f"{n} {_pct(o)}" for n, o in zip(names, off)) + f" ({stage})")
+        top = int(np.argmax(off))
+        worst = max(worst, (float(off[top]), names[top]))
+    where = "every Table 1 value lies inside" if not outside else f"{_list(outside, str)} outside"
+    return (f"relative errors of the identified values: {'; '.join(parts)}; the largest {_pct(worst[0])} "
+            f"({worst[1]}); {where} its {_g(100 * level)} % interval (Figs. 18–19's stores)")
 
 
 def lyapunov_block(stores) -> str:
@@ -105,27 +135,21 @@ def hopf_block(stores) -> str:
             + "; ".join(rows) + " (Fig. 22's stores)")
 
 
-def cascade_block(stores) -> str:
-    """Fig. 23: each branch's special points in branch order, the stable intervals of the period-1 branches and
-    the period doublings of the cascade with the ratios of their intervals."""
+def _cascades(stores) -> dict[str, tuple[list, str, list[int], list[float]]]:
+    """Fig. 23 per panel: its branches in level order, the continuation parameter, and the period multiples
+    of the cascade with the parameter value where each begins (the doubled branches' first special points,
+    then the doubling where the last one loses stability)."""
     groups: dict[str, list] = {}
     for name, ds in stores["fig23"].items():
         if ds.attrs.get(D.ROLE) == "cycles":
             groups.setdefault(name.split("-pd")[0], []).append(ds)
-    out = []
+    out = {}
     for pname in sorted(groups):
         group = sorted(groups[pname], key=lambda ds: int(ds.attrs.get("level", 0)))
-        first = group[0]
-        par = str(first.attrs["parameter"])
-        units = first[par].attrs.get("units", "")
-        specials = [f"{str(k).replace('_', ' ')} {_g(float(v), 4)}"
-                    for k, v in zip(first.special_kind.values, first[f"special_{par}"].values)]
-        stable = ", ".join(f"{_g(float(a), 4)}–{_g(float(b), 4)}"
-                           for a, b in zip(first.stable_from.values, first.stable_to.values))
-        text = (f"along {par} ({units}), period-1 branch: {', '.join(specials)}; stable over {stable or 'nothing'}")
+        par = str(group[0].attrs["parameter"])
         starts = [float(ds[f"special_{par}"].values[0]) for ds in group[1:]]
+        multiples = [int(ds.attrs.get("period_multiple", 2 ** (k + 1))) for k, ds in enumerate(group[1:])]
         if starts:
-            multiples = [int(ds.attrs.get("period_multiple", 2 ** (k + 1))) for k, ds in enumerate(group[1:])]
             last = group[-1]
             loses = np.flatnonzero((last.special_kind.values == "period_doubling")
                                    & (last.special_unstable_after.values > last.special_unstable_before.values))
@@ -133,11 +157,77 @@ def cascade_block(stores) -> str:
             if loses.size:
                 starts.append(float(last[f"special_{par}"].values[loses[0]]))
                 multiples.append(2 * multiples[-1])
+        out[pname] = (group, par, multiples, starts)
+    return out
+
+
+def cascade_block(stores) -> str:
+    """Fig. 23: how far the trivial Floquet multiplier is from 1 before and past the onset of sticking, each
+    branch's special points in branch order, the stable intervals of the period-1 branches and the period
+    doublings of the cascade with the ratios of their intervals."""
+    branches = [ds for group, *_ in _cascades(stores).values() for ds in group]
+    smooth = [float(ds.trivial_error.values[~ds.sticking.values].max()) for ds in branches
+              if (~ds.sticking.values).any()]
+    sticking = [float(ds.trivial_error.values[ds.sticking.values].max()) for ds in branches
+                if ds.sticking.values.any()]
+    trivial = (f"the trivial multiplier is 1 within {_g(max(smooth), 2)} before sticking"
+               + (f" and within {_g(max(sticking), 2)} past it" if sticking else "") if smooth else "")
+    out = [trivial] if trivial else []
+    for group, par, multiples, starts in _cascades(stores).values():
+        first = group[0]
+        units = first[par].attrs.get("units", "")
+        specials = [f"{str(k).replace('_', ' ')} {_g(float(v), 4)}"
+                    for k, v in zip(first.special_kind.values, first[f"special_{par}"].values)]
+        stable = ", ".join(f"{_g(float(a), 4)}–{_g(float(b), 4)}"
+                           for a, b in zip(first.stable_from.values, first.stable_to.values))
+        text = (f"along {par} ({units}), period-1 branch: {', '.join(specials)}; stable over {stable or 'nothing'}")
+        if starts:
             ratios = [(starts[i + 1] - starts[i]) / (starts[i + 2] - starts[i + 1]) for i in range(len(starts) - 2)]
             text += ("; the cascade: " + ", ".join(f"period {m} at {_g(v, 4)}" for m, v in zip(multiples, starts))
                      + (f", ratios of successive intervals {_list(ratios, lambda r: f'{r:.3g}')}" if ratios else ""))
         out.append(text)
     return "Fig. 23's stores: " + "; ".join(out)
+
+
+def _runs(runs) -> str:
+    return ", ".join(f"{m} from {_g(a, 4)}" + (f" to {_g(b, 4)}" if b > a else " (one value)") for m, a, b in runs)
+
+
+def orbit_block(stores) -> str:
+    """Fig. 24 along k_i: the runs of equal numbers of distinct section points before and after the chaotic
+    band (pipeline.claims' counting), where chaos begins and how large λ_max/ω_n gets; with Fig. 23, how far the
+    continued period doublings lie from the diagram's splits (the claim's number) and the doublings of the cascade
+    closer together than one grid step of the diagram."""
+    ki, counts, lam, hopf = claims._orbit(stores)
+    runs = claims.period_runs(stores)
+    chaotic = lam > claims.CHAOTIC
+    head = (f"Fig. 24's stores, {len(ki)} values of k_i from {_g(ki[0])} to {_g(ki[-1])} N/(m·s)"
+            + (f", the linear Hopf point at {_g(hopf[0], 4)}" if len(hopf) else ""))
+    if not chaotic.any():
+        return head + f": distinct section points along k_i (0: no crossing left) {_runs(runs)}; no chaos " \
+                      f"(λ_max/ω_n at most {_g(lam.max(), 2)})"
+    lo, hi = float(ki[chaotic][0]), float(ki[chaotic][-1])
+    band = (ki >= lo) & (ki <= hi)
+    where = (f"at {_g(lo, 4)} alone" if lo == hi else
+             f"from {_g(lo, 4)} to {_g(hi, 4)}, at {int(chaotic.sum())} of the {int(band.sum())} values there")
+    text = (head + f": distinct section points along k_i (0: no crossing left) {_runs([r for r in runs if r[2] < lo])}"
+            f"; chaos (λ_max/ω_n > {claims.CHAOTIC:g}) {where}, λ_max/ω_n up to {_g(lam.max(), 2)}")
+    after = [r for r in runs if r[1] > hi]
+    text += f"; then {_runs(after)}" if after else "; chaotic up to the end of the range"
+    worst, judged = claims.doublings_off_splits(claims.cascade_doublings(stores), ki, counts, lam)
+    text += (f". The period doublings continued in Fig. 23 at k_i = {_list(judged, lambda x: _g(x, 4))} lie at most "
+             f"{_g(worst, 2)} grid steps from a change of the count") if judged else \
+        ". No period doubling continued in Fig. 23 is judged against the diagram's splits"
+    step = float(np.median(np.diff(np.log(ki))))
+    _, _, multiples, starts = _cascades(stores).get("a", (None, None, [], []))
+    if len(starts) >= 2:
+        close = [(m, s, n, t) for m, s, n, t in zip(multiples, starts, multiples[1:], starts[1:])
+                 if np.log(t / s) < step]
+        text += "; " + ("; ".join(f"period {n} begins {_pct(t / s - 1)} beyond period {m} ({_g(t, 4)} against "
+                                  f"{_g(s, 4)})" for m, s, n, t in close) if close else
+                        "every doubling of the cascade lies at least a grid step beyond the one before")
+        text += f", against a grid step of the diagram of {_pct(np.exp(step) - 1)}"
+    return text
 
 
 def coexistence_block(stores) -> str:
@@ -157,13 +247,138 @@ def coexistence_block(stores) -> str:
             f"k_p = {_list(sorted(hp.special_x.values[gh]))} N/m (Fig. 25's stores)")
 
 
+_SYMBOL = {"kp": "k_p", "kd": "k_d", "ki": "k_i", "uk": "υ_k", "uc": "υ_c"}
+
+
+def _share(x: float) -> str:
+    return f"{100 * x:.3g} %"
+
+
+def atlas_block(stores) -> str:
+    """Fig. 26: the stable share over the atlas, along each dimension (what the figure's top row draws:
+    pipeline.plots.atlas_reductions), the largest step of the υ_c share, the kp–kd slices, and the claims'
+    numbers (the end share of k_d over its peak, the growth over Fig. 9's range, the comparison with Fig. 9)."""
+    ds = stores["fig26"][D.MAIN]
+    st = ds.stable.sel(system="beta")
+    lazy = atlas_reductions(ds, "beta")
+    keys = [("share", d) for d in ("kp", "kd", "ki", "uk", "uc") if ("share", d) in lazy]
+    slices = [k for k in lazy if k[0] == "slice" and ATLAS_SLICES[k[1]][:2] == ("kp", "kd")]
+    total = st.sum(dtype="int64") / st.size
+    done = dict(zip(["total", *keys, *slices], dask.compute(total, *(lazy[k] for k in keys),
+                                                            *(lazy[k] for k in slices))))
+    rows = []
+    for key in keys:
+        name = key[1]
+        share, x = np.asarray(done[key].values, float), st[name].values
+        top = int(np.argmax(share))
+        peak = f", its maximum {_share(share[top])} at {_g(x[top])}" if 0 < top < len(x) - 1 else ""
+        rows.append(f"{_SYMBOL.get(name, name)} from {_share(share[0])} at {_g(x[0])} to {_share(share[-1])} at "
+                    f"{_g(x[-1])}{peak}")
+    text = (f"Fig. 26's store: {_share(float(done['total']))} of the {_g(st.size)} designs are stable. The stable "
+            "share along each dimension, over all values of the other four: " + "; ".join(rows))
+    if "uc" in st.dims:
+        share, x = np.asarray(done[("share", "uc")].values, float), st.uc.values
+        j = int(np.argmax(np.diff(share)))
+        cfi = float(D.params(ds).cfi)
+        text += (f". The share's largest step along υ_c is from {_share(share[j])} at {_g(x[j])} to "
+                 f"{_share(share[j + 1])} at {_g(x[j + 1])} (c_fi = {_g(x[j + 1] * cfi)} N·s/m)")
+    ranges = ", ".join(f"{_SYMBOL[n]} {_g(lo)}–{_g(hi)}" for n, (lo, hi) in claims.FIG09_RANGE.items())
+    text += (f". The k_d share at the largest k_d is {_g(claims.atlas_kd_rises_then_falls(stores).evidence, 2)} of its "
+             f"peak; over Fig. 9's ranges ({ranges}) the share grows by ×{_g(claims.atlas_fi_widens(stores).evidence)} "
+             "at least")
+    parts = []
+    for key in slices:
+        da = done[key]
+        fixed = ", ".join(f"{_SYMBOL.get(d, d)} = {_g(float(da[d]))}" for d in ("ki", "uk", "uc") if d in da.coords)
+        parts.append(f"{_share(float(da.mean()))} at {fixed}")
+    text += ". Stable share of the k_p–k_d slices (nearest grid values): " + "; ".join(parts)
+    compared, differ, members = claims.atlas_fig09_comparison(stores)
+    compared = f"{compared:,}".replace(",", " ")
+    return text + (f". The slices equal Fig. 9's stable regions where (k_p, k_d, k_i, υ_k, υ_c) coincide: {compared} "
+                   f"points of {members} of Fig. 9's members, {differ} differ")
+
+
+_SYSTEM = {"alpha": "α", "beta": "β"}
+
+
+def robust_block(stores) -> str:
+    """Fig. 27: the share of each panel's grid stable at the nominal point and for every member of the set (a
+    table), and where the worst v_r lies at the points robustness changes (the claim's number)."""
+    rows = ["| panel | plane | grid | stable nominally | stable for every member |", "|---|---|---|---|---|"]
+    uset = ""
+    for name, ds in stores["fig27"].items():
+        x, y = D.plane(ds)
+        uset = uset or str(D.science(ds.attrs).get("uncertainty", {}).get("name", ""))
+        control = "PID" if float(D.params(ds).ki) > 0 or "ki" in (x, y) else "PD"
+        for system in ds.system.values:
+            sub = ds.sel(system=system)
+            rows.append(f"| {_SYSTEM.get(str(system), str(system))}, {control} (`{name}`) | "
+                        f"{_SYMBOL.get(x, x)}–{_SYMBOL.get(y, y)} | {sub.sizes[x]} × {sub.sizes[y]} | "
+                        f"{_share(float(sub.stable.mean()))} | {_share(float(sub.stable_robust.mean()))} |")
+    near, total = 0, 0
+    for _, sub, _ in claims._robust_panels(stores):
+        differ = (sub.stable & ~sub.stable_robust).values
+        ratio = (sub.worst_vr / (sub.worst_vs / np.sqrt(2.0))).values[differ]
+        near += int(((ratio > claims.WORST_NEAR[0]) & (ratio < claims.WORST_NEAR[1])).sum())
+        total += int(differ.sum())
+    lo, hi = claims.WORST_NEAR
+    return ("\n".join(rows) + f"\n\nOn the `{uset}` set (Fig. 27's stores): at {near} of the {total} grid points that "
+            f"are stable nominally but not robustly, the worst v_r lies within {lo:g}–{hi:g} × v_s/√2")
+
+
+def _pareto_bounds(ds) -> dict[str, tuple[float, float]]:
+    """The design variables' bounds the front was computed within: the analysis's defaults, with the figure's
+    ``figure.options.pareto`` on top (as stored in the dataset's config)."""
+    stored = D.science(ds.attrs).get("figure", {}).get("options", {}).get("pareto", {})
+    return {n: tuple(map(float, stored.get(n, getattr(Settings(), n)))) for n in ("kp", "kd", "ki", "uk", "uc")}
+
+
+def pareto_block(stores) -> str:
+    """Fig. 28: each front's best point (its least worst-case margin, the bandwidth and the gains that attain
+    it, re-certified), the design optimum it was continued from, the largest gap between search and
+    certification, how far the fronts depart from monotone and how many dominance passes they needed."""
+    ds = stores["fig28"]["pareto"].load()
+    bounds = _pareto_bounds(ds)
+    rows, monotone, passes = [], [], []
+    for front in ds.front.values:
+        sub = ds.sel(front=front)
+        i = int(np.nanargmin(sub.margin_worst.values))
+        names = str(sub.front_variables.values).split()
+        gains = []
+        for n in names:
+            v = float(sub[n].values[i])
+            lo, hi = bounds.get(n, (np.nan, np.nan))
+            at = " = its upper bound" if np.isclose(v, hi, rtol=1e-3) else " = its lower bound" \
+                if np.isclose(v, lo, rtol=1e-3) else ""
+            gains.append(f"{_SYMBOL.get(n, n)} = {_g(v, 4)}{at}")
+        gap = float(np.nanmax(np.abs(sub.margin_certified.values - sub.margin_worst.values)))
+        label = f"{_SYSTEM.get(str(sub.front_system.values), str(sub.front_system.values))}, " + \
+            ("gains only" if set(names) <= {"kp", "kd", "ki"} else "with " + ", ".join(
+                _SYMBOL.get(n, n) for n in names if n not in ("kp", "kd", "ki")) + " free")
+        rows.append(f"{label} (`{front}`): {float(sub.margin_worst.values[i]):.4g} 1/s at "
+                    f"{_g(float(sub.bandwidth.values[i]))} rad/s ({', '.join(gains)}), re-certified "
+                    f"{float(sub.margin_certified.values[i]):.4g} 1/s, the largest gap between search and "
+                    f"certification over the front {_g(gap, 2)} 1/s; the design optimum it was continued from "
+                    f"{float(sub.design_margin):.4g} 1/s at k_p = {float(sub.design_kp):.5g}")
+        monotone.append(float(robust.monotone_violation(sub.margin_worst.values)))
+        passes.append(int(sub.dominance_passes))
+    return ("Fig. 28's store, the best point of each front: " + "; ".join(rows)
+            + f". The largest departure of a front from monotone about its best point is {_g(max(monotone), 2)} "
+            f"1/s; dominance passes: {_list(passes, str)}")
+
+
 #: block name → (the figures it reads, the function that writes it)
 BLOCKS: dict[str, tuple[tuple[str, ...], Callable]] = {
+    "identification": (("fig18", "fig19"), identification_block),
     "lyapunov": (("fig20",), lyapunov_block),
     "eq35": (("fig29",), eq35_block),
     "hopf": (("fig22",), hopf_block),
     "cascade": (("fig23",), cascade_block),
+    "orbit": (("fig23", "fig24"), orbit_block),
     "coexistence": (("fig25",), coexistence_block),
+    "atlas": (("fig26", "fig09"), atlas_block),
+    "robust": (("fig27",), robust_block),
+    "pareto": (("fig28",), pareto_block),
 }
 
 _BLOCK = re.compile(r"(<!-- report: (?P<name>[a-z0-9_]+) -->)(?P<body>.*?)(<!-- /report: (?P=name) -->)", re.S)
@@ -173,6 +388,16 @@ def render(stores) -> dict[str, str | None]:
     """Every block's text from the stores (None where a figure it reads is not stored)."""
     return {name: (fn(stores) if all(f in stores for f in figures) else None)
             for name, (figures, fn) in BLOCKS.items()}
+
+
+def _fill(body: str) -> str:
+    """A block's text wrapped at 80 columns, paragraph by paragraph; the lines of a table (``| … |``) as they are."""
+    out = []
+    for para in body.split("\n\n"):
+        lines = para.split("\n")
+        table = all(ln.startswith("|") for ln in lines)
+        out.append(para if table else textwrap.fill(" ".join(lines), 80))
+    return "\n\n".join(out)
 
 
 def update(path: Path, stores) -> dict[str, str | None]:
@@ -186,7 +411,7 @@ def update(path: Path, stores) -> dict[str, str | None]:
 
     def sub(m):
         body = new[m["name"]]
-        return m.group(0) if body is None else f"{m.group(1)}\n{textwrap.fill(body, 80)}\n{m.group(4)}"
+        return m.group(0) if body is None else f"{m.group(1)}\n{_fill(body)}\n{m.group(4)}"
 
     out = _BLOCK.sub(sub, text)
     if out != text:

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
+from pipeline import claims, readme
 from pipeline import dataset as D
-from pipeline import readme
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 MARK = re.compile(r"<!-- report: ([a-z0-9_]+) -->")
@@ -75,3 +75,95 @@ def test_the_figure_blocks_quote_the_stores_and_follow_a_changed_value(figure):
 
 def _on_boundary(ds) -> int:
     return int((ds.hopf_on_boundary.values & (ds.hopf_criticality.values != 0)).sum())
+
+
+def test_a_table_in_a_block_is_kept_and_the_rest_wrapped(tmp_path, monkeypatch):
+    body = "a " * 60 + "\n\n| x | y |\n|---|---|\n| " + "1 " * 50 + "|\n\nb " + "c " * 60
+    monkeypatch.setitem(readme.BLOCKS, "robust", ((), lambda stores: body))
+    path = tmp_path / "README.md"
+    path.write_text("<!-- report: robust -->old<!-- /report: robust -->", encoding="utf-8")
+    readme.update(path, {})
+    lines = path.read_text(encoding="utf-8").splitlines()
+    table = [ln for ln in lines if ln.startswith("|")]
+    assert table == ["| x | y |", "|---|---|", "| " + "1 " * 50 + "|"]               # as written, however long
+    assert all(len(ln) <= 80 for ln in lines if not ln.startswith("|")) and "" in lines
+
+
+def test_the_identification_block_quotes_the_fits_and_follows_a_changed_estimate(figure):
+    stores = {"fig18": figure("fig18"), "fig19": figure("fig19")}
+    text = readme.render(stores)["identification"]
+    ss = stores["fig18"]["steady_state"]
+    names = [str(n) for n in ss.parameter.values]
+    off = abs(float(ss.estimate[names.index("vs")]) / float(ss.prior[names.index("vs")]) - 1)
+    assert f"vs {100 * off:.2g} %" in text and "every Table 1 value lies inside its 95 % interval" in text
+    frf = stores["fig19"]["frf"].copy(deep=True).load()
+    frf["estimate"].values[0] = 1.5 * frf.prior.values[0]                # σ0 50 % off, its true value outside
+    frf["ci_high"].values[0] = 1.6 * frf.prior.values[0]
+    frf["ci_low"].values[0] = 1.4 * frf.prior.values[0]
+    moved = readme.render({**stores, "fig19": {**stores["fig19"], "frf": frf}})["identification"]
+    assert f"{frf.parameter.values[0]} 50 %" in moved and "the largest 50 %" in moved
+    assert f"{frf.parameter.values[0]} outside its 95 % interval" in moved
+
+
+def test_the_orbit_block_quotes_the_counts_and_follows_a_changed_exponent(figure):
+    stores = {"fig23": figure("fig23"), "fig24": figure("fig24")}
+    text = readme.render(stores)["orbit"]
+    ki, counts, lam, _ = claims._orbit(stores)
+    assert f"{len(ki)} values of k_i" in text
+    first = claims.period_runs(stores)[0]
+    assert f"{first[0]} from {first[1]:.4g}" in text                       # the claims' counting, first run
+    lyap = stores["fig24"]["lyapunov"].copy(deep=True).load()
+    lyap["lyapunov_n"].values[0, 2] = 0.5                                  # a chaotic value at the third k_i
+    moved = readme.render({**stores, "fig24": {**stores["fig24"], "lyapunov": lyap}})["orbit"]
+    assert "λ_max/ω_n up to 0.5" in moved and moved != text
+    assert f"chaos (λ_max/ω_n > 0.01) from {ki[2]:.4g}" in moved or f"at {ki[2]:.4g} alone" in moved
+    # two period doublings of branch (a) a grid step apart and inside the diagram: both judged, the claim's number
+    a = stores["fig23"]["a"].copy(deep=True).load()
+    pds = [i for i, k in enumerate(a.special_kind.values) if str(k) == "period_doubling"]
+    a["special_ki"].values[pds[-1]] = 0.5 * (ki[-3] + ki[-2])
+    edited = {**stores, "fig23": {**stores["fig23"], "a": a}}
+    worst, judged = claims.doublings_off_splits(claims.cascade_doublings(edited), ki, counts, lam)
+    assert len(judged) >= 1 and f"lie at most {worst:.2g} grid steps" in readme.render(edited)["orbit"]
+
+
+def test_the_atlas_block_quotes_the_shares_and_follows_a_changed_flag(figure):
+    stores = {"fig26": figure("fig26"), "fig09": figure("fig09")}
+    text = readme.render(stores)["atlas"]
+    st = stores["fig26"]["main"].stable.sel(system="beta")
+    assert f"{100 * float(st.mean()):.3g} % of the {st.size:.3g} designs are stable" in text
+    kd = st.mean([d for d in st.dims if d != "kd"]).values
+    assert f"k_d from {100 * kd[0]:.3g} % at" in text
+    ratio = claims.atlas_kd_rises_then_falls(stores).evidence
+    assert f"the largest k_d is {ratio:.2g} of its peak" in text
+    ds = stores["fig26"]["main"].copy(deep=True).load()
+    ds["stable"].values[...] = False
+    ds["stable"].values[..., 0] = True                                     # stable only at the smallest k_d
+    moved = readme.render({**stores, "fig26": {"main": ds}})["atlas"]
+    assert f"{100 / st.sizes['kd']:.3g} % of the" in moved and "k_d from 100 % at" in moved
+
+
+def test_the_robust_block_is_a_table_of_the_shares_and_follows_a_changed_verdict(figure):
+    stores = {"fig27": figure("fig27")}
+    text = readme.render(stores)["robust"]
+    sub = stores["fig27"]["pd_beta"].sel(system="beta")
+    row = (f"| β, PD (`pd_beta`) | k_p–k_d | {sub.sizes['kp']} × {sub.sizes['kd']} | "
+           f"{100 * float(sub.stable.mean()):.3g} % | {100 * float(sub.stable_robust.mean()):.3g} % |")
+    assert row in text.splitlines()
+    total = int(text.split(" of the ")[-1].split(" grid points")[0])       # stable nominally, not robustly
+    assert total == sum(int((d.stable & ~d.stable_robust).sum()) for d in stores["fig27"].values())
+    ds = stores["fig27"]["pd_beta"].copy(deep=True).load()
+    ds["stable_robust"].values[...] = False                                # no gain robustly stable
+    moved = readme.render({"fig27": {**stores["fig27"], "pd_beta": ds}})["robust"]
+    assert row.rsplit("|", 2)[0] + "| 0 % |" in moved.splitlines()
+    assert f"of the {total + int(sub.stable_robust.sum())} grid points" in moved
+
+
+def test_the_pareto_block_quotes_each_front_and_follows_a_changed_margin(figure):
+    stores = {"fig28": figure("fig28")}
+    text = readme.render(stores)["pareto"]
+    ds = stores["fig28"]["pareto"].copy(deep=True).load()
+    for front in ds.front.values:
+        assert f"(`{front}`): {float(ds.margin_worst.sel(front=front).min()):.4g} 1/s at" in text
+    ds["margin_worst"].loc[{"front": "beta"}] = ds.margin_worst.sel(front="beta") - 100.0
+    moved = readme.render({"fig28": {"pareto": ds}})["pareto"]
+    assert f"(`beta`): {float(ds.margin_worst.sel(front='beta').min()):.4g} 1/s at" in moved and moved != text
