@@ -196,8 +196,8 @@ def _runs(runs) -> str:
 def orbit_block(stores) -> str:
     """Fig. 24 along k_i: the runs of equal numbers of distinct section points before and after the chaotic
     band (pipeline.claims' counting), where chaos begins and how large λ_max/ω_n gets; with Fig. 23, how far the
-    continued period doublings lie from the diagram's splits (the claim's number) and the doublings of the cascade
-    closer together than one grid step of the diagram."""
+    continued period doublings (those that change a branch's stability, as the claim takes them) lie from the
+    diagram's splits (the claim's number), and which of them lie closer together than a grid step of the diagram."""
     ki, counts, lam, hopf = claims._orbit(stores)
     runs = claims.period_runs(stores)
     chaotic = lam > claims.CHAOTIC
@@ -214,19 +214,17 @@ def orbit_block(stores) -> str:
             f"; chaos (λ_max/ω_n > {claims.CHAOTIC:g}) {where}, λ_max/ω_n up to {_g(lam.max(), 2)}")
     after = [r for r in runs if r[1] > hi]
     text += f"; then {_runs(after)}" if after else "; chaotic up to the end of the range"
-    worst, judged = claims.doublings_off_splits(claims.cascade_doublings(stores), ki, counts, lam)
+    doublings = claims.cascade_doublings(stores)
+    worst, judged = claims.doublings_off_splits(doublings, ki, counts, lam)
     text += (f". The period doublings continued in Fig. 23 at k_i = {_list(judged, lambda x: _g(x, 4))} lie at most "
              f"{_g(worst, 2)} grid steps from a change of the count") if judged else \
         ". No period doubling continued in Fig. 23 is judged against the diagram's splits"
     step = float(np.median(np.diff(np.log(ki))))
-    _, _, multiples, starts = _cascades(stores).get("a", (None, None, [], []))
-    if len(starts) >= 2:
-        close = [(m, s, n, t) for m, s, n, t in zip(multiples, starts, multiples[1:], starts[1:])
-                 if np.log(t / s) < step]
-        text += "; " + ("; ".join(f"period {n} begins {_pct(t / s - 1)} beyond period {m} ({_g(t, 4)} against "
-                                  f"{_g(s, 4)})" for m, s, n, t in close) if close else
-                        "every doubling of the cascade lies at least a grid step beyond the one before")
-        text += f", against a grid step of the diagram of {_pct(np.exp(step) - 1)}"
+    close = [(a, b) for a, b in zip(doublings, doublings[1:]) if np.log(b / a) < step]
+    grid = _pct(np.exp(step) - 1)
+    text += (f"; continued doublings closer together than the diagram's grid step of {grid}: "
+             + _list([f"{_g(a, 4)} and {_g(b, 4)} ({_pct(b / a - 1)} apart)" for a, b in close], str)
+             if close else f"; no two continued doublings closer together than the diagram's grid step of {grid}")
     return text
 
 
