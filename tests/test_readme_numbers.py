@@ -3,6 +3,7 @@
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pipeline import claims, readme
@@ -167,3 +168,15 @@ def test_the_pareto_block_quotes_each_front_and_follows_a_changed_margin(figure)
     ds["margin_worst"].loc[{"front": "beta"}] = ds.margin_worst.sel(front="beta") - 100.0
     moved = readme.render({"fig28": {"pareto": ds}})["pareto"]
     assert f"(`beta`): {float(ds.margin_worst.sel(front='beta').min()):.4g} 1/s at" in moved and moved != text
+
+
+def test_the_cascade_block_quotes_the_trivial_multiplier_and_follows_a_changed_one(figure):
+    stores = {"fig23": figure("fig23")}
+    text = readme.render(stores)["cascade"]
+    smooth = max(float(ds.trivial_error.values[~ds.sticking.values].max()) for ds in stores["fig23"].values()
+                 if ds.attrs.get(D.ROLE) == "cycles" and (~ds.sticking.values).any())
+    assert f"the trivial multiplier is 1 within {smooth:.2g} before sticking" in text
+    a = stores["fig23"]["a"].copy(deep=True).load()
+    a["trivial_error"].values[int(np.flatnonzero(~a.sticking.values)[0])] = 0.125    # a smooth point far off
+    moved = readme.render({"fig23": {**stores["fig23"], "a": a}})["cascade"]
+    assert "the trivial multiplier is 1 within 0.12 before sticking" in moved
