@@ -388,13 +388,18 @@ def render(stores) -> dict[str, str | None]:
             for name, (figures, fn) in BLOCKS.items()}
 
 
+#: a number and its unit stay on one line: the space between them is held by a no-break space while wrapping
+_UNIT = re.compile(r"(?<=\d) (?=%|1/s|mm/s|N/m|N·s/m|N/\(m·s\)|rad/s|t_n)")
+
+
 def _fill(body: str) -> str:
-    """A block's text wrapped at 80 columns, paragraph by paragraph; the lines of a table (``| … |``) as they are."""
+    """A block's text wrapped at 80 columns, paragraph by paragraph, never between a number and its unit; the
+    lines of a table (``| … |``) as they are."""
     out = []
     for para in body.split("\n\n"):
         lines = para.split("\n")
         table = all(ln.startswith("|") for ln in lines)
-        out.append(para if table else textwrap.fill(" ".join(lines), 80))
+        out.append(para if table else textwrap.fill(_UNIT.sub("\u00a0", " ".join(lines)), 80).replace("\u00a0", " "))
     return "\n\n".join(out)
 
 

@@ -180,3 +180,10 @@ def test_the_cascade_block_quotes_the_trivial_multiplier_and_follows_a_changed_o
     a["trivial_error"].values[int(np.flatnonzero(~a.sticking.values)[0])] = 0.125    # a smooth point far off
     moved = readme.render({"fig23": {**stores["fig23"], "a": a}})["cascade"]
     assert "the trivial multiplier is 1 within 0.12 before sticking" in moved
+
+
+def test_a_block_is_never_wrapped_between_a_number_and_its_unit():
+    for k in range(40):                       # the number at every position of a line
+        text = readme._fill("a " * k + "52.9 % and 8.09 1/s and 11.8 mm/s " + "b " * 60)
+        assert all(u in text for u in ("52.9 %", "8.09 1/s", "11.8 mm/s")), text
+        assert all(len(ln) <= 80 for ln in text.splitlines())
