@@ -64,9 +64,9 @@ atlas: | $(STAMP)
 	$(PY) -m pipeline.plot figure=fig26 $(ARGS)
 endif
 
-# TEST_WORKERS=2 runs the suite on both cores (pytest-xdist; each test file whole on one worker, in its
-# order, each worker with a numba cache of its own: tests/conftest.py). The default, 0, is one process.
-TEST_WORKERS ?= 0
+# The suite on both cores (pytest-xdist; each test file whole on one worker, in its order, each worker with
+# a numba cache of its own: tests/conftest.py). TEST_WORKERS=0 runs it in one process.
+TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile

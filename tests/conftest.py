@@ -48,7 +48,7 @@ def figure(tmp_path_factory):
     copies)."""
     from pipeline import api
 
-    # under pytest-xdist (make test TEST_WORKERS=2) the workers share one outputs folder: a figure one worker
+    # under pytest-xdist (make test: two workers) the workers share one outputs folder: a figure one worker
     # computed is a cached store for the other, and one being computed is waited for (the store lock)
     shared = tmp_path_factory.getbasetemp()
     out = shared.parent / "figures" if os.environ.get("PYTEST_XDIST_WORKER") else shared / "figures"
