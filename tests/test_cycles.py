@@ -110,6 +110,66 @@ def test_period_and_amplitude_match_a_long_simulation(branch_a):
     assert amplitude == pytest.approx(orb.amplitudes["deps"], rel=1e-3)
 
 
+def _stand_in(name: str, level: int, losses: list[float]) -> cycles.Branch:
+    """A stand-in branch (no continuation) that loses stability at a period doubling at each of ``losses``: its
+    points carry one more multiplier outside the unit circle after each."""
+    def orbit(unstable):
+        mult = np.array([1.0, *([-1.5] * unstable), 0.5], complex)
+        return cycles.Orbit(np.zeros(3), 0.0, 1.0, np.zeros(2), np.zeros((1, 2)), np.eye(2), mult, np.eye(2), {},
+                            1.0, 1.0, 1)
+    br = cycles.Branch(name, "beta", "ki", points=[orbit(i) for i in range(len(losses) + 1)], level=level)
+    br.special = [cycles.Special(cycles.HOPF, 0.0, 1.0, 0.0, complex(0.0, 1.0), 0)]
+    br.special += [cycles.Special(cycles.PERIOD_DOUBLING, v, 1.0, 0.0, complex(-1.0), i + 1, br.points[i + 1])
+                   for i, v in enumerate(losses)]
+    return br
+
+
+def _switches(table: dict):
+    """A stand-in for the switch: ``table`` maps the period doubling's value to the doubled branch's own losses,
+    or to None where the switch fails; every call is recorded."""
+    calls = []
+
+    def switch_to(parent, at, name):
+        calls.append((parent.name, at.value, name))
+        if table[at.value] is None:
+            raise cycles.ContinuationError(f"{name}: the first orbit does not converge")
+        return _stand_in(name, parent.level + 1, table[at.value])
+    return switch_to, calls
+
+
+def test_the_cascade_passes_over_failed_switches_and_bubbles_and_follows_the_chain_that_keeps_doubling():
+    # as along ki in Fig. 23 (a): a bubble at the grazing region's first loss, a failed switch at its second, the
+    # cascade from the third; the period-8 branch (the deepest level asked for) need not double again
+    a = _stand_in("a", 0, [1.8027e6, 1.8044e6, 5.5795e6, 8.829e6])
+    switch_to, calls = _switches({1.8027e6: [], 1.8044e6: None, 5.5795e6: [6.405e6], 6.405e6: [6.572e6],
+                                  6.572e6: []})
+    found = cycles.cascade(a, 3, switch_to)
+    assert [br.name for br in found] == ["a", "a-pd1-side1", "a-pd1", "a-pd2", "a-pd3"]
+    assert [br.cascade for br in found] == [True, False, True, True, True]
+    assert [br.level for br in found] == [0, 1, 1, 2, 3]
+    assert [c[1] for c in calls] == [1.8027e6, 1.8044e6, 5.5795e6, 6.405e6, 6.572e6]     # 8.829e6 not tried
+    assert [c[0] for c in calls] == ["a", "a", "a", "a-pd1", "a-pd2"]
+    assert [v for v, _ in a.switches] == [1.8027e6, 1.8044e6, 5.5795e6]
+    assert a.switches[0][1].startswith("followed: a-pd1-side1, a side branch")
+    assert a.switches[1][1] == "the first orbit does not converge"
+    assert a.switches[2][1] == "followed: a-pd1"
+    assert found[2].switches == [(6.405e6, "followed: a-pd2")] and found[4].switches == []
+
+
+def test_the_cascade_ends_where_no_doubled_branch_doubles_again_and_the_deepest_level_takes_the_first():
+    a = _stand_in("a", 0, [1.0, 2.0, 3.0])
+    switch_to, calls = _switches({1.0: [], 2.0: None, 3.0: []})
+    found = cycles.cascade(a, 2, switch_to)
+    assert [(br.name, br.cascade) for br in found] == [("a", True), ("a-pd1-side1", False), ("a-pd1-side2", False)]
+    assert len(calls) == 3 and len(a.switches) == 3
+    # asked for one level only, the first doubled branch found is it, bubble or not
+    a = _stand_in("a", 0, [1.0, 2.0, 3.0])
+    switch_to, calls = _switches({1.0: [], 2.0: None, 3.0: []})
+    assert [(br.name, br.cascade) for br in cycles.cascade(a, 1, switch_to)] == [("a", True), ("a-pd1", True)]
+    assert len(calls) == 1
+    assert cycles.cascade(_stand_in("a", 0, [1.0]), 0, switch_to)[0].switches == []
+
+
 @pytest.mark.parametrize("change, field", [
     ({"parameter": "mass"}, "parameter"), ({"scale": "cubic"}, "scale"), ({"ds": 1.0}, "ds"),
     ({"tol": -1.0}, "tol"), ({"start": 0.0}, "start"), ({"stop": 1e6}, "stop"), ({"samples": 2.5}, "samples"),

@@ -50,20 +50,27 @@ reduction, rejected steps): the trivial multiplier's distance from 1 (stored, ``
 measures how far the computed orbit and M can still be trusted. ``past_sticking="stop"`` ends the
 branch at the onset instead.
 
-After a period doubling the cascade can be followed (``doublings``: how many levels). The doubled branch
-is sought at the branch's period doublings where the cycle loses stability, in branch order, and the
-first that gives a doubled cycle is the next level (:func:`switch`): unknowns (x0, 2T, μ) at the located
-point, the predictor along the eigenvector w of the multiplier −1 (moved onto the section along f(x0),
-which keeps it in the null space of M² − I). At a period doubling two branches of the 2T system cross:
-the doubled cycle, which leaves along w, and the old cycle traversed twice, which leaves along the old
-branch's tangent t_p. The first corrector therefore works in the hyperplane normal to w orthogonalised
-against t_p, which does not cut the old cycle traversed twice (to first order); and a first orbit that
-closes after half its period (‖x(T/2) − x0‖ ≤ :data:`DOUBLE_COVER`, scaled) is refused as the old cycle
-traversed twice. A period doubling whose switch fails (Newton does not converge, or only the old cycle
-twice is found) is passed over and the next one tried; every attempt and its outcome is kept
-(:attr:`Branch.switches`). Along k_i (Fig. 23 (a)) the period doublings in the grazing region just past
-the onset of sticking are passed over this way, and the cascade goes on from the last loss of stability
-of the period-1 cycle and from the first of each doubled one.
+After a period doubling the cascade can be followed (``doublings``: how many levels). A doubled branch is
+sought at the period doublings where a branch's cycle loses stability (:func:`losses`), in branch order
+(:func:`switch`): unknowns (x0, 2T, μ) at the located point, the predictor along the eigenvector w of the
+multiplier −1 (moved onto the section along f(x0), which keeps it in the null space of M² − I). At a period
+doubling two branches of the 2T system cross: the doubled cycle, which leaves along w, and the old cycle
+traversed twice, which leaves along the old branch's tangent t_p. The first corrector therefore works in the
+hyperplane normal to w orthogonalised against t_p, which does not cut the old cycle traversed twice (to first
+order); and a first orbit that closes after half its period (‖x(T/2) − x0‖ ≤ :data:`DOUBLE_COVER`, scaled) is
+refused as the old cycle traversed twice.
+
+The cascade is the chain of branches that keeps doubling (:func:`cascade`): from the last level (at first the
+Hopf branch) the losses are tried in order, and the first whose doubled branch loses stability at a period
+doubling of its own is the next level, from which the search goes on. A switch that fails (Newton does not
+converge, or only the old cycle twice is found) is passed over; a doubled branch without a loss of its own (a
+period-2 "bubble" that closes back onto its parent, or a branch that ends before it doubles again) is kept as a
+side branch (``cascade`` False, named ``<name>-pd<level>-side<j>``) and the parent's next loss is tried.
+At the deepest level asked for no further doubling is sought, so there the first doubled branch found is the
+level. When no loss of a level gives a next one, the cascade ends there. Every attempt and its outcome is kept
+(:attr:`Branch.switches`). Along k_i (Fig. 23 (a)) the period doublings in the grazing region just past the
+onset of sticking either fail to switch or give a bubble (a period-2 window, also in Fig. 24's orbit
+diagram), and the cascade goes on from the period-1 cycle's last loss of stability.
 """
 
 from __future__ import annotations
@@ -213,6 +220,7 @@ class Branch:
     level: int = 0                                    # period doublings from the Hopf branch (period ≈ 2^level T)
     half_closure: float = math.nan                    # of a doubled branch's first orbit: ‖x(T/2) − x0‖ (scaled)
     switches: list = field(default_factory=list)     # (value, outcome) of each attempt to switch to a doubled branch
+    cascade: bool = True                              # a level of the cascade (False: a side branch, see cascade())
 
 
 class ContinuationError(ValueError):
@@ -626,8 +634,8 @@ def stable_intervals(br: Branch) -> list[tuple[float, float]]:
 def branches(system: System, p: Params, o: CycleOptions, solver: SolverOptions = SolverOptions(),
              name: str = "branch", log=None) -> list[Branch]:
     """The limit-cycle branch born at the first Hopf point in [start, stop] and, with ``o.doublings``, the
-    period-doubled branches of the cascade after it, each from the first period doubling of the one before at
-    which the cycle loses stability and the switch finds a doubled cycle (see the module docstring)."""
+    period-doubled branches of the cascade after it and the side branches met on the way (:func:`cascade`, the
+    module docstring), in the order found."""
     o.check()
     solver.check()
     pid = float(np.asarray(p.ki)) != 0.0
@@ -646,18 +654,38 @@ def branches(system: System, p: Params, o: CycleOptions, solver: SolverOptions =
     t0 = _start_tangent(prob, direction)
     hopf = Special(HOPF, value, t_ref, 0.0, complex(0.0, omega), 0)
     range_mu = (prob.mu(o.start), prob.mu(o.stop))
-    out = [continue_branch(prob, name, first_orbit(prob, name, u0, t0, hopf), hopf, "hopf", range_mu, log)]
-    for k in range(int(o.doublings)):
-        parent, child = out[-1], None
+    first = continue_branch(prob, name, first_orbit(prob, name, u0, t0, hopf), hopf, "hopf", range_mu, log)
+    return cascade(first, int(o.doublings), lambda parent, at, child: switch(prob, parent, at, child, range_mu, log))
+
+
+def cascade(first: Branch, doublings: int, switch_to) -> list[Branch]:
+    """The cascade of period doublings from the branch ``first`` and the side branches met on the way, in the order
+    found: ``doublings`` levels at most, each the first doubled branch of the level before (in the order of its
+    losses) that has a loss of its own, or at the deepest level the first doubled branch found; a doubled branch
+    without a loss of its own is a side branch (``cascade`` False, renamed ``<first>-pd<level>-side<j>``) and the
+    next loss is tried (see the module docstring). ``switch_to(parent, at, child_name)`` returns the doubled branch
+    born at the period doubling ``at`` of ``parent`` or raises ContinuationError; every attempt is recorded in the
+    parent's ``switches``."""
+    name, out, parent = first.name, [first], first
+    for k in range(doublings):
+        level, deepest, child, sides = f"{name}-pd{k + 1}", k + 1 == doublings, None, 0
         for at in losses(parent):
             try:
-                child = switch(prob, parent, at, f"{name}-pd{k + 1}", range_mu, log)
+                found = switch_to(parent, at, level)
             except ContinuationError as exc:
                 parent.switches.append((at.value, str(exc).partition(": ")[2]))
                 continue
-            parent.switches.append((at.value, f"followed: {child.name}"))
-            break
+            if deepest or losses(found):
+                parent.switches.append((at.value, f"followed: {found.name}"))
+                child = found
+                break
+            sides += 1
+            found.name, found.cascade = f"{level}-side{sides}", False
+            parent.switches.append((at.value, f"followed: {found.name}, a side branch (no period doubling where it "
+                                              f"loses stability, ended: {found.end}); the next loss is tried"))
+            out.append(found)
         if child is None:
             break
         out.append(child)
+        parent = child
     return out
