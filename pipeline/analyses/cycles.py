@@ -4,8 +4,10 @@ A whole analysis, computed in the client (no grid): each panel continues the per
 the first Hopf point of the equilibrium in the range of its continuation parameter
 (``continuation.parameter``, ``start``, ``stop``, …: :class:`fistage.cycles.CycleOptions`), for its
 one system, at the params config with the panel's fixed values; with ``continuation.doublings`` also
-the period-doubled branches of the cascade. Every branch is one stored group (role ``cycles``, named
-after the panel, ``<panel>-pd1`` … for the doubled ones). Its identity is the continuation settings, the
+the period-doubled branches of the cascade and the side branches met on the way (doubled branches that do not
+double again, e.g. a period-2 bubble: :func:`fistage.cycles.cascade`). Every branch is one stored group (role
+``cycles``, named after the panel, ``<panel>-pd1`` … for the cascade's doubled ones, ``<panel>-pd1-side1`` … for
+side branches). Its identity is the continuation settings, the
 system, the fixed values and the solver settings it uses (method, step budget, divergence bound, first
 step). What a group holds (P stands for the continued parameter's name, e.g. ``ki``):
 
@@ -26,13 +28,14 @@ step). What a group holds (P stands for the continued parameter's name, e.g. ``k
   last point's value where the branch ends stable, the midpoint of two points where no special point
   was located between them);
 * attributes: ``branch``, ``parameter``, ``level`` (period doublings from the Hopf branch) and
-  ``period_multiple`` (2^level), ``origin``, ``end`` (how the branch ended), on a doubled branch
+  ``period_multiple`` (2^level), ``cascade`` (1 for the Hopf branch and the levels of the cascade, 0 for a side
+  branch), ``origin``, ``end`` (how the branch ended), on a doubled branch
   ``half_closure`` (‖x(T/2) − x0‖ of its first orbit, scaled: it is not its parent traversed twice), and
   ``switches`` (JSON list of [P, outcome] of every attempt to switch from this branch to a doubled one).
 
 So "the period doublings along k_i" are ``special_ki`` where ``special_kind == "period_doubling"`` over
-the groups of the panel, and "the attracting cycle at k_i has period multiple 2^level" wherever k_i lies
-in a ``[stable_from, stable_to]`` interval of the group of that level.
+the groups of the panel (those of the cascade: ``cascade == 1``), and "the attracting cycle at k_i has period
+multiple 2^level" wherever k_i lies in a ``[stable_from, stable_to]`` interval of a group of that level.
 """
 
 from __future__ import annotations
@@ -171,7 +174,7 @@ def dataset(br: cycles.Branch, system: systems.System, p: Params, o: CyclesOptio
                                  {"units": UNITS[par], "long_name": f"{LONG_NAMES[par]} at the special point"})}
     return xr.Dataset(data, coords=coords, attrs={
         "role": ROLE, "branch": br.name, "system": br.system, "parameter": par, "origin": br.origin, "end": br.end,
-        "level": br.level, "period_multiple": 2 ** br.level,
+        "level": br.level, "period_multiple": 2 ** br.level, "cascade": int(br.cascade),
         "switches": json.dumps([[float(v), outcome] for v, outcome in br.switches]),
         "fixed": json.dumps(dict(o.fixed)), "params": json.dumps({k: float(v) for k, v in p.as_dict().items()}),
         **({"half_closure": float(br.half_closure)} if br.level else {})})
