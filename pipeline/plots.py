@@ -775,30 +775,27 @@ def _lin_ticks(axis, n: int = 3) -> None:
     axis.set_major_formatter(FuncFormatter(lambda v, _: _tick_text(v)))
 
 
-def _branch_groups(panels: dict[str, xr.Dataset]) -> dict[str, list[xr.Dataset]]:
-    """The stored branches by panel, each panel's in the order of the cascade (period 1, 2, 4, …)."""
-    by_panel: dict[str, list[xr.Dataset]] = {}
-    for name, ds in panels.items():
-        if ds.attrs.get(D.ROLE) == "cycles":
-            by_panel.setdefault(name.split("-pd")[0], []).append(ds)
-    for group in by_panel.values():
-        group.sort(key=lambda ds: int(ds.attrs.get("level", 0)))
-    return by_panel
+def _branch_colour(ds: xr.Dataset) -> str:
+    """A branch's colour: by its period (its level), side branches in the colour of their period."""
+    return BRANCH_COLOURS[int(ds.attrs.get("level", 0)) % len(BRANCH_COLOURS)]
 
 
 def _draw_amplitudes(ax, group: list[xr.Dataset], par: str, window=None, legend: bool = True) -> list:
     """The branches' amplitude of ε̇ against the parameter on ``ax`` (stable solid, unstable dashed) and their special
     points' markers; the special points inside ``window`` (or all) returned as (x, y, text, colour)."""
-    labels = []
-    for k, ds in enumerate(group):
-        colour = BRANCH_COLOURS[k % len(BRANCH_COLOURS)]
+    labels, named = [], set()
+    for ds in group:
+        colour, level = _branch_colour(ds), int(ds.attrs.get("level", 0))
         x, amp, seg = _branch_line(ds, par)
-        multiple = int(ds.attrs.get("period_multiple", 2 ** k))
+        multiple = int(ds.attrs.get("period_multiple", 2 ** level))
+        side = not D.in_cascade(ds)          # beneath the cascade's lines: where it runs along its parent, both show
         for i, j, st in _style_runs(seg):
-            ax.plot(x[i:j + 1], amp[i:j + 1], color=colour, lw=1.5 if st else 1.1, ls="-" if st else "--",
-                    label=f"period-{multiple} branch" if legend and i == 0 else None)
+            label = f"period-{multiple} branch" if legend and multiple not in named else None
+            named.add(multiple)
+            ax.plot(x[i:j + 1], amp[i:j + 1], color=colour, lw=(1.5 if st else 1.1) + (0.9 if side else 0.0),
+                    ls="-" if st else "--", label=label, zorder=1.5 if side else 2)
         for q, kind in enumerate(ds.special_kind.values):
-            if k > 0 and q == 0:
+            if level > 0 and q == 0:
                 continue                     # a doubled branch starts at its parent's period doubling
             text, marker, mc = CYCLE_SPECIAL_MARKS.get(str(kind), ("?", "x", "k"))
             xv, yv = float(ds[f"special_{par}"].values[q]), 1e3 * float(ds.special_amplitude.values[q])
@@ -871,8 +868,10 @@ def _zoom_inset(top, group: list[xr.Dataset], par: str, window: tuple, at: tuple
 
 
 def _cascade_table(ax, group: list[xr.Dataset], par: str) -> None:
-    """The period doublings of the cascade (each doubled branch's start, and the first loss of stability of the last
-    branch) with the ratios of successive intervals, in a box at the upper right; nothing without a doubled branch."""
+    """The period doublings of the cascade (each doubled level's start, and the first loss of stability of the last
+    level; side branches left out) with the ratios of successive intervals, in a box at the upper right; nothing
+    without a doubled level."""
+    group = [ds for ds in group if D.in_cascade(ds)]
     rows = []
     for ds in group[1:]:
         m = int(ds.attrs.get("period_multiple", 2))
@@ -902,8 +901,8 @@ def _cascade_table(ax, group: list[xr.Dataset], par: str) -> None:
 def branches(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Limit-cycle branches: amplitude of ε̇ against the continued parameter (top) and the largest nontrivial
     Floquet multiplier modulus (bottom); stable solid, unstable dashed; special points marked and labelled, the
-    crowded ones in insets (the panel's ``zoom`` windows) and the cascade's branches in colours by period."""
-    by_panel = _branch_groups(panels)
+    crowded ones in insets (the panel's ``zoom`` windows) and the doubled branches in colours by period."""
+    by_panel = D.cycle_branches(panels)
     cols = list(by_panel)
     fig, axes = plt.subplots(2, len(cols), figsize=(5.6 * len(cols), 7.0), squeeze=False, sharex="col",
                              constrained_layout=True, gridspec_kw={"height_ratios": [1.7, 1]})
@@ -914,14 +913,14 @@ def branches(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
         pview = view.panels.get(pname)
         zooms = tuple(pview.zoom) if pview is not None else ()
         items = _draw_amplitudes(top, group, par)
-        for k, ds in enumerate(group):
-            colour = BRANCH_COLOURS[k % len(BRANCH_COLOURS)]
+        for ds in group:
+            colour, level = _branch_colour(ds), int(ds.attrs.get("level", 0))
             xp = ds[par].values
             mod = np.hypot(ds.multiplier_real.values[:, 1:], ds.multiplier_imag.values[:, 1:]).max(axis=1)
             for i, j, st in _style_runs(list(ds.stable.values[:-1])):
                 bottom.plot(xp[i:j + 1], mod[i:j + 1], color=colour, lw=1.5 if st else 1.1, ls="-" if st else "--")
             for q, kind in enumerate(ds.special_kind.values):
-                if not (k > 0 and q == 0):
+                if not (level > 0 and q == 0):
                     mc = CYCLE_SPECIAL_MARKS.get(str(kind), ("?", "x", "k"))[2]
                     bottom.axvline(float(ds[f"special_{par}"].values[q]), color=mc, lw=0.5, alpha=0.6)
         for kind, (text, marker, mc) in CYCLE_SPECIAL_MARKS.items():

@@ -14,9 +14,11 @@ caption: >-
   equilibrium by single shooting (RODAS4 with its variational equations for the
   monodromy matrix): amplitude of the velocity error ε̇ (top) and the largest
   nontrivial Floquet multiplier modulus (bottom) against the continued gain; stable
-  cycles solid, unstable dashed, the period-doubled branches of the cascade in
-  other colours (period 2, 4, 8, each switched onto at its parent's first
-  period doubling where the parent loses stability). Marked: Hopf (H), onset of
+  cycles solid, unstable dashed, the period-doubled branches in other colours by
+  period (2, 4, 8: the cascade, each level switched onto at its parent's first
+  loss of stability whose doubled branch doubles again; a doubled branch that does
+  not, such as the period-2 bubble of the grazing region, is drawn in its period's
+  colour but is not a level). Marked: Hopf (H), onset of
   sticking (S: the orbit first reaches v = 0), period doubling (PD), fold (F),
   torus (NS); the insets enlarge the crowded windows (the grazing region just past
   the onset of sticking, and the cascade), the box lists the cascade's period
