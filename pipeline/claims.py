@@ -682,10 +682,11 @@ CURVE_TOL = 1e-6     # relative distance of a refined grid-boundary vertex from 
 BAND_POINTS = 8      # distinct section points in the chaotic band: more than this
 
 
-def _branches(stores, panel=None):
-    """The stored limit-cycle branches of Fig. 23 (of one panel: it and its doubled branches)."""
+def _branches(stores, panel=None, cascade=False):
+    """The stored limit-cycle branches of Fig. 23 (of one panel: it and its doubled branches; with ``cascade``
+    the levels of its cascade only, side branches such as a period-2 bubble left out)."""
     return {name: ds for name, ds in stores["fig23"].items() if ds.attrs.get(D.ROLE) == "cycles"
-            and (panel is None or name.split("-pd")[0] == panel)}
+            and (panel is None or name.split("-pd")[0] == panel) and (not cascade or D.in_cascade(ds))}
 
 
 def fig23_trivial_multiplier(stores) -> Verdict:
@@ -717,7 +718,7 @@ def fig23_starts_at_hopf(stores) -> Verdict:
 
 
 def fig23_period_doubling_below_chaos(stores) -> Verdict:
-    pds = [float(v) for ds in _branches(stores, "a").values()
+    pds = [float(v) for ds in _branches(stores, "a", cascade=True).values()
            for v, k in zip(ds[f"special_{ds.attrs['parameter']}"].values, ds.special_kind.values)
            if k == "period_doubling"]
     return judge(min(pds) if pds else np.nan, "lowest k_i of a period doubling on branch (a) (N/(m·s))",
@@ -798,10 +799,11 @@ def fig25_coexistence(stores) -> Verdict:
 
 
 def cascade_doublings(stores) -> list[float]:
-    """Fig. 23: the k_i of every period doubling on branch (a) and its doubled branches at which the branch
-    changes stability (a doubling on an already unstable branch cannot show in an orbit diagram)."""
+    """Fig. 23: the k_i of every period doubling on branch (a) and the doubled branches of its cascade (side
+    branches, e.g. a period-2 bubble, left out: they are off the route to chaos) at which the branch changes
+    stability (a doubling on an already unstable branch cannot show in an orbit diagram)."""
     out = []
-    for ds in _branches(stores, "a").values():
+    for ds in _branches(stores, "a", cascade=True).values():
         par, stable = str(ds.attrs["parameter"]), ds.stable.values
         for kind, index, value in zip(ds.special_kind.values, ds.special_index.values, ds[f"special_{par}"].values):
             if str(kind) == "period_doubling" and 0 < int(index) < len(stable) and stable[index - 1] != stable[index]:

@@ -428,6 +428,20 @@ def test_the_worst_case_is_read_between_samples_not_at_one():
     assert np.isnan(claims.parabola_peak(x, x)[0])                       # the largest at an end: no peak
 
 
+def test_fig23_a_side_branch_is_not_judged_as_a_doubling_of_the_cascade(figure):
+    """A doubled branch that does not double again (a period-2 bubble, stored with ``cascade`` 0) is off the
+    route to chaos: its period doublings are not held against Fig. 24's splits; as a level of the cascade they are."""
+    claim = next(c for c in claims.CLAIMS if c.name == "fig23_doublings_split_fig24")
+    stores = coarse_stores(figure, claim)
+    good = _pd_to(_AT_SPLITS)(stores)
+    off = _pd_to(_OFF_SPLITS)(stores)["fig23"]["a"]
+    for cascade, holds in ((0, True), (1, False)):
+        side = off.assign_attrs(branch="a-pd1-side1", level=1, period_multiple=2, cascade=cascade)
+        with_side = {**good, "fig23": {**good["fig23"], "a-pd1-side1": side}}
+        assert claim.evaluate(with_side).holds is holds
+        assert claims.fig23_period_doubling_below_chaos(with_side).holds
+
+
 def test_fig12_reads_a_stored_settled_flag_when_there_is_one(figure):
     stores = {"fig12": figure("fig12")}
     sim = D.role(stores["fig12"], "map")
