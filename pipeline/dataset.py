@@ -235,11 +235,6 @@ def in_cascade(ds: xr.Dataset) -> bool:
     return bool(int(ds.attrs.get("cascade", 1)))
 
 
-def cascade(panels: dict[str, xr.Dataset]) -> dict[str, list[xr.Dataset]]:
-    """:func:`cycle_branches` with the cascade's levels only: per panel, period 1, 2, 4, … in order."""
-    return {p: [ds for ds in group if in_cascade(ds)] for p, group in cycle_branches(panels).items()}
-
-
 def case_varies(ds: xr.Dataset) -> list[str]:
     """The parameters the cases set (each a coordinate along ``case``)."""
     return str(ds.attrs.get(CASE_VARIES, "")).split()

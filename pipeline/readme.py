@@ -138,19 +138,18 @@ def hopf_block(stores) -> str:
 def _cascades(stores) -> dict[str, tuple[list, str, list[int], list[float]]]:
     """Fig. 23 per panel: its branches in level order, the continuation parameter, and the period multiples
     of the cascade with the parameter value where each begins (the doubled branches' first special points,
-    then the doubling where the last one loses stability)."""
-    groups: dict[str, list] = {}
-    for name, ds in stores["fig23"].items():
-        if ds.attrs.get(D.ROLE) == "cycles":
-            groups.setdefault(name.split("-pd")[0], []).append(ds)
+    then the doubling where the last one loses stability); side branches (a doubled branch that does not double
+    again, e.g. a period-2 bubble) are among the branches but not in the cascade."""
+    groups = D.cycle_branches(stores["fig23"])
     out = {}
     for pname in sorted(groups):
-        group = sorted(groups[pname], key=lambda ds: int(ds.attrs.get("level", 0)))
+        group = groups[pname]
+        levels = [ds for ds in group if D.in_cascade(ds)]
         par = str(group[0].attrs["parameter"])
-        starts = [float(ds[f"special_{par}"].values[0]) for ds in group[1:]]
-        multiples = [int(ds.attrs.get("period_multiple", 2 ** (k + 1))) for k, ds in enumerate(group[1:])]
+        starts = [float(ds[f"special_{par}"].values[0]) for ds in levels[1:]]
+        multiples = [int(ds.attrs.get("period_multiple", 2 ** (k + 1))) for k, ds in enumerate(levels[1:])]
         if starts:
-            last = group[-1]
+            last = levels[-1]
             loses = np.flatnonzero((last.special_kind.values == "period_doubling")
                                    & (last.special_unstable_after.values > last.special_unstable_before.values))
             loses = loses[loses > 0]
