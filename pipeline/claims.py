@@ -29,6 +29,7 @@ from fistage.params import Params
 from fistage.sections import at_crossings, distinct_counts, upward_crossings
 
 from . import dataset as D
+from .analyses import cycles as cycle_store
 
 # -- thresholds: every number a claim is held to ----------------------------------------------------
 OSCILLATING = 1e-4   # m/s: tail amplitude of ε̇ of a sustained oscillation at v_r = 10 mm/s
@@ -686,7 +687,7 @@ def _branches(stores, panel=None, cascade=False):
     """The stored limit-cycle branches of Fig. 23 (of one panel: it and its doubled branches; with ``cascade``
     the levels of its cascade only, side branches such as a period-2 bubble left out)."""
     return {name: ds for name, ds in stores["fig23"].items() if ds.attrs.get(D.ROLE) == "cycles"
-            and (panel is None or name.split("-pd")[0] == panel) and (not cascade or D.in_cascade(ds))}
+            and (panel is None or name.split("-pd")[0] == panel) and (not cascade or cycle_store.in_cascade(ds))}
 
 
 def fig23_trivial_multiplier(stores) -> Verdict:

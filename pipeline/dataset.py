@@ -215,26 +215,6 @@ def role(panels: dict[str, xr.Dataset], name: str) -> xr.Dataset:
     return found[0]
 
 
-def cycle_branches(panels: dict[str, xr.Dataset]) -> dict[str, list[xr.Dataset]]:
-    """The stored limit-cycle branches (role ``cycles``) by panel (``<panel>``, ``<panel>-pd1``, …,
-    ``<panel>-pd1-side1``, …), each panel's by level (period 1, 2, 4, …), the cascade's before the side branches
-    of the same level (:func:`in_cascade`)."""
-    by_panel: dict[str, list[xr.Dataset]] = {}
-    for name, ds in panels.items():
-        if ds.attrs.get(ROLE) == "cycles":
-            by_panel.setdefault(name.split("-pd")[0], []).append(ds)
-    for group in by_panel.values():
-        group.sort(key=lambda ds: (int(ds.attrs.get("level", 0)), not in_cascade(ds)))
-    return by_panel
-
-
-def in_cascade(ds: xr.Dataset) -> bool:
-    """A stored limit-cycle branch is a level of the cascade (the Hopf branch, or a doubled branch that the
-    cascade goes on from), not a side branch (a doubled branch that does not double again, e.g. a bubble);
-    stores written before the attribute hold the cascade only."""
-    return bool(int(ds.attrs.get("cascade", 1)))
-
-
 def case_varies(ds: xr.Dataset) -> list[str]:
     """The parameters the cases set (each a coordinate along ``case``)."""
     return str(ds.attrs.get(CASE_VARIES, "")).split()

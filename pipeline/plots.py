@@ -22,6 +22,7 @@ from fistage.params import DEFAULTS  # noqa: E402
 from fistage.sections import at_crossings, distinct_counts, upward_crossings  # noqa: E402
 
 from . import dataset as D  # noqa: E402
+from .analyses import cycles as cycle_store  # noqa: E402
 from .spec import View  # noqa: E402
 
 SYSTEM_TITLES = {"alpha": "System α (rigid stage)", "beta": "System β (with friction isolator)"}
@@ -788,7 +789,7 @@ def _draw_amplitudes(ax, group: list[xr.Dataset], par: str, window=None, legend:
         colour, level = _branch_colour(ds), int(ds.attrs.get("level", 0))
         x, amp, seg = _branch_line(ds, par)
         multiple = int(ds.attrs.get("period_multiple", 2 ** level))
-        side = not D.in_cascade(ds)          # beneath the cascade's lines: where it runs along its parent, both show
+        side = not cycle_store.in_cascade(ds)     # beneath the cascade's lines: along its parent both show
         for i, j, st in _style_runs(seg):
             label = f"period-{multiple} branch" if legend and multiple not in named else None
             named.add(multiple)
@@ -871,7 +872,7 @@ def _cascade_table(ax, group: list[xr.Dataset], par: str) -> None:
     """The period doublings of the cascade (each doubled level's start, and the first loss of stability of the last
     level; side branches left out) with the ratios of successive intervals, in a box at the upper right; nothing
     without a doubled level."""
-    group = [ds for ds in group if D.in_cascade(ds)]
+    group = [ds for ds in group if cycle_store.in_cascade(ds)]
     rows = []
     for ds in group[1:]:
         m = int(ds.attrs.get("period_multiple", 2))
@@ -902,7 +903,7 @@ def branches(panels: dict[str, xr.Dataset], view: View) -> plt.Figure:
     """Limit-cycle branches: amplitude of ε̇ against the continued parameter (top) and the largest nontrivial
     Floquet multiplier modulus (bottom); stable solid, unstable dashed; special points marked and labelled, the
     crowded ones in insets (the panel's ``zoom`` windows) and the doubled branches in colours by period."""
-    by_panel = D.cycle_branches(panels)
+    by_panel = cycle_store.cycle_branches(panels)
     cols = list(by_panel)
     fig, axes = plt.subplots(2, len(cols), figsize=(5.6 * len(cols), 7.0), squeeze=False, sharex="col",
                              constrained_layout=True, gridspec_kw={"height_ratios": [1.7, 1]})

@@ -21,6 +21,7 @@ from fistage import robust
 
 from . import claims
 from . import dataset as D
+from .analyses import cycles as cycle_store
 from .analyses.pareto import Settings
 from .claims import FIG22_DEFAULT, FIG22_VR, lyapunov_case, section_distinct
 from .plots import ATLAS_SLICES, atlas_reductions
@@ -140,11 +141,11 @@ def _cascades(stores) -> dict[str, tuple[list, str, list[int], list[float]]]:
     of the cascade with the parameter value where each begins (the doubled branches' first special points,
     then the doubling where the last one loses stability); side branches (a doubled branch that does not double
     again, e.g. a period-2 bubble) are among the branches but not in the cascade."""
-    groups = D.cycle_branches(stores["fig23"])
+    groups = cycle_store.cycle_branches(stores["fig23"])
     out = {}
     for pname in sorted(groups):
         group = groups[pname]
-        levels = [ds for ds in group if D.in_cascade(ds)]
+        levels = [ds for ds in group if cycle_store.in_cascade(ds)]
         par = str(group[0].attrs["parameter"])
         starts = [float(ds[f"special_{par}"].values[0]) for ds in levels[1:]]
         multiples = [int(ds.attrs.get("period_multiple", 2 ** (k + 1))) for k, ds in enumerate(levels[1:])]
