@@ -29,6 +29,7 @@ import errno
 import fcntl
 import json
 import os
+import re
 import shutil
 import subprocess
 import zlib
@@ -362,6 +363,21 @@ def verify(path: Path) -> list[Damage]:
     return out
 
 
+#: what zarr's local store writes a chunk to before it renames it into place (``<key>.<uuid hex>.partial``)
+UNFINISHED_WRITE = re.compile(r"\.[0-9a-f]{32}\.partial$")
+
+
+def remove_unfinished_writes(path: Path) -> int:
+    """Delete the temporary files of chunk writes a killed run left in the store (zarr writes each chunk to
+    ``<key>.<uuid>.partial`` and renames it; a run killed in between leaves the file, which nothing reads).
+    Called under the store's lock, so no live writer owns them. Returns how many were removed."""
+    found = [f for f in Path(path).rglob("*.partial")
+             if UNFINISHED_WRITE.search(f.name) and f.is_file() and not f.is_symlink()]
+    for f in found:
+        f.unlink()
+    return len(found)
+
+
 def move_aside(path: Path) -> Path:
     """Rename what is at ``path`` (a damaged store, a file, a symlink …) to
     ``<name>.damaged-<UTC time>`` beside it; return the new path. Nothing is deleted."""
@@ -462,6 +478,8 @@ class Store:
         resumable = self._resumable()
         if state.status == "partial" and not resumable:
             return "stale"                          # whatever blocks a complete one was cut into: the same numbers
+        if state.status == "partial":
+            remove_unfinished_writes(self.path)
         damage = verify(self.path)
         if not damage:
             return state.status

@@ -306,3 +306,22 @@ def test_a_stale_store_is_deleted_but_anything_not_made_here_is_moved_aside(refe
     assert (aside / "notes.txt").read_text() == "mine"
     assert science(path) == reference["fig03"][1]
     assert open_complete(path)
+
+
+def test_a_resumed_store_loses_the_unfinished_chunk_writes_of_the_run_that_was_killed(reference, tmp_path, capsys):
+    """A run killed while zarr wrote a chunk leaves that chunk's temporary ``<key>.<uuid>.partial`` file (zarr
+    renames it into place once written). Resuming removes it; the store then equals an uninterrupted one."""
+    ov, path = copy_of(reference, "fig03", tmp_path)
+    root = zarr.open_group(str(path), mode="r+", use_consolidated=False)
+    root.attrs[D.COMPLETE] = 0
+    root["_progress"][D.progress_array("main")][0, 1] = 0           # the block being written when it was killed
+    chunk(path, "margin", 0, 1).unlink()
+    stray = path / "stable" / f"0.1.{'a' * 32}.partial"
+    stray.write_bytes(b"half a chunk")
+    mine = path / "stable" / "notes.partial"                        # not zarr's: left alone
+    mine.write_text("kept")
+    run_stage.compute(api.resolve("fig03", ov))
+    assert "resuming" in capsys.readouterr().out
+    assert not stray.exists() and mine.read_text() == "kept"
+    mine.unlink()
+    assert science(path) == reference["fig03"][1]
