@@ -36,6 +36,7 @@ from . import run as R
 from .analyses.hopf import vertex_distance
 from .cluster import client
 from .conf import compose
+from .readme import marked_blocks, rewrite_blocks
 from .spec import resolve
 
 try:      # optional, for the simulation rows: pip install numbalsoda (the `bench` extra; needs a Fortran compiler)
@@ -813,8 +814,7 @@ README_BLOCKS: dict[str, tuple[str, Callable[[dict], str]]] = {
     "scaling": ("scaling", scaling_block),
 }
 
-_BENCH_BLOCK = re.compile(r"(<!-- bench: (?P<name>[A-Za-z0-9_-]+) -->)(?P<body>.*?)(<!-- /bench: (?P=name) -->)",
-                          re.S)
+_BENCH_BLOCK = marked_blocks("bench")
 
 
 def readme_blocks(path: Path) -> list[str]:
@@ -838,16 +838,8 @@ def update_readme(path: Path, record: dict) -> dict[str, str | None]:
     """Rewrite the bench blocks of ``path`` from ``record``; return each block's new text (None: left as it
     was, its rows not run). A marked block with no writer is an error (ValueError naming it)."""
     readme_blocks(path)
-    text = Path(path).read_text(encoding="utf-8")
     new = render_blocks(record)
-
-    def sub(m):
-        body = new[m["name"]]
-        return m.group(0) if body is None else f"{m.group(1)}\n\n{body}\n\n{m.group(4)}"
-
-    out = _BENCH_BLOCK.sub(sub, text)
-    if out != text:
-        Path(path).write_text(out, encoding="utf-8")
+    rewrite_blocks(path, _BENCH_BLOCK, new, lambda body: f"\n\n{body}\n\n")
     return new
 
 

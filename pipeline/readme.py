@@ -379,7 +379,28 @@ BLOCKS: dict[str, tuple[tuple[str, ...], Callable]] = {
     "pareto": (("fig28",), pareto_block),
 }
 
-_BLOCK = re.compile(r"(<!-- report: (?P<name>[a-z0-9_]+) -->)(?P<body>.*?)(<!-- /report: (?P=name) -->)", re.S)
+def marked_blocks(kind: str) -> re.Pattern:
+    """The README's regenerated passages of one kind: ``<!-- KIND: NAME -->`` … ``<!-- /KIND: NAME -->``
+    (``report`` for :func:`update`, ``bench`` for :func:`pipeline.bench.update_readme`)."""
+    return re.compile(rf"(<!-- {kind}: (?P<name>[A-Za-z0-9_-]+) -->)(?P<body>.*?)(<!-- /{kind}: (?P=name) -->)",
+                      re.S)
+
+
+def rewrite_blocks(path: Path, pattern: re.Pattern, bodies: dict[str, str | None], wrap: Callable) -> None:
+    """Replace the body of every block ``pattern`` finds in ``path`` by ``wrap(bodies[name])``; a block whose body
+    is None (or absent) is left as it was. The file is written only if it changed."""
+    text = Path(path).read_text(encoding="utf-8")
+
+    def sub(m):
+        body = bodies.get(m["name"])
+        return m.group(0) if body is None else f"{m.group(1)}{wrap(body)}{m.group(4)}"
+
+    out = pattern.sub(sub, text)
+    if out != text:
+        Path(path).write_text(out, encoding="utf-8")
+
+
+_BLOCK = marked_blocks("report")
 
 
 def render(stores) -> dict[str, str | None]:
@@ -411,12 +432,5 @@ def update(path: Path, stores) -> dict[str, str | None]:
     if unknown:
         raise ValueError(f"{path}: no writer for the marked block(s) {', '.join(unknown)}")
     new = render(stores)
-
-    def sub(m):
-        body = new[m["name"]]
-        return m.group(0) if body is None else f"{m.group(1)}\n{_fill(body)}\n{m.group(4)}"
-
-    out = _BLOCK.sub(sub, text)
-    if out != text:
-        Path(path).write_text(out, encoding="utf-8")
+    rewrite_blocks(path, _BLOCK, new, lambda body: f"\n{_fill(body)}\n")
     return new
