@@ -686,8 +686,8 @@ BAND_POINTS = 8      # distinct section points in the chaotic band: more than th
 def _branches(stores, panel=None, cascade=False):
     """The stored limit-cycle branches of Fig. 23 (of one panel: it and its doubled branches; with ``cascade``
     the levels of its cascade only, side branches such as a period-2 bubble left out)."""
-    return {name: ds for name, ds in stores["fig23"].items() if ds.attrs.get(D.ROLE) == "cycles"
-            and (panel is None or name.split("-pd")[0] == panel) and (not cascade or cycle_store.in_cascade(ds))}
+    return {str(ds.attrs["branch"]): ds for name, group in cycle_store.cycle_branches(stores["fig23"]).items()
+            if panel in (None, name) for ds in group if not cascade or cycle_store.in_cascade(ds)}
 
 
 def fig23_trivial_multiplier(stores) -> Verdict:

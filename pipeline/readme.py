@@ -165,7 +165,8 @@ def cascade_block(stores) -> str:
     """Fig. 23: how far the trivial Floquet multiplier is from 1 before and past the onset of sticking, each
     branch's special points in branch order, the stable intervals of the period-1 branches and the period
     doublings of the cascade with the ratios of their intervals."""
-    branches = [ds for group, *_ in _cascades(stores).values() for ds in group]
+    cascades = _cascades(stores)
+    branches = [ds for group, *_ in cascades.values() for ds in group]
     smooth = [float(ds.trivial_error.values[~ds.sticking.values].max()) for ds in branches
               if (~ds.sticking.values).any()]
     sticking = [float(ds.trivial_error.values[ds.sticking.values].max()) for ds in branches
@@ -173,7 +174,7 @@ def cascade_block(stores) -> str:
     trivial = (f"the trivial multiplier is 1 within {_g(max(smooth), 2)} before sticking"
                + (f" and within {_g(max(sticking), 2)} past it" if sticking else "") if smooth else "")
     out = [trivial] if trivial else []
-    for group, par, multiples, starts in _cascades(stores).values():
+    for group, par, multiples, starts in cascades.values():
         first = group[0]
         units = first[par].attrs.get("units", "")
         specials = [f"{str(k).replace('_', ' ')} {_g(float(v), 4)}"
@@ -248,10 +249,6 @@ def coexistence_block(stores) -> str:
 _SYMBOL = {"kp": "k_p", "kd": "k_d", "ki": "k_i", "uk": "υ_k", "uc": "υ_c"}
 
 
-def _share(x: float) -> str:
-    return f"{100 * x:.3g} %"
-
-
 def atlas_block(stores) -> str:
     """Fig. 26: the stable share over the atlas, along each dimension (what the figure's top row draws:
     pipeline.plots.atlas_reductions), the largest step of the υ_c share, the kp–kd slices, and the claims'
@@ -269,17 +266,17 @@ def atlas_block(stores) -> str:
         name = key[1]
         share, x = np.asarray(done[key].values, float), st[name].values
         top = int(np.argmax(share))
-        peak = f", its maximum {_share(share[top])} at {_g(x[top])}" if 0 < top < len(x) - 1 else ""
-        rows.append(f"{_SYMBOL.get(name, name)} from {_share(share[0])} at {_g(x[0])} to {_share(share[-1])} at "
+        peak = f", its maximum {_pct(share[top], 3)} at {_g(x[top])}" if 0 < top < len(x) - 1 else ""
+        rows.append(f"{_SYMBOL.get(name, name)} from {_pct(share[0], 3)} at {_g(x[0])} to {_pct(share[-1], 3)} at "
                     f"{_g(x[-1])}{peak}")
-    text = (f"Fig. 26's store: {_share(float(done['total']))} of the {_g(st.size)} designs are stable. The stable "
+    text = (f"Fig. 26's store: {_pct(float(done['total']), 3)} of the {_g(st.size)} designs are stable. The stable "
             "share along each dimension, over all values of the other four: " + "; ".join(rows))
     if "uc" in st.dims:
         share, x = np.asarray(done[("share", "uc")].values, float), st.uc.values
         j = int(np.argmax(np.diff(share)))
         cfi = float(D.params(ds).cfi)
-        text += (f". The share's largest step along υ_c is from {_share(share[j])} at {_g(x[j])} to "
-                 f"{_share(share[j + 1])} at {_g(x[j + 1])} (c_fi = {_g(x[j + 1] * cfi)} N·s/m)")
+        text += (f". The share's largest step along υ_c is from {_pct(share[j], 3)} at {_g(x[j])} to "
+                 f"{_pct(share[j + 1], 3)} at {_g(x[j + 1])} (c_fi = {_g(x[j + 1] * cfi)} N·s/m)")
     ranges = ", ".join(f"{_SYMBOL[n]} {_g(lo)}–{_g(hi)}" for n, (lo, hi) in claims.FIG09_RANGE.items())
     text += (f". The k_d share at the largest k_d is {_g(claims.atlas_kd_rises_then_falls(stores).evidence, 2)} of its "
              f"peak; over Fig. 9's ranges ({ranges}) the share grows by ×{_g(claims.atlas_fi_widens(stores).evidence)} "
@@ -288,7 +285,7 @@ def atlas_block(stores) -> str:
     for key in slices:
         da = done[key]
         fixed = ", ".join(f"{_SYMBOL.get(d, d)} = {_g(float(da[d]))}" for d in ("ki", "uk", "uc") if d in da.coords)
-        parts.append(f"{_share(float(da.mean()))} at {fixed}")
+        parts.append(f"{_pct(float(da.mean()), 3)} at {fixed}")
     text += ". Stable share of the k_p–k_d slices (nearest grid values): " + "; ".join(parts)
     compared, differ, members = claims.atlas_fig09_comparison(stores)
     compared = f"{compared:,}".replace(",", " ")
@@ -312,7 +309,7 @@ def robust_block(stores) -> str:
             sub = ds.sel(system=system)
             rows.append(f"| {_SYSTEM.get(str(system), str(system))}, {control} (`{name}`) | "
                         f"{_SYMBOL.get(x, x)}–{_SYMBOL.get(y, y)} | {sub.sizes[x]} × {sub.sizes[y]} | "
-                        f"{_share(float(sub.stable.mean()))} | {_share(float(sub.stable_robust.mean()))} |")
+                        f"{_pct(float(sub.stable.mean()), 3)} | {_pct(float(sub.stable_robust.mean()), 3)} |")
     near, total = 0, 0
     for _, sub, _ in claims._robust_panels(stores):
         differ = (sub.stable & ~sub.stable_robust).values
