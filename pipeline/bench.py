@@ -563,11 +563,16 @@ def _same_bytes(a: Path, b: Path) -> bool:
     return files(a) == files(b)
 
 
-def run_scaling(figure: str = "fig12", repeats: int = 1, overrides: tuple = ()) -> list[dict]:
+def run_scaling(figure: str = "fig12", repeats: int = 1, overrides: tuple = (), resolution: int | None = None
+                ) -> list[dict]:
     """Fig. 12's task stage on 1 and on 2 worker processes, alternating, each run into a fresh store:
     workers writing their own regions (the pipeline's way on a local cluster) and, beside it, every block
-    travelling back to be written here. Agreement: every store byte for byte that of the first."""
+    travelling back to be written here. Agreement: every store byte for byte that of the first.
+    ``resolution``: every axis of every panel at that many points (``figure.resolution``); None: the config's."""
     import tempfile  # noqa: PLC0415
+
+    if resolution is not None:
+        overrides = (*overrides, f"figure.resolution={int(resolution)}")
 
     times: dict[tuple[int, bool], float] = {}
     with tempfile.TemporaryDirectory(prefix="fistage-bench-") as tmp:
@@ -580,10 +585,11 @@ def run_scaling(figure: str = "fig12", repeats: int = 1, overrides: tuple = ()) 
                     times[n, write] = min(times.get((n, write), np.inf), dt)
                     first = first or path
                     same &= _same_bytes(first, path)
-    return scaling_rows(figure, times, same, repeats)
+    return scaling_rows(figure, times, same, repeats, resolution)
 
 
-def scaling_rows(figure: str, times: dict[tuple[int, bool], float], same: bool, repeats: int) -> list[dict]:
+def scaling_rows(figure: str, times: dict[tuple[int, bool], float], same: bool, repeats: int,
+                 resolution: int | None = None) -> list[dict]:
     """:func:`run_scaling`'s rows from its times (s) by (workers, workers write) and whether the stores agree."""
     results = []
     for write, how in ((True, "workers write their regions"), (False, "blocks written by the client")):
@@ -593,7 +599,7 @@ def scaling_rows(figure: str, times: dict[tuple[int, bool], float], same: bool, 
             "ratio": times[1, write] / times[2, write], "agreement": float(same),
             "agreement_of": "every store byte for byte the same (chunks and array metadata)",
             "seconds": {"1 worker": times[1, write], "2 workers": times[2, write]}, "points": figure,
-            "repeats": repeats})
+            "repeats": repeats, "resolution": resolution})
     return results
 
 
@@ -798,7 +804,9 @@ def scaling_block(record: dict) -> str:
                      "yes" if r["agreement"] == 1 else "NO"])
     if first is None:
         return ""
-    return (f"The task stage of `{first['points']}` (every block computed and written into a fresh store; the "
+    size = ("" if first.get("resolution") is None
+            else f" at `figure.resolution={first['resolution']}` (every axis of every panel at that many points)")
+    return (f"The task stage of `{first['points']}`{size} (every block computed and written into a fresh store; the "
             "cluster started and its workers' kernels loaded before the clock starts) on 1 and on 2 worker "
             f"processes, the fastest of {first['repeats']} run(s) of each, alternating.\n\n"
             + _table([f"{first['points']} task stage", "1 worker", "2 workers", "ratio",
@@ -857,6 +865,8 @@ def main(argv=None) -> None:
                     help="also Fig. 12's task stage on 1 and 2 worker processes (a few minutes)")
     ap.add_argument("--scaling-repeats", type=int, default=1, help="runs of each, alternating (the fastest kept)")
     ap.add_argument("--only-scaling", action="store_true", help="only the scaling rows")
+    ap.add_argument("--scaling-resolution", type=int, default=None,
+                    help="the scaling runs' figure.resolution (points per axis; default: the config's own)")
     ap.add_argument("--hopf-repeats", type=int, default=HOPF_REPEATS,
                     help="runs of each Hopf route and continuation, interleaved (the fastest kept)")
     ap.add_argument("--out", type=Path, default=Path("outputs/bench/results.json"))
@@ -891,7 +901,9 @@ def main(argv=None) -> None:
                             min(args.sim_baseline_points, args.sim_points), horizon_tn=args.sim_horizon)
     if args.hopf_side > 0 and not args.only_scaling:
         results += measured("hopf", run_hopf, args.hopf_side, args.hopf_repeats)
-    scaling = (measured("scaling", run_scaling, repeats=args.scaling_repeats)
+    if args.scaling_resolution is not None and args.scaling_resolution < 2:
+        ap.error(f"--scaling-resolution must be at least 2, not {args.scaling_resolution}")
+    scaling = (measured("scaling", run_scaling, repeats=args.scaling_repeats, resolution=args.scaling_resolution)
                if args.scaling or args.only_scaling else [])
     width = max((len(r["name"]) for r in results), default=10)
     print(f"{'benchmark':<{width}}  {'rate/s':>12}  {'baseline/s':>11}  {'ratio':>8}  agreement")

@@ -202,13 +202,16 @@ def test_only_scaling_writes_the_scaling_block_alone(tmp_path, monkeypatch):
     """The --only-scaling path from the run to the README (the task stages themselves take minutes: stood in for
     by rows of given times, built as run_scaling builds them)."""
     times = {(1, True): 30.0, (2, True): 16.0, (1, False): 31.0, (2, False): 20.0}
-    monkeypatch.setattr(bench, "run_scaling", lambda repeats: bench.scaling_rows("fig12", times, True, repeats))
+    monkeypatch.setattr(bench, "run_scaling", lambda repeats, resolution: bench.scaling_rows(
+        "fig12", times, True, repeats, resolution))
     out, readme = tmp_path / "results.json", tmp_path / "README.md"
     readme.write_text(marked(bench.README_BLOCKS))
-    bench.main(["--only-scaling", "--scaling-repeats", "2", "--out", str(out), "--readme", str(readme)])
+    bench.main(["--only-scaling", "--scaling-repeats", "2", "--scaling-resolution", "48", "--out", str(out),
+                "--readme", str(readme)])
     record, text = json.loads(out.read_text()), readme.read_text()
     assert list(record["groups"]) == ["scaling"] and all(r["group"] == "scaling" for r in record["results"])
     assert "--only-scaling --scaling-repeats 2" in block(text, "scaling") and "fastest of 2 run(s)" in text
+    assert "`figure.resolution=48`" in block(text, "scaling") and record["results"][0]["resolution"] == 48
     assert table_rows(block(text, "scaling"))["workers write their regions"] == ["30 s", "16 s", "1.88×", "met", "yes"]
     for name in set(bench.README_BLOCKS) - {"scaling"}:
         assert block(text, name) == f"\n{UNTOUCHED}\n"
@@ -258,3 +261,10 @@ def test_the_interleaved_timer_runs_each_function_the_same_count_in_alternating_
     assert all(0 <= t < 1 for t in best.values())
     with pytest.raises(ValueError, match="at least 1"):
         bench._best_times({"a": lambda: None}, 0)
+
+
+def test_a_scaling_resolution_below_two_is_refused_before_anything_is_measured(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        bench.main(["--only-scaling", "--scaling-resolution", "1", "--out", str(tmp_path / "r.json")])
+    assert "--scaling-resolution must be at least 2, not 1" in capsys.readouterr().err
+    assert not (tmp_path / "r.json").exists()
