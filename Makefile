@@ -64,8 +64,8 @@ atlas: | $(STAMP)
 	$(PY) -m pipeline.plot figure=fig26 $(ARGS)
 endif
 
-# The suite on both cores (pytest-xdist; each test file whole on one worker, in its order, each worker with
-# a numba cache of its own: tests/conftest.py). TEST_WORKERS=0 runs it in one process.
+# The suite on both cores (pytest-xdist; each test file whole on one worker, in its order; the workers share
+# numba's cache, each kernel compiled by one process: fistage.compilelock). TEST_WORKERS=0 runs it in one process.
 TEST_WORKERS ?= 2
 test: $(STAMP)
 	$(PY) -m ruff check .

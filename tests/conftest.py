@@ -2,17 +2,12 @@ import os
 import sys
 from pathlib import Path
 
-if os.environ.get("PYTEST_XDIST_WORKER"):
-    # numba's on-disk cache is not safe for two processes compiling the same function at once (each numbers
-    # the object files of its own specialisations, so one can overwrite the other's): under pytest-xdist every
-    # worker, and what it starts, compiles into a cache of its own. Set before anything imports numba.
-    os.environ.setdefault("NUMBA_CACHE_DIR", str(Path(__file__).resolve().parent.parent / ".numba-cache"
-                                                 / os.environ["PYTEST_XDIST_WORKER"]))
-
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
+# Under pytest-xdist both workers, and every process they start, share numba's cache beside the sources:
+# fistage.compilelock has each kernel compiled by one process while any other that needs it waits and loads it.
 from fistage.params import Params  # noqa: E402
 
 

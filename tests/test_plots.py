@@ -6,7 +6,10 @@ import pytest
 
 from pipeline import conf, plots
 
-FIGURES = conf.figures()
+# last figure first: tests/test_claims.py computes the coarse figures first to last, and under pytest-xdist the two
+# files usually run at once on the two workers; in opposite orders each computes half the figures, instead of
+# one waiting on the store lock for every figure the other is computing (Fig. 25: minutes)
+FIGURES = conf.figures()[::-1]
 
 
 @pytest.mark.parametrize("name", FIGURES)
