@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from . import kernels
+from . import kernels, vec4
 
 FINISHED, DIVERGED, STEP_UNDERFLOW, NOT_FINITE, BUDGET = 0, 1, 2, 3, 4
 STATUS_NAMES = {FINISHED: "finished", DIVERGED: "diverged", STEP_UNDERFLOW: "step size underflow",
@@ -557,6 +557,7 @@ def integrate_each(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
 #: lanes, all 8 or the first 4 (a loop of run-time length w leaves w mod 8 lanes to a scalar remainder loop,
 #: so with w < 8 nothing was vectorised), or 1 when one is left.
 LANES = 8
+VECTOR_ONE = False
 _NMAX, _SMAX = 6, 8                    # the most states and stages a lane has room for
 # rows of V: parameters, y, y_new (stage points on the way), f(y), f(y_new), a stage right-hand side, atol,
 # the stages k (_SMAX × _NMAX), the Jacobian's entries, W's numbers, and one row each of: a_z and ∂a_z/∂v at y
@@ -881,6 +882,204 @@ def _lanes_step(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_erro
     _lanes_rhs(system, V, _OYN, _OF1, True, 0, nl)   # f(y_new), a_z at y_new: used if accepted
 
 
+# --- The lanes' step on AVX2 vectors ---------------------------------------------------------------------------
+#
+# :func:`_lanes_step` written on :data:`fistage.vec4.F4` (four lanes in one AVX2 register), groups of four lanes at
+# offsets o = 0, 4: the same expressions, operation for operation (vec4's operations are the element-wise IEEE
+# ones, no reassociation, no fused multiply–add), so every lane's numbers are bit for bit those of the scalar
+# loops. Lanes from w on compute on whatever they hold, and what they compute is never read; their exponentials
+# are skipped.
+
+@njit(cache=True, inline="always")
+def _ld(V, row, o):
+    return vec4.load(V, row * LANES + o)
+
+
+@njit(cache=True, inline="always")
+def _st(V, row, o, x):
+    vec4.store(V, row * LANES + o, x)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _vrhs(system, V, ox, oout, keep, nl, w):
+    """:func:`_lanes_rhs` of lanes 0…nl−1 (nl a multiple of 4; exponentials of lanes below w only)."""
+    iv = 2 if system == kernels.ALPHA else 4
+    for o in range(0, nl, 4):
+        vr, vs = _ld(V, _OP + kernels.VR, o), _ld(V, _OP + kernels.VS, o)
+        ex = vec4.vexp(-(((_ld(V, ox + iv, o) + vr) / vs) * ((_ld(V, ox + iv, o) + vr) / vs)), min(4, w - o))
+        z = _ld(V, ox + iv + 1, o)
+        v = _ld(V, ox + iv, o) + vr
+        fc, s0 = _ld(V, _OP + kernels.FC, o), _ld(V, _OP + kernels.S0, o)
+        fk = fc + (_ld(V, _OP + kernels.FS, o) - fc) * ex
+        g = fk / s0
+        az = abs(v) / g
+        zdot = v - az * z
+        ff = s0 * z + _ld(V, _OP + kernels.S1, o) * zdot + _ld(V, _OP + kernels.S2, o) * v
+        if keep:
+            _st(V, _OAZ1, o, az)
+            _st(V, _ODAZ1, o, vec4.sign(v) * (g * (vs * vs) + 2.0 * v * v * (g - fc / s0)) / (g * g * (vs * vs)))
+        ei, e = _ld(V, ox, o), _ld(V, ox + 1, o)
+        if system == kernels.ALPHA:
+            de = _ld(V, ox + 2, o)
+            u = -ei - _ld(V, _OP + kernels.KP, o) * e - _ld(V, _OP + kernels.KD, o) * de
+            _st(V, oout, o, _ld(V, _OP + kernels.KI, o) * e)
+            _st(V, oout + 1, o, de)
+            _st(V, oout + 2, o, (-ff + u) / (_ld(V, _OP + kernels.MT, o) + _ld(V, _OP + kernels.MB, o)))
+            _st(V, oout + 3, o, zdot)
+        else:
+            eb, de, deb = _ld(V, ox + 2, o), _ld(V, ox + 3, o), _ld(V, ox + 4, o)
+            ffi = _ld(V, _OP + kernels.KFI, o) * (eb - e) + _ld(V, _OP + kernels.CFI, o) * (deb - de)
+            u = -ei - _ld(V, _OP + kernels.KP, o) * e - _ld(V, _OP + kernels.KD, o) * de
+            _st(V, oout, o, _ld(V, _OP + kernels.KI, o) * e)
+            _st(V, oout + 1, o, de)
+            _st(V, oout + 2, o, deb)
+            _st(V, oout + 3, o, (ffi + u) / _ld(V, _OP + kernels.MT, o))
+            _st(V, oout + 4, o, (-ffi - ff) / _ld(V, _OP + kernels.MB, o))
+            _st(V, oout + 5, o, zdot)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _vfactor(system, V, gamma, nl):
+    """:func:`_lanes_factor` of lanes 0…nl−1."""
+    for o in range(0, nl, 4):
+        c = 1.0 / (gamma * _ld(V, _OH, o))
+        ic = 1.0 / c
+        az, daz = _ld(V, _OAZ0, o), _ld(V, _ODAZ0, o)
+        s1, s2 = _ld(V, _OP + kernels.S1, o), _ld(V, _OP + kernels.S2, o)
+        if system == kernels.ALPHA:
+            azv = 1.0 - _ld(V, _OY + 3, o) * daz
+            m = _ld(V, _OP + kernels.MT, o) + _ld(V, _OP + kernels.MB, o)
+            j22 = -(_ld(V, _OP + kernels.KD, o) + s2 + s1 * azv) / m
+            j23 = -(_ld(V, _OP + kernels.S0, o) - s1 * az) / m
+            j33 = -az
+            _st(V, _OJ + A22, o, j22)
+            _st(V, _OJ + A23, o, j23)
+            _st(V, _OJ + A32, o, azv)
+            _st(V, _OJ + A33, o, j33)
+            d = 1.0 / (c - j33)
+            a = (-_ld(V, _OJ + A20, o) * _ld(V, _OP + kernels.KI, o) * ic * ic - _ld(V, _OJ + A21, o) * ic + c - j22
+                 - j23 * azv * d)
+            _st(V, _OW + _WC, o, c)
+            _st(V, _OW + _WIC, o, ic)
+            _st(V, _OW + _WD, o, d)
+            _st(V, _OW + _W0, o, 1.0 / a)
+            _st(V, _OW + _WDET, o, a)
+        else:
+            azv = 1.0 - _ld(V, _OY + 5, o) * daz
+            mb = _ld(V, _OP + kernels.MB, o)
+            j44 = -(_ld(V, _OP + kernels.CFI, o) + s2 + s1 * azv) / mb
+            j45 = -(_ld(V, _OP + kernels.S0, o) - s1 * az) / mb
+            j55 = -az
+            _st(V, _OJ + B44, o, j44)
+            _st(V, _OJ + B45, o, j45)
+            _st(V, _OJ + B54, o, azv)
+            _st(V, _OJ + B55, o, j55)
+            d = 1.0 / (c - j55)
+            a33 = -_ld(V, _OJ + B30, o) * _ld(V, _OP + kernels.KI, o) * ic * ic - _ld(V, _OJ + B31, o) * ic + c - _ld(
+                V, _OJ + B33, o)
+            a34 = -_ld(V, _OJ + B32, o) * ic - _ld(V, _OJ + B34, o)
+            a43 = -_ld(V, _OJ + B41, o) * ic - _ld(V, _OJ + B43, o)
+            a44 = -_ld(V, _OJ + B42, o) * ic + c - j44 - j45 * azv * d
+            det = a33 * a44 - a34 * a43
+            _st(V, _OW + _WC, o, c)
+            _st(V, _OW + _WIC, o, ic)
+            _st(V, _OW + _WD, o, d)
+            _st(V, _OW + _W0, o, a44 / det)
+            _st(V, _OW + _W1, o, -a34 / det)
+            _st(V, _OW + _W2, o, -a43 / det)
+            _st(V, _OW + _W3, o, a33 / det)
+            _st(V, _OW + _WDET, o, det)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _vsolve(system, V, nl):
+    """:func:`_lanes_solve` of lanes 0…nl−1."""
+    for o in range(0, nl, 4):
+        ic, d = _ld(V, _OW + _WIC, o), _ld(V, _OW + _WD, o)
+        ki = _ld(V, _OP + kernels.KI, o)
+        if system == kernels.ALPHA:
+            r0, r1, r2, r3 = _ld(V, _OR, o), _ld(V, _OR + 1, o), _ld(V, _OR + 2, o), _ld(V, _OR + 3, o)
+            j20 = _ld(V, _OJ + A20, o)
+            rhs2 = (r2 + j20 * r0 * ic + j20 * ki * r1 * ic * ic + _ld(V, _OJ + A21, o) * r1 * ic
+                    + _ld(V, _OJ + A23, o) * r3 * d)
+            k2 = rhs2 * _ld(V, _OW + _W0, o)
+            k1 = (r1 + k2) * ic
+            _st(V, _OR, o, (r0 + ki * k1) * ic)
+            _st(V, _OR + 1, o, k1)
+            _st(V, _OR + 3, o, (r3 + _ld(V, _OJ + A32, o) * k2) * d)
+            _st(V, _OR + 2, o, k2)
+        else:
+            r0, r1, r2 = _ld(V, _OR, o), _ld(V, _OR + 1, o), _ld(V, _OR + 2, o)
+            r3, r4, r5 = _ld(V, _OR + 3, o), _ld(V, _OR + 4, o), _ld(V, _OR + 5, o)
+            rhs3 = (r3 + _ld(V, _OJ + B30, o) * (r0 * ic + ki * r1 * ic * ic) + _ld(V, _OJ + B31, o) * r1 * ic
+                    + _ld(V, _OJ + B32, o) * r2 * ic)
+            rhs4 = (r4 + _ld(V, _OJ + B41, o) * r1 * ic + _ld(V, _OJ + B42, o) * r2 * ic
+                    + _ld(V, _OJ + B45, o) * r5 * d)
+            k3 = _ld(V, _OW + _W0, o) * rhs3 + _ld(V, _OW + _W1, o) * rhs4
+            k4 = _ld(V, _OW + _W2, o) * rhs3 + _ld(V, _OW + _W3, o) * rhs4
+            k1 = (r1 + k3) * ic
+            _st(V, _OR, o, (r0 + ki * k1) * ic)
+            _st(V, _OR + 1, o, k1)
+            _st(V, _OR + 2, o, (r2 + k4) * ic)
+            _st(V, _OR + 5, o, (r5 + _ld(V, _OJ + B54, o) * k4) * d)
+            _st(V, _OR + 3, o, k3)
+            _st(V, _OR + 4, o, k4)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl, w):
+    """:func:`_lanes_step` of lanes 0…nl−1 (nl a multiple of 4) on vectors; exponentials of lanes below w only."""
+    _vfactor(system, V, gamma, nl)
+    for st in range(s):
+        if st == 0:
+            for i in range(n):
+                for o in range(0, nl, 4):
+                    _st(V, _OR + i, o, _ld(V, _OF0 + i, o))
+        else:
+            for i in range(n):
+                for o in range(0, nl, 4):
+                    if chain[st]:              # the previous stage point + k_{i−1}
+                        acc = _ld(V, _OYN + i, o) + _ld(V, _OK + (st - 1) * _NMAX + i, o)
+                    else:                      # y + Σ_j a_ij·k_j
+                        acc = _ld(V, _OY + i, o)
+                        for j in range(st):
+                            acc = acc + A[st, j] * _ld(V, _OK + j * _NMAX + i, o)
+                    _st(V, _OYN + i, o, acc)
+            _vrhs(system, V, _OYN, _OR, False, nl, w)
+            for i in range(n):                 # + Σ_j (c_ij/h)·k_j
+                for o in range(0, nl, 4):
+                    acc = vec4.splat(0.0)
+                    for j in range(st):
+                        acc = acc + C[st, j] * _ld(V, _OK + j * _NMAX + i, o)
+                    _st(V, _OR + i, o, _ld(V, _OR + i, o) + acc / _ld(V, _OH, o))
+        _vsolve(system, V, nl)
+        for i in range(n):
+            for o in range(0, nl, 4):
+                _st(V, _OK + st * _NMAX + i, o, _ld(V, _OR + i, o))
+    for o in range(0, nl, 4):
+        err = vec4.splat(0.0)
+        for i in range(n):
+            ks = _OK + (s - 1) * _NMAX + i
+            if last:                           # y_new: the last stage point + k_s
+                yn = _ld(V, _OYN + i, o) + _ld(V, ks, o)
+            else:
+                yn = _ld(V, _OY + i, o)
+                for j in range(s):
+                    yn = yn + B[j] * _ld(V, _OK + j * _NMAX + i, o)
+            _st(V, _OYN + i, o, yn)
+            if unit_error:                     # the error estimate: k_s
+                est = _ld(V, ks, o)
+            else:
+                est = vec4.splat(0.0)
+                for j in range(s):
+                    est = est + E[j] * _ld(V, _OK + j * _NMAX + i, o)
+            sc = _ld(V, _OATOL + i, o) + rtol * vec4.vmax(abs(_ld(V, _OY + i, o)), abs(yn))
+            q = est / sc
+            err = err + q * q
+        _st(V, _OERR, o, vec4.vsqrt(err / n))
+    _vrhs(system, V, _OYN, _OF1, True, nl, w)   # f(y_new), a_z at y_new: used if accepted
+
+
 @njit(cache=True, _nrt=False, error_model="numpy")
 def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
                      deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, V, T, HMIN,
@@ -913,10 +1112,8 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
         # the step, every lane: W = I/(γh) − J at y, the stages, y_new and the error norm. Over a constant
         # number of lanes, LANES or half of it (whole AVX2 vectors, no scalar remainder loop), unless one is
         # left; the lanes from w on hold a copy of a trajectory or nothing, and what they compute is never read
-        if w > LANES // 2:
-            _lanes_step(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES)
-        elif w > 1:
-            _lanes_step(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES // 2)
+        if w > 1 or VECTOR_ONE:
+            _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES if w > 4 else 4, w)
         else:
             _lanes_step(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, 1)
         # after the step, per lane: the verdict, samples, the divergence test
