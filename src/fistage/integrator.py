@@ -557,7 +557,6 @@ def integrate_each(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
 #: lanes, all 8 or the first 4 (a loop of run-time length w leaves w mod 8 lanes to a scalar remainder loop,
 #: so with w < 8 nothing was vectorised), or 1 when one is left.
 LANES = 8
-VECTOR_ONE = False
 _NMAX, _SMAX = 6, 8                    # the most states and stages a lane has room for
 # rows of V: parameters, y, y_new (stage points on the way), f(y), f(y_new), a stage right-hand side, atol,
 # the stages k (_SMAX × _NMAX), the Jacobian's entries, W's numbers, and one row each of: a_z and ∂a_z/∂v at y
@@ -683,86 +682,6 @@ def _lane_jacobian_constants(system, V, r):
         V[_ix(_OJ + B43, r)] = c / mb
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _lanes_factor(system, V, gamma, w):
-    """:func:`factor_w` of every lane with a fresh Jacobian from a_z, ∂a_z/∂v kept at y (rows _OAZ0, _ODAZ0):
-    the same operations; W's numbers into rows _OW + …, with a (α) or det (β) for the singularity test."""
-    alpha = system == kernels.ALPHA
-    for r in range(w if alpha else 0):
-        c = 1.0 / (gamma * V[_ix(_OH, r)])
-        ic = 1.0 / c
-        az, daz = V[_ix(_OAZ0, r)], V[_ix(_ODAZ0, r)]
-        azv = 1.0 - V[_ix(_OY + 3, r)] * daz
-        m = _p(V, kernels.MT, r) + _p(V, kernels.MB, r)
-        j22 = -(_p(V, kernels.KD, r) + _p(V, kernels.S2, r) + _p(V, kernels.S1, r) * azv) / m
-        j23 = -(_p(V, kernels.S0, r) - _p(V, kernels.S1, r) * az) / m
-        j33 = -az
-        V[_ix(_OJ + A22, r)], V[_ix(_OJ + A23, r)], V[_ix(_OJ + A32, r)], V[_ix(_OJ + A33, r)] = j22, j23, azv, j33
-        d = 1.0 / (c - j33)
-        a = (-V[_ix(_OJ + A20, r)] * _p(V, kernels.KI, r) * ic * ic - V[_ix(_OJ + A21, r)] * ic + c - j22
-             - j23 * azv * d)
-        V[_ix(_OW + _WC, r)], V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)] = c, ic, d
-        V[_ix(_OW + _W0, r)], V[_ix(_OW + _WDET, r)] = 1.0 / a, a
-    for r in range(0 if alpha else w):
-        c = 1.0 / (gamma * V[_ix(_OH, r)])
-        ic = 1.0 / c
-        az, daz = V[_ix(_OAZ0, r)], V[_ix(_ODAZ0, r)]
-        azv = 1.0 - V[_ix(_OY + 5, r)] * daz
-        mb = _p(V, kernels.MB, r)
-        j44 = -(_p(V, kernels.CFI, r) + _p(V, kernels.S2, r) + _p(V, kernels.S1, r) * azv) / mb
-        j45 = -(_p(V, kernels.S0, r) - _p(V, kernels.S1, r) * az) / mb
-        j55 = -az
-        V[_ix(_OJ + B44, r)], V[_ix(_OJ + B45, r)], V[_ix(_OJ + B54, r)], V[_ix(_OJ + B55, r)] = j44, j45, azv, j55
-        d = 1.0 / (c - j55)
-        a33 = -V[_ix(_OJ + B30, r)] * _p(V, kernels.KI, r) * ic * ic - V[_ix(_OJ + B31, r)] * ic + c - V[
-            _ix(_OJ + B33, r)]
-        a34 = -V[_ix(_OJ + B32, r)] * ic - V[_ix(_OJ + B34, r)]
-        a43 = -V[_ix(_OJ + B41, r)] * ic - V[_ix(_OJ + B43, r)]
-        a44 = -V[_ix(_OJ + B42, r)] * ic + c - j44 - j45 * azv * d
-        det = a33 * a44 - a34 * a43
-        V[_ix(_OW + _WC, r)], V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)] = c, ic, d
-        V[_ix(_OW + _W0, r)], V[_ix(_OW + _W1, r)] = a44 / det, -a34 / det
-        V[_ix(_OW + _W2, r)], V[_ix(_OW + _W3, r)] = -a43 / det, a33 / det
-        V[_ix(_OW + _WDET, r)] = det
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _lanes_solve(system, V, w):
-    """:func:`solve_w` of every lane in place on rows _OR + …: the same operations."""
-    alpha = system == kernels.ALPHA
-    for r in range(w if alpha else 0):
-        ic, d = V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)]
-        ki = _p(V, kernels.KI, r)
-        r0, r1, r2, r3 = V[_ix(_OR, r)], V[_ix(_OR + 1, r)], V[_ix(_OR + 2, r)], V[_ix(_OR + 3, r)]
-        j20 = V[_ix(_OJ + A20, r)]
-        rhs2 = (r2 + j20 * r0 * ic + j20 * ki * r1 * ic * ic + V[_ix(_OJ + A21, r)] * r1 * ic
-                + V[_ix(_OJ + A23, r)] * r3 * d)
-        k2 = rhs2 * V[_ix(_OW + _W0, r)]
-        k1 = (r1 + k2) * ic
-        V[_ix(_OR, r)] = (r0 + ki * k1) * ic
-        V[_ix(_OR + 1, r)] = k1
-        V[_ix(_OR + 3, r)] = (r3 + V[_ix(_OJ + A32, r)] * k2) * d
-        V[_ix(_OR + 2, r)] = k2
-    for r in range(0 if alpha else w):
-        ic, d = V[_ix(_OW + _WIC, r)], V[_ix(_OW + _WD, r)]
-        ki = _p(V, kernels.KI, r)
-        r0, r1, r2 = V[_ix(_OR, r)], V[_ix(_OR + 1, r)], V[_ix(_OR + 2, r)]
-        r3, r4, r5 = V[_ix(_OR + 3, r)], V[_ix(_OR + 4, r)], V[_ix(_OR + 5, r)]
-        rhs3 = (r3 + V[_ix(_OJ + B30, r)] * (r0 * ic + ki * r1 * ic * ic) + V[_ix(_OJ + B31, r)] * r1 * ic
-                + V[_ix(_OJ + B32, r)] * r2 * ic)
-        rhs4 = (r4 + V[_ix(_OJ + B41, r)] * r1 * ic + V[_ix(_OJ + B42, r)] * r2 * ic
-                + V[_ix(_OJ + B45, r)] * r5 * d)
-        k3 = V[_ix(_OW + _W0, r)] * rhs3 + V[_ix(_OW + _W1, r)] * rhs4
-        k4 = V[_ix(_OW + _W2, r)] * rhs3 + V[_ix(_OW + _W3, r)] * rhs4
-        k1 = (r1 + k3) * ic
-        V[_ix(_OR, r)] = (r0 + ki * k1) * ic
-        V[_ix(_OR + 1, r)] = k1
-        V[_ix(_OR + 2, r)] = (r2 + k4) * ic
-        V[_ix(_OR + 5, r)] = (r5 + V[_ix(_OJ + B54, r)] * k4) * d
-        V[_ix(_OR + 3, r)] = k3
-        V[_ix(_OR + 4, r)] = k4
-
-
 @njit(cache=True, error_model="numpy")
 def _lane_start(system, q, lane, V, P, y0, atol, t_end, ts, out, h0, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ):
     """Trajectory ``q`` takes lane ``lane``: what :func:`integrate` does before its loop."""
@@ -814,74 +733,6 @@ def _lane_end(system, verdict, lane, nxt, w, V, P, y0, atol, t_end, ts, out, h0,
     return nxt, w
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _lanes_step(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl):
-    """One step of lanes 0…nl−1 from rows _OY, _OF0, _OH: W, the stages, y_new (rows _OYN), the error norm
-    (rows _OERR) and f(y_new) (rows _OF1)."""
-    _lanes_factor(system, V, gamma, nl)
-    for st in range(s):
-        if st == 0:
-            for i in range(n):
-                for r in range(nl):
-                    V[_ix(_OR + i, r)] = V[_ix(_OF0 + i, r)]
-        else:
-            for i in range(n):
-                if chain[st]:                  # the previous stage point + k_{i−1}
-                    for r in range(nl):
-                        V[_ix(_OYN + i, r)] = V[_ix(_OYN + i, r)] + V[_ix(_OK + (st - 1) * _NMAX + i, r)]
-                else:                          # y + Σ_j a_ij·k_j
-                    for r in range(nl):
-                        V[_ix(_OYN + i, r)] = V[_ix(_OY + i, r)]
-                    for j in range(st):
-                        a = A[st, j]
-                        for r in range(nl):
-                            V[_ix(_OYN + i, r)] += a * V[_ix(_OK + j * _NMAX + i, r)]
-            _lanes_rhs(system, V, _OYN, _OR, False, 0, nl)
-            for i in range(n):                 # + Σ_j (c_ij/h)·k_j
-                for r in range(nl):
-                    V[_ix(_OSUM, r)] = 0.0
-                for j in range(st):
-                    c = C[st, j]
-                    for r in range(nl):
-                        V[_ix(_OSUM, r)] += c * V[_ix(_OK + j * _NMAX + i, r)]
-                for r in range(nl):
-                    V[_ix(_OR + i, r)] += V[_ix(_OSUM, r)] / V[_ix(_OH, r)]
-        _lanes_solve(system, V, nl)
-        for i in range(n):
-            for r in range(nl):
-                V[_ix(_OK + st * _NMAX + i, r)] = V[_ix(_OR + i, r)]
-    for r in range(nl):
-        V[_ix(_OERR, r)] = 0.0
-    for i in range(n):
-        ks = _OK + (s - 1) * _NMAX + i
-        if last:                               # y_new: the last stage point + k_s
-            for r in range(nl):
-                V[_ix(_OYN + i, r)] = V[_ix(_OYN + i, r)] + V[_ix(ks, r)]
-        else:
-            for r in range(nl):
-                V[_ix(_OYN + i, r)] = V[_ix(_OY + i, r)]
-            for j in range(s):
-                b = B[j]
-                for r in range(nl):
-                    V[_ix(_OYN + i, r)] += b * V[_ix(_OK + j * _NMAX + i, r)]
-        if unit_error:                         # the error estimate: k_s
-            for r in range(nl):
-                V[_ix(_OSUM, r)] = V[_ix(ks, r)]
-        else:
-            for r in range(nl):
-                V[_ix(_OSUM, r)] = 0.0
-            for j in range(s):
-                e = E[j]
-                for r in range(nl):
-                    V[_ix(_OSUM, r)] += e * V[_ix(_OK + j * _NMAX + i, r)]
-        for r in range(nl):
-            sc = V[_ix(_OATOL + i, r)] + rtol * max(abs(V[_ix(_OY + i, r)]), abs(V[_ix(_OYN + i, r)]))
-            V[_ix(_OERR, r)] += (V[_ix(_OSUM, r)] / sc) ** 2
-    for r in range(nl):
-        V[_ix(_OERR, r)] = np.sqrt(V[_ix(_OERR, r)] / n)
-    _lanes_rhs(system, V, _OYN, _OF1, True, 0, nl)   # f(y_new), a_z at y_new: used if accepted
-
-
 # --- The lanes' step on AVX2 vectors ---------------------------------------------------------------------------
 #
 # :func:`_lanes_step` written on :data:`fistage.vec4.F4` (four lanes in one AVX2 register), groups of four lanes at
@@ -901,12 +752,13 @@ def _st(V, row, o, x):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _vrhs(system, V, ox, oout, keep, nl, w):
+def _vrhs(system, V, ox, oout, keep, nl, w, fast_exp):
     """:func:`_lanes_rhs` of lanes 0…nl−1 (nl a multiple of 4; exponentials of lanes below w only)."""
     iv = 2 if system == kernels.ALPHA else 4
     for o in range(0, nl, 4):
         vr, vs = _ld(V, _OP + kernels.VR, o), _ld(V, _OP + kernels.VS, o)
-        ex = vec4.vexp(-(((_ld(V, ox + iv, o) + vr) / vs) * ((_ld(V, ox + iv, o) + vr) / vs)), min(4, w - o))
+        arg = -(((_ld(V, ox + iv, o) + vr) / vs) * ((_ld(V, ox + iv, o) + vr) / vs))
+        ex = vec4.vexp_fma(arg, min(4, w - o)) if fast_exp else vec4.vexp(arg, min(4, w - o))
         z = _ld(V, ox + iv + 1, o)
         v = _ld(V, ox + iv, o) + vr
         fc, s0 = _ld(V, _OP + kernels.FC, o), _ld(V, _OP + kernels.S0, o)
@@ -1027,7 +879,7 @@ def _vsolve(system, V, nl):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl, w):
+def _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl, w, fast_exp):
     """:func:`_lanes_step` of lanes 0…nl−1 (nl a multiple of 4) on vectors; exponentials of lanes below w only."""
     _vfactor(system, V, gamma, nl)
     for st in range(s):
@@ -1045,7 +897,7 @@ def _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl
                         for j in range(st):
                             acc = acc + A[st, j] * _ld(V, _OK + j * _NMAX + i, o)
                     _st(V, _OYN + i, o, acc)
-            _vrhs(system, V, _OYN, _OR, False, nl, w)
+            _vrhs(system, V, _OYN, _OR, False, nl, w, fast_exp)
             for i in range(n):                 # + Σ_j (c_ij/h)·k_j
                 for o in range(0, nl, 4):
                     acc = vec4.splat(0.0)
@@ -1077,13 +929,13 @@ def _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl
             q = est / sc
             err = err + q * q
         _st(V, _OERR, o, vec4.vsqrt(err / n))
-    _vrhs(system, V, _OYN, _OF1, True, nl, w)   # f(y_new), a_z at y_new: used if accepted
+    _vrhs(system, V, _OYN, _OF1, True, nl, w, fast_exp)   # f(y_new), a_z at y_new: used if accepted
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
 def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
-                     deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, V, T, HMIN,
-                     ISAMP, ACC, REJ, LASTREJ, TRAJ):
+                     deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, fast_exp, V,
+                     T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ):
     """The ensemble loop in lanes (see the comment above :data:`LANES`); V and the per-lane arrays are work space."""
     m, n = y0.shape
     s = B.shape[0]
@@ -1112,10 +964,8 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
         # the step, every lane: W = I/(γh) − J at y, the stages, y_new and the error norm. Over a constant
         # number of lanes, LANES or half of it (whole AVX2 vectors, no scalar remainder loop), unless one is
         # left; the lanes from w on hold a copy of a trajectory or nothing, and what they compute is never read
-        if w > 1 or VECTOR_ONE:
-            _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES if w > 4 else 4, w)
-        else:
-            _lanes_step(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, 1)
+        _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES if w > LANES // 2 else 4, w,
+               fast_exp)
         # after the step, per lane: the verdict, samples, the divergence test
         for lane in range(w - 1, -1, -1):
             q = TRAJ[lane]
@@ -1167,9 +1017,10 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
 
 @njit(cache=True)
 def integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
-                    A, C, B, E, gamma):
+                    A, C, B, E, gamma, fast_exp=False):
     """:func:`integrate_each` (same arguments, same results bit for bit) with :data:`LANES` trajectories
-    advanced together."""
+    advanced together; with ``fast_exp`` the friction law's exponential four lanes at a time
+    (:func:`fistage.vec4.vexp_fma`: only where :func:`fistage.vec4.exp_is_libm`, which keeps every bit)."""
     m, n = y0.shape
     s = B.shape[0]
     out = np.empty((m, ts.shape[1], n))
@@ -1181,9 +1032,9 @@ def integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i
     chain, last, unit_error = shortcuts(A, B, E)
     L = LANES
     _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
-                     A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, np.zeros(_ROWS * L),
-                     np.zeros(L), np.zeros(L), np.zeros(L, np.int64), np.zeros(L, np.int64), np.zeros(L, np.int64),
-                     np.zeros(L, np.bool_), np.full(L, -1, np.int64))
+                     A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, fast_exp,
+                     np.zeros(_ROWS * L), np.zeros(L), np.zeros(L), np.zeros(L, np.int64), np.zeros(L, np.int64),
+                     np.zeros(L, np.int64), np.zeros(L, np.bool_), np.full(L, -1, np.int64))
     return out, status, steps, t_reached
 
 
@@ -1192,6 +1043,7 @@ def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
     """An ensemble: row m of P, y0, t_end, ts, atol, h0, hmax, eps_bound, deps_bound is trajectory m;
     ``i_eps``, ``i_deps`` are the indices of ε and ε̇ in the state (``System.index``). Returns (samples
     (m, len ts, n), status, steps (m, 2): accepted and rejected, time reached). Advanced in lanes
-    (:func:`integrate_lanes`); bit for bit :func:`integrate_each`."""
+    (:func:`integrate_lanes`, with the vectorised exp where it is libm's to the bit); bit for bit
+    :func:`integrate_each`."""
     return integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
-                           deps_bound, A, C, B, E, gamma)
+                           deps_bound, A, C, B, E, gamma, vec4.exp_is_libm())
