@@ -300,9 +300,10 @@ def test_simulate_and_largest_exponent_check_their_options_first():
 @pytest.mark.parametrize("system", SYSTEMS, ids=lambda s: s.name)
 @pytest.mark.parametrize("m", [1, 3, integrator.LANES + 5])
 def test_the_ensemble_in_lanes_equals_one_trajectory_after_the_other_bit_for_bit(system, method, m):
-    """integrate_many (lanes, refilled and compacted as trajectories end) against integrate_each, the
-    one-trajectory loop: every sample, status, step count and end time equal to the last bit, on a mix of
-    settling, oscillating and runaway points and a step budget that some exhaust."""
+    """integrate_many (lanes, refilled and compacted as trajectories end; the vectorised exp where it is
+    libm's) and integrate_lanes with libm's exp against integrate_each, the one-trajectory loop: every
+    sample, status, step count and end time equal to the last bit, on a mix of settling, oscillating and
+    runaway points and a step budget that some exhaust."""
     rng = np.random.default_rng(m)
     p = Params(kp=np.exp(rng.uniform(np.log(3e3), np.log(3e6), m)), kd=np.exp(rng.uniform(np.log(10), np.log(1e4), m)),
                ki=np.where(np.arange(m) % 4 == 3, 5e7, 1e6))
@@ -315,6 +316,8 @@ def test_the_ensemble_in_lanes_equals_one_trajectory_after_the_other_bit_for_bit
                 k.eps_bound, k.deps_bound, *k.tableau)
         lanes, each = integrator.integrate_many(*args), integrator.integrate_each(*args)
         for a, b in zip(lanes, each):
+            np.testing.assert_array_equal(a, b)
+        for a, b in zip(integrator.integrate_lanes(*args, False), each):    # libm's exp, one lane at a time
             np.testing.assert_array_equal(a, b)
         budget = max(int(np.median(each[2].sum(axis=1))), 1)
         if m > integrator.LANES and max_steps:

@@ -541,10 +541,10 @@ def integrate_each(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
 #
 # integrate_many advances LANES trajectories together, one step of each per pass. Every number a lane needs
 # lives in one flat work array V, row after row of LANES values (V[row·LANES + lane]), rows at fixed
-# offsets, so the stage arithmetic is loops over lanes that the compiler vectorises (the accesses are
-# provably disjoint; compiled with error_model="numpy", so a division is a division, not a test for zero
-# and a branch). Each lane keeps its own t, h, step counts and samples, and when its trajectory ends the
-# next one of the ensemble takes the lane, so a long trajectory never holds the others. Every lane performs
+# offsets, so the step's arithmetic runs on four lanes at once, one AVX2 vector (:mod:`fistage.vec4`; compiled
+# with error_model="numpy", so a division is a division, not a test for zero and a branch). Each lane keeps
+# its own t, h, step counts and samples, and when its trajectory ends the next one of the ensemble takes the
+# lane, so a long trajectory never holds the others. Every lane performs
 # exactly the operations, in the same order, of the one-trajectory loop (:func:`integrate`), so the results
 # are bit for bit those of :func:`integrate_each`. What it leaves out: the Jacobian's structural zeros
 # (never stored, never zeroed), its entries that depend on the parameters only (once per trajectory), the
@@ -553,9 +553,9 @@ def integrate_each(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
 # is the previous one plus k_{i−1}, the new solution that is the last stage point plus k_s, the error
 # estimate that is k_s.
 
-#: trajectories advanced together (8: two AVX2 vectors per operation). The step runs over a constant number of
-#: lanes, all 8 or the first 4 (a loop of run-time length w leaves w mod 8 lanes to a scalar remainder loop,
-#: so with w < 8 nothing was vectorised), or 1 when one is left.
+#: trajectories advanced together (8: two AVX2 vectors per operation). The step runs over all 8 lanes or,
+#: once no more than 4 are in use, the first 4 (one vector, which also serves a single lane: a vector
+#: operation costs what the scalar one does).
 LANES = 8
 _NMAX, _SMAX = 6, 8                    # the most states and stages a lane has room for
 # rows of V: parameters, y, y_new (stage points on the way), f(y), f(y_new), a stage right-hand side, atol,
@@ -618,8 +618,7 @@ def _p(V, i, r):
 def _lanes_rhs(system, V, ox, oout, keep, lo, hi):
     """:func:`fistage.kernels.rhs` (with kernels._friction) of lanes lo…hi−1, state rows ``ox`` into rows
     ``oout``: the same operations. With ``keep``, a_z and its slope go to rows _OAZ1, _ODAZ1 (for the
-    Jacobian at that state). Each loop is branch-free over the lanes (the exponentials a loop of their
-    own), so that it vectorises."""
+    Jacobian at that state). Scalar, for a lane that starts a trajectory; the step's is :func:`_vrhs`."""
     iv = 2 if system == kernels.ALPHA else 4
     for r in range(lo, hi):
         V[_ix(_OEX, r)] = -((V[_ix(ox + iv, r)] + _p(V, kernels.VR, r)) / _p(V, kernels.VS, r)) ** 2
@@ -735,11 +734,12 @@ def _lane_end(system, verdict, lane, nxt, w, V, P, y0, atol, t_end, ts, out, h0,
 
 # --- The lanes' step on AVX2 vectors ---------------------------------------------------------------------------
 #
-# :func:`_lanes_step` written on :data:`fistage.vec4.F4` (four lanes in one AVX2 register), groups of four lanes at
-# offsets o = 0, 4: the same expressions, operation for operation (vec4's operations are the element-wise IEEE
-# ones, no reassociation, no fused multiply–add), so every lane's numbers are bit for bit those of the scalar
-# loops. Lanes from w on compute on whatever they hold, and what they compute is never read; their exponentials
-# are skipped.
+# The step of the one-trajectory loop (:func:`factor_w`, :func:`rosenbrock_step` with :func:`solve_w`, and
+# :func:`fistage.kernels.rhs`) written on :data:`fistage.vec4.F4` (four lanes in one AVX2 register), in groups of
+# four lanes at offsets o = 0, 4: the same expressions, operation for operation (vec4's operations are the
+# element-wise IEEE ones, no reassociation, no fused multiply–add; its exp is libm's to the bit), so every
+# lane's numbers are bit for bit those of :func:`integrate`. Lanes from w on compute on whatever they hold, and
+# what they compute is never read; their exponentials are skipped.
 
 @njit(cache=True, inline="always")
 def _ld(V, row, o):
@@ -753,7 +753,8 @@ def _st(V, row, o, x):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _vrhs(system, V, ox, oout, keep, nl, w, fast_exp):
-    """:func:`_lanes_rhs` of lanes 0…nl−1 (nl a multiple of 4; exponentials of lanes below w only)."""
+    """:func:`_lanes_rhs` of lanes 0…nl−1 (nl a multiple of 4; exponentials of lanes below w only, four at a
+    time with ``fast_exp``)."""
     iv = 2 if system == kernels.ALPHA else 4
     for o in range(0, nl, 4):
         vr, vs = _ld(V, _OP + kernels.VR, o), _ld(V, _OP + kernels.VS, o)
@@ -792,7 +793,8 @@ def _vrhs(system, V, ox, oout, keep, nl, w, fast_exp):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _vfactor(system, V, gamma, nl):
-    """:func:`_lanes_factor` of lanes 0…nl−1."""
+    """:func:`factor_w` of lanes 0…nl−1 with a fresh Jacobian from a_z, ∂a_z/∂v kept at y (rows _OAZ0, _ODAZ0):
+    the same operations; W's numbers into rows _OW + …, with a (α) or det (β) for the singularity test."""
     for o in range(0, nl, 4):
         c = 1.0 / (gamma * _ld(V, _OH, o))
         ic = 1.0 / c
@@ -845,7 +847,7 @@ def _vfactor(system, V, gamma, nl):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _vsolve(system, V, nl):
-    """:func:`_lanes_solve` of lanes 0…nl−1."""
+    """:func:`solve_w` of lanes 0…nl−1 in place on rows _OR + …: the same operations."""
     for o in range(0, nl, 4):
         ic, d = _ld(V, _OW + _WIC, o), _ld(V, _OW + _WD, o)
         ki = _ld(V, _OP + kernels.KI, o)
@@ -880,7 +882,8 @@ def _vsolve(system, V, nl):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl, w, fast_exp):
-    """:func:`_lanes_step` of lanes 0…nl−1 (nl a multiple of 4) on vectors; exponentials of lanes below w only."""
+    """One step of lanes 0…nl−1 (nl a multiple of 4) from rows _OY, _OF0, _OH: W, the stages, y_new (rows _OYN),
+    the error norm (rows _OERR) and f(y_new) (rows _OF1); exponentials of lanes below w only."""
     _vfactor(system, V, gamma, nl)
     for st in range(s):
         if st == 0:
@@ -961,9 +964,9 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
                                    t_reached, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
         if w == 0:
             break
-        # the step, every lane: W = I/(γh) − J at y, the stages, y_new and the error norm. Over a constant
-        # number of lanes, LANES or half of it (whole AVX2 vectors, no scalar remainder loop), unless one is
-        # left; the lanes from w on hold a copy of a trajectory or nothing, and what they compute is never read
+        # the step, every lane: W = I/(γh) − J at y, the stages, y_new and the error norm. Over LANES lanes or
+        # the first 4 (whole AVX2 vectors); the lanes from w on hold a copy of a trajectory or nothing, and what
+        # they compute is never read
         _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES if w > LANES // 2 else 4, w,
                fast_exp)
         # after the step, per lane: the verdict, samples, the divergence test

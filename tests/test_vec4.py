@@ -1,0 +1,89 @@
+"""fistage.vec4: four float64 lanes in one AVX2 vector, each lane bit for bit the scalar operation."""
+
+import numpy as np
+import pytest
+from numba import njit
+
+from fistage import vec4
+from fistage.vec4 import load, sign, splat, store, vexp, vexp_fma, vmax, vsqrt
+
+
+@njit(error_model="numpy")
+def _vector(X, m, out):
+    for o in range(0, m, 4):
+        a, b, c = load(X, o), load(X, m + o), load(X, 2 * m + o)
+        r = (a + b) * c - a / b + 2.0 * a - abs(c) / 3 - (-b) * 0.5
+        r = r + vmax(abs(a), abs(b)) * sign(c) - (1.0 - a) * (a / 7.0)
+        r = r + vexp(-(a / b) * (a / b)) + vsqrt(abs(c)) + splat(0.25) * a
+        store(out, o, r)
+
+
+@njit(error_model="numpy")
+def _scalar(X, m, out):
+    for o in range(m):
+        a, b, c = X[o], X[m + o], X[2 * m + o]
+        r = (a + b) * c - a / b + 2.0 * a - abs(c) / 3 - (-b) * 0.5
+        s = 1.0 if c > 0 else (-1.0 if c < 0 else 0.0)
+        r = r + max(abs(a), abs(b)) * s - (1.0 - a) * (a / 7.0)
+        r = r + np.exp(-((a / b) ** 2)) + np.sqrt(abs(c)) + 0.25 * a
+        out[o] = r
+
+
+def _arguments(m, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.standard_normal(3 * m) * np.exp(rng.uniform(-30, 30, 3 * m))
+    for k, v in zip((97, 101, 103, 107, 109), (0.0, np.nan, np.inf, -0.0, -np.inf)):
+        X[::k] = v
+    return X
+
+
+def test_every_lane_is_the_scalar_expression_bit_for_bit_with_zeros_nans_and_infinities():
+    m = 1 << 16
+    X = _arguments(m)
+    a, b = np.empty(m), np.empty(m)
+    _vector(X, m, a)
+    _scalar(X, m, b)
+    assert np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+@njit(error_model="numpy")
+def _exp_first(x, k, out, fma):
+    out_v = vexp_fma(load(x, 0), k) if fma else vexp(load(x, 0), k)
+    store(out, 0, out_v)
+
+
+@pytest.mark.parametrize("fma", [False, True])
+def test_the_exponential_of_lanes_not_in_use_is_skipped(fma):
+    if fma and not vec4.exp_is_libm():
+        pytest.skip("the vectorised exp is not this libm's exp (not used here)")
+    x = np.array([-0.5, 3.0, -1e3, np.nan])       # the two last off the main path: the scalar exp
+    out = np.empty(4)
+    for k in range(5):
+        _exp_first(x, k, out, fma)
+        assert np.array_equal(out[:k], np.exp(x[:k]), equal_nan=True)
+        if not fma:
+            assert (out[k:] == 0.0).all()
+
+
+def test_the_vectorised_exp_is_libms_to_the_bit_over_the_whole_range():
+    """On this machine (glibc's exp, FMA build): a million random arguments over |x| in 2^-60 … 2^10, both
+    signs, and the friction law's range −(v/v_s)² ∈ [−50, 0]; else the integrator does not use it."""
+    if not vec4.exp_is_libm():
+        pytest.skip("the vectorised exp is not this libm's exp (not used here)")
+    rng = np.random.default_rng(7)
+    n = 1 << 19
+    x = np.concatenate([rng.choice([-1.0, 1.0], n) * np.exp2(rng.uniform(-60, 10, n)), -rng.uniform(0, 50, n)])
+    a, b = np.empty_like(x), np.empty_like(x)
+    vec4._exp_both(x, a, b)
+    assert np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+def test_the_exp_check_tells_a_different_exp_apart():
+    """exp_is_libm's comparison is bitwise: one ulp off in a single lane is a mismatch."""
+    x = np.ascontiguousarray(-np.linspace(0.01, 40, 4096))
+    a, b = np.empty_like(x), np.empty_like(x)
+    vec4._exp_both(x, a, b)
+    if vec4.exp_is_libm():
+        assert np.array_equal(a.view(np.int64), b.view(np.int64))
+    a[1234] = np.nextafter(a[1234], 1.0)
+    assert not np.array_equal(a.view(np.int64), b.view(np.int64))
