@@ -400,21 +400,28 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
         rows.append(row("scipy LSODA loop, NumPy on scalars (former baseline)",
                         baseline_points / (time.perf_counter() - t0),
                         _agreement(refs, [summary(q, r["x"], r["status"]) for q, r in zip(one, former)])))
+        # numbalsoda and the kernels on the baseline points, timed in turn (bench._best_times: round by round,
+        # best of 7), so that other load on a shared machine falls on all alike and the ratios between them hold
         nbl_rate = None
+        timed = {}
+        opts_of = {method: simulation.SolverOptions(method=method, rtol=rtol, atol=atol) for method in methods}
+        for method, opts in opts_of.items():
+            simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)  # compile outside the timing
+            timed[method] = (lambda o=opts: simulation.simulate(system, base, tn, horizon_tn, o))
         if numbalsoda is not None:
             nbl = Numbalsoda(system)
             nbl.run(_take(base, slice(0, 1)), tn, horizon_tn, rtol, atol)      # compile outside the timing
-            nbl_rate = _best_rate(lambda: nbl.run(base, tn, horizon_tn, rtol, atol), baseline_points, repeats=5)
+            timed["numbalsoda"] = lambda: nbl.run(base, tn, horizon_tn, rtol, atol)
+        best = _best_times(timed, repeats=7)
+        if numbalsoda is not None:
+            nbl_rate = baseline_points / best["numbalsoda"]
             runs = nbl.run(base, tn, horizon_tn, rtol, atol)
             rows.append(row("numbalsoda LSODA, numba cfunc right-hand side", nbl_rate,
                             _agreement(refs, [summary(q, r["x"], r["status"]) for q, r in zip(one, runs)])))
         for method in methods:
-            opts = simulation.SolverOptions(method=method, rtol=rtol, atol=atol)
-            simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)  # compile outside the timing
+            opts = opts_of[method]
             rate_all = _best_rate(lambda: simulation.simulate(system, p, tn, horizon_tn, opts), points, repeats=2)
-            # best of 5: the kernel's run is short, so one sample is at the mercy of other load
-            rate = _best_rate(lambda: simulation.simulate(system, base, tn, horizon_tn, opts), baseline_points,
-                              repeats=5)
+            rate = baseline_points / best[method]
             ours = simulation.simulate(system, base, tn, horizon_tn, opts)
             steps = int(ours["steps"].sum())
             # the same kernel one trajectory after the other (integrator.integrate_each, the loop before
