@@ -237,6 +237,10 @@ def vsqrt(a):
 # constants of glibc's __exp_data. Lanes outside the main path (|x| < 2^-54, |x| ≥ 512, NaN, ±inf) call the
 # scalar exp. Whether this equals the exp numba's scalar code calls is checked at run time on this machine
 # (:func:`exp_is_libm`); the integrator uses it only then.
+#
+# Provenance: glibc took this exp, its table and its constants from Arm's optimized-routines (math/exp.c,
+# math/exp_data.c; Copyright Arm Limited, MIT licence, now MIT OR Apache-2.0 WITH LLVM-exception), which is
+# the licence under which the algorithm and the table of 2^(i/128) below are used here.
 
 _EXP_INVLN2N, _EXP_NEGLN2HIN, _EXP_NEGLN2LON = 0x40671547652b82fe, 0xbf762e42fefa0000, 0xbd0cf79abc9e3b3a
 _EXP_POLY = (0x3fdffffffffffdbd, 0x3fc555555555543c, 0x3fa55555cf172b91, 0x3f81111167a4d017)
