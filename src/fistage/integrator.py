@@ -1041,6 +1041,17 @@ def integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i
     return out, status, steps, t_reached
 
 
+def kernel_args(*args) -> tuple:
+    """``args`` for a compiled kernel called from Python, every array writable and C-contiguous (copied only if
+    it is not). numba compiles a kernel once per type of each argument, and a read-only array (a broadcast
+    parameter, a row of one) is another type than a writable one: without this the same kernel is compiled
+    for every mix its callers happen to pass, half a minute of CPU each for the big ones. The numbers are
+    the same either way."""
+    def ready(a):
+        return not isinstance(a, np.ndarray) or (a.flags.writeable and a.flags.c_contiguous)
+    return tuple(a if ready(a) else np.array(a, order="C") for a in args)
+
+
 def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
                    A, C, B, E, gamma):
     """An ensemble: row m of P, y0, t_end, ts, atol, h0, hmax, eps_bound, deps_bound is trajectory m;
@@ -1048,5 +1059,5 @@ def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
     (m, len ts, n), status, steps (m, 2): accepted and rejected, time reached). Advanced in lanes
     (:func:`integrate_lanes`, with the vectorised exp where it is libm's to the bit); bit for bit
     :func:`integrate_each`."""
-    return integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
-                           deps_bound, A, C, B, E, gamma, vec4.exp_is_libm())
+    return integrate_lanes(*kernel_args(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps,
+                                        eps_bound, deps_bound, A, C, B, E, gamma), vec4.exp_is_libm())
