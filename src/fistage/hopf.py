@@ -81,8 +81,11 @@ SLOTS = {
 }
 W_SCALE = 10.0          # W = asinh(ω/ω_ref)/W_SCALE
 W_REF = 1e-3            # ω_ref = W_REF·ω at the first seed
-#: slots of the float geometry vector gf (Plane.packed)
-G_WREF, G_LX, G_LY, G_FRICTION = 8, 9, 10, 11
+#: slots of the float geometry vector gf (Plane.packed); G_DC: on a plane of two gains, the
+#: coefficients' derivatives in each (8 + 8 floats, highest power first)
+G_WREF, G_LX, G_LY, G_FRICTION, G_DC = 8, 9, 10, 11, 15
+#: the gains: the characteristic polynomial is affine in each (its slope constant over a plane of two)
+GAIN_SLOTS = {kernels.KP, kernels.KD, kernels.KI}
 #: slots of the packed parameters the friction's linearisation at the equilibrium depends on
 FRICTION_SLOTS = {kernels.FS, kernels.FC, kernels.VS, kernels.S0, kernels.S1, kernels.S2, kernels.VR}
 
@@ -134,8 +137,8 @@ class Plane:
     pid: bool
 
     #: the numba-side description, packed once: floats [x_min, x_max, y_min, y_max, log_x, log_y, f_x, f_y,
-    #: ω_ref, ln(x_max/x_min), ln(y_max/y_min), a_z, a_{z,v}, ∂f_f/∂z, ∂f_f/∂v], ints [system, pid, slot_x,
-    #: slot_y, friction fixed over the plane], the packed parameters
+    #: ω_ref, ln(x_max/x_min), ln(y_max/y_min), a_z, a_{z,v}, ∂f_f/∂z, ∂f_f/∂v, ∂c/∂x (8), ∂c/∂y (8)], ints
+    #: [system, pid, slot_x, slot_y, friction fixed over the plane, both axes gains], the packed parameters
     packed: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -147,8 +150,14 @@ class Plane:
         lx = math.log(self.box[1] / self.box[0]) if self.log[0] else 0.0
         ly = math.log(self.box[3] / self.box[2]) if self.log[1] else 0.0
         fixed = not ({ix, iy} & FRICTION_SLOTS)          # the friction's linearisation is the plane's
-        gf = np.array([*self.box, float(self.log[0]), float(self.log[1]), fx, fy, 0.0, lx, ly, *_sliding(p0)[:4]])
-        gi = np.array([kernels.SYSTEM_ID[self.system.name], int(self.pid), ix, iy, int(fixed)], dtype=np.int64)
+        gains = {ix, iy} <= GAIN_SLOTS and ix != iy
+        sid = kernels.SYSTEM_ID[self.system.name]
+        dc = np.zeros(16)
+        if gains:
+            for k, slot in enumerate((ix, iy)):
+                dpoly(sid, self.pid, p0, slot, dc[8 * k:8 * k + 8])
+        gf = np.array([*self.box, float(self.log[0]), float(self.log[1]), fx, fy, 0.0, lx, ly, *_sliding(p0)[:4], *dc])
+        gi = np.array([sid, int(self.pid), ix, iy, int(fixed), int(gains)], dtype=np.int64)
         object.__setattr__(self, "packed", (gf, gi, p0))
 
     def geometry(self, wref: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -277,6 +286,37 @@ def _poly(system, pid, P, c, az, azv, dffdv):
     return 5
 
 
+@njit(cache=True)
+def dpoly(system, pid, P, slot, dc):
+    """∂c/∂g of :func:`charpoly`'s monic coefficients (highest power first) in the gain g of packed slot
+    ``slot`` (k_p, k_d or k_i) into dc[:n + 1]; returns n. c is affine in each gain: the slope depends on
+    the other parameters only. α: c_1 = (k_d + ·)/m, c_2 = (k_p + a_z k_d + ·)/m, c_3 = (k_i + a_z k_p)/m
+    (PD: a_z k_p/m), c_4 = a_z k_i/m; β: c_j = Σ_i g_i b_{j−i}/(m_t m_b) − …, with g_1 = k_d + c,
+    g_2 = k_p + k, g_3 = k_i: ∂c_j/∂k_d = b_{j−1}, ∂c_j/∂k_p = b_{j−2}, ∂c_j/∂k_i = b_{j−3}, over m_t m_b."""
+    az, azv, _, dffdv, _ = _sliding(P)
+    n = (4 if system == kernels.ALPHA else 6) - (0 if pid else 1)
+    for j in range(8):
+        dc[j] = 0.0
+    if slot == kernels.KI and not pid:
+        return n                                         # k_i does not enter under PD
+    if system == kernels.ALPHA:
+        im = 1.0 / (P[kernels.MT] + P[kernels.MB])
+        first = 1 if slot == kernels.KD else (2 if slot == kernels.KP else 3)
+        dc[first] = im
+        if first + 1 <= n:
+            dc[first + 1] = az * im
+        return n
+    mb, kf, cf = P[kernels.MB], P[kernels.KFI], P[kernels.CFI]
+    n0 = P[kernels.S0] * azv + P[kernels.S2] * az
+    b = (mb, cf + az * mb + dffdv, kf + az * cf + n0, az * kf)
+    inv = 1.0 / (P[kernels.MT] * mb)
+    lag = 1 if slot == kernels.KD else (2 if slot == kernels.KP else 3)
+    for i in range(4):
+        if lag + i <= n:
+            dc[lag + i] = b[i] * inv
+    return n
+
+
 @njit(cache=True, inline="always")
 def _axis(U, k, gf):
     """The plane's coordinate k (0: x, 1: y) at internal value U."""
@@ -323,9 +363,20 @@ def _coeffs(X, Y, gf, gi, p0, P, c):
     return _poly_at(gf, gi, P, c)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _sinh_cosh(z):
+    """sinh z and cosh z from one exp (|z| ≥ 0.5: no cancellation worse than coth 0.5 < 2.2), np.sinh and
+    np.cosh below."""
+    if abs(z) < 0.5:
+        return np.sinh(z), np.cosh(z)
+    e = np.exp(z)
+    ie = 1.0 / e
+    return 0.5 * (e - ie), 0.5 * (e + ie)
+
+
+@njit(cache=True, inline="always")
 def omega_of(w, gf):
-    return gf[G_WREF] * np.sinh(W_SCALE * w)
+    return gf[G_WREF] * _sinh_cosh(W_SCALE * w)[0]
 
 
 @njit(cache=True, inline="always")
@@ -396,7 +447,14 @@ def _scaled_along(c, cp, n, om, h, f0, f1):
 def _jacobian(u, gf, gi, p0, P, c, F, Ju):
     """F at u into F and the 2×3 F_u into Ju (c: 16 floats). ∂/∂W analytic; ∂/∂X and ∂/∂Y by the chain
     rule through the coefficients, their change from forward differences (c depends smoothly on the
-    parameters, where the residual need not: near ω → 0 it is a ratio of two vanishing sums)."""
+    parameters, where the residual need not: near ω → 0 it is a ratio of two vanishing sums).
+
+    On a plane of two gains (gi[5]) c is affine in each axis parameter: the same forward difference in
+    closed form, ∂c/∂g (gf[G_DC:]) times the axis's difference quotient, without evaluating c twice
+    more (:func:`_jacobian_gains`)."""
+    if gi[5]:
+        _jacobian_gains(u, gf, gi, p0, P, c, F, Ju)
+        return
     om = omega_of(u[2], gf)
     for k in range(p0.shape[0]):
         P[k] = p0[k]
@@ -424,31 +482,93 @@ def _jacobian(u, gf, gi, p0, P, c, F, Ju):
     P[ix], P[iy] = keep_x, keep_y
 
 
-@njit(cache=True)
-def _solve3(A, b, x):
-    """3×3 linear solve by Gaussian elimination with partial pivoting, A and b overwritten; False if singular."""
+@njit(cache=True, inline="always")
+def _slopes(c, dc, n, om, sx, f0, f1):
+    """:func:`_scaled_along` for the coefficient change dc·sx (dc highest power first, as c)."""
+    sr, si, g0, g1 = 0.0, 0.0, 0.0, 0.0
+    pw = 1.0                       # ω^j
+    for j in range(n + 1):
+        cj, dcj = c[n - j], dc[n - j] * sx
+        sgn = 1.0 if cj > 0 else (-1.0 if cj < 0 else 0.0)
+        if j % 2 == 0:
+            sign = 1.0 if (j // 2) % 2 == 0 else -1.0
+            sr += abs(cj) * pw
+            g0 += (sign - f0 * sgn) * pw * dcj
+        else:
+            sign = 1.0 if ((j - 1) // 2) % 2 == 0 else -1.0
+            wj = pw / om if om != 0 else (1.0 if j == 1 else 0.0)      # ω^(j−1)
+            si += abs(cj) * wj
+            g1 += (sign - f1 * sgn) * wj * dcj
+        pw *= om
+    return g0 / sr, g1 / si
+
+
+@njit(cache=True, inline="always")
+def _jacobian_gains(u, gf, gi, p0, P, c, F, Ju):
+    """:func:`_jacobian` on a plane of two gains. The general path's forward difference of the
+    coefficients along X is (c(X + h) − c(X))/h = ∂c/∂g·f_x·(x(X + h) − x(X))/h exactly (c affine in g);
+    on a log axis (x(X + h) − x(X))/h = x·(e^{hL} − 1)/h = x·L·(1 + hL/2·(1 + hL/3)), hL ≤ 1e-5 (the
+    series' next term is below 1e-16 of it), on a linear one x_max − x_min."""
+    sh, ch = _sinh_cosh(W_SCALE * u[2])
+    om = gf[G_WREF] * sh
+    for k in range(p0.shape[0]):
+        P[k] = p0[k]
+    x, y = _axis(u[0], 0, gf), _axis(u[1], 1, gf)
+    _set_axes(x, y, gf, gi, P)
+    n = _poly_at(gf, gi, P, c)
+    f0, f1, d0, d1 = _scaled(c, n, om, True)
+    F[0], F[1] = f0, f1
+    dom = gf[G_WREF] * W_SCALE * ch
+    Ju[0, 2] = d0 * dom
+    Ju[1, 2] = d1 * dom
+    for k in range(2):
+        h = 1e-6 * min(max(abs(u[k]), 1e-3), 1.0)
+        if gf[4 + k] > 0.5:
+            hl = h * gf[G_LX + k]
+            sx = gf[6 + k] * (x if k == 0 else y) * gf[G_LX + k] * (1.0 + 0.5 * hl * (1.0 + hl / 3.0))
+        else:
+            sx = gf[6 + k] * (gf[2 * k + 1] - gf[2 * k])
+        Ju[0, k], Ju[1, k] = _slopes(c, gf[G_DC + 8 * k:G_DC + 8 * k + 8], n, om, sx, f0, f1)
+
+
+@njit(cache=True, inline="always")
+def _factor3(A, piv):
+    """Gaussian elimination with partial pivoting of the 3×3 A in place: U above the diagonal, the
+    multipliers below, the pivot row of each column in piv; False if singular. :func:`_solve_factored`
+    then solves with them, b going through the same operations as in one elimination of A and b."""
     for col in range(3):
-        piv = col
+        p = col
         for row in range(col + 1, 3):
-            if abs(A[row, col]) > abs(A[piv, col]):
-                piv = row
-        if A[piv, col] == 0.0:
+            if abs(A[row, col]) > abs(A[p, col]):
+                p = row
+        if A[p, col] == 0.0:
             return False
-        if piv != col:
-            for k in range(3):
-                A[col, k], A[piv, k] = A[piv, k], A[col, k]
-            b[col], b[piv] = b[piv], b[col]
+        piv[col] = p
+        if p != col:                             # the multipliers of earlier columns stay with their rows
+            for k in range(col, 3):
+                A[col, k], A[p, k] = A[p, k], A[col, k]
         for row in range(col + 1, 3):
             f = A[row, col] / A[col, col]
-            for k in range(col, 3):
+            for k in range(col + 1, 3):
                 A[row, k] -= f * A[col, k]
-            b[row] -= f * b[col]
+            A[row, col] = f
+    return True
+
+
+@njit(cache=True, inline="always")
+def _solve_factored(A, piv, b, x):
+    """x = A⁻¹b from :func:`_factor3`'s factors (b overwritten)."""
+    for col in range(3):
+        p = piv[col]
+        if p != col:
+            b[col], b[p] = b[p], b[col]
+        for row in range(col + 1, 3):
+            b[row] -= A[row, col] * b[col]
     for row in range(2, -1, -1):
         s = b[row]
         for k in range(row + 1, 3):
             s -= A[row, k] * x[k]
         x[row] = s / A[row, row]
-    return True
 
 
 @njit(cache=True, inline="always")
@@ -465,10 +585,10 @@ def _cross(Ju, out):
 @njit(cache=True)
 def _work(n_params):
     """The corrector's work arrays: P (packed parameters), c (16 floats: coefficients and the
-    Jacobian's scratch), F (2), Ju (2×3), A (3×3), b, du (3), M (3×3: the Newton matrix kept for the
-    chord steps)."""
+    Jacobian's scratch), F (2), Ju (2×3), A (3×3: the Newton matrix, factored, kept for the chord
+    steps), b, du (3), piv (3 ints: A's pivots)."""
     return (np.empty(n_params), np.zeros(16), np.empty(2), np.empty((2, 3)), np.empty((3, 3)), np.empty(3),
-            np.empty(3), np.empty((3, 3)))
+            np.empty(3), np.zeros(3, np.int64))
 
 
 @njit(cache=True, inline="always")
@@ -495,8 +615,9 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     tol), or, as before, when a Newton step is below tol or (quadratic convergence, e_{k+1} ≈
     C·e_k² with C from the last two steps) the next one would be; in both cases the residual
     must be small too, measured as the distance |F_k|/|∇F_k| to each equation's zero set (near
-    ω → 0 the scaled residual's rounding floor grows, its gradient with it)."""
-    P, c, F, Ju, A, b, du, M = wk
+    ω → 0 the scaled residual's rounding floor grows, its gradient with it). The Newton matrix is
+    factored once per Newton step (:func:`_factor3`), its chord steps reuse the factors."""
+    P, c, F, Ju, A, b, du, piv = wk
     for k in range(3):
         out[k] = u[k]
     last = np.inf
@@ -506,14 +627,12 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
             A[0, k] = Ju[0, k]
             A[1, k] = Ju[1, k]
             A[2, k] = a[k]
-        for i in range(3):
-            for k in range(3):
-                M[i, k] = A[i, k]
         b[0] = -F[0]
         b[1] = -F[1]
         b[2] = d - (a[0] * out[0] + a[1] * out[1] + a[2] * out[2])
-        if not _solve3(A, b, du):
+        if not _factor3(A, piv):
             return -1
+        _solve_factored(A, piv, b, du)
         step = 0.0
         for k in range(3):
             out[k] += du[k]
@@ -530,14 +649,10 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
         elif small:
             prev = step
             for _ in range(CHORD):
-                for i in range(3):
-                    for k in range(3):
-                        A[i, k] = M[i, k]
                 b[0] = -F[0]
                 b[1] = -F[1]
                 b[2] = d - (a[0] * out[0] + a[1] * out[1] + a[2] * out[2])
-                if not _solve3(A, b, du):
-                    break
+                _solve_factored(A, piv, b, du)
                 chord = 0.0
                 for k in range(3):
                     chord = max(chord, abs(du[k]))
@@ -726,8 +841,14 @@ def _test_point(u, gf, gi, p0, P, c, q, H, out):
     """At curve point u: out[0] = q(0) (zero–Hopf), out[1] = Δ_{m−1}(q) (a second pair with λ1 + λ2 = 0),
     both scaled by the size of q's terms, q = p/(s² + ω²); returns whether every root of q has Re < 0.
     Work: q (8 floats), H (8×10; the Hurwitz matrix, and its last row the Routh array's 10 floats)."""
-    n = _coeffs(u[0], u[1], gf, gi, p0, P, c)
-    om = omega_of(u[2], gf)
+    _params_at(u[0], u[1], gf, gi, p0, P)
+    return _test_at(P, omega_of(u[2], gf), gf, gi, c, q, H, out)
+
+
+@njit(cache=True, inline="always")
+def _test_at(P, om, gf, gi, c, q, H, out):
+    """:func:`_test_point` at packed parameters P (the curve point's) and frequency ω."""
+    n = _poly_at(gf, gi, P, c)
     k = om * om
     m = n - 2                           # q, highest first, by synthetic division
     for j in range(m + 1):
@@ -845,7 +966,7 @@ def _cabs1(z):
     return abs(z.real) + abs(z.imag)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cinv(z):
     """1/z by one real division (numba's complex division scales and branches)."""
     d = 1.0 / (z.real * z.real + z.imag * z.imag)
@@ -948,60 +1069,86 @@ def _l1(system, pid, P, om):
         β: D = s·[m_b s² + (c + ∂f_f/∂v)s + k − (k + cs)²/D_t(s) + ∂f_f/∂z·a_{z,v}s/(s + a_z)]/s.
 
     :func:`first_lyapunov` (general linear algebra, no structure) checks it."""
+    return _l1_with(system, pid, P, om, _l1_friction(P))
+
+
+@njit(cache=True, inline="always")
+def _l1_friction(P):
+    """What :func:`_l1` needs of the friction at the equilibrium: a_z, a_{z,v}, ∂f_f/∂z, ∂f_f/∂v, z_0 and
+    the Taylor coefficients a_1, a_2, a_3 (fixed over a plane whose axes do not move the friction)."""
+    az, azv, dffdz, dffdv, fk = _sliding(P)
+    a1, a2, a3 = _az_series(P)
+    vr = P[kernels.VR]
+    z0 = (1.0 if vr > 0 else (-1.0 if vr < 0 else 0.0)) * fk / P[kernels.S0]       # h(v_r) = v_r/a_z(v_r)
+    return az, azv, dffdz, dffdv, z0, a1, a2, a3
+
+
+@njit(cache=True, inline="always")
+def _abs2(z):
+    return z.real * z.real + z.imag * z.imag
+
+
+@njit(cache=True)
+def _l1_with(system, pid, P, om, fr):
+    """:func:`_l1` given :func:`_l1_friction`'s ``fr`` (complex divisions as products with :func:`_cinv`)."""
     if om == 0:
         return np.nan                               # a Bogdanov–Takens end: no pair to normalise on
-    az, azv, dffdz, dffdv, fk = _sliding(P)
-    s0, s1, vr = P[kernels.S0], P[kernels.S1], P[kernels.VR]
+    az, azv, dffdz, dffdv, z0, a1, a2, a3 = fr
+    s1 = P[kernels.S1]
     kp, kd, ki = P[kernels.KP], P[kernels.KD], (P[kernels.KI] if pid else 0.0)
-    a1, a2, a3 = _az_series(P)
-    z0 = (1.0 if vr > 0 else (-1.0 if vr < 0 else 0.0)) * fk / s0       # h(v_r) = v_r/a_z(v_r)
     lam = 1j * om
+    ilam = complex(0.0, -1.0 / om)                  # 1/λ
     s2 = 2.0 * lam
+    is2 = 0.5 * ilam
+    iz1 = _cinv(lam + az)                           # 1/(λ + a_z)
+    iz2 = _cinv(s2 + az)                            # 1/(2λ + a_z)
     if system == kernels.ALPHA:
         m = P[kernels.MT] + P[kernels.MB]
         # q = (ε_i, ε, ε̇, z) with ε = 1
-        qi, qe, qv = ki / lam, 1.0 + 0j, lam
-        qz = azv * qv / (lam + az)
-        nrm = np.sqrt(abs(qe) ** 2 + abs(qv) ** 2 + abs(qz) ** 2 + (abs(qi) ** 2 if pid else 0.0))
+        qi, qe, qv = ki * ilam, 1.0 + 0j, lam
+        qz = azv * qv * iz1
+        nrm = np.sqrt(_abs2(qe) + _abs2(qv) + _abs2(qz) + (_abs2(qi) if pid else 0.0))
         # w with w_ε̇ = 1: columns z, ε_i, ε of wA = λw
         wv = 1.0 + 0j
-        wz = -dffdz / (m * (lam + az))
-        wi = -1.0 / (m * lam)
-        we = (ki * wi - kp / m) / lam
+        wz = -dffdz / m * iz1
+        wi = -1.0 / m * ilam
+        we = (ki * wi - kp / m) * ilam
         wq = we * qe + wv * qv + wz * qz + (wi * qi if pid else 0.0)
         mass = m
-        d = m * s2 * s2 + (kd + dffdv) * s2 + kp + ki / s2 + dffdz * azv * s2 / (s2 + az)
+        d = m * s2 * s2 + (kd + dffdv) * s2 + kp + ki * is2 + dffdz * azv * s2 * iz2
     else:
         mt, mb, k, c = P[kernels.MT], P[kernels.MB], P[kernels.KFI], P[kernels.CFI]
         # q = (ε_i, ε, ε_b, ε̇, ε̇_b, z) with ε = 1
-        qi, qe = ki / lam, 1.0 + 0j
-        qb = (mt * lam * lam + (c + kd) * lam + k + kp + ki / lam) / (k + c * lam)
+        qi, qe = ki * ilam, 1.0 + 0j
+        ikc = _cinv(k + c * lam)
+        qb = (mt * lam * lam + (c + kd) * lam + k + kp + ki * ilam) * ikc
         qd, qv = lam, lam * qb
-        qz = azv * qv / (lam + az)
-        nrm = np.sqrt(abs(qe) ** 2 + abs(qb) ** 2 + abs(qd) ** 2 + abs(qv) ** 2 + abs(qz) ** 2
-                      + (abs(qi) ** 2 if pid else 0.0))
+        qz = azv * qv * iz1
+        nrm = np.sqrt(_abs2(qe) + _abs2(qb) + _abs2(qd) + _abs2(qv) + _abs2(qz) + (_abs2(qi) if pid else 0.0))
         # w with w_ε̇ = 1: columns ε_i, e (for w_ε̇b), ε̇, ε_b, z of wA = λw
         wd = 1.0 + 0j
-        wi = -1.0 / (mt * lam)
-        wv = mb * (lam * lam + lam * (c + kd) / mt + (k + kp) / mt + ki / (mt * lam)) / (k + c * lam)
+        wi = -1.0 / mt * ilam
+        wv = mb * (lam * lam + lam * (c + kd) / mt + (k + kp) / mt + ki / mt * ilam) * ikc
         we = lam + (c + kd) / mt - c * wv / mb
-        wb = (k / mt - k * wv / mb) / lam
-        wz = -dffdz * wv / (mb * (lam + az))
+        wb = (k / mt - k * wv / mb) * ilam
+        wz = -dffdz * wv / mb * iz1
         wq = we * qe + wb * qb + wd * qd + wv * qv + wz * qz + (wi * qi if pid else 0.0)
         mass = mb
-        dt = mt * s2 * s2 + (c + kd) * s2 + k + kp + ki / s2
-        d = mb * s2 * s2 + (c + dffdv) * s2 + k - (k + c * s2) ** 2 / dt + dffdz * azv * s2 / (s2 + az)
-    qv, qz, wq = qv / nrm, qz / nrm, wq / nrm
+        dt = mt * s2 * s2 + (c + kd) * s2 + k + kp + ki * is2
+        kc2 = k + c * s2
+        d = mb * s2 * s2 + (c + dffdv) * s2 + k - kc2 * kc2 * _cinv(dt) + dffdz * azv * s2 * iz2
+    inrm = 1.0 / nrm
+    qv, qz, wq = qv * inrm, qz * inrm, wq * inrm
     qbv, qbz = np.conj(qv), np.conj(qz)
-    xv = s2 * (s1 + dffdz / (s2 + az)) / d          # x(2λ) = (2λI − A)⁻¹ρ
-    xz = (azv * xv - 1.0) / (s2 + az)
+    xv = s2 * (s1 + dffdz * iz2) * _cinv(d)         # x(2λ) = (2λI − A)⁻¹ρ
+    xz = (azv * xv - 1.0) * iz2
     b11 = 2 * a2 * z0 * qv * qbv + a1 * (qv * qbz + qz * qbv)
     b20 = 2 * a2 * z0 * qv * qv + a1 * (qv * qz + qz * qv)
     hz = b11 / az                                   # h11 = (0, …, 0, b11/a_z): its v component is 0
     gv, gz = b20 * xv, b20 * xz                     # h20
     cn = 6 * a3 * z0 * qv * qv * qbv + 2 * a2 * (qv * qv * qbz + qv * qz * qbv + qz * qv * qbv)
     g = cn - 2 * (a1 * qv * hz) + (2 * a2 * z0 * qbv * gv + a1 * (qbv * gz + qbz * gv))
-    wp = (wv * s1 / mass - wz) / wq                 # ⟨p, B⟩ = B_N·(p̄_v σ1/m − p̄_z), p̄ = w/(w·q)
+    wp = (wv * s1 / mass - wz) * _cinv(wq)          # ⟨p, B⟩ = B_N·(p̄_v σ1/m − p̄_z), p̄ = w/(w·q)
     return (wp * g).real / (2 * om)
 
 
@@ -1250,6 +1397,7 @@ def _seed_omega(X, Y, gf, gi, p0):
                 zs[0], zs[1] = qq / a2, a0 / qq
                 nz = 2
     best, res = -1.0, SEED_RESIDUAL
+    start, start_res = -1.0, np.inf
     for i in range(nz):
         if zs[i] > 0:
             om = np.sqrt(zs[i])
@@ -1260,13 +1408,58 @@ def _seed_omega(X, Y, gf, gi, p0):
                 sr += abs(term)
             if abs(r) / sr < res:
                 best, res = om, abs(r) / sr
+            if abs(r) / sr < start_res:
+                start, start_res = om, abs(r) / sr
     if best > 0:
         return best
+    if start > 0:
+        om = _pair_nearest_axis(c, n, start)
+        if om > 0:
+            return om
     best, dist = -1.0, np.inf
     for lam in _eigenvalues(X, Y, gf, gi, p0):
         if lam.imag > 0 and abs(lam.real) < dist:
             best, dist = lam.imag, abs(lam.real)
     return best
+
+
+@njit(cache=True)
+def _pair_nearest_axis(c, n, om0):
+    """Im λ of the root λ of p (c, degree n, monic, highest first) that Newton's method reaches from iω0,
+    when it is provably the eigenvalue pair nearest the imaginary axis (what :func:`_seed_omega` reads
+    off the eigenvalues): every root of the deflated q = p/(s² − 2Re λ·s + |λ|²) has Re < −|Re λ|, by
+    the Routh test on q(s − |Re λ|). Otherwise (no convergence, Im λ ≤ 10⁻⁶|Re λ|, or another root as
+    near) −1, and the caller asks the eigenvalues."""
+    s = complex(0.0, om0)
+    done = False
+    for _ in range(40):
+        pv = complex(c[0], 0.0)
+        dp = complex(0.0, 0.0)
+        for j in range(1, n + 1):
+            dp = dp * s + pv
+            pv = pv * s + c[j]
+        if dp == 0:
+            return -1.0
+        ds = pv * _cinv(dp)
+        s -= ds
+        if abs(ds.real) + abs(ds.imag) <= 1e-15 * (abs(s.real) + abs(s.imag)):
+            done = True
+            break
+    if not done or not s.imag > 1e-6 * abs(s.real):
+        return -1.0                             # (a real root's iterates keep a rounding-level Im)
+    b, e = -2.0 * s.real, s.real * s.real + s.imag * s.imag
+    m = n - 2
+    q = np.zeros(8)
+    for j in range(m + 1):                      # p = (s² + b s + e)·q + remainder
+        q[j] = c[j] - (b * q[j - 1] if j >= 1 else 0.0) - (e * q[j - 2] if j >= 2 else 0.0)
+    a = abs(s.real)
+    for i in range(m):                          # q(s − a): Taylor shift by Horner
+        for j in range(1, m - i + 1):
+            q[j] -= a * q[j - 1]
+    if m == 0:
+        return s.imag
+    rw = np.zeros(10)
+    return s.imag if _routh(q, m, rw) else -1.0
 
 
 @njit(cache=True)
@@ -1530,17 +1723,18 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
     ui = np.empty(3)              # the point and its values copied in and out: no array views per point
     vi = np.empty(3)
     ti = np.empty(2)
+    fr = _l1_friction(p0)         # the friction's part of l1, when the plane's axes do not move it (gi[4])
     for i in range(n):
         for k in range(3):
             ui[k] = cu[i, k]
         _xyw(ui, gf, vi)
-        rest[i] = _test_point(ui, gf, gi, p0, P, c, q, H, ti)
+        _params_at(ui[0], ui[1], gf, gi, p0, P)          # the packed parameters there, for both
+        rest[i] = _test_at(P, vi[2], gf, gi, c, q, H, ti)
         for k in range(3):
             xyw[i, k] = vi[k]
         tv[i, 0], tv[i, 1] = ti[0], ti[1]
         if with_l1:
-            _params_at(cu[i, 0], cu[i, 1], gf, gi, p0, P)
-            l1[i] = _l1(gi[0], gi[1] != 0, P, xyw[i, 2])
+            l1[i] = _l1_with(gi[0], gi[1] != 0, P, vi[2], fr if gi[4] else _l1_friction(P))
     kinds = np.empty(3 * n, np.int64)
     spu = np.empty((3 * n, 3))
     spv = np.empty((3 * n, 3))
@@ -1660,20 +1854,6 @@ def _continue(XY, gf, gi, p0, fo, io, with_l1, cap):
     return fl[:11 * total + 3 * found], it
 
 
-def _unpack(fl, it):
-    """The arrays of :func:`_continue`'s two: (U, T, XYW, L1, REST, starts, ends, sp_kind, sp_xyw, sp_curve)."""
-    nc, total, found = it[:3].tolist()
-    U = fl[:3 * total].reshape(total, 3)
-    T = fl[3 * total:6 * total].reshape(total, 3)
-    XYW = fl[6 * total:9 * total].reshape(total, 3)
-    L1 = fl[9 * total:10 * total]
-    REST = fl[10 * total:11 * total] != 0
-    sp_xyw = fl[11 * total:].reshape(found, 3)
-    starts = it[3:4 + nc]
-    ends = it[4 + nc:4 + 3 * nc].reshape(nc, 2)
-    return U, T, XYW, L1, REST, starts, ends, it[4 + 3 * nc:4 + 3 * nc + found], sp_xyw, it[4 + 3 * nc + found:]
-
-
 # -- the Python side --------------------------------------------------------------------------------------
 
 class _Tracer:
@@ -1781,20 +1961,28 @@ def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, 
     One compiled call (:func:`_continue`) does the tracing and the values along the curves; the
     same numbers as :func:`continue_hopf_reference`, which drives the same kernels from Python."""
     o, n_seeds, XY, gf, gi, p0, fo, io = _setup(pl, seeds, options)
-    U, T, XYW, L1, REST, starts, ends, sp_kind, sp_xyw, sp_curve = _unpack(*_continue(
-        np.array(XY), gf, gi, p0, fo, io, bool(l1), min(o.max_points, 2048)))
+    fl, it = _continue(np.array(XY), gf, gi, p0, fo, io, bool(l1), min(o.max_points, 2048))
     if gf[G_WREF] <= 0:
         raise ValueError("no seed converged onto a Hopf curve inside the box")
+    # the arrays _continue packs (U, T, XYW, L1, REST, then the special points; ints: counts, starts, ends,
+    # kinds, curves), taken per curve straight from fl as views (a few numpy calls per curve)
+    ints = it.tolist()
+    nc, total, found = ints[:3]
+    starts, ends = ints[3:4 + nc], ints[4 + nc:4 + 3 * nc]
+    sp_kind, sp_curve = ints[4 + 3 * nc:4 + 3 * nc + found], ints[4 + 3 * nc + found:]
+    sp_xyw = fl[11 * total:].tolist()
+    ox, ot, ow, ol = 3 * total, 6 * total, 9 * total, 10 * total          # T, XYW, L1, REST
     curves, special = [], []
-    sp = sp_curve.tolist()
-    for ci in range(len(starts) - 1):
-        a, b = int(starts[ci]), int(starts[ci + 1])
-        e = (ENDS[ends[ci, 0]], ENDS[ends[ci, 1]])
-        curves.append(Curve(XYW[a:b, 0], XYW[a:b, 1], XYW[a:b, 2], L1[a:b], REST[a:b], e, U[a:b], T[a:b]))
-        pts = [SpecialPoint("bogdanov_takens", float(XYW[k, 0]), float(XYW[k, 1]), float(XYW[k, 2]), ci)
+    for ci in range(nc):
+        a, b = starts[ci], starts[ci + 1]
+        e = (ENDS[ends[2 * ci]], ENDS[ends[2 * ci + 1]])
+        x0, x1 = ot + 3 * a, ot + 3 * b
+        curves.append(Curve(fl[x0:x1:3], fl[x0 + 1:x1:3], fl[x0 + 2:x1:3], fl[ow + a:ow + b], fl[ol + a:ol + b] != 0,
+                            e, fl[3 * a:3 * b].reshape(b - a, 3), fl[ox + 3 * a:ox + 3 * b].reshape(b - a, 3)))
+        pts = [SpecialPoint("bogdanov_takens", *fl[ot + 3 * k:ot + 3 * k + 3].tolist(), ci)
                for k, end in ((a, e[0]), (b - 1, e[1])) if end == "bogdanov_takens"]
-        pts += [SpecialPoint(KINDS[sp_kind[j]], float(sp_xyw[j, 0]), float(sp_xyw[j, 1]), float(sp_xyw[j, 2]), ci)
-                for j in range(len(sp)) if sp[j] == ci]
+        pts += [SpecialPoint(KINDS[sp_kind[j]], *sp_xyw[3 * j:3 * j + 3], ci)
+                for j in range(found) if sp_curve[j] == ci]
         special += [s for s in pts if not any(s.kind == t.kind and _close(s.x, t.x) and _close(s.y, t.y)
                                               for t in special)]
     return HopfResult(pl, tuple(curves), tuple(special), float(gf[G_WREF]), n_seeds - len(curves))
