@@ -1752,6 +1752,8 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
                 continue
             if kind == DOUBLE_HOPF and _pair_beta(cu[i], gf, gi, p0) < 0 and _pair_beta(cu[i + 1], gf, gi, p0) < 0:
                 continue          # a neutral saddle at both ends (see _pair_beta): not located
+            if kind == DOUBLE_HOPF and _second_visit(cu[i], cu[i + 1], kinds[:found], spu[:found], gf, gi, p0):
+                continue          # the double Hopf point found, with its other frequency: the duplicate below
             if not _locate(cu[i], ct[i], cu[i + 1], kind, gf, gi, p0, tol, max_newton, u, wk):
                 continue
             if kind == DOUBLE_HOPF and not _second_pair(u, gf, gi, p0):
@@ -1769,6 +1771,35 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
             spv[found] = val
             found += 1
     return xyw, l1, rest, kinds[:found], spu[:found], spv[:found]
+
+
+@njit(cache=True)
+def _second_visit(u0, u1, kinds, spu, gf, gi, p0):
+    """Whether the step u0 → u1 passes through a double Hopf point already found (kinds, spu) with its
+    other frequency: the point (X*, Y*, W(ω2)), ω2 = √β of :func:`_pair_beta` there, within a quarter of
+    the step of the chord, between its ends. The curve runs through (x*, y*) once per frequency of the
+    two pairs; locating it again would give the same (x*, y*), dropped as a duplicate by :func:`_finish`."""
+    for j in range(kinds.shape[0]):
+        if kinds[j] != DOUBLE_HOPF:
+            continue
+        beta = _pair_beta(spu[j], gf, gi, p0)
+        if not beta > 0:
+            continue
+        w2 = np.arcsinh(np.sqrt(beta) / gf[G_WREF]) / W_SCALE
+        dd, wd = 0.0, 0.0
+        for k in range(3):
+            dk = u1[k] - u0[k]
+            dd += dk * dk
+            wd += ((spu[j, k] if k < 2 else w2) - u0[k]) * dk
+        s = wd / dd if dd > 0 else -1.0
+        if not 0.0 <= s <= 1.0:
+            continue
+        off = 0.0
+        for k in range(3):
+            off += ((spu[j, k] if k < 2 else w2) - u0[k] - s * (u1[k] - u0[k])) ** 2
+        if off <= 0.0625 * dd:
+            return True
+    return False
 
 
 @njit(cache=True)
