@@ -82,8 +82,9 @@ SLOTS = {
 W_SCALE = 10.0          # W = asinh(ω/ω_ref)/W_SCALE
 W_REF = 1e-3            # ω_ref = W_REF·ω at the first seed
 #: slots of the float geometry vector gf (Plane.packed); G_DC: on a plane of two gains, the
-#: coefficients' derivatives in each (8 + 8 floats, highest power first)
-G_WREF, G_LX, G_LY, G_FRICTION, G_DC = 8, 9, 10, 11, 15
+#: coefficients' derivatives in each (8 + 8 floats, highest power first), G_C0 the coefficients with
+#: both gains 0 (8 floats): c = c0 + f_x·x·∂c/∂x + f_y·y·∂c/∂y there
+G_WREF, G_LX, G_LY, G_FRICTION, G_DC, G_C0 = 8, 9, 10, 11, 15, 31
 #: the gains: the characteristic polynomial is affine in each (its slope constant over a plane of two)
 GAIN_SLOTS = {kernels.KP, kernels.KD, kernels.KI}
 #: slots of the packed parameters the friction's linearisation at the equilibrium depends on
@@ -152,10 +153,13 @@ class Plane:
         fixed = not ({ix, iy} & FRICTION_SLOTS)          # the friction's linearisation is the plane's
         gains = {ix, iy} <= GAIN_SLOTS and ix != iy
         sid = kernels.SYSTEM_ID[self.system.name]
-        dc = np.zeros(16)
+        dc = np.zeros(24)
         if gains:
             for k, slot in enumerate((ix, iy)):
                 dpoly(sid, self.pid, p0, slot, dc[8 * k:8 * k + 8])
+            zero = p0.copy()
+            zero[ix] = zero[iy] = 0.0
+            charpoly(sid, self.pid, zero, dc[16:])
         gf = np.array([*self.box, float(self.log[0]), float(self.log[1]), fx, fy, 0.0, lx, ly, *_sliding(p0)[:4], *dc])
         gi = np.array([sid, int(self.pid), ix, iy, int(fixed), int(gains)], dtype=np.int64)
         object.__setattr__(self, "packed", (gf, gi, p0))
@@ -483,52 +487,66 @@ def _jacobian(u, gf, gi, p0, P, c, F, Ju):
 
 
 @njit(cache=True, inline="always")
-def _slopes(c, dc, n, om, sx, f0, f1):
-    """:func:`_scaled_along` for the coefficient change dc·sx (dc highest power first, as c)."""
-    sr, si, g0, g1 = 0.0, 0.0, 0.0, 0.0
-    pw = 1.0                       # ω^j
-    for j in range(n + 1):
-        cj, dcj = c[n - j], dc[n - j] * sx
-        sgn = 1.0 if cj > 0 else (-1.0 if cj < 0 else 0.0)
-        if j % 2 == 0:
-            sign = 1.0 if (j // 2) % 2 == 0 else -1.0
-            sr += abs(cj) * pw
-            g0 += (sign - f0 * sgn) * pw * dcj
-        else:
-            sign = 1.0 if ((j - 1) // 2) % 2 == 0 else -1.0
-            wj = pw / om if om != 0 else (1.0 if j == 1 else 0.0)      # ω^(j−1)
-            si += abs(cj) * wj
-            g1 += (sign - f1 * sgn) * wj * dcj
-        pw *= om
-    return g0 / sr, g1 / si
-
-
-@njit(cache=True, inline="always")
 def _jacobian_gains(u, gf, gi, p0, P, c, F, Ju):
-    """:func:`_jacobian` on a plane of two gains. The general path's forward difference of the
-    coefficients along X is (c(X + h) − c(X))/h = ∂c/∂g·f_x·(x(X + h) − x(X))/h exactly (c affine in g);
-    on a log axis (x(X + h) − x(X))/h = x·(e^{hL} − 1)/h = x·L·(1 + hL/2·(1 + hL/3)), hL ≤ 1e-5 (the
-    series' next term is below 1e-16 of it), on a linear one x_max − x_min."""
+    """:func:`_jacobian` on a plane of two gains, in scalars (as :func:`_residual_gains`). The general
+    path's forward difference of the coefficients along X is (c(X + h) − c(X))/h = ∂c/∂g·f_x·(x(X + h) −
+    x(X))/h exactly (c affine in g); on a log axis (x(X + h) − x(X))/h = x·(e^{hL} − 1)/h =
+    x·L·(1 + hL/2·(1 + hL/3)), hL ≤ 1e-5 (the series' next term is below 1e-16 of it), on a linear one
+    x_max − x_min. The chain rule of :func:`_scaled_along` is summed as ∂F0 = (Σ± ω^j ∂c_j − F0·Σ sgn c_j
+    ω^j ∂c_j)/Σ|c_j|ω^j (even j; F1 likewise with ω^(j−1), odd j). P and c are not used."""
+    n = _degree(gi)
+    x, y = _axis(u[0], 0, gf), _axis(u[1], 1, gf)
+    px, py = gf[6] * x, gf[7] * y
     sh, ch = _sinh_cosh(W_SCALE * u[2])
     om = gf[G_WREF] * sh
-    for k in range(p0.shape[0]):
-        P[k] = p0[k]
-    x, y = _axis(u[0], 0, gf), _axis(u[1], 1, gf)
-    _set_axes(x, y, gf, gi, P)
-    n = _poly_at(gf, gi, P, c)
-    f0, f1, d0, d1 = _scaled(c, n, om, True)
-    F[0], F[1] = f0, f1
-    dom = gf[G_WREF] * W_SCALE * ch
-    Ju[0, 2] = d0 * dom
-    Ju[1, 2] = d1 * dom
+    sxy = np.empty(2)
     for k in range(2):
         h = 1e-6 * min(max(abs(u[k]), 1e-3), 1.0)
         if gf[4 + k] > 0.5:
             hl = h * gf[G_LX + k]
-            sx = gf[6 + k] * (x if k == 0 else y) * gf[G_LX + k] * (1.0 + 0.5 * hl * (1.0 + hl / 3.0))
+            sxy[k] = gf[6 + k] * (x if k == 0 else y) * gf[G_LX + k] * (1.0 + 0.5 * hl * (1.0 + hl / 3.0))
         else:
-            sx = gf[6 + k] * (gf[2 * k + 1] - gf[2 * k])
-        Ju[0, k], Ju[1, k] = _slopes(c, gf[G_DC + 8 * k:G_DC + 8 * k + 8], n, om, sx, f0, f1)
+            sxy[k] = gf[6 + k] * (gf[2 * k + 1] - gf[2 * k])
+    r, sr, dr, dsr = 0.0, 0.0, 0.0, 0.0          # even terms: Re, Σ|·|, their ω-derivatives
+    im, si, dim, dsi = 0.0, 0.0, 0.0, 0.0        # odd terms
+    ax0, bx0, ay0, by0 = 0.0, 0.0, 0.0, 0.0      # even: Σ± ω^j ∂c_j, Σ sgn c_j ω^j ∂c_j along X, Y
+    ax1, bx1, ay1, by1 = 0.0, 0.0, 0.0, 0.0      # odd, with ω^(j−1)
+    pj, pm1, pm2 = 1.0, 0.0, 0.0                 # ω^j, ω^(j−1), ω^(j−2)
+    for j in range(n + 1):
+        i = n - j
+        dx, dy = gf[G_DC + i] * sxy[0], gf[G_DC + 8 + i] * sxy[1]
+        cj = gf[G_C0 + i] + px * gf[G_DC + i] + py * gf[G_DC + 8 + i]
+        sgn = 1.0 if cj > 0 else (-1.0 if cj < 0 else 0.0)
+        if j % 2 == 0:
+            sign = 1.0 if (j // 2) % 2 == 0 else -1.0
+            r += sign * cj * pj
+            sr += abs(cj) * pj
+            if j > 0:
+                dr += sign * cj * j * pm1
+                dsr += abs(cj) * j * pm1
+            ax0 += sign * pj * dx
+            bx0 += sgn * pj * dx
+            ay0 += sign * pj * dy
+            by0 += sgn * pj * dy
+        else:
+            sign = 1.0 if ((j - 1) // 2) % 2 == 0 else -1.0
+            im += sign * cj * pm1
+            si += abs(cj) * pm1
+            if j > 1:
+                dim += sign * cj * (j - 1) * pm2
+                dsi += abs(cj) * (j - 1) * pm2
+            ax1 += sign * pm1 * dx
+            bx1 += sgn * pm1 * dx
+            ay1 += sign * pm1 * dy
+            by1 += sgn * pm1 * dy
+        pm2, pm1, pj = pm1, pj, pj * om
+    f0, f1 = r / sr, im / si
+    F[0], F[1] = f0, f1
+    dom = gf[G_WREF] * W_SCALE * ch
+    Ju[0, 2] = (dr - f0 * dsr) / sr * dom
+    Ju[1, 2] = (dim - f1 * dsi) / si * dom
+    Ju[0, 0], Ju[1, 0] = (ax0 - f0 * bx0) / sr, (ax1 - f1 * bx1) / si
+    Ju[0, 1], Ju[1, 1] = (ay0 - f0 * by0) / sr, (ay1 - f1 * by1) / si
 
 
 @njit(cache=True, inline="always")
@@ -595,11 +613,41 @@ def _work(n_params):
 def _residual_moved(u, gf, gi, p0, P, c, F):
     """:func:`_residual` when P already holds p0 but for the two axis slots (after :func:`_jacobian`):
     only those are reset."""
+    if gi[5]:
+        F[0], F[1] = _residual_gains(u[0], u[1], u[2], gf, gi)
+        return
     ix, iy = gi[2], gi[3]
     P[ix], P[iy] = p0[ix], p0[iy]
     _set_axes(_axis(u[0], 0, gf), _axis(u[1], 1, gf), gf, gi, P)
     n = _poly_at(gf, gi, P, c)
     F[0], F[1], _, _ = _scaled(c, n, omega_of(u[2], gf), False)
+
+
+@njit(cache=True, inline="always")
+def _degree(gi):
+    return (4 if gi[0] == kernels.ALPHA else 6) - (0 if gi[1] else 1)
+
+
+@njit(cache=True, inline="always")
+def _residual_gains(X, Y, W, gf, gi):
+    """:func:`_scaled`'s (F0, F1) on a plane of two gains, in scalars: c_j = c0_j + f_x·x·∂c_j/∂x +
+    f_y·y·∂c_j/∂y (gf[G_C0:], gf[G_DC:]) term by term, no coefficient array."""
+    n = _degree(gi)
+    px, py = gf[6] * _axis(X, 0, gf), gf[7] * _axis(Y, 1, gf)
+    om = omega_of(W, gf)
+    r, sr, im, si = 0.0, 0.0, 0.0, 0.0
+    pj, pm1 = 1.0, 0.0             # ω^j, ω^(j−1)
+    for j in range(n + 1):
+        i = n - j
+        cj = gf[G_C0 + i] + px * gf[G_DC + i] + py * gf[G_DC + 8 + i]
+        if j % 2 == 0:             # Re: (−1)^(j/2) c_j ω^j
+            r += cj * pj if (j // 2) % 2 == 0 else -cj * pj
+            sr += abs(cj) * pj
+        else:                      # Im/ω: (−1)^((j−1)/2) c_j ω^(j−1)
+            im += cj * pm1 if ((j - 1) // 2) % 2 == 0 else -cj * pm1
+            si += abs(cj) * pm1
+        pm1, pj = pj, pj * om
+    return r / sr, im / si
 
 
 @njit(cache=True)
