@@ -40,6 +40,85 @@ def test_compiled_charpoly_equals_systems_charpoly(system, pid):
         np.testing.assert_allclose(c[: n + 1], ref, rtol=1e-12, atol=0)
 
 
+@pytest.mark.parametrize("system", [systems.ALPHA, systems.BETA])
+@pytest.mark.parametrize("pid", [True, False])
+def test_the_polynomial_is_affine_in_each_gain_with_the_slope_dpoly_gives(system, pid):
+    """dpoly against central differences of systems.charpoly (independent of the compiled polynomial), and
+    c = c(gains 0) + k_p·∂c/∂k_p + k_d·∂c/∂k_d (+ k_i·∂c/∂k_i): what the gain planes' corrector evaluates."""
+    rng = np.random.default_rng(3)
+    sid = kernels.SYSTEM_ID[system.name]
+    dc = np.zeros(8)
+    for _ in range(30):
+        p = random_params(rng, pid)
+        P = kernels.pack(p).astype(float)
+        n = system.n - (0 if pid else 1)
+        ref = np.array(system.charpoly(p, pid=pid), float)
+        zero = P.copy()
+        rebuilt = np.zeros(n + 1)
+        for name, slot in (("kp", kernels.KP), ("kd", kernels.KD), ("ki", kernels.KI)):
+            assert hopf.dpoly(sid, pid, P, slot, dc) == n
+            if name == "ki" and not pid:
+                assert np.all(dc == 0)                    # k_i does not enter under PD
+                continue
+            g = float(getattr(p, name))
+            step = 1e-3 * g
+            fd = (np.array(system.charpoly(p.replace(**{name: g + step}), pid=pid))
+                  - np.array(system.charpoly(p.replace(**{name: g - step}), pid=pid))) / (2 * step)
+            scale = np.abs(ref) / g                       # the terms' size over the gain
+            assert np.all(np.abs(dc[:n + 1] - fd) <= 1e-7 * scale + 1e-300), (name, dc[:n + 1], fd)
+            rebuilt += g * dc[:n + 1]
+            zero[slot] = 0.0
+        c0 = np.zeros(8)
+        hopf.charpoly(sid, pid, zero, c0)
+        np.testing.assert_allclose(c0[:n + 1] + rebuilt, ref, rtol=1e-9)
+
+
+@pytest.mark.parametrize("system", [systems.ALPHA, systems.BETA])
+def test_gain_plane_jacobian_equals_the_general_paths_forward_differences(system):
+    """The closed-form F_u of a plane of two gains against the general path (coefficients evaluated at
+    the shifted coordinates) on the same plane, along Fig. 3's curve."""
+    pl = hopf.plane(system, Params(ki=0.0), "kp", "kd", (1e3, 1e7, 1.0, 1e4))
+    result = hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 2e4, num=61), l1=False)
+    gf, gi, p0 = pl.geometry(result.wref)
+    general = gi.copy()
+    general[5] = 0
+    assert gi[5] == 1
+    wk = hopf._work(p0.shape[0])
+    for u in result.curves[0].u[::5]:
+        u = u + np.array([1e-4, -2e-4, 1e-4])            # off the curve too: F ≠ 0
+        F, J = np.empty(2), np.empty((2, 3))
+        hopf._jacobian(u, gf, gi, p0, wk[0], wk[1], F, J)
+        Fg, Jg = np.empty(2), np.empty((2, 3))
+        hopf._jacobian(u, gf, general, p0, wk[0], wk[1], Fg, Jg)
+        np.testing.assert_allclose(F, Fg, rtol=1e-9, atol=1e-14)
+        for r in range(2):
+            assert np.all(np.abs(J[r] - Jg[r]) <= 1e-5 * np.abs(Jg[r]).max()), (J, Jg)
+
+
+def test_seed_frequency_by_newton_is_the_eigenvalue_pair_nearest_the_axis():
+    """hopf._pair_nearest_axis (Newton on p from iω near the pair) against numpy's eigenvalues of the
+    Jacobian: where it answers, the pair nearest the imaginary axis; it answers at many points."""
+    rng = np.random.default_rng(5)
+    c = np.zeros(8)
+    answered = asked = 0
+    for system in (systems.ALPHA, systems.BETA):
+        for pid in (False, True):
+            for _ in range(100):
+                p = random_params(rng, pid)
+                n = hopf.charpoly(kernels.SYSTEM_ID[system.name], pid, kernels.pack(p), c)
+                lam = np.linalg.eigvals(system.jacobian(p, pid=pid))
+                cand = lam[lam.imag > 0]
+                if not len(cand):
+                    continue
+                w = cand[np.argmin(np.abs(cand.real))].imag
+                asked += 1
+                got = hopf._pair_nearest_axis(c, n, w * (1 + 1e-3 * rng.uniform(-1, 1)))
+                if got > 0:
+                    answered += 1
+                    assert got == pytest.approx(w, rel=1e-8), (system.name, pid, lam)
+    assert answered > 0.3 * asked
+
+
 # -- agreement with the bisection-refined grid boundary ------------------------------------------------------
 
 PLANES = [  # Fig. 3 (PD) and Fig. 5 (PID) planes, as their configs span them
