@@ -859,7 +859,7 @@ def _hurwitz_det(b, m, order, H):
     return det
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _routh(b, m, rw):
     """Every root of b (degree m ≤ 8, b[0] > 0) has Re < 0: all coefficients and the first column of
     the Routh array positive (equivalently all Hurwitz determinants; as :func:`fistage.stability.routh_stable`).
@@ -933,8 +933,17 @@ def stable_at(us, gf, gi, p0, out):
 
 
 @njit(cache=True, inline="always")
-def _stable_on_line(k, v, fixed, gf, gi, p0, P, c, rw):
-    n = _coeffs(v, fixed, gf, gi, p0, P, c) if k == 0 else _coeffs(fixed, v, gf, gi, p0, P, c)
+def _stable_on_line(k, v, fixed, pfix, gf, gi, p0, P, c, rw):
+    """The Routh–Hurwitz flag at internal coordinate v of axis k, the other at ``fixed`` (on a plane of
+    two gains: its parameter times f there, ``pfix``, and c = c0 + f_x·x·∂c/∂x + f_y·y·∂c/∂y)."""
+    if gi[5]:
+        n = _degree(gi)
+        pv = gf[6 + k] * _axis(v, k, gf)
+        px, py = (pv, pfix) if k == 0 else (pfix, pv)
+        for i in range(n + 1):
+            c[i] = gf[G_C0 + i] + px * gf[G_DC + i] + py * gf[G_DC + 8 + i]
+    else:
+        n = _coeffs(v, fixed, gf, gi, p0, P, c) if k == 0 else _coeffs(fixed, v, gf, gi, p0, P, c)
     return _routh(c, n, rw)
 
 
@@ -947,14 +956,15 @@ def _bisect_line(k, fixed, num, span, rtol, gf, gi, p0, out):
     c = np.zeros(8)
     rw = np.zeros(10)
     found = 0
-    prev = _stable_on_line(k, 0.0, fixed, gf, gi, p0, P, c, rw)
+    pfix = gf[7 - k] * _axis(fixed, 1 - k, gf)
+    prev = _stable_on_line(k, 0.0, fixed, pfix, gf, gi, p0, P, c, rw)
     for i in range(1, num):
         a, b = (i - 1) / (num - 1), i / (num - 1)
-        s = _stable_on_line(k, b, fixed, gf, gi, p0, P, c, rw)
+        s = _stable_on_line(k, b, fixed, pfix, gf, gi, p0, P, c, rw)
         if s != prev:
             while (b - a) * span > rtol:
                 m = 0.5 * (a + b)
-                if _stable_on_line(k, m, fixed, gf, gi, p0, P, c, rw) == prev:
+                if _stable_on_line(k, m, fixed, pfix, gf, gi, p0, P, c, rw) == prev:
                     a = m
                 else:
                     b = m
