@@ -24,7 +24,9 @@ step is halved when Newton fails, needs too many iterations, or turns the tangen
 than ``max_turn``; it grows by ``grow`` after an easy one, within [h_min, h_max]. F_u comes
 from differences of the coefficients (the residual itself is exact; only the two axis slots
 of the packed parameters are reset for them), all compiled with numba on the packed
-parameter vector of :mod:`fistage.kernels`.
+parameter vector of :mod:`fistage.kernels`. On a plane of two gains (k_p, k_d, k_i) the
+coefficients are affine in each, c = c0 + x·∂c/∂x + y·∂c/∂y (:func:`dpoly`): there the residual
+and F_u are scalar code on c0 and the slopes, the same forward differences in closed form.
 
 Along a curve: leaving the box ends it exactly on the edge (Newton with the edge's
 coordinate fixed); returning to its start closes it; ω → 0 (W changes sign) is a
