@@ -792,6 +792,22 @@ def _vrhs(system, V, ox, oout, keep, nl, w, fast_exp):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _vfriction_rows(V, o, az, daz, s1, s2, iv, mass, damping, r_vv, r_vz, r_zv, r_zz):
+    """The Jacobian's four entries that change with the state, in α and in β alike: the rows of the velocity
+    (state ``iv``) of the mass the friction acts on and of the bristle state z, from a_z, ∂a_z/∂v; stored
+    into rows _OJ + r_·· and returned (∂ż/∂v, ∂v̇/∂v, ∂v̇/∂z, ∂ż/∂z)."""
+    azv = 1.0 - _ld(V, _OY + iv, o) * daz
+    jvv = -(damping + s2 + s1 * azv) / mass
+    jvz = -(_ld(V, _OP + kernels.S0, o) - s1 * az) / mass
+    jzz = -az
+    _st(V, _OJ + r_vv, o, jvv)
+    _st(V, _OJ + r_vz, o, jvz)
+    _st(V, _OJ + r_zv, o, azv)
+    _st(V, _OJ + r_zz, o, jzz)
+    return azv, jvv, jvz, jzz
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _vfactor(system, V, gamma, nl):
     """:func:`factor_w` of lanes 0…nl−1 with a fresh Jacobian from a_z, ∂a_z/∂v kept at y (rows _OAZ0, _ODAZ0):
     the same operations; W's numbers into rows _OW + …, with a (α) or det (β) for the singularity test."""
@@ -801,15 +817,9 @@ def _vfactor(system, V, gamma, nl):
         az, daz = _ld(V, _OAZ0, o), _ld(V, _ODAZ0, o)
         s1, s2 = _ld(V, _OP + kernels.S1, o), _ld(V, _OP + kernels.S2, o)
         if system == kernels.ALPHA:
-            azv = 1.0 - _ld(V, _OY + 3, o) * daz
             m = _ld(V, _OP + kernels.MT, o) + _ld(V, _OP + kernels.MB, o)
-            j22 = -(_ld(V, _OP + kernels.KD, o) + s2 + s1 * azv) / m
-            j23 = -(_ld(V, _OP + kernels.S0, o) - s1 * az) / m
-            j33 = -az
-            _st(V, _OJ + A22, o, j22)
-            _st(V, _OJ + A23, o, j23)
-            _st(V, _OJ + A32, o, azv)
-            _st(V, _OJ + A33, o, j33)
+            azv, j22, j23, j33 = _vfriction_rows(V, o, az, daz, s1, s2, 3, m, _ld(V, _OP + kernels.KD, o),
+                                                 A22, A23, A32, A33)
             d = 1.0 / (c - j33)
             a = (-_ld(V, _OJ + A20, o) * _ld(V, _OP + kernels.KI, o) * ic * ic - _ld(V, _OJ + A21, o) * ic + c - j22
                  - j23 * azv * d)
@@ -819,15 +829,8 @@ def _vfactor(system, V, gamma, nl):
             _st(V, _OW + _W0, o, 1.0 / a)
             _st(V, _OW + _WDET, o, a)
         else:
-            azv = 1.0 - _ld(V, _OY + 5, o) * daz
-            mb = _ld(V, _OP + kernels.MB, o)
-            j44 = -(_ld(V, _OP + kernels.CFI, o) + s2 + s1 * azv) / mb
-            j45 = -(_ld(V, _OP + kernels.S0, o) - s1 * az) / mb
-            j55 = -az
-            _st(V, _OJ + B44, o, j44)
-            _st(V, _OJ + B45, o, j45)
-            _st(V, _OJ + B54, o, azv)
-            _st(V, _OJ + B55, o, j55)
+            azv, j44, j45, j55 = _vfriction_rows(V, o, az, daz, s1, s2, 5, _ld(V, _OP + kernels.MB, o),
+                                                 _ld(V, _OP + kernels.CFI, o), B44, B45, B54, B55)
             d = 1.0 / (c - j55)
             a33 = -_ld(V, _OJ + B30, o) * _ld(V, _OP + kernels.KI, o) * ic * ic - _ld(V, _OJ + B31, o) * ic + c - _ld(
                 V, _OJ + B33, o)
