@@ -428,8 +428,8 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
             # the lanes; bit for bit the same numbers)
             k = simulation.run_inputs(system, base, horizon_tn, opts)
             ts = np.ascontiguousarray(tn[None, :] / k.wn[:, None])
-            args = integrator.kernel_args(k.system_id, k.P, k.y0, k.t_end, ts, k.atol, k.rtol, k.h0, k.hmax,
-                                          k.max_steps, k.i_eps, k.i_deps, k.eps_bound, k.deps_bound, *k.tableau)
+            args = (k.system_id, k.P, k.y0, k.t_end, ts, k.atol, k.rtol, k.h0, k.hmax, k.max_steps, k.i_eps,
+                    k.i_deps, k.eps_bound, k.deps_bound, *k.tableau)
             integrator.integrate_each(*args)
             rate_each = _best_rate(lambda: integrator.integrate_each(*args), baseline_points, repeats=5)
             extra = {"rate_all_points": rate_all, "all_points": points, "steps": steps,

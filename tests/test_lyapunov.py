@@ -63,10 +63,10 @@ def _augmented(system, p, tn, horizon_tn, opts, control_tangent, transient_tn=0.
     out = np.empty((len(tn), system.n))
     cps = np.linspace(transient_tn / k.wn[0], k.t_end[0], 5)[1:]
     t_tr = transient_tn / k.wn[0]
-    st, acc, rej, t, log_sum, _ = integrator.integrate_tangent(*integrator.kernel_args(
+    st, acc, rej, t, log_sum, _ = integrator.integrate_tangent(
         k.system_id, k.P[0], k.y0[0], lyapunov.initial_tangent(system, seed) * k.scales[0], k.scales[0], t_tr,
         k.t_end[0], tn / k.wn[0], out, k.atol[0], k.rtol, k.h0[0], k.hmax[0], k.max_steps, k.i_eps, k.i_deps,
-        k.eps_bound[0], k.deps_bound[0], cps, *k.tableau, control_tangent))
+        k.eps_bound[0], k.deps_bound[0], cps, *k.tableau, control_tangent)
     return out, st, acc, rej, t, log_sum / (k.t_end[0] - t_tr)
 
 

@@ -312,8 +312,8 @@ def test_the_ensemble_in_lanes_equals_one_trajectory_after_the_other_bit_for_bit
         opts = simulation.SolverOptions(method=method, max_steps=max_steps or budget)
         k = simulation.run_inputs(system, p, 60.0, opts)
         ts = np.ascontiguousarray(np.linspace(0.0, 60.0, 301)[None, :] / k.wn[:, None])
-        args = integrator.kernel_args(k.system_id, k.P, k.y0, k.t_end, ts, k.atol, k.rtol, k.h0, k.hmax, k.max_steps,
-                                      k.i_eps, k.i_deps, k.eps_bound, k.deps_bound, *k.tableau)
+        args = (k.system_id, k.P, k.y0, k.t_end, ts, k.atol, k.rtol, k.h0, k.hmax, k.max_steps, k.i_eps, k.i_deps,
+                k.eps_bound, k.deps_bound, *k.tableau)
         lanes, each = integrator.integrate_many(*args), integrator.integrate_each(*args)
         for a, b in zip(lanes, each):
             np.testing.assert_array_equal(a, b)

@@ -285,10 +285,10 @@ class _Problem:
         for j, i in enumerate(self.free if tangent else ()):
             D0[i, j] = self.scale_all[i]
         s = self.solver
-        st, _, _, y_end, phi = integrator.flow(*integrator.kernel_args(
+        st, _, _, y_end, phi = integrator.flow(
             self.sid, P, np.ascontiguousarray(x0, float), float(T), ts, out, self.atol, float(self.o.rtol),
             min(s.h0, T), T / 50.0, int(s.max_steps), self.i_eps, self.i_deps, self.bounds[0], self.bounds[1],
-            D0, np.ascontiguousarray(self.scale_all), *self.tableau))
+            D0, np.ascontiguousarray(self.scale_all), *self.tableau)
         if st != integrator.FINISHED:
             return None, None, None
         M = None

@@ -1047,9 +1047,9 @@ def integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i
 def kernel_args(*args) -> tuple:
     """``args`` for a compiled kernel called from Python, every array writable and C-contiguous (copied only if
     it is not). numba compiles a kernel once per type of each argument, and a read-only array (a broadcast
-    parameter, a row of one) is another type than a writable one: without this the same kernel is compiled
-    for every mix its callers happen to pass, half a minute of CPU each for the big ones. The numbers are
-    the same either way."""
+    parameter, a row of one) is another type than a writable one, half a minute of CPU for each mix a caller
+    happens to pass to the big kernels. :func:`fistage.simulation.run_inputs` makes its arrays writable; this
+    holds :func:`integrate_many` to it for any other caller. The numbers are the same either way."""
     def ready(a):
         return not isinstance(a, np.ndarray) or (a.flags.writeable and a.flags.c_contiguous)
     return tuple(a if ready(a) else np.array(a, order="C") for a in args)

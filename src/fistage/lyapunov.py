@@ -57,10 +57,10 @@ def largest_exponent(system: System, p: Params, horizon_tn: float, transient_tn:
     for r in range(m):
         t_end, t_tr = k.t_end[r], transient_tn / k.wn[r]
         cps = np.linspace(t_tr, t_end, n_checkpoints + 1)[1:]
-        st, _, _, _, log_sum, running[r] = integrator.integrate_tangent(*integrator.kernel_args(
+        st, _, _, _, log_sum, running[r] = integrator.integrate_tangent(
             k.system_id, k.P[r], y0[r], d0[r], k.scales[r], t_tr, t_end, no_samples, no_out, k.atol[r], k.rtol,
             k.h0[r], k.hmax[r], k.max_steps, k.i_eps, k.i_deps, k.eps_bound[r], k.deps_bound[r], cps, *k.tableau,
-            True))
+            True)
         status[r] = st
         if st == integrator.FINISHED:
             lam[r] = log_sum / (t_end - t_tr)      # λ_max = (1/T)·Σ log‖δ_k‖ over T = t_end − t_transient

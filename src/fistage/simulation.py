@@ -158,13 +158,19 @@ def run_inputs(system: System, p: Params, horizon_tn: float, opts: SolverOptions
     m = int(np.prod(b.shape, dtype=np.int64))
     wn = np.ravel(np.broadcast_to(system.omega_n(q), (m,)))
     t_end = horizon_tn / wn
-    scales = np.ascontiguousarray(np.broadcast_to(state_scales(system, q), (m, system.n)))
+    def rows(x, width):
+        # a writable copy, whatever the shapes: np.broadcast_to gives a read-only view, which
+        # np.ascontiguousarray passes through when it is already (m, width), and numba compiles a kernel again
+        # for a read-only array (fistage.integrator.kernel_args)
+        return np.array(np.broadcast_to(x, (m, width)), order="C")
+
+    scales = rows(state_scales(system, q), system.n)
     ie, ide = system.index("eps"), system.index("deps")
     tableau = integrator.METHODS[opts.method]
     return RunInputs(
         shape=b.shape, system_id=kernels.SYSTEM_ID[system.name],
-        P=np.ascontiguousarray(np.broadcast_to(kernels.pack(q), (m, kernels.N_PARAMS))), wn=wn, t_end=t_end,
-        y0=np.ascontiguousarray(np.broadcast_to(system.initial_state(q), (m, system.n))), scales=scales,
+        P=rows(kernels.pack(q), kernels.N_PARAMS), wn=wn, t_end=t_end,
+        y0=rows(system.initial_state(q), system.n), scales=scales,
         atol=np.ascontiguousarray(opts.atol * scales), rtol=float(opts.rtol), h0=np.minimum(opts.h0, t_end),
         hmax=t_end / 20.0, max_steps=int(opts.max_steps), i_eps=ie, i_deps=ide,
         eps_bound=np.ascontiguousarray(opts.divergence * scales[:, ie]),
