@@ -368,3 +368,53 @@ def test_a_run_to_the_end_state_starts_as_the_fixed_horizon_run_and_goes_on_only
     one = simulation.simulate(systems.ALPHA, q, w, t_end_tn, opts)["x"]
     dev = np.abs(one - simulation.equilibrium_states(systems.ALPHA, q)).max()
     np.testing.assert_allclose(r["x"][2], one, atol=0.02 * dev, rtol=0)
+
+
+def _windows(rng, kind, m, t, n):
+    """Windows of samples of each kind the tail test meets: noise at any scale, settled, periodic, with NaN,
+    with ±inf, rounded (ties and zeros)."""
+    x = rng.normal(size=(m, t, n)) * 10.0 ** rng.integers(-8, 3)
+    if kind == "settled":
+        x *= 1e-6
+    elif kind == "periodic":
+        x = np.sin(0.7 * np.arange(t)[None, :, None] + rng.normal(size=(m, 1, n))) * rng.uniform(0, 1, (m, 1, n))
+    elif kind == "nan":
+        x[rng.random(x.shape) < 0.05] = np.nan
+    elif kind == "inf":
+        x[rng.random(x.shape) < 0.05] = rng.choice([-np.inf, np.inf])
+    elif kind == "rounded":
+        x = np.round(x, 1)
+    return x
+
+
+@pytest.mark.parametrize("kind", ["noise", "settled", "periodic", "nan", "inf", "rounded"])
+def test_the_compiled_tail_test_equals_its_numpy_definition_bit_for_bit(kind):
+    """end_state (compiled, reading each sample once) against end_state_reference (NumPy): the same outcomes and
+    the same decay rates to the bit, NaN where it is NaN, on whole ensembles, on rows picked out of one (as the
+    run to the end state picks the undecided ones, without copying them) and on a single trajectory."""
+    rng = np.random.default_rng(["noise", "settled", "periodic", "nan", "inf", "rounded"].index(kind))
+    outcomes = set()
+    for _ in range(300):
+        m, t, n = int(rng.integers(1, 6)), int(rng.integers(3, 40)), int(rng.integers(1, 7))
+        x = _windows(rng, kind, m, t, n)
+        eq = rng.normal(size=(m, n)) * (kind != "periodic")
+        sc = rng.uniform(0.1, 2.0, (m, n))
+        sc[:, 0] = np.inf if rng.random() < 0.2 else sc[:, 0]            # ε_i under PD: never compared
+        dt = rng.uniform(0.01, 1.0, m)
+        kw = {"settle": 10.0 ** rng.uniform(-4, 0), "steady_rtol": float(rng.choice([0.02, 0.2, 1.0]))}
+        idx = rng.permutation(m)[: int(rng.integers(1, m + 1))]
+        with np.errstate(all="ignore"):
+            got = simulation.end_state(x, eq, sc, dt, **kw)
+            want = simulation.end_state_reference(x, eq, sc, dt, **kw)
+            o, d1, d2 = simulation._tail_test_rows(x, idx, eq[idx], sc[idx], kw["settle"], kw["steady_rtol"])
+            rows = (o, simulation._decay_rate(d1, d2, t, dt[idx]))
+            rows_want = simulation.end_state_reference(x[idx], eq[idx], sc[idx], dt[idx], **kw)
+            one = simulation.end_state(x[0], eq[0], sc[0], dt[0], **kw)
+            one_want = simulation.end_state_reference(x[0], eq[0], sc[0], dt[0], **kw)
+        for (go, gr), (wo, wr) in ((got, want), (rows, rows_want), (one, one_want)):
+            assert go.dtype == np.int8 and np.shape(go) == np.shape(wo)
+            np.testing.assert_array_equal(go, wo)
+            np.testing.assert_array_equal(gr, wr)                     # NaN where NaN, equal bits elsewhere
+            np.testing.assert_array_equal(np.signbit(gr), np.signbit(wr))
+        outcomes |= set(np.ravel(want[0]).tolist())
+    assert len(outcomes) >= (1 if kind == "settled" else 2)           # the cases reach more than one outcome

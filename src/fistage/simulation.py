@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 
 from . import integrator, kernels, stability
@@ -280,7 +281,98 @@ def end_state(x: np.ndarray, eq: np.ndarray, scales: np.ndarray, dt: float | np.
     Otherwise DECAYING where the deviation shrank from the first half to the second, else CHANGING. The
     decay rate is ln(d₁/d₂)/(half a window), with d the largest deviation of any state (in natural sizes)
     over each half: ≈ −max Re λ for a run decaying on its slowest mode.
+
+    The compiled :func:`_tail_test` reads every sample once, with no temporaries (the NumPy form,
+    :func:`end_state_reference`, spends most of a map's time in its reductions); the same numbers.
     """
+    x = np.asarray(x, float)
+    lead, (t, n) = x.shape[:-2], x.shape[-2:]
+    rows = np.ascontiguousarray(x).reshape(-1, t, n)
+    eq, scales = (np.broadcast_to(np.asarray(a, float), (*lead, n)).reshape(-1, n) for a in (eq, scales))
+    out, d1, d2 = _tail_test_rows(rows, np.arange(rows.shape[0]), eq, scales, settle, steady_rtol)
+    return out.reshape(lead), _decay_rate(d1.reshape(lead), d2.reshape(lead), t, dt)
+
+
+def _tail_test_rows(x, idx, eq, scales, settle, steady_rtol):
+    """The tail test on rows ``idx`` of ``x`` (M, T, n) (no copy of them), ``eq`` and ``scales`` broadcast to
+    (len idx, n): (outcome, d₁, d₂), each (len idx,)."""
+    n = x.shape[2]
+    eq, scales = (np.ascontiguousarray(np.broadcast_to(np.asarray(a, float), (idx.size, n))) for a in (eq, scales))
+    out = np.empty(idx.size, np.int8)
+    d1, d2 = np.empty(idx.size), np.empty(idx.size)
+    _tail_test(x, np.ascontiguousarray(idx, np.int64), eq, scales, float(settle), float(steady_rtol), out, d1, d2)
+    return out, d1, d2
+
+
+def _decay_rate(d1, d2, t, dt):
+    """ln(d₁/d₂)/(half a window), as :func:`end_state_reference` computes it (NumPy's log)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.log(d1 / d2) / ((t // 2) * np.asarray(dt, float))
+
+
+@njit(cache=True)
+def _tail_test(x, idx, eq, scales, settle, steady_rtol, out, d1, d2):
+    """The tail test of :func:`end_state` on rows ``idx`` of ``x`` (M, T, n): for row r = idx[k], the outcome
+    into out[k] and the largest deviation over each half into d1[k], d2[k]. Every max and min is NumPy's (a NaN
+    propagates); each deviation is (x − eq)/scale, as there, so every comparison sees the same numbers."""
+    t, n = x.shape[1], x.shape[2]
+    half = t // 2
+    hi = np.empty((2, n))
+    lo = np.empty((2, n))
+    dmax = np.empty(2)
+    for k in range(idx.size):
+        r = idx[k]
+        for h in range(2):
+            a, b = (0, half) if h == 0 else (half, t)
+            dm = np.nan
+            for i in range(a, b):
+                for j in range(n):
+                    v = (x[r, i, j] - eq[k, j]) / scales[k, j]
+                    av = abs(v)
+                    if i == a:
+                        hi[h, j] = v
+                        lo[h, j] = v
+                    else:
+                        if v > hi[h, j] or v != v:
+                            if hi[h, j] == hi[h, j]:
+                                hi[h, j] = v
+                        if v < lo[h, j] or v != v:
+                            if lo[h, j] == lo[h, j]:
+                                lo[h, j] = v
+                    if i == a and j == 0:
+                        dm = av
+                    elif (av > dm or av != av) and dm == dm:
+                        dm = av
+            dmax[h] = dm
+        size = -np.inf
+        for j in range(n):
+            a1, a2 = 0.5 * (hi[0, j] - lo[0, j]), 0.5 * (hi[1, j] - lo[1, j])
+            g = a1 if a1 >= a2 else a2                          # np.maximum: a NaN wins
+            if a1 != a1 or a2 != a2:
+                g = np.nan
+            if (g > size or g != g) and size == size:
+                size = g
+        steady = size >= settle
+        for j in range(n):
+            a1, a2 = 0.5 * (hi[0, j] - lo[0, j]), 0.5 * (hi[1, j] - lo[1, j])
+            m1, m2 = 0.5 * (hi[0, j] + lo[0, j]), 0.5 * (hi[1, j] + lo[1, j])
+            if not (abs(a2 - a1) <= steady_rtol * size and abs(m2 - m1) <= steady_rtol * size):
+                steady = False
+        e1, e2 = dmax[0], dmax[1]
+        if e2 < settle and e1 < settle:
+            out[k] = SETTLED
+        elif steady:
+            out[k] = STEADY
+        elif e2 < e1:
+            out[k] = DECAYING
+        else:
+            out[k] = CHANGING
+        d1[k], d2[k] = e1, e2
+
+
+def end_state_reference(x: np.ndarray, eq: np.ndarray, scales: np.ndarray, dt: float | np.ndarray, *,
+                        settle: float, steady_rtol: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`end_state` in NumPy: the definition it is tested against."""
     dev = (x - eq[..., None, :]) / scales[..., None, :]
     half = x.shape[-2] // 2
     first, second = dev[..., :half, :], dev[..., half:, :]
@@ -358,8 +450,8 @@ def run_to_end_state(system: System, p: Params, opts: SolverOptions = SolverOpti
     rate = np.full(m, np.nan)
 
     def judge(idx):
-        o, r = end_state(x[idx], eq[idx], sizes[idx], dt[idx], settle=float(opts.settle),
-                         steady_rtol=float(opts.steady_rtol))
+        o, d1, d2 = _tail_test_rows(x, idx, eq[idx], sizes[idx], opts.settle, opts.steady_rtol)
+        r = _decay_rate(d1, d2, x.shape[1], dt[idx])          # end_state on x[idx], without the copy
         ok = status[idx] == integrator.FINISHED
         outcome[idx] = np.where(ok, o, np.where(status[idx] == integrator.DIVERGED, RAN_AWAY, FAILED))
         rate[idx] = np.where(ok, r, np.nan)
