@@ -17,6 +17,7 @@ import signal
 import threading
 from contextlib import ExitStack, contextmanager
 
+import dask
 from distributed import Client, LocalCluster
 from distributed.core import Status
 
@@ -47,6 +48,14 @@ def _join(address: str, timeout: float) -> Client:
         if "error" in box else "no answer"
     raise ClusterError(f"cluster.address: could not join the dask scheduler at {address} within "
                        f"{timeout:g} s ({why}); is it running? (cluster.connect_timeout sets the wait)")
+
+
+#: The local workers' environment, set before they start: distributed gives every worker process
+#: MALLOC_TRIM_THRESHOLD_=65536, which also switches off glibc's adaptive mmap threshold, so every array over
+#: 128 KiB is fresh pages from the kernel, given back when freed. A map block allocates its windows' samples
+#: (up to 14 MB) again and again: with that setting a Fig. 12 block faulted in 6× the pages and took
+#: 1.5–2.6× as long as in a plain process. None leaves glibc's default (a value in the environment is kept).
+WORKER_ENVIRON = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 
 
 def workers_write(cfg: ClusterConfig) -> bool:
@@ -83,9 +92,10 @@ def client(cfg: ClusterConfig):
             cluster.close()
         return
     where = {"host": cfg.host} if cfg.processes else {}      # threads talk in-process (inproc://), no port
-    cluster = LocalCluster(n_workers=cfg.n_workers, threads_per_worker=cfg.threads_per_worker,
-                           processes=cfg.processes, dashboard_address=cfg.dashboard_address,
-                           worker_dashboard_address=f"{cfg.host}:0", silence_logs=logging.ERROR, **where)
+    with dask.config.set(WORKER_ENVIRON):
+        cluster = LocalCluster(n_workers=cfg.n_workers, threads_per_worker=cfg.threads_per_worker,
+                               processes=cfg.processes, dashboard_address=cfg.dashboard_address,
+                               worker_dashboard_address=f"{cfg.host}:0", silence_logs=logging.ERROR, **where)
     c = Client(cluster)
     port = c.scheduler_info().get("services", {}).get("dashboard")
     host = cfg.dashboard_address.rpartition(":")[0] or "0.0.0.0"

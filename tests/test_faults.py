@@ -82,6 +82,23 @@ def test_a_local_cluster_listens_on_loopback_only(kind):
     assert ports and all(ip == "127.0.0.1" for ip, _ in ports), ports
 
 
+def _worker_environ():
+    return {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+
+
+@pytest.mark.parametrize("trim", [None, "1048576"])
+def test_local_workers_keep_glibcs_adaptive_malloc_unless_the_environment_sets_it(monkeypatch, trim):
+    """distributed's MALLOC_TRIM_THRESHOLD_=65536 (which made every large array fresh pages, a map block up to
+    2.6× slower) is not given to local workers; one set in the environment is kept; the BLAS thread limits stay."""
+    if trim is None:
+        monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    else:
+        monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", trim)
+    with client(ClusterConfig(n_workers=1, threads_per_worker=1, processes=True, progress=False)) as c:
+        env = c.submit(_worker_environ, pure=False).result()
+    assert env == {"MALLOC_TRIM_THRESHOLD_": trim, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+
 def test_disk_full_and_read_only_outputs_end_in_one_line_with_exit_4(capsys):
     for code in (errno.ENOSPC, errno.EROFS):
         with pytest.raises(SystemExit) as exit_:
