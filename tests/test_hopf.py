@@ -73,6 +73,37 @@ def test_the_polynomial_is_affine_in_each_gain_with_the_slope_dpoly_gives(system
         np.testing.assert_allclose(c0[:n + 1] + rebuilt, ref, rtol=1e-9)
 
 
+@pytest.mark.parametrize("m", [2, 3, 4])
+def test_closed_form_last_hurwitz_determinant_equals_the_hurwitz_matrix_determinant(m):
+    """hopf._hurwitz_last (Δ_{m−1} in closed form, the double Hopf test) against numpy's determinant of the
+    Hurwitz matrix H_ij = b_{2j−i+1} (1-based), and against the elimination of hopf._hurwitz_det."""
+    rng = np.random.default_rng(m)
+    H = np.zeros((8, 10))
+    for _ in range(50):
+        b = np.zeros(8)
+        b[0] = 1.0
+        b[1:m + 1] = 10 ** rng.uniform(-3, 3, m) * rng.choice([-1, 1], m)
+        order = m - 1
+        ref = np.linalg.det(np.array([[b[2 * j - i + 1] if 0 <= 2 * j - i + 1 <= m else 0.0
+                                       for j in range(order)] for i in range(order)]))
+        terms = {2: [b[1]], 3: [b[1] * b[2], b[3]], 4: [b[1] * b[2] * b[3], b[1] ** 2 * b[4], b[3] ** 2]}[m]
+        scale = np.sum(np.abs(terms))              # the size of the expansion's terms: its rounding
+        assert hopf._hurwitz_last(b, m, H) == pytest.approx(ref, abs=1e-12 * scale)
+        assert hopf._hurwitz_last(b, m, H) == pytest.approx(hopf._hurwitz_det(b, m, order, H), abs=1e-12 * scale)
+
+
+def test_results_built_without_init_equal_those_built_by_it():
+    """hopf._built (the instance dict filled at once) gives the objects the dataclasses' __init__ gives."""
+    sp = ("double_hopf", 1.0, 2.0, 3.0, 0)
+    assert hopf._built(hopf.SpecialPoint, *sp) == hopf.SpecialPoint(*sp)
+    arrays = [np.arange(3.0) + k for k in range(5)] + [("left_box", "closed"), np.ones((3, 3)), np.zeros((3, 3))]
+    a, b = hopf._built(hopf.Curve, *arrays), hopf.Curve(*arrays)
+    assert type(a) is type(b) and vars(a).keys() == vars(b).keys()
+    assert all(vars(a)[k] is vars(b)[k] for k in vars(b))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        a.x = None
+
+
 @pytest.mark.parametrize("system", [systems.ALPHA, systems.BETA])
 def test_gain_plane_jacobian_equals_the_general_paths_forward_differences(system):
     """The closed-form F_u of a plane of two gains against the general path (coefficients evaluated at

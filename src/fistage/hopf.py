@@ -62,7 +62,7 @@ its sign does not.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numba import njit
@@ -232,6 +232,10 @@ SEED_RESIDUAL = 1e-3   # a seed's ω from the polynomial when its scaled Re p(i�
 # arrays: the polynomial, the residual and its Jacobian (the ω column analytic, the X and Y columns
 # central differences of the coefficients), the corrector, the stepping, the test functions, l1
 # and the location of the special points. Python only sets up a plane and wraps the results.
+# Those called once or more per point that allocate nothing (the corrector, the Jacobian, the residual,
+# the test functions, l1, _xyw, _distance) are compiled without numba's runtime (``_nrt=False``): no
+# reference counting of their array arguments, which are their callers' (with it, NRT_incref and
+# NRT_decref took ≈ 15 % of a continuation on Fig. 3's β plane, by perf; the numbers are the same).
 
 @njit(cache=True, inline="always")
 def _sliding(P):
@@ -419,7 +423,7 @@ def _scaled(c, n, om, deriv):
     return f0, f1, 0.0, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _residual(u, gf, gi, p0, P, c, F):
     """Scaled (Re p(iω), Im p(iω)/ω) at u = (X, Y, W) into F[0:2] (``c``: 16 floats of work)."""
     n = _coeffs(u[0], u[1], gf, gi, p0, P, c)
@@ -449,7 +453,7 @@ def _scaled_along(c, cp, n, om, h, f0, f1):
     return g0 / sr, g1 / si
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _jacobian(u, gf, gi, p0, P, c, F, Ju):
     """F at u into F and the 2×3 F_u into Ju (c: 16 floats). ∂/∂W analytic; ∂/∂X and ∂/∂Y by the chain
     rule through the coefficients, their change from forward differences (c depends smoothly on the
@@ -489,6 +493,17 @@ def _jacobian(u, gf, gi, p0, P, c, F, Ju):
 
 
 @njit(cache=True, inline="always")
+def _slope(U, v, k, gf):
+    """f·(v(U + h) − v(U))/h of axis k at internal U (v = v(U)) for :func:`_jacobian_gains`, h its
+    forward-difference step."""
+    h = 1e-6 * min(max(abs(U), 1e-3), 1.0)
+    if gf[4 + k] > 0.5:
+        hl = h * gf[G_LX + k]
+        return gf[6 + k] * v * gf[G_LX + k] * (1.0 + 0.5 * hl * (1.0 + hl / 3.0))
+    return gf[6 + k] * (gf[2 * k + 1] - gf[2 * k])
+
+
+@njit(cache=True, inline="always")
 def _jacobian_gains(u, gf, gi, p0, P, c, F, Ju):
     """:func:`_jacobian` on a plane of two gains, in scalars (as :func:`_residual_gains`). The general
     path's forward difference of the coefficients along X is (c(X + h) − c(X))/h = ∂c/∂g·f_x·(x(X + h) −
@@ -501,14 +516,7 @@ def _jacobian_gains(u, gf, gi, p0, P, c, F, Ju):
     px, py = gf[6] * x, gf[7] * y
     sh, ch = _sinh_cosh(W_SCALE * u[2])
     om = gf[G_WREF] * sh
-    sxy = np.empty(2)
-    for k in range(2):
-        h = 1e-6 * min(max(abs(u[k]), 1e-3), 1.0)
-        if gf[4 + k] > 0.5:
-            hl = h * gf[G_LX + k]
-            sxy[k] = gf[6 + k] * (x if k == 0 else y) * gf[G_LX + k] * (1.0 + 0.5 * hl * (1.0 + hl / 3.0))
-        else:
-            sxy[k] = gf[6 + k] * (gf[2 * k + 1] - gf[2 * k])
+    sx, sy = _slope(u[0], x, 0, gf), _slope(u[1], y, 1, gf)
     r, sr, dr, dsr = 0.0, 0.0, 0.0, 0.0          # even terms: Re, Σ|·|, their ω-derivatives
     im, si, dim, dsi = 0.0, 0.0, 0.0, 0.0        # odd terms
     ax0, bx0, ay0, by0 = 0.0, 0.0, 0.0, 0.0      # even: Σ± ω^j ∂c_j, Σ sgn c_j ω^j ∂c_j along X, Y
@@ -516,7 +524,7 @@ def _jacobian_gains(u, gf, gi, p0, P, c, F, Ju):
     pj, pm1, pm2 = 1.0, 0.0, 0.0                 # ω^j, ω^(j−1), ω^(j−2)
     for j in range(n + 1):
         i = n - j
-        dx, dy = gf[G_DC + i] * sxy[0], gf[G_DC + 8 + i] * sxy[1]
+        dx, dy = gf[G_DC + i] * sx, gf[G_DC + 8 + i] * sy
         cj = gf[G_C0 + i] + px * gf[G_DC + i] + py * gf[G_DC + 8 + i]
         sgn = 1.0 if cj > 0 else (-1.0 if cj < 0 else 0.0)
         if j % 2 == 0:
@@ -652,7 +660,7 @@ def _residual_gains(X, Y, W, gf, gi):
     return r / sr, im / si
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     """Newton on F(u) = 0, a·u = d from u into ``out``; returns the iterations used, or −1. On
     success wk's Ju holds F_u at the last Newton iterate: the tangent there (within the last step,
@@ -832,7 +840,7 @@ def _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk):
 
 # -- test functions along a curve ------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _hurwitz_det(b, m, order, H):
     """Hurwitz determinant Δ_order of b (degree m, highest first, b[0] = 1); H: (≥ order)² work."""
     if order <= 0:
@@ -862,6 +870,20 @@ def _hurwitz_det(b, m, order, H):
 
 
 @njit(cache=True, inline="always")
+def _hurwitz_last(b, m, H):
+    """Δ_{m−1} of b (degree m): in closed form for m ≤ 4 (every q of :func:`_test_at`), Δ_1 = b_1,
+    Δ_2 = b_1 b_2 − b_0 b_3, Δ_3 = b_1 b_2 b_3 − b_1² b_4 − b_0 b_3² (the Hurwitz matrix's expansion);
+    :func:`_hurwitz_det` above."""
+    if m == 2:
+        return b[1]
+    if m == 3:
+        return b[1] * b[2] - b[0] * b[3]
+    if m == 4:
+        return b[1] * b[2] * b[3] - b[1] * b[1] * b[4] - b[0] * b[3] * b[3]
+    return _hurwitz_det(b, m, m - 1, H)
+
+
+@njit(cache=True, inline="always")
 def _routh(b, m, rw):
     """Every root of b (degree m ≤ 8, b[0] > 0) has Re < 0: all coefficients and the first column of
     the Routh array positive (equivalently all Hurwitz determinants; as :func:`fistage.stability.routh_stable`).
@@ -886,7 +908,7 @@ def _routh(b, m, rw):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _test_point(u, gf, gi, p0, P, c, q, H, out):
     """At curve point u: out[0] = q(0) (zero–Hopf), out[1] = Δ_{m−1}(q) (a second pair with λ1 + λ2 = 0),
     both scaled by the size of q's terms, q = p/(s² + ω²); returns whether every root of q has Re < 0.
@@ -908,7 +930,7 @@ def _test_at(P, om, gf, gi, c, q, H, out):
         scale += abs(q[j]) * om ** (m - j)
     out[0] = q[m] / scale
     # Δ_{m−1} has weight ω^{m(m−1)/2} in the scaled variable s/ω
-    out[1] = _hurwitz_det(q, m, m - 1, H) / max(om, 1e-300) ** ((m * (m - 1)) // 2) if m >= 2 else 1.0
+    out[1] = _hurwitz_last(q, m, H) / max(om, 1e-300) ** ((m * (m - 1)) // 2) if m >= 2 else 1.0
     return _routh(q, m, H[7])
 
 
@@ -1021,7 +1043,7 @@ def _eq_jacobian(system, pid, P, A):
     return n, 4 - o, 5 - o, mb
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _cabs1(z):
     return abs(z.real) + abs(z.imag)
 
@@ -1111,7 +1133,7 @@ def _az_series(P):
     return a1, a2, a3
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _l1(system, pid, P, om):
     """Kuznetsov's l1 (module docstring) at packed parameters P with Hopf frequency ω, in closed form.
 
@@ -1148,7 +1170,7 @@ def _abs2(z):
     return z.real * z.real + z.imag * z.imag
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _l1_with(system, pid, P, om, fr):
     """:func:`_l1` given :func:`_l1_friction`'s ``fr`` (complex divisions as products with :func:`_cinv`)."""
     if om == 0:
@@ -1399,12 +1421,24 @@ class HopfResult:
     skipped: int             # seeds already on a traced curve (or not converging)
 
 
+def _built(cls, *values):
+    """``cls(*values)`` for :class:`Curve`, :class:`SpecialPoint` and :class:`HopfResult` (frozen dataclasses
+    with no ``__post_init__``), their instance dict filled at once: the same object as their ``__init__``
+    makes, which sets each field through ``object.__setattr__`` (≈ 0.3 µs a field)."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(zip(_FIELDS[cls], values))
+    return obj
+
+
+_FIELDS = {cls: tuple(f.name for f in fields(cls)) for cls in (Curve, SpecialPoint, HopfResult)}
+
+
 # -- the compiled driver: one seed to one curve, one curve to its test functions and special points ---
 
 ZERO_HOPF, DOUBLE_HOPF, GENERALIZED_HOPF, BT_TEST = 1, 2, 3, 4     # test functions of _g (1–3: KINDS)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _xyw(u, gf, out):
     """The plane's (x, y, ω) at internal u, exactly on an edge when u is (as from_internal)."""
     for k in range(2):
@@ -1561,7 +1595,7 @@ def _pair_beta(u, gf, gi, p0):
     return rw[1] / rw[0] if rw[0] != 0 else np.nan
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _distance(others, starts, X, Y):
     """Distance (in X, Y) from (X, Y) to the nearest segment or first point of the traced curves,
     curve i being others[starts[i]:starts[i + 1]]."""
@@ -1578,7 +1612,7 @@ def _distance(others, starts, X, Y):
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _g(kind, u, gf, gi, p0, P, c, q, H, tv):
     """Test function ``kind`` at curve point u."""
     if kind == BT_TEST:
@@ -2068,15 +2102,16 @@ def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, 
         a, b = starts[ci], starts[ci + 1]
         e = (ENDS[ends[2 * ci]], ENDS[ends[2 * ci + 1]])
         x0, x1 = ot + 3 * a, ot + 3 * b
-        curves.append(Curve(fl[x0:x1:3], fl[x0 + 1:x1:3], fl[x0 + 2:x1:3], fl[ow + a:ow + b], fl[ol + a:ol + b] != 0,
-                            e, fl[3 * a:3 * b].reshape(b - a, 3), fl[ox + 3 * a:ox + 3 * b].reshape(b - a, 3)))
-        pts = [SpecialPoint("bogdanov_takens", *fl[ot + 3 * k:ot + 3 * k + 3].tolist(), ci)
+        curves.append(_built(Curve, fl[x0:x1:3], fl[x0 + 1:x1:3], fl[x0 + 2:x1:3], fl[ow + a:ow + b],
+                             fl[ol + a:ol + b] != 0, e, fl[3 * a:3 * b].reshape(b - a, 3),
+                             fl[ox + 3 * a:ox + 3 * b].reshape(b - a, 3)))
+        pts = [_built(SpecialPoint, "bogdanov_takens", *fl[ot + 3 * k:ot + 3 * k + 3].tolist(), ci)
                for k, end in ((a, e[0]), (b - 1, e[1])) if end == "bogdanov_takens"]
-        pts += [SpecialPoint(KINDS[sp_kind[j]], *sp_xyw[3 * j:3 * j + 3], ci)
+        pts += [_built(SpecialPoint, KINDS[sp_kind[j]], *sp_xyw[3 * j:3 * j + 3], ci)
                 for j in range(found) if sp_curve[j] == ci]
         special += [s for s in pts if not any(s.kind == t.kind and _close(s.x, t.x) and _close(s.y, t.y)
                                               for t in special)]
-    return HopfResult(pl, tuple(curves), tuple(special), float(gf[G_WREF]), n_seeds - len(curves))
+    return _built(HopfResult, pl, tuple(curves), tuple(special), float(gf[G_WREF]), n_seeds - len(curves))
 
 
 def continue_hopf_reference(pl: Plane, seeds, options: ContinuationOptions | None = None, *,
