@@ -87,3 +87,61 @@ def test_the_exp_check_tells_a_different_exp_apart():
         assert np.array_equal(a.view(np.int64), b.view(np.int64))
     a[1234] = np.nextafter(a[1234], 1.0)
     assert not np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+# -- pow ---------------------------------------------------------------------------------------------------
+
+def _libm_pow():
+    import ctypes
+    import ctypes.util
+
+    libm = ctypes.CDLL(ctypes.util.find_library("m"))
+    libm.pow.restype, libm.pow.argtypes = ctypes.c_double, [ctypes.c_double, ctypes.c_double]
+    return libm.pow
+
+
+@pytest.mark.parametrize("y", [-0.25, -0.2, 0.5, 1.7, -3.3])
+def test_the_vectorised_pow_is_libms_to_the_bit_over_the_whole_range(y):
+    """On this machine (glibc's pow, FMA build): random arguments over every binade of the positive normal
+    range, the controller's 2^-40 … 2^40, near 1, and 0, subnormals, negatives, inf, NaN; against the pow
+    numba's scalar code calls (``x ** y``, all of them) and libm's own, called through ctypes (a sample)."""
+    if not vec4.pow_is_libm():
+        pytest.skip("the vectorised pow is not this libm's pow (not used here)")
+    x = vec4.pow_samples(1 << 18)
+    a, b = np.empty_like(x), np.empty_like(x)
+    vec4._pow_both(x, y, a, b)
+    assert np.array_equal(a.view(np.int64), b.view(np.int64))
+    pow_ = _libm_pow()
+    pick = np.concatenate([np.arange(0, x.size, 97), np.arange(x.size - 40, x.size)])
+    c = np.array([pow_(float(v), y) for v in x[pick]])
+    assert np.array_equal(a[pick].view(np.int64), c.view(np.int64))
+
+
+@njit(error_model="numpy")
+def _pow_first(x, y, k, out):
+    store(out, 0, vec4.vpow_fma(load(x, 0), y, k))
+
+
+def test_the_controllers_special_cases_are_as_the_scalar_pow():
+    """err = 0 (inf), inf (0), NaN, a negative and a subnormal take the scalar pow; off-path lanes from k on are
+    left alone (the main path's number, not read)."""
+    if not vec4.pow_is_libm():
+        pytest.skip("the vectorised pow is not this libm's pow (not used here)")
+    out = np.empty(4)
+    for x in ([0.0, np.inf, np.nan, 3.5], [-1.0, 5e-324, 2.0 ** -1060, 1.0 + 2.0 ** -52],
+              [1e-300, 1e300, 1.0, 0.5]):
+        x = np.array(x)
+        for k in range(5):
+            _pow_first(x, -0.25, k, out)
+            assert np.array_equal(out[:k], np.power(x[:k], -0.25), equal_nan=True)
+
+
+def test_the_pow_check_is_bitwise_and_per_exponent():
+    """pow_is_libm compares bits (one ulp off in one lane is a mismatch) for every exponent it is given."""
+    x = vec4.pow_samples(1 << 10)
+    a, b = np.empty_like(x), np.empty_like(x)
+    vec4._pow_both(x, -0.25, a, b)
+    assert np.array_equal(a.view(np.int64), b.view(np.int64)) == vec4.pow_is_libm((-0.25,), samples=1 << 10)
+    a[77] = np.nextafter(a[77], np.inf)
+    assert not np.array_equal(a.view(np.int64), b.view(np.int64))
+    assert vec4.pow_is_libm((-0.25, 0.5)) == (vec4.pow_is_libm((-0.25,)) and vec4.pow_is_libm((0.5,)))

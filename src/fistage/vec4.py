@@ -9,7 +9,8 @@ code. Every operation is the element-wise IEEE operation of the scalar code, rou
 does: ``+ − × ÷`` with F4 or float operands (a float is broadcast), unary −, ``abs``, :func:`vmax`
 (Python's ``max(a, b)``: b if b > a else a), :func:`sign` (1, −1 or 0, 0 for NaN), :func:`vexp`
 (the same libm ``exp`` per element), :func:`vsqrt`, :func:`load` / :func:`store` of four consecutive
-array elements.
+array elements. Besides, glibc's exp and pow computed on the four lanes at once (:func:`vexp_fma`,
+:func:`vpow_fma`: the same numbers where :func:`exp_is_libm`, :func:`pow_is_libm` find them so at run time).
 """
 
 from __future__ import annotations
@@ -480,4 +481,314 @@ def exp_is_libm(samples: int = 1 << 17) -> bool:
     return _EXP_CHECKED[0]
 
 
-__all__ = ["F4", "load", "store", "splat", "lane", "vmax", "sign", "vexp", "vexp_fma", "exp_is_libm", "vsqrt"]
+# --- pow on four lanes at once, bit for bit glibc's -------------------------------------------------------------
+#
+# glibc (2.28 on) computes pow (sysdeps/ieee754/dbl-64/e_pow.c, Szabolcs Nagy's algorithm) as exp(y·log x):
+# log x in double-double, k·ln2 + log c + log1p(z/c − 1) with x = 2^k·z, c from a 128-entry table of
+# (1/c, log c, its tail) and a degree-8 polynomial in r = z/c − 1 (r exact by one fused multiply–add); then
+# y·log x as a product and its error (fused), and the same exp as above with that error added to its reduced
+# argument. The FMA build (__pow_fma) has HAVE_FAST_FMA set and lets the compiler fuse every a·b + c it can;
+# :func:`_pow_fma` performs exactly those operations (read from GCC's GIMPLE of the same source at -O2 -mfma,
+# whose build matches this machine's libm pow bit for bit on 8e6 random arguments) on four lanes. Lanes
+# outside the main path (x ≤ 0, subnormal, inf or NaN; |y| outside [2^-65, 2^63); |y·log x| < 2^-54 or
+# ≥ 512) call the scalar pow. Whether this equals the pow numba's scalar code calls is checked at run time
+# (:func:`pow_is_libm`); the integrator uses it only then.
+#
+# Provenance: glibc took this pow and its table from Arm's optimized-routines (math/pow.c, math/pow_log_data.c,
+# Copyright Arm Limited, MIT licence, now MIT OR Apache-2.0 WITH LLVM-exception), which is the licence under
+# which the algorithm and the table below are used here.
+
+_POW_OFF = 0x3fe6955500000000
+_POW_LN2HI, _POW_LN2LO = 0x3fe62e42fefa3800, 0x3d2ef35793c76730
+_POW_POLY = (0xbfe0000000000000, 0xbfe5555555555560, 0x3fe0000000000006, 0x3fe999999959554e,
+             0xbfe555555529a47a, 0xbff2495b9b4845e9, 0x3ff0002b8b263fc3)
+_POW_LOG_TAB = (   # (invc, logc, logctail) for i = 0 … 127
+    0x3ff6a00000000000, 0xbfd62c82f2b9c800, 0x3cfab42428375680,
+    0x3ff6800000000000, 0xbfd5d1bdbf580800, 0xbd1ca508d8e0f720,
+    0x3ff6600000000000, 0xbfd5767717455800, 0xbd2362a4d5b6506d,
+    0x3ff6400000000000, 0xbfd51aad872df800, 0xbce684e49eb067d5,
+    0x3ff6200000000000, 0xbfd4be5f95777800, 0xbd041b6993293ee0,
+    0x3ff6000000000000, 0xbfd4618bc21c6000, 0x3d13d82f484c84cc,
+    0x3ff5e00000000000, 0xbfd404308686a800, 0x3cdc42f3ed820b3a,
+    0x3ff5c00000000000, 0xbfd3a64c55694800, 0x3d20b1c686519460,
+    0x3ff5a00000000000, 0xbfd347dd9a988000, 0x3d25594dd4c58092,
+    0x3ff5800000000000, 0xbfd2e8e2bae12000, 0x3d267b1e99b72bd8,
+    0x3ff5600000000000, 0xbfd2895a13de8800, 0x3d15ca14b6cfb03f,
+    0x3ff5600000000000, 0xbfd2895a13de8800, 0x3d15ca14b6cfb03f,
+    0x3ff5400000000000, 0xbfd22941fbcf7800, 0xbd165a242853da76,
+    0x3ff5200000000000, 0xbfd1c898c1699800, 0xbd1fafbc68e75404,
+    0x3ff5000000000000, 0xbfd1675cababa800, 0x3d1f1fc63382a8f0,
+    0x3ff4e00000000000, 0xbfd1058bf9ae4800, 0xbd26a8c4fd055a66,
+    0x3ff4c00000000000, 0xbfd0a324e2739000, 0xbd0c6bee7ef4030e,
+    0x3ff4a00000000000, 0xbfd0402594b4d000, 0xbcf036b89ef42d7f,
+    0x3ff4a00000000000, 0xbfd0402594b4d000, 0xbcf036b89ef42d7f,
+    0x3ff4800000000000, 0xbfcfb9186d5e4000, 0x3d0d572aab993c87,
+    0x3ff4600000000000, 0xbfcef0adcbdc6000, 0x3d2b26b79c86af24,
+    0x3ff4400000000000, 0xbfce27076e2af000, 0xbd172f4f543fff10,
+    0x3ff4200000000000, 0xbfcd5c216b4fc000, 0x3d21ba91bbca681b,
+    0x3ff4000000000000, 0xbfcc8ff7c79aa000, 0x3d27794f689f8434,
+    0x3ff4000000000000, 0xbfcc8ff7c79aa000, 0x3d27794f689f8434,
+    0x3ff3e00000000000, 0xbfcbc286742d9000, 0x3d194eb0318bb78f,
+    0x3ff3c00000000000, 0xbfcaf3c94e80c000, 0x3cba4e633fcd9066,
+    0x3ff3a00000000000, 0xbfca23bc1fe2b000, 0xbd258c64dc46c1ea,
+    0x3ff3a00000000000, 0xbfca23bc1fe2b000, 0xbd258c64dc46c1ea,
+    0x3ff3800000000000, 0xbfc9525a9cf45000, 0xbd2ad1d904c1d4e3,
+    0x3ff3600000000000, 0xbfc87fa06520d000, 0x3d2bbdbf7fdbfa09,
+    0x3ff3400000000000, 0xbfc7ab890210e000, 0x3d2bdb9072534a58,
+    0x3ff3400000000000, 0xbfc7ab890210e000, 0x3d2bdb9072534a58,
+    0x3ff3200000000000, 0xbfc6d60fe719d000, 0xbd10e46aa3b2e266,
+    0x3ff3000000000000, 0xbfc5ff3070a79000, 0xbd1e9e439f105039,
+    0x3ff3000000000000, 0xbfc5ff3070a79000, 0xbd1e9e439f105039,
+    0x3ff2e00000000000, 0xbfc526e5e3a1b000, 0xbd20de8b90075b8f,
+    0x3ff2c00000000000, 0xbfc44d2b6ccb8000, 0x3d170cc16135783c,
+    0x3ff2c00000000000, 0xbfc44d2b6ccb8000, 0x3d170cc16135783c,
+    0x3ff2a00000000000, 0xbfc371fc201e9000, 0x3cf178864d27543a,
+    0x3ff2800000000000, 0xbfc29552f81ff000, 0xbd248d301771c408,
+    0x3ff2600000000000, 0xbfc1b72ad52f6000, 0xbd2e80a41811a396,
+    0x3ff2600000000000, 0xbfc1b72ad52f6000, 0xbd2e80a41811a396,
+    0x3ff2400000000000, 0xbfc0d77e7cd09000, 0x3d0a699688e85bf4,
+    0x3ff2400000000000, 0xbfc0d77e7cd09000, 0x3d0a699688e85bf4,
+    0x3ff2200000000000, 0xbfbfec9131dbe000, 0xbd2575545ca333f2,
+    0x3ff2000000000000, 0xbfbe27076e2b0000, 0x3d2a342c2af0003c,
+    0x3ff2000000000000, 0xbfbe27076e2b0000, 0x3d2a342c2af0003c,
+    0x3ff1e00000000000, 0xbfbc5e548f5bc000, 0xbd1d0c57585fbe06,
+    0x3ff1c00000000000, 0xbfba926d3a4ae000, 0x3d253935e85baac8,
+    0x3ff1c00000000000, 0xbfba926d3a4ae000, 0x3d253935e85baac8,
+    0x3ff1a00000000000, 0xbfb8c345d631a000, 0x3d137c294d2f5668,
+    0x3ff1a00000000000, 0xbfb8c345d631a000, 0x3d137c294d2f5668,
+    0x3ff1800000000000, 0xbfb6f0d28ae56000, 0xbd269737c93373da,
+    0x3ff1600000000000, 0xbfb51b073f062000, 0x3d1f025b61c65e57,
+    0x3ff1600000000000, 0xbfb51b073f062000, 0x3d1f025b61c65e57,
+    0x3ff1400000000000, 0xbfb341d7961be000, 0x3d2c5edaccf913df,
+    0x3ff1400000000000, 0xbfb341d7961be000, 0x3d2c5edaccf913df,
+    0x3ff1200000000000, 0xbfb16536eea38000, 0x3d147c5e768fa309,
+    0x3ff1000000000000, 0xbfaf0a30c0118000, 0x3d2d599e83368e91,
+    0x3ff1000000000000, 0xbfaf0a30c0118000, 0x3d2d599e83368e91,
+    0x3ff0e00000000000, 0xbfab42dd71198000, 0x3d1c827ae5d6704c,
+    0x3ff0e00000000000, 0xbfab42dd71198000, 0x3d1c827ae5d6704c,
+    0x3ff0c00000000000, 0xbfa77458f632c000, 0xbd2cfc4634f2a1ee,
+    0x3ff0c00000000000, 0xbfa77458f632c000, 0xbd2cfc4634f2a1ee,
+    0x3ff0a00000000000, 0xbfa39e87b9fec000, 0x3cf502b7f526feaa,
+    0x3ff0a00000000000, 0xbfa39e87b9fec000, 0x3cf502b7f526feaa,
+    0x3ff0800000000000, 0xbf9f829b0e780000, 0xbd2980267c7e09e4,
+    0x3ff0800000000000, 0xbf9f829b0e780000, 0xbd2980267c7e09e4,
+    0x3ff0600000000000, 0xbf97b91b07d58000, 0xbd288d5493faa639,
+    0x3ff0400000000000, 0xbf8fc0a8b0fc0000, 0xbcdf1e7cf6d3a69c,
+    0x3ff0400000000000, 0xbf8fc0a8b0fc0000, 0xbcdf1e7cf6d3a69c,
+    0x3ff0200000000000, 0xbf7fe02a6b100000, 0xbd19e23f0dda40e4,
+    0x3ff0200000000000, 0xbf7fe02a6b100000, 0xbd19e23f0dda40e4,
+    0x3ff0000000000000, 0x0000000000000000, 0x0000000000000000,
+    0x3ff0000000000000, 0x0000000000000000, 0x0000000000000000,
+    0x3fefc00000000000, 0x3f80101575890000, 0xbd10c76b999d2be8,
+    0x3fef800000000000, 0x3f90205658938000, 0xbd23dc5b06e2f7d2,
+    0x3fef400000000000, 0x3f98492528c90000, 0xbd2aa0ba325a0c34,
+    0x3fef000000000000, 0x3fa0415d89e74000, 0x3d0111c05cf1d753,
+    0x3feec00000000000, 0x3fa466aed42e0000, 0xbd2c167375bdfd28,
+    0x3fee800000000000, 0x3fa894aa149fc000, 0xbd197995d05a267d,
+    0x3fee400000000000, 0x3faccb73cdddc000, 0xbd1a68f247d82807,
+    0x3fee200000000000, 0x3faeea31c006c000, 0xbd0e113e4fc93b7b,
+    0x3fede00000000000, 0x3fb1973bd1466000, 0xbd25325d560d9e9b,
+    0x3feda00000000000, 0x3fb3bdf5a7d1e000, 0x3d2cc85ea5db4ed7,
+    0x3fed600000000000, 0x3fb5e95a4d97a000, 0xbd2c69063c5d1d1e,
+    0x3fed400000000000, 0x3fb700d30aeac000, 0x3cec1e8da99ded32,
+    0x3fed000000000000, 0x3fb9335e5d594000, 0x3d23115c3abd47da,
+    0x3fecc00000000000, 0x3fbb6ac88dad6000, 0xbd1390802bf768e5,
+    0x3feca00000000000, 0x3fbc885801bc4000, 0x3d2646d1c65aacd3,
+    0x3fec600000000000, 0x3fbec739830a2000, 0xbd2dc068afe645e0,
+    0x3fec400000000000, 0x3fbfe89139dbe000, 0xbd2534d64fa10afd,
+    0x3fec000000000000, 0x3fc1178e8227e000, 0x3d21ef78ce2d07f2,
+    0x3febe00000000000, 0x3fc1aa2b7e23f000, 0x3d2ca78e44389934,
+    0x3feba00000000000, 0x3fc2d1610c868000, 0x3d039d6ccb81b4a1,
+    0x3feb800000000000, 0x3fc365fcb0159000, 0x3cc62fa8234b7289,
+    0x3feb400000000000, 0x3fc4913d8333b000, 0x3d25837954fdb678,
+    0x3feb200000000000, 0x3fc527e5e4a1b000, 0x3d2633e8e5697dc7,
+    0x3feae00000000000, 0x3fc6574ebe8c1000, 0x3d19cf8b2c3c2e78,
+    0x3feac00000000000, 0x3fc6f0128b757000, 0xbd25118de59c21e1,
+    0x3feaa00000000000, 0x3fc7898d85445000, 0xbd1c661070914305,
+    0x3fea600000000000, 0x3fc8beafeb390000, 0xbd073d54aae92cd1,
+    0x3fea400000000000, 0x3fc95a5adcf70000, 0x3d07f22858a0ff6f,
+    0x3fea000000000000, 0x3fca93ed3c8ae000, 0xbd28724350562169,
+    0x3fe9e00000000000, 0x3fcb31d8575bd000, 0xbd0c358d4eace1aa,
+    0x3fe9c00000000000, 0x3fcbd087383be000, 0xbd2d4bc4595412b6,
+    0x3fe9a00000000000, 0x3fcc6ffbc6f01000, 0xbcf1ec72c5962bd2,
+    0x3fe9600000000000, 0x3fcdb13db0d49000, 0xbd2aff2af715b035,
+    0x3fe9400000000000, 0x3fce530effe71000, 0x3cc212276041f430,
+    0x3fe9200000000000, 0x3fcef5ade4dd0000, 0xbcca211565bb8e11,
+    0x3fe9000000000000, 0x3fcf991c6cb3b000, 0x3d1bcbecca0cdf30,
+    0x3fe8c00000000000, 0x3fd07138604d5800, 0x3cf89cdb16ed4e91,
+    0x3fe8a00000000000, 0x3fd0c42d67616000, 0x3d27188b163ceae9,
+    0x3fe8800000000000, 0x3fd1178e8227e800, 0xbd2c210e63a5f01c,
+    0x3fe8600000000000, 0x3fd16b5ccbacf800, 0x3d2b9acdf7a51681,
+    0x3fe8400000000000, 0x3fd1bf99635a6800, 0x3d2ca6ed5147bdb7,
+    0x3fe8200000000000, 0x3fd214456d0eb800, 0x3d0a87deba46baea,
+    0x3fe7e00000000000, 0x3fd2bef07cdc9000, 0x3d2a9cfa4a5004f4,
+    0x3fe7c00000000000, 0x3fd314f1e1d36000, 0xbd28e27ad3213cb8,
+    0x3fe7a00000000000, 0x3fd36b6776be1000, 0x3d116ecdb0f177c8,
+    0x3fe7800000000000, 0x3fd3c25277333000, 0x3d183b54b606bd5c,
+    0x3fe7600000000000, 0x3fd419b423d5e800, 0x3d08e436ec90e09d,
+    0x3fe7400000000000, 0x3fd4718dc271c800, 0xbd2f27ce0967d675,
+    0x3fe7200000000000, 0x3fd4c9e09e173000, 0xbd2e20891b0ad8a4,
+    0x3fe7000000000000, 0x3fd522ae0738a000, 0x3d2ebe708164c759,
+    0x3fe6e00000000000, 0x3fd57bf753c8d000, 0x3d1fadedee5d40ef,
+    0x3fe6c00000000000, 0x3fd5d5bddf596000, 0xbd0a0b2a08a465dc,
+)
+#: the log table (3 words per entry) followed by :data:`EXP_TABLE`, as :func:`_pow_fma` reads them
+POW_TABLE = np.concatenate([np.array(_POW_LOG_TAB, dtype=np.uint64), EXP_TABLE])
+_POW_EXP_AT = len(_POW_LOG_TAB)
+
+
+@intrinsic
+def _pow_fma(typingctx, x, y, tab, k):
+    """glibc's pow (the FMA build) of the first k lanes of x to the power y (a float); ``tab`` is
+    :data:`POW_TABLE`."""
+    if not (isinstance(x, F4Type) and isinstance(y, types.Float) and isinstance(tab, types.Array)
+            and isinstance(k, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        xv, ys, tabv, kv = args
+        yv = _vec(context, builder, signature.args[1], ys)
+        i64 = ir.IntType(64)
+        v4i = ir.VectorType(i64, 4)
+
+        def cd(u):
+            return ir.Constant(_VEC, [_bits(u)] * 4)
+
+        def ci(v):
+            return ir.Constant(v4i, [v] * 4)
+
+        fma_fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_VEC, [_VEC] * 3), "llvm.fma.v4f64")
+
+        def fma(a, b, c):
+            return builder.call(fma_fn, [a, b, c])
+
+        ary = context.make_array(signature.args[2])(context, builder, tabv)
+
+        def gather(index, offset):
+            """tab[index + offset] per lane, as doubles."""
+            g = ir.Constant(v4i, ir.Undefined)
+            for j in range(4):
+                jj = ir.Constant(ir.IntType(32), j)
+                ij = builder.add(builder.extract_element(index, jj), i64(offset))
+                g = builder.insert_element(g, builder.load(builder.gep(ary.data, [ij])), jj)
+            return builder.bitcast(g, _VEC)
+
+        ix = builder.bitcast(xv, v4i)
+        iy = builder.bitcast(yv, v4i)
+        topx = builder.lshr(ix, ci(52))
+        topy = builder.and_(builder.lshr(iy, ci(52)), ci(0x7ff))
+        special = builder.or_(builder.icmp_unsigned(">=", builder.sub(topx, ci(1)), ci(0x7fe)),
+                              builder.icmp_unsigned(">=", builder.sub(topy, ci(0x3be)), ci(0x80)))
+        # log_inline: x = 2^k·z, z in [OFF, 2·OFF), log x = k·ln2 + log c + log1p(z/c − 1) in hi + lo
+        tmp = builder.sub(ix, ci(_POW_OFF))
+        i3 = builder.mul(builder.and_(builder.lshr(tmp, ci(45)), ci(127)), ci(3))
+        kd = builder.sitofp(builder.ashr(tmp, ci(52)), _VEC)
+        z = builder.bitcast(builder.sub(ix, builder.and_(tmp, ci(0xfff << 52))), _VEC)
+        invc, logc, logctail = gather(i3, 0), gather(i3, 1), gather(i3, 2)
+        r = fma(z, invc, cd(0xbff0000000000000))                          # z·invc − 1
+        t1 = fma(kd, cd(_POW_LN2HI), logc)
+        t2 = builder.fadd(r, t1)
+        lo1 = fma(kd, cd(_POW_LN2LO), logctail)
+        lo2 = builder.fadd(r, builder.fsub(t1, t2))
+        ar = builder.fmul(r, cd(_POW_POLY[0]))
+        ar2 = builder.fmul(r, ar)
+        ar3 = builder.fmul(r, ar2)
+        hi = builder.fadd(t2, ar2)
+        lo3 = fma(r, ar, builder.fneg(ar2))
+        lo4 = builder.fadd(ar2, builder.fsub(t2, hi))
+        q1 = fma(r, cd(_POW_POLY[2]), cd(_POW_POLY[1]))
+        q3 = fma(r, cd(_POW_POLY[4]), cd(_POW_POLY[3]))
+        q5 = fma(r, cd(_POW_POLY[6]), cd(_POW_POLY[5]))
+        q = fma(ar2, fma(ar2, q5, q3), q1)
+        lo = fma(ar3, q, builder.fadd(lo4, builder.fadd(lo3, builder.fadd(lo1, lo2))))
+        lhi = builder.fadd(hi, lo)
+        ltail = builder.fadd(lo, builder.fsub(hi, lhi))
+        # y·log x = ehi + elo
+        ehi = builder.fmul(yv, lhi)
+        elo = fma(yv, ltail, fma(yv, lhi, builder.fneg(ehi)))
+        # exp_inline(ehi, elo), sign bias 0 (x > 0 on this path)
+        abstop = builder.and_(builder.lshr(builder.bitcast(ehi, v4i), ci(52)), ci(0x7ff))
+        special = builder.or_(special, builder.icmp_unsigned(">", builder.sub(abstop, ci(0x3c9)), ci(62)))
+        kf = fma(ehi, cd(_EXP_INVLN2N), cd(_EXP_SHIFT))
+        ki = builder.bitcast(kf, v4i)
+        kf = builder.fsub(kf, cd(_EXP_SHIFT))
+        re = fma(kf, cd(_EXP_NEGLN2HIN), ehi)
+        re = fma(kf, cd(_EXP_NEGLN2LON), re)
+        re = builder.fadd(elo, re)
+        idx2 = builder.shl(builder.and_(ki, ci(127)), ci(1))
+        top = builder.shl(ki, ci(45))
+        tail = gather(idx2, _POW_EXP_AT)
+        sb = builder.bitcast(gather(idx2, _POW_EXP_AT + 1), v4i)
+        r2 = builder.fmul(re, re)
+        t = builder.fadd(re, tail)
+        tmp = fma(r2, fma(re, cd(_EXP_POLY[1]), cd(_EXP_POLY[0])), t)
+        r4 = builder.fmul(r2, r2)
+        tmp = fma(r4, fma(re, cd(_EXP_POLY[3]), cd(_EXP_POLY[2])), tmp)
+        scale = builder.bitcast(builder.add(sb, top), _VEC)
+        out = cgutils.alloca_once_value(builder, fma(tmp, scale, scale))
+        mask = builder.bitcast(special, ir.IntType(4))
+        with builder.if_then(builder.icmp_unsigned("!=", mask, ir.Constant(ir.IntType(4), 0)), likely=False):
+            pow_fn = builder.module.declare_intrinsic("llvm.pow", [ir.DoubleType()])
+            for j in range(4):
+                jj = ir.Constant(ir.IntType(32), j)
+                go = builder.and_(builder.extract_element(special, jj),
+                                  builder.icmp_signed(">", kv, ir.Constant(kv.type, j)))
+                with builder.if_then(go):
+                    e = builder.call(pow_fn, [builder.extract_element(xv, jj), builder.extract_element(yv, jj)])
+                    builder.store(builder.insert_element(builder.load(out), e, jj), out)
+        return builder.load(out)
+    return F4(x, y, tab, k), codegen
+
+
+@njit(inline="always")
+def vpow_fma(a, y, k=4):
+    """``a ** y`` per lane (libm's pow) of the first ``k`` lanes (the others: whatever the main path gives),
+    computed on the four lanes at once (glibc's FMA pow; the same numbers where :func:`pow_is_libm`)."""
+    return _pow_fma(a, y, POW_TABLE, k)
+
+
+@njit(cache=True)
+def _pow_both(x, y, out_vec, out_scalar):
+    for o in range(0, x.shape[0] - 3, 4):
+        store(out_vec, o, vpow_fma(load(x, o), y))
+    for i in range(x.shape[0]):
+        out_scalar[i] = x[i] ** y
+
+
+#: the powers :func:`pow_is_libm` checks unless told: the step-size controller's
+POW_EXPONENTS = (-0.25,)
+_POW_CHECKED: dict[tuple[float, int], bool] = {}
+
+
+def pow_samples(samples: int) -> np.ndarray:
+    """Arguments for comparing :func:`vpow_fma` with libm: random over every binade of the positive normal
+    range and densely over 2^-40 … 2^40 (the controller's error norms), near 1 (where y·log x is tiny), and
+    the special values (0, subnormal, negative, inf, NaN)."""
+    rng = np.random.default_rng(20261218)
+    bits = rng.integers(1, 2046, samples, dtype=np.uint64) << np.uint64(52) | rng.integers(
+        0, 1 << 52, samples, dtype=np.uint64)
+    x = np.concatenate([bits.view(np.float64), np.exp2(rng.uniform(-40, 40, samples)),
+                        1.0 + rng.uniform(-1e-3, 1e-3, samples), 1.0 + rng.uniform(-1e-14, 1e-14, samples // 8),
+                        rng.uniform(0, 2, samples),
+                        [0.0, -0.0, 1.0, np.inf, -np.inf, np.nan, -1.0, -2.5, 5e-324, 2.2250738585072014e-308,
+                         2.225073858507201e-308, 1.7976931348623157e308, 1.0 + 2.0 ** -52, 1.0 - 2.0 ** -53]])
+    return np.ascontiguousarray(np.concatenate([x, np.ones((-x.size) % 4)]))
+
+
+def pow_is_libm(exponents: tuple[float, ...] = POW_EXPONENTS, samples: int = 1 << 16) -> bool:
+    """Whether :func:`vpow_fma` equals the scalar pow numba calls (``x ** y``), bit for bit, for each of
+    ``exponents`` on the arguments of :func:`pow_samples`; checked once per process and exponent."""
+    ok = True
+    for y in exponents:
+        key = (float(y), samples)
+        if key not in _POW_CHECKED:
+            x = pow_samples(samples)
+            a, b = np.empty_like(x), np.empty_like(x)
+            _pow_both(x, float(y), a, b)
+            _POW_CHECKED[key] = bool(np.array_equal(a.view(np.int64), b.view(np.int64)))
+        ok = ok and _POW_CHECKED[key]
+    return ok
+
+
+__all__ = ["F4", "load", "store", "splat", "lane", "vmax", "sign", "vexp", "vexp_fma", "exp_is_libm", "vpow_fma",
+           "pow_is_libm", "vsqrt"]
