@@ -173,10 +173,21 @@ def solve_w(system, J, W, r):
     r[4] = k4
 
 
+#: the step-size factor's power of the error norm: err^{−1/4}
+STEP_POWER = -0.25
+
+
+@njit(cache=True, inline="always")
+def step_power(err):
+    """err^{−1/4} (:data:`STEP_POWER`, libm's pow) where err > 0, else 0 (not read)."""
+    return err ** STEP_POWER if err > 0 else 0.0
+
+
 @njit(cache=True)
-def step_factor(err, accepted, last_rejected):
-    """New step over old: 0.9·err^{−1/4} within [0.2, 6]; no growth after a rejection."""
-    fac = 0.9 * err ** -0.25 if err > 0 else 6.0
+def step_factor(err, accepted, last_rejected, power):
+    """New step over old: 0.9·err^{−1/4} within [0.2, 6]; no growth after a rejection. ``power`` is
+    :func:`step_power` of err."""
+    fac = 0.9 * power if err > 0 else 6.0
     fac = min(6.0, max(0.2, fac))
     if not accepted or last_rejected:
         fac = min(fac, 1.0)
@@ -189,7 +200,15 @@ ACCEPT, RETRY = -1, -2
 
 @njit(cache=True, inline="always")
 def control(err, finite, h, hmin, hmax, last_rejected):
-    """The step-size controller: the verdict on a step of size ``h`` with error norm ``err``, and the next h.
+    """The step-size controller: the verdict on a step of size ``h`` with error norm ``err``, and the next h
+    (:func:`control_power` with the power computed here)."""
+    return control_power(err, step_power(err), finite, h, hmin, hmax, last_rejected)
+
+
+@njit(cache=True, inline="always")
+def control_power(err, power, finite, h, hmin, hmax, last_rejected):
+    """The step-size controller: the verdict on a step of size ``h`` with error norm ``err`` (``power``: its
+    :func:`step_power`, computed by the caller), and the next h.
 
     Returns (verdict, h_next), verdict :data:`ACCEPT`, :data:`RETRY` (the step is rejected and
     retried from the same state) or a failure status:
@@ -205,8 +224,8 @@ def control(err, finite, h, hmin, hmax, last_rejected):
             return NOT_FINITE, h
         return RETRY, h
     if err <= 1.0:
-        return ACCEPT, min(h * step_factor(err, True, last_rejected), hmax)
-    h *= step_factor(err, False, True)
+        return ACCEPT, min(h * step_factor(err, True, last_rejected, power), hmax)
+    h *= step_factor(err, False, True, power)
     if h < hmin:
         return STEP_UNDERFLOW, h
     return RETRY, h
@@ -555,12 +574,17 @@ def integrate_each(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
 
 #: trajectories advanced together (8: two AVX2 vectors per operation). The step runs over all 8 lanes or,
 #: once no more than 4 are in use, the first 4 (one vector, which also serves a single lane: a vector
-#: operation costs what the scalar one does).
+#: operation costs what the scalar one does). That second case is the tail of an ensemble, when its longest
+#: trajectories run alone (on the bench's 16 points, about half of α's time): for six stages (RODAS4) it is
+#: compiled apart (:func:`_vstep_rodas4_tail`) with the sizes as constants, so that its loops unroll and
+#: its rows stay in registers. The controller's err^{−1/4} is computed in the step, four lanes at a time
+#: (:func:`fistage.vec4.vpow_fma`, where it is libm's pow to the bit), unless a single lane is left.
 LANES = 8
 _NMAX, _SMAX = 6, 8                    # the most states and stages a lane has room for
 # rows of V: parameters, y, y_new (stage points on the way), f(y), f(y_new), a stage right-hand side, atol,
 # the stages k (_SMAX × _NMAX), the Jacobian's entries, W's numbers, and one row each of: a_z and ∂a_z/∂v at y
-# and at y_new, exp(−(v/v_s)²), h, the error norm, a running sum
+# and at y_new, exp(−(v/v_s)²), h, the error norm, a running sum, g, ż and the friction force of a right-hand
+# side, and the error norm's step_power
 _OP = 0
 _OY = _OP + kernels.N_PARAMS
 _OYN = _OY + _NMAX
@@ -571,8 +595,8 @@ _OATOL = _OR + _NMAX
 _OK = _OATOL + _NMAX
 _OJ = _OK + _SMAX * _NMAX
 _OW = _OJ + 12
-_OAZ0, _ODAZ0, _OAZ1, _ODAZ1, _OEX, _OH, _OERR, _OSUM, _OG, _OZDOT, _OFF = range(_OW + 8, _OW + 19)
-_ROWS = _OW + 19
+_OAZ0, _ODAZ0, _OAZ1, _ODAZ1, _OEX, _OH, _OERR, _OSUM, _OG, _OZDOT, _OFF, _OPOW = range(_OW + 8, _OW + 20)
+_ROWS = _OW + 20
 # the Jacobian's entries, rows _OJ + …: α (states ε_i, ε, ε̇, z) and β (ε_i, ε, ε_b, ε̇, ε̇_b, z); J01 = k_i
 # and the unit entries of the position rows are read from the parameters or left out (x·1 = x)
 A20, A21, A22, A23, A32, A33 = range(6)
@@ -884,9 +908,10 @@ def _vsolve(system, V, nl):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl, w, fast_exp):
+def _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl, w, fast_exp, fast_pow):
     """One step of lanes 0…nl−1 (nl a multiple of 4) from rows _OY, _OF0, _OH: W, the stages, y_new (rows _OYN),
-    the error norm (rows _OERR) and f(y_new) (rows _OF1); exponentials of lanes below w only."""
+    the error norm (rows _OERR; with ``fast_pow`` also its :func:`step_power`, rows _OPOW, four lanes at a time)
+    and f(y_new) (rows _OF1); exponentials of lanes below w only."""
     _vfactor(system, V, gamma, nl)
     for st in range(s):
         if st == 0:
@@ -934,14 +959,26 @@ def _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl
             sc = _ld(V, _OATOL + i, o) + rtol * vec4.vmax(abs(_ld(V, _OY + i, o)), abs(yn))
             q = est / sc
             err = err + q * q
-        _st(V, _OERR, o, vec4.vsqrt(err / n))
+        err = vec4.vsqrt(err / n)
+        _st(V, _OERR, o, err)
+        if fast_pow:                           # err^{−1/4} (read only where err > 0)
+            _st(V, _OPOW, o, vec4.vpow_fma(err, STEP_POWER, min(4, w - o)))
     _vrhs(system, V, _OYN, _OF1, True, nl, w, fast_exp)   # f(y_new), a_z at y_new: used if accepted
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
+def _vstep_rodas4_tail(system, V, A, C, B, E, gamma, rtol, chain, last, unit_error, w, fast_exp, fast_pow):
+    """:func:`_vstep` of the first 4 lanes with six stages (RODAS4) and the system's size as constants."""
+    if system == kernels.ALPHA:
+        _vstep(kernels.ALPHA, V, A, C, B, E, gamma, rtol, 4, 6, chain, last, unit_error, 4, w, fast_exp, fast_pow)
+    else:
+        _vstep(kernels.BETA, V, A, C, B, E, gamma, rtol, 6, 6, chain, last, unit_error, 4, w, fast_exp, fast_pow)
+
+
+@njit(cache=True, _nrt=False, error_model="numpy")
 def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
-                     deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, fast_exp, V,
-                     T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ):
+                     deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, fast_exp,
+                     fast_pow, V, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ):
     """The ensemble loop in lanes (see the comment above :data:`LANES`); V and the per-lane arrays are work space."""
     m, n = y0.shape
     s = B.shape[0]
@@ -970,8 +1007,12 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
         # the step, every lane: W = I/(γh) − J at y, the stages, y_new and the error norm. Over LANES lanes or
         # the first 4 (whole AVX2 vectors); the lanes from w on hold a copy of a trajectory or nothing, and what
         # they compute is never read
-        _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES if w > LANES // 2 else 4, w,
-               fast_exp)
+        vpow = fast_pow and w > 1                  # for one lane the scalar pow is faster
+        if w <= LANES // 2 and s == 6 and n == (4 if system == kernels.ALPHA else 6):
+            _vstep_rodas4_tail(system, V, A, C, B, E, gamma, rtol, chain, last, unit_error, w, fast_exp, vpow)
+        else:
+            _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES if w > LANES // 2 else 4,
+                   w, fast_exp, vpow)
         # after the step, per lane: the verdict, samples, the divergence test
         for lane in range(w - 1, -1, -1):
             q = TRAJ[lane]
@@ -985,7 +1026,9 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
             for i in range(n):
                 if not np.isfinite(V[_ix(_OYN + i, lane)]):
                     finite = False
-            verdict, h_next = control(V[_ix(_OERR, lane)], finite, h, HMIN[lane], hmax[q], LASTREJ[lane])
+            err = V[_ix(_OERR, lane)]
+            verdict, h_next = control_power(err, V[_ix(_OPOW, lane)] if vpow else step_power(err), finite, h,
+                                            HMIN[lane], hmax[q], LASTREJ[lane])
             if verdict != ACCEPT:
                 REJ[lane] += 1
                 LASTREJ[lane] = True
@@ -1023,10 +1066,12 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
 
 @njit(cache=True)
 def integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
-                    A, C, B, E, gamma, fast_exp=False):
+                    A, C, B, E, gamma, fast_exp=False, fast_pow=False):
     """:func:`integrate_each` (same arguments, same results bit for bit) with :data:`LANES` trajectories
     advanced together; with ``fast_exp`` the friction law's exponential four lanes at a time
-    (:func:`fistage.vec4.vexp_fma`: only where :func:`fistage.vec4.exp_is_libm`, which keeps every bit)."""
+    (:func:`fistage.vec4.vexp_fma`: only where :func:`fistage.vec4.exp_is_libm`, which keeps every bit), with
+    ``fast_pow`` the controller's err^{−1/4} likewise (:func:`fistage.vec4.vpow_fma`: only where
+    :func:`fistage.vec4.pow_is_libm`)."""
     m, n = y0.shape
     s = B.shape[0]
     out = np.empty((m, ts.shape[1], n))
@@ -1038,7 +1083,7 @@ def integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i
     chain, last, unit_error = shortcuts(A, B, E)
     L = LANES
     _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
-                     A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, fast_exp,
+                     A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, fast_exp, fast_pow,
                      np.zeros(_ROWS * L), np.zeros(L), np.zeros(L), np.zeros(L, np.int64), np.zeros(L, np.int64),
                      np.zeros(L, np.int64), np.zeros(L, np.bool_), np.full(L, -1, np.int64))
     return out, status, steps, t_reached
@@ -1060,7 +1105,8 @@ def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
     """An ensemble: row m of P, y0, t_end, ts, atol, h0, hmax, eps_bound, deps_bound is trajectory m;
     ``i_eps``, ``i_deps`` are the indices of ε and ε̇ in the state (``System.index``). Returns (samples
     (m, len ts, n), status, steps (m, 2): accepted and rejected, time reached). Advanced in lanes
-    (:func:`integrate_lanes`, with the vectorised exp where it is libm's to the bit); bit for bit
+    (:func:`integrate_lanes`, with the vectorised exp and pow where they are libm's to the bit); bit for bit
     :func:`integrate_each`."""
     return integrate_lanes(*kernel_args(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps,
-                                        eps_bound, deps_bound, A, C, B, E, gamma), vec4.exp_is_libm())
+                                        eps_bound, deps_bound, A, C, B, E, gamma), vec4.exp_is_libm(),
+                           vec4.pow_is_libm((STEP_POWER,)))
