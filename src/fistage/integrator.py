@@ -575,10 +575,12 @@ def integrate_each(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
 #: trajectories advanced together (8: two AVX2 vectors per operation). The step runs over all 8 lanes or,
 #: once no more than 4 are in use, the first 4 (one vector, which also serves a single lane: a vector
 #: operation costs what the scalar one does). That second case is the tail of an ensemble, when its longest
-#: trajectories run alone (on the bench's 16 points, about half of α's time): for six stages (RODAS4) it is
-#: compiled apart (:func:`_vstep_rodas4_tail`) with the sizes as constants, so that its loops unroll and
-#: its rows stay in registers. The controller's err^{−1/4} is computed in the step, four lanes at a time
-#: (:func:`fistage.vec4.vpow_fma`, where it is libm's pow to the bit), unless a single lane is left.
+#: trajectories run alone (on the bench's 16 points, about half of α's time). For six stages (RODAS4, the
+#: figures' method) both are compiled apart (:func:`_vstep_rodas4_full`, :func:`_vstep_rodas4_tail`) with the
+#: sizes (lanes, states, stages) as constants, so that their loops unroll and more of their rows stay in
+#: registers: 12–17 % faster on the bench's points, for about a minute more of compilation on a cold cache.
+#: The controller's err^{−1/4} is computed in the step, four lanes at a time (:func:`fistage.vec4.vpow_fma`,
+#: where it is libm's pow to the bit), unless a single lane is left.
 LANES = 8
 _NMAX, _SMAX = 6, 8                    # the most states and stages a lane has room for
 # rows of V: parameters, y, y_new (stage points on the way), f(y), f(y_new), a stage right-hand side, atol,
@@ -976,6 +978,15 @@ def _vstep_rodas4_tail(system, V, A, C, B, E, gamma, rtol, chain, last, unit_err
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
+def _vstep_rodas4_full(system, V, A, C, B, E, gamma, rtol, chain, last, unit_error, w, fast_exp, fast_pow):
+    """:func:`_vstep` of all :data:`LANES` lanes with six stages (RODAS4) and the system's size as constants."""
+    if system == kernels.ALPHA:
+        _vstep(kernels.ALPHA, V, A, C, B, E, gamma, rtol, 4, 6, chain, last, unit_error, LANES, w, fast_exp, fast_pow)
+    else:
+        _vstep(kernels.BETA, V, A, C, B, E, gamma, rtol, 6, 6, chain, last, unit_error, LANES, w, fast_exp, fast_pow)
+
+
+@njit(cache=True, _nrt=False, error_model="numpy")
 def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
                      deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, fast_exp,
                      fast_pow, V, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ):
@@ -1010,6 +1021,8 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
         vpow = fast_pow and w > 1                  # for one lane the scalar pow is faster
         if w <= LANES // 2 and s == 6 and n == (4 if system == kernels.ALPHA else 6):
             _vstep_rodas4_tail(system, V, A, C, B, E, gamma, rtol, chain, last, unit_error, w, fast_exp, vpow)
+        elif s == 6 and n == (4 if system == kernels.ALPHA else 6):
+            _vstep_rodas4_full(system, V, A, C, B, E, gamma, rtol, chain, last, unit_error, w, fast_exp, vpow)
         else:
             _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES if w > LANES // 2 else 4,
                    w, fast_exp, vpow)
