@@ -383,6 +383,41 @@ def _bits(u):
     return float(np.array(u, np.uint64).view(np.float64))
 
 
+def _ir_tools(builder):
+    """What the 4-lane intrinsics build their IR with: the int64 type, its 4-vector type, a double 4-vector
+    constant from a bit pattern (cd), an int 4-vector constant (ci) and the fused multiply–add (fma)."""
+    i64 = ir.IntType(64)
+    v4i = ir.VectorType(i64, 4)
+    fma_fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_VEC, [_VEC] * 3), "llvm.fma.v4f64")
+
+    def cd(u):
+        return ir.Constant(_VEC, [_bits(u)] * 4)
+
+    def ci(v):
+        return ir.Constant(v4i, [v] * 4)
+
+    def fma(a, b, c):
+        return builder.call(fma_fn, [a, b, c])
+
+    return i64, v4i, cd, ci, fma
+
+
+def _scalar_lanes(builder, special, kv, out, name, vectors):
+    """The vector in ``out`` with each lane j < k that ``special`` marks recomputed by the scalar LLVM
+    intrinsic ``name`` (libm's function) of the lanes j of ``vectors``: the inputs the fast path leaves out."""
+    mask = builder.bitcast(special, ir.IntType(4))
+    with builder.if_then(builder.icmp_unsigned("!=", mask, ir.Constant(ir.IntType(4), 0)), likely=False):
+        fn = builder.module.declare_intrinsic(name, [ir.DoubleType()])
+        for j in range(4):
+            jj = ir.Constant(ir.IntType(32), j)
+            go = builder.and_(builder.extract_element(special, jj),
+                              builder.icmp_signed(">", kv, ir.Constant(kv.type, j)))
+            with builder.if_then(go):
+                e = builder.call(fn, [builder.extract_element(v, jj) for v in vectors])
+                builder.store(builder.insert_element(builder.load(out), e, jj), out)
+    return builder.load(out)
+
+
 @intrinsic
 def _exp_fma(typingctx, x, tab, k):
     """glibc's exp (the FMA build) of the first k lanes of x; ``tab`` is :data:`EXP_TABLE`."""
@@ -391,19 +426,7 @@ def _exp_fma(typingctx, x, tab, k):
 
     def codegen(context, builder, signature, args):
         xv, tabv, kv = args
-        i64 = ir.IntType(64)
-        v4i = ir.VectorType(i64, 4)
-
-        def cd(u):
-            return ir.Constant(_VEC, [_bits(u)] * 4)
-
-        def ci(v):
-            return ir.Constant(v4i, [v] * 4)
-
-        fma_fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_VEC, [_VEC] * 3), "llvm.fma.v4f64")
-
-        def fma(a, b, c):
-            return builder.call(fma_fn, [a, b, c])
+        i64, v4i, cd, ci, fma = _ir_tools(builder)
 
         xi = builder.bitcast(xv, v4i)
         abstop = builder.and_(builder.lshr(xi, ci(52)), ci(0x7ff))
@@ -432,17 +455,7 @@ def _exp_fma(typingctx, x, tab, k):
         tmp = fma(r4, p23, tmp)
         scale = builder.bitcast(builder.add(sb, top), _VEC)
         out = cgutils.alloca_once_value(builder, fma(scale, tmp, scale))
-        mask = builder.bitcast(special, ir.IntType(4))
-        with builder.if_then(builder.icmp_unsigned("!=", mask, ir.Constant(ir.IntType(4), 0)), likely=False):
-            exp_fn = builder.module.declare_intrinsic("llvm.exp", [ir.DoubleType()])
-            for j in range(4):
-                jj = ir.Constant(ir.IntType(32), j)
-                go = builder.and_(builder.extract_element(special, jj),
-                                  builder.icmp_signed(">", kv, ir.Constant(kv.type, j)))
-                with builder.if_then(go):
-                    e = builder.call(exp_fn, [builder.extract_element(xv, jj)])
-                    builder.store(builder.insert_element(builder.load(out), e, jj), out)
-        return builder.load(out)
+        return _scalar_lanes(builder, special, kv, out, "llvm.exp", [xv])
     return F4(x, tab, k), codegen
 
 
@@ -648,19 +661,7 @@ def _pow_fma(typingctx, x, y, tab, k):
     def codegen(context, builder, signature, args):
         xv, ys, tabv, kv = args
         yv = _vec(context, builder, signature.args[1], ys)
-        i64 = ir.IntType(64)
-        v4i = ir.VectorType(i64, 4)
-
-        def cd(u):
-            return ir.Constant(_VEC, [_bits(u)] * 4)
-
-        def ci(v):
-            return ir.Constant(v4i, [v] * 4)
-
-        fma_fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_VEC, [_VEC] * 3), "llvm.fma.v4f64")
-
-        def fma(a, b, c):
-            return builder.call(fma_fn, [a, b, c])
+        i64, v4i, cd, ci, fma = _ir_tools(builder)
 
         ary = context.make_array(signature.args[2])(context, builder, tabv)
 
@@ -726,17 +727,7 @@ def _pow_fma(typingctx, x, y, tab, k):
         tmp = fma(r4, fma(re, cd(_EXP_POLY[3]), cd(_EXP_POLY[2])), tmp)
         scale = builder.bitcast(builder.add(sb, top), _VEC)
         out = cgutils.alloca_once_value(builder, fma(tmp, scale, scale))
-        mask = builder.bitcast(special, ir.IntType(4))
-        with builder.if_then(builder.icmp_unsigned("!=", mask, ir.Constant(ir.IntType(4), 0)), likely=False):
-            pow_fn = builder.module.declare_intrinsic("llvm.pow", [ir.DoubleType()])
-            for j in range(4):
-                jj = ir.Constant(ir.IntType(32), j)
-                go = builder.and_(builder.extract_element(special, jj),
-                                  builder.icmp_signed(">", kv, ir.Constant(kv.type, j)))
-                with builder.if_then(go):
-                    e = builder.call(pow_fn, [builder.extract_element(xv, jj), builder.extract_element(yv, jj)])
-                    builder.store(builder.insert_element(builder.load(out), e, jj), out)
-        return builder.load(out)
+        return _scalar_lanes(builder, special, kv, out, "llvm.pow", [xv, yv])
     return F4(x, y, tab, k), codegen
 
 
