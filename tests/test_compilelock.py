@@ -94,3 +94,57 @@ def test_only_this_packages_cached_kernels_take_the_lock(tmp_path):
     assert compilelock.lock_path(h) is None and h(2) == 6            # not cached
     path = compilelock.lock_path(kernels.rhs)                       # one of ours: its lock beside its cache entry
     assert path.parent == Path(kernels.rhs._cache.cache_path) and path.name.startswith("kernels.rhs-")
+
+
+STALE_A = """
+from numba import njit
+
+from .b import g
+
+
+@njit(cache=True)
+def f(x):
+    return 2.0 * g(x)
+"""
+
+STALE_RUN = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from fistage import compilelock
+compilelock.PREFIXES = ("stalepkg.",)
+if sys.argv[2] == "numba-alone":
+    compilelock._stamp = lambda disp: None
+from stalepkg import a
+print(a.f(1.0), sum(a.f.stats.cache_hits.values()))
+"""
+
+
+def _stale_package(root: Path, add: float) -> None:
+    (root / "stalepkg").mkdir(exist_ok=True)
+    (root / "stalepkg" / "__init__.py").write_text("")
+    (root / "stalepkg" / "a.py").write_text(STALE_A)
+    (root / "stalepkg" / "b.py").write_text(f"from numba import njit\n\n\n@njit(cache=True)\ndef g(x):\n"
+                                            f"    return x + {add}\n")
+
+
+def _run_stale(root: Path, mode: str) -> tuple[float, int]:
+    p = _start(STALE_RUN, root, mode)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 0, err
+    value, hits = out.split()
+    return float(value), int(hits)
+
+
+def test_a_cached_kernel_is_compiled_again_when_a_file_it_calls_into_changes(tmp_path):
+    """f (in a.py) calls g (in b.py); only b.py changes. numba's own stamp (a.py's time and size) goes on
+    loading f's old machine code, the old value; with the package's digest in the stamp, f is compiled again."""
+    for mode, after in (("numba-alone", (4.0, 1)), ("package-stamp", (6.0, 0))):
+        root = tmp_path / mode
+        root.mkdir()
+        _stale_package(root, 1.0)
+        assert _run_stale(root, mode) == (4.0, 0)          # compiled and cached
+        assert _run_stale(root, mode) == (4.0, 1)          # loaded from the cache
+        _stale_package(root, 2.0)                          # g changes; a.py is untouched
+        assert _run_stale(root, mode) == after, mode
+        if mode == "package-stamp":
+            assert _run_stale(root, mode) == (6.0, 1)      # and the new code is cached in its turn

@@ -15,13 +15,22 @@ side by side. The lock is taken inside numba's own (in-process) compiler lock, s
 cannot deadlock on it, and locks nest only along calls (a kernel compiling a kernel it calls), which
 cannot form a cycle. Where the lock file cannot be made (a read-only cache), compilation goes on as
 numba's own.
+
+The same wrapper makes a cached kernel stale when any source file of its package changes
+(:func:`package_stamp`). numba stamps a cache entry with the modification time and size of the
+function's own file only, yet a kernel compiles in the functions it calls from other files (the lanes
+inline vec4's exp and pow, every integrator the right-hand sides of ``kernels``): after a change there
+alone, numba would go on loading the old machine code, and old numbers, without a word.
 """
 
 from __future__ import annotations
 
 import fcntl
+import hashlib
 import os
+import sys
 from contextlib import contextmanager
+from functools import cache
 from pathlib import Path
 
 from numba.core import caching, dispatcher
@@ -62,10 +71,31 @@ def held(path: Path | None):
             os.close(fd)                    # closing releases the lock
 
 
+@cache
+def package_stamp(package: str) -> str:
+    """A digest of the contents of every ``.py`` file of the installed package ``package`` (its
+    directory, recursively): a cached kernel of that package is valid only for the sources it was
+    compiled from."""
+    root = Path(sys.modules[package].__file__).parent
+    h = hashlib.sha256()
+    for f in sorted(root.rglob("*.py")):
+        h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def _stamp(disp) -> None:
+    """Add the package's digest to the stamp numba checks a dispatcher's cache index against (once)."""
+    index = disp._cache._cache_file
+    if not getattr(index, "_package_stamped", False):
+        index._source_stamp = (index._source_stamp, package_stamp(disp.py_func.__module__.split(".")[0]))
+        index._package_stamped = True
+
+
 def _compile(self, sig):
     path = lock_path(self)
     if path is None:
         return _original(self, sig)
+    _stamp(self)
     with global_compiler_lock, held(path):
         return _original(self, sig)
 
