@@ -460,7 +460,7 @@ def assert_same_result(got, want, rtol=1e-10):
         np.testing.assert_array_equal(a.boundary, b.boundary)
         for name in ("x", "y", "omega", "l1", "u", "t"):
             va, vb = getattr(a, name), getattr(b, name)
-            scale = np.nanmax(np.abs(vb)) if name in ("l1", "u", "t") else np.abs(vb)
+            scale = np.abs(vb[~np.isnan(vb)]).max(initial=0.0) if name in ("l1", "u", "t") else np.abs(vb)
             np.testing.assert_array_equal(np.isnan(va), np.isnan(vb), err_msg=name)
             ok = ~np.isnan(vb)
             assert np.all(np.abs(va - vb)[ok] <= rtol * np.broadcast_to(scale, vb.shape)[ok]), name

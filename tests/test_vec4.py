@@ -133,7 +133,9 @@ def test_the_controllers_special_cases_are_as_the_scalar_pow():
         x = np.array(x)
         for k in range(5):
             _pow_first(x, -0.25, k, out)
-            assert np.array_equal(out[:k], np.power(x[:k], -0.25), equal_nan=True)
+            with np.errstate(divide="ignore", invalid="ignore"):         # 0 and −1 among the arguments
+                want = np.power(x[:k], -0.25)
+            assert np.array_equal(out[:k], want, equal_nan=True)
 
 
 def test_the_pow_check_is_bitwise_and_per_exponent():
