@@ -356,6 +356,10 @@ def _agreement(refs, runs) -> float:
     return float(np.mean(ok))
 
 
+#: runs of the scipy loop, numbalsoda and each kernel in :func:`run_simulation`, interleaved (the fastest kept)
+SIM_REPEATS = 7
+
+
 def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
                    methods: tuple[str, ...] = ("rodas4", "rodas5")) -> list[dict]:
     """Trajectories per second on the same random Fig. 12 points, at the figures' tolerances (rtol = atol =
@@ -384,9 +388,21 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
             return int(status), float(amp)
 
         refs = [summary(q, **plain_scipy(system, q, tn, horizon_tn, REFERENCE_TOL, REFERENCE_TOL)) for q in one]
-        t0 = time.perf_counter()
         plain = [plain_scipy(system, q, tn, horizon_tn, rtol, atol) for q in one]
-        base_rate = baseline_points / (time.perf_counter() - t0)
+        # the plain scipy loop, numbalsoda and the kernels on the baseline points, timed in turn (bench._best_times:
+        # round by round, best of 7), so that other load on a shared machine falls on all alike and the ratios
+        # between them hold; the baseline gets its best run as every engine does
+        timed = {"scipy": lambda: [plain_scipy(system, q, tn, horizon_tn, rtol, atol) for q in one]}
+        opts_of = {method: simulation.SolverOptions(method=method, rtol=rtol, atol=atol) for method in methods}
+        for method, opts in opts_of.items():
+            simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)  # compile outside the timing
+            timed[method] = (lambda o=opts: simulation.simulate(system, base, tn, horizon_tn, o))
+        if numbalsoda is not None:
+            nbl = Numbalsoda(system)
+            nbl.run(_take(base, slice(0, 1)), tn, horizon_tn, rtol, atol)      # compile outside the timing
+            timed["numbalsoda"] = lambda: nbl.run(base, tn, horizon_tn, rtol, atol)
+        best = _best_times(timed, repeats=SIM_REPEATS)
+        base_rate = baseline_points / best["scipy"]
 
         def row(label, rate, agreement, **extra):
             return {"name": f"{system.name}: {label} (Fig. 12 points, t_n = {horizon_tn:g})", "unit": "trajectories/s",
@@ -400,19 +416,7 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
         rows.append(row("scipy LSODA loop, NumPy on scalars (former baseline)",
                         baseline_points / (time.perf_counter() - t0),
                         _agreement(refs, [summary(q, r["x"], r["status"]) for q, r in zip(one, former)])))
-        # numbalsoda and the kernels on the baseline points, timed in turn (bench._best_times: round by round,
-        # best of 7), so that other load on a shared machine falls on all alike and the ratios between them hold
         nbl_rate = None
-        timed = {}
-        opts_of = {method: simulation.SolverOptions(method=method, rtol=rtol, atol=atol) for method in methods}
-        for method, opts in opts_of.items():
-            simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)  # compile outside the timing
-            timed[method] = (lambda o=opts: simulation.simulate(system, base, tn, horizon_tn, o))
-        if numbalsoda is not None:
-            nbl = Numbalsoda(system)
-            nbl.run(_take(base, slice(0, 1)), tn, horizon_tn, rtol, atol)      # compile outside the timing
-            timed["numbalsoda"] = lambda: nbl.run(base, tn, horizon_tn, rtol, atol)
-        best = _best_times(timed, repeats=7)
         if numbalsoda is not None:
             nbl_rate = baseline_points / best["numbalsoda"]
             runs = nbl.run(base, tn, horizon_tn, rtol, atol)
