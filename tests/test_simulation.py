@@ -418,3 +418,8 @@ def test_the_compiled_tail_test_equals_its_numpy_definition_bit_for_bit(kind):
             np.testing.assert_array_equal(np.signbit(gr), np.signbit(wr))
         outcomes |= set(np.ravel(want[0]).tolist())
     assert len(outcomes) >= (1 if kind == "settled" else 2)           # the cases reach more than one outcome
+
+
+def test_the_tail_test_refuses_a_window_without_two_halves():
+    with pytest.raises(ValueError, match="at least 2 samples"):
+        simulation.end_state(np.zeros((3, 1, 4)), np.zeros(4), np.ones(4), 0.1, settle=1e-3, steady_rtol=0.02)

@@ -287,6 +287,8 @@ def end_state(x: np.ndarray, eq: np.ndarray, scales: np.ndarray, dt: float | np.
     """
     x = np.asarray(x, float)
     lead, (t, n) = x.shape[:-2], x.shape[-2:]
+    if t < 2:
+        raise ValueError(f"the tail test needs at least 2 samples in the window (two halves), not {t}")
     rows = np.ascontiguousarray(x).reshape(-1, t, n)
     eq, scales = (np.broadcast_to(np.asarray(a, float), (*lead, n)).reshape(-1, n) for a in (eq, scales))
     out, d1, d2 = _tail_test_rows(rows, np.arange(rows.shape[0]), eq, scales, settle, steady_rtol)
