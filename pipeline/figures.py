@@ -32,6 +32,7 @@ from hydra import initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
 import fistage
+from fistage import compilelock
 
 from . import analyses, cli, conf, identity, run
 from . import dataset as D
@@ -42,14 +43,9 @@ from .store import inspect
 
 
 def _kernel_sources() -> str:
-    """sha256 of every :mod:`fistage` module declaring cached numba functions, and of numba's version:
-    what the compiled cache beside them depends on."""
-    h = hashlib.sha256(numba.__version__.encode())
-    for src in sorted(Path(fistage.__file__).parent.glob("*.py")):
-        text = src.read_bytes()
-        if b"cache=True" in text:
-            h.update(src.name.encode() + text)
-    return h.hexdigest()
+    """What the compiled cache depends on: numba's version and the digest of every source file of
+    :mod:`fistage` that stamps each of its cached kernels (:func:`fistage.compilelock.package_stamp`)."""
+    return hashlib.sha256((numba.__version__ + compilelock.package_stamp("fistage")).encode()).hexdigest()
 
 
 def warm_kernels(resolved: list[Resolved]) -> None:

@@ -89,7 +89,8 @@ def _worker_environ():
 @pytest.mark.parametrize("trim", [None, "1048576"])
 def test_local_workers_keep_glibcs_adaptive_malloc_unless_the_environment_sets_it(monkeypatch, trim):
     """distributed's MALLOC_TRIM_THRESHOLD_=65536 (which made every large array fresh pages, a map block up to
-    2.6× slower) is not given to local workers; one set in the environment is kept; the BLAS thread limits stay."""
+    2.6× slower) is not given to local workers (the None case fails without pipeline.cluster.WORKER_ENVIRON);
+    one set in the environment is kept, as promised (distributed's own precedence); the BLAS thread limits stay."""
     if trim is None:
         monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
     else:

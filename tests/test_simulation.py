@@ -395,11 +395,14 @@ def test_the_compiled_tail_test_equals_its_numpy_definition_bit_for_bit(kind):
     rng = np.random.default_rng(["noise", "settled", "periodic", "nan", "inf", "rounded"].index(kind))
     outcomes = set()
     for _ in range(300):
-        m, t, n = int(rng.integers(1, 6)), int(rng.integers(3, 40)), int(rng.integers(1, 7))
+        m, t, n = int(rng.integers(1, 6)), int(rng.integers(2, 40)), int(rng.integers(1, 7))
         x = _windows(rng, kind, m, t, n)
         eq = rng.normal(size=(m, n)) * (kind != "periodic")
         sc = rng.uniform(0.1, 2.0, (m, n))
         sc[:, 0] = np.inf if rng.random() < 0.2 else sc[:, 0]            # ε_i under PD: never compared
+        if rng.random() < 0.2:                                            # a zero size (v_r = 0): ±inf and 0/0
+            sc[:, -1] = 0.0
+            x[..., -1] = np.where(rng.random(x.shape[:-1]) < 0.5, eq[:, None, -1], x[..., -1])
         dt = rng.uniform(0.01, 1.0, m)
         kw = {"settle": 10.0 ** rng.uniform(-4, 0), "steady_rtol": float(rng.choice([0.02, 0.2, 1.0]))}
         idx = rng.permutation(m)[: int(rng.integers(1, m + 1))]
@@ -418,6 +421,17 @@ def test_the_compiled_tail_test_equals_its_numpy_definition_bit_for_bit(kind):
             np.testing.assert_array_equal(np.signbit(gr), np.signbit(wr))
         outcomes |= set(np.ravel(want[0]).tolist())
     assert len(outcomes) >= (1 if kind == "settled" else 2)           # the cases reach more than one outcome
+
+
+def test_the_tail_test_broadcasts_the_equilibrium_and_sizes_as_numpy_does():
+    """One window against two equilibria (and sizes): two results, those of the NumPy definition."""
+    rng = np.random.default_rng(7)
+    x, eq, sc = rng.normal(size=(30, 3)), rng.normal(size=(2, 3)), rng.uniform(0.5, 2.0, (2, 1, 3))
+    kw = {"settle": 0.5, "steady_rtol": 0.2}
+    got, want = simulation.end_state(x, eq, sc, 0.1, **kw), simulation.end_state_reference(x, eq, sc, 0.1, **kw)
+    assert got[0].shape == want[0].shape == (2, 2)
+    np.testing.assert_array_equal(got[0], want[0])
+    np.testing.assert_array_equal(got[1], want[1])
 
 
 def test_the_tail_test_refuses_a_window_without_two_halves():

@@ -79,25 +79,34 @@ def package_stamp(package: str) -> str:
     root = Path(sys.modules[package].__file__).parent
     h = hashlib.sha256()
     for f in sorted(root.rglob("*.py")):
-        h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes() + b"\0")
+        rel = f.relative_to(root)
+        if any(part.startswith(".") for part in rel.parts):     # an editor's lock or backup file
+            continue
+        try:
+            text = f.read_bytes()
+        except OSError:                                         # a dangling link, an unreadable file
+            text = b"unreadable"
+        h.update(str(rel).encode() + b"\0" + text + b"\0")
     return h.hexdigest()
 
 
 def _stamp(disp) -> None:
-    """Add the package's digest to the stamp numba checks a dispatcher's cache index against (once)."""
+    """The stamp numba checks a dispatcher's cache index against: its own (kept aside the first time) with
+    the package's digest. Called under numba's compiler lock, so threads cannot interleave here."""
     index = disp._cache._cache_file
-    if not getattr(index, "_package_stamped", False):
-        index._source_stamp = (index._source_stamp, package_stamp(disp.py_func.__module__.split(".")[0]))
-        index._package_stamped = True
+    if not hasattr(index, "_numba_stamp"):
+        index._numba_stamp = index._source_stamp
+    index._source_stamp = (index._numba_stamp, package_stamp(disp.py_func.__module__.split(".")[0]))
 
 
 def _compile(self, sig):
     path = lock_path(self)
     if path is None:
         return _original(self, sig)
-    _stamp(self)
-    with global_compiler_lock, held(path):
-        return _original(self, sig)
+    with global_compiler_lock:
+        _stamp(self)
+        with held(path):
+            return _original(self, sig)
 
 
 def install() -> None:

@@ -285,12 +285,13 @@ def end_state(x: np.ndarray, eq: np.ndarray, scales: np.ndarray, dt: float | np.
     The compiled :func:`_tail_test` reads every sample once, with no temporaries (the NumPy form,
     :func:`end_state_reference`, spends most of a map's time in its reductions); the same numbers.
     """
-    x = np.asarray(x, float)
-    lead, (t, n) = x.shape[:-2], x.shape[-2:]
+    x, eq, scales = (np.asarray(a, float) for a in (x, eq, scales))
+    t, n = x.shape[-2:]
     if t < 2:
         raise ValueError(f"the tail test needs at least 2 samples in the window (two halves), not {t}")
-    rows = np.ascontiguousarray(x).reshape(-1, t, n)
-    eq, scales = (np.broadcast_to(np.asarray(a, float), (*lead, n)).reshape(-1, n) for a in (eq, scales))
+    lead = np.broadcast_shapes(x.shape[:-2], eq.shape[:-1], scales.shape[:-1])     # as NumPy broadcasts them
+    rows = np.ascontiguousarray(np.broadcast_to(x, (*lead, t, n))).reshape(-1, t, n)
+    eq, scales = (np.broadcast_to(a, (*lead, n)).reshape(-1, n) for a in (eq, scales))
     out, d1, d2 = _tail_test_rows(rows, np.arange(rows.shape[0]), eq, scales, settle, steady_rtol)
     return out.reshape(lead), _decay_rate(d1.reshape(lead), d2.reshape(lead), t, dt)
 
@@ -312,11 +313,12 @@ def _decay_rate(d1, d2, t, dt):
         return np.log(d1 / d2) / ((t // 2) * np.asarray(dt, float))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _tail_test(x, idx, eq, scales, settle, steady_rtol, out, d1, d2):
     """The tail test of :func:`end_state` on rows ``idx`` of ``x`` (M, T, n): for row r = idx[k], the outcome
     into out[k] and the largest deviation over each half into d1[k], d2[k]. Every max and min is NumPy's (a NaN
-    propagates); each deviation is (x − eq)/scale, as there, so every comparison sees the same numbers."""
+    propagates); each deviation is (x − eq)/scale, as there (a zero scale gives ±inf or NaN, as in NumPy), so
+    every comparison sees the same numbers."""
     t, n = x.shape[1], x.shape[2]
     half = t // 2
     hi = np.empty((2, n))
