@@ -388,11 +388,15 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
             return int(status), float(amp)
 
         refs = [summary(q, **plain_scipy(system, q, tn, horizon_tn, REFERENCE_TOL, REFERENCE_TOL)) for q in one]
-        plain = [plain_scipy(system, q, tn, horizon_tn, rtol, atol) for q in one]
+        plain = []                                     # the scipy loop's runs, kept from its last timed run
+
+        def scipy_loop():
+            plain[:] = [plain_scipy(system, q, tn, horizon_tn, rtol, atol) for q in one]
+
         # the plain scipy loop, numbalsoda and the kernels on the baseline points, timed in turn (bench._best_times:
         # round by round, best of 7), so that other load on a shared machine falls on all alike and the ratios
         # between them hold; the baseline gets its best run as every engine does
-        timed = {"scipy": lambda: [plain_scipy(system, q, tn, horizon_tn, rtol, atol) for q in one]}
+        timed = {"scipy": scipy_loop}
         opts_of = {method: simulation.SolverOptions(method=method, rtol=rtol, atol=atol) for method in methods}
         for method, opts in opts_of.items():
             simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)  # compile outside the timing

@@ -998,6 +998,7 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
     for lane in range(w):
         _lane_start(system, nxt, lane, V, P, y0, atol, t_end, ts, out, h0, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
         nxt += 1
+    sized = s == 6 and n == (4 if system == kernels.ALPHA else 6)     # RODAS4: its steps compiled with the sizes
     while w > 0:
         # before the step, per lane: the loop's condition, the step budget, the last step to t_end
         for lane in range(w - 1, -1, -1):
@@ -1019,9 +1020,9 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
         # the first 4 (whole AVX2 vectors); the lanes from w on hold a copy of a trajectory or nothing, and what
         # they compute is never read
         vpow = fast_pow and w > 1                  # for one lane the scalar pow is faster
-        if w <= LANES // 2 and s == 6 and n == (4 if system == kernels.ALPHA else 6):
+        if sized and w <= LANES // 2:
             _vstep_rodas4_tail(system, V, A, C, B, E, gamma, rtol, chain, last, unit_error, w, fast_exp, vpow)
-        elif s == 6 and n == (4 if system == kernels.ALPHA else 6):
+        elif sized:
             _vstep_rodas4_full(system, V, A, C, B, E, gamma, rtol, chain, last, unit_error, w, fast_exp, vpow)
         else:
             _vstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES if w > LANES // 2 else 4,
