@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from fistage import cycles, simulation, stability, systems
+from fistage import cycles, integrator, simulation, stability, systems
 from fistage.params import Params
 from fistage.simulation import SolverOptions
 from pipeline import api
@@ -70,6 +70,60 @@ def test_the_switch_at_a_period_doubling_finds_the_doubled_cycle_not_the_old_one
     assert child.half_closure == pytest.approx(cycles.half_closure(prob, first.u), rel=1e-6)
     # and farther along, the doubled cycle moves away from its parent: a real period-2 orbit
     assert cycles.half_closure(prob, child.points[-1].u) > cycles.half_closure(prob, first.u)
+
+
+def _flow_one_column_at_a_time(prob, x0, T, mu, samples):
+    """The flow as it was computed before the columns shared the state: one run of integrator.integrate on the
+    pair (x, δ) per column of D0 (δ out of the step control, log‖δ‖ summed over every step)."""
+    n = prob.system.n
+    D0 = np.zeros((n, len(prob.free)))
+    for j, i in enumerate(prob.free):
+        D0[i, j] = prob.scale_all[i]
+    s, none = prob.solver, np.empty(0)
+    ts = np.linspace(0.0, T, samples) if samples else np.empty(0)
+    out = np.empty((samples, n))
+    phi = np.full(D0.shape, np.nan)
+    for j in range(D0.shape[1]):
+        d = D0[:, j].copy()
+        ws = integrator.workspace(n, prob.tableau[2].shape[0], True)
+        st, acc, rej, _, log_sum = integrator.integrate(
+            prob.sid, prob.packed(mu), np.ascontiguousarray(x0, float), float(T), ts if j == 0 else none,
+            out if j == 0 else np.empty((0, n)), prob.atol, float(prob.o.rtol), min(s.h0, T), T / 50.0,
+            int(s.max_steps), prob.i_eps, prob.i_deps, prob.bounds[0], prob.bounds[1], *prob.tableau, True, False,
+            d, np.ascontiguousarray(prob.scale_all), -1.0, none, none, ws)
+        if st != integrator.FINISHED:
+            return st, None, None, None
+        y_end = ws[0].copy()
+        phi[:, j] = np.exp(log_sum) * d
+    return st, y_end, phi, out
+
+
+@pytest.mark.parametrize("method", ["rodas4", "rodas5"])
+@pytest.mark.parametrize("system, p, parameter, value", [
+    (systems.BETA, Params(), "ki", 1.7e6), (systems.BETA, Params(ki=0.0), "kd", 120.0),
+    (systems.ALPHA, Params(), "ki", 1e6)])
+def test_the_flow_advances_the_state_once_for_every_column_with_the_same_numbers(system, p, parameter, value,
+                                                                                  method):
+    o = cycles.CycleOptions(parameter=parameter, start=value / 2, stop=value * 2, rtol=1e-8, atol=1e-8)
+    prob = cycles._Problem(system, p, o, SolverOptions(method=method), 1.0)
+    mu = prob.mu(value)
+    rng = np.random.default_rng(5)
+    x0 = np.asarray(system.equilibrium(prob.params(mu), pid=prob.pid), float).copy()
+    x0[prob.free] += 0.3 * prob.scale * rng.standard_normal(len(prob.free))
+    wn = float(system.omega_n(prob.params(mu)))
+    for T, samples in ((40.0 / wn, 0), (25.0 / wn, 300)):
+        st, y_ref, phi_ref, out_ref = _flow_one_column_at_a_time(prob, x0, T, mu, samples)
+        assert st == integrator.FINISHED
+        y_end, M, out = prob.flow(x0, T, mu, True, samples)
+        assert np.array_equal(y_end, y_ref)
+        assert np.array_equal(M, phi_ref[np.ix_(prob.free, range(len(prob.free)))] / prob.scale_all[prob.free][None, :])
+        assert np.array_equal(out, out_ref, equal_nan=True)
+    # a run that diverges is refused by both
+    far = x0.copy()
+    far[prob.i_deps] = 0.9 * prob.bounds[1]
+    far[prob.i_eps] = 0.9 * prob.bounds[0]
+    st_ref = _flow_one_column_at_a_time(prob, far, 400.0 / wn, mu, 0)[0]
+    assert (st_ref == integrator.FINISHED) == (prob.flow(far, 400.0 / wn, mu, True)[0] is not None)
 
 
 def test_the_monodromy_matrix_matches_finite_differences(branch_a):

@@ -488,27 +488,123 @@ def integrate_tangent(system, P, y0, d0, scale, t_transient, t_end, ts, out, ato
     return st, accepted, rejected, t, log_sum, running
 
 
+@njit(cache=True, inline="always")
+def _columns_step(system, P, y, f0, h, J, W, A, C, B, E, atol, rtol, k, ynew, r, D, KD, DN, RD, scale, Js, J2):
+    """:func:`rosenbrock_step` with ``tangent`` and without ``control_tangent`` on several tangent vectors at
+    once, the rows of ``D`` (δ stages ``KD`` (m × s × n), δ_new into ``DN``, ``RD`` work space): the state's
+    stages and the Jacobians they need (at each stage point and at y ± η·k_i for H·k_i) once for all of them,
+    then every vector's operations exactly as :func:`rosenbrock_step` does them for one. Returns (err,
+    finite), err the state's alone, finite False if any number of y_new or of any δ_new is not."""
+    n = y.shape[0]
+    s = B.shape[0]
+    m = D.shape[0]
+    for st in range(s):
+        if st == 0:
+            for i in range(n):
+                r[i] = f0[i]
+        else:
+            for i in range(n):
+                acc = y[i]
+                for j in range(st):
+                    acc += A[st, j] * k[j, i]
+                ynew[i] = acc
+            kernels.rhs(system, ynew, P, r)
+            for i in range(n):
+                acc = 0.0
+                for j in range(st):
+                    acc += C[st, j] * k[j, i]
+                r[i] += acc / h
+        if st == 0:
+            Jst = J
+        else:
+            kernels.jacobian(system, ynew, P, Js)
+            Jst = Js
+        for c in range(m):
+            for i in range(n):
+                acc = D[c, i]
+                for j in range(st):
+                    acc += A[st, j] * KD[c, j, i]
+                DN[c, i] = acc
+            for i in range(n):
+                acc = 0.0
+                for j in range(st):
+                    acc += C[st, j] * KD[c, j, i]
+                acc2 = 0.0
+                for j in range(n):
+                    acc2 += Jst[i, j] * DN[c, j]
+                RD[c, i] = acc / h + acc2
+        solve_w(system, J, W, r)
+        for i in range(n):
+            k[st, i] = r[i]
+        big = 0.0
+        for i in range(n):
+            big = max(big, abs(k[st, i]) / scale[i])
+        if big > 0.0:
+            eps = 1e-6 / big
+            for i in range(n):
+                ynew[i] = y[i] + eps * k[st, i]
+            kernels.jacobian(system, ynew, P, Js)
+            for i in range(n):
+                ynew[i] = y[i] - eps * k[st, i]
+            kernels.jacobian(system, ynew, P, J2)
+        for c in range(m):
+            if big > 0.0:
+                for i in range(n):
+                    acc = 0.0
+                    for j in range(n):
+                        acc += (Js[i, j] - J2[i, j]) * D[c, j]
+                    RD[c, i] += acc / (2.0 * eps)
+            solve_w(system, J, W, RD[c])
+            for i in range(n):
+                KD[c, st, i] = RD[c, i]
+    err = 0.0
+    finite = True
+    for i in range(n):
+        acc = y[i]
+        est = 0.0
+        for j in range(s):
+            acc += B[j] * k[j, i]
+            est += E[j] * k[j, i]
+        ynew[i] = acc
+        if not np.isfinite(acc):
+            finite = False
+        sc = atol[i] + rtol * max(abs(y[i]), abs(acc))
+        err += (est / sc) ** 2
+        for c in range(m):
+            acc = D[c, i]
+            for j in range(s):
+                acc += B[j] * KD[c, j, i]
+            DN[c, i] = acc
+            if not np.isfinite(acc):
+                finite = False
+    return np.sqrt(err / n), finite
+
+
 @njit(cache=True)
 def flow(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
          D0, scale, A, C, B, E, gamma):
     """The flow map x(t_end; y0) and its derivative applied to the columns of ``D0``, Φ(t_end)·D0, for
     periodic orbits (:mod:`fistage.cycles`: Φ(T) is the monodromy matrix).
 
-    Column j is one :func:`integrate` of the pair (x, δ) from (y0, D0[:, j]) without δ in the step
-    control, so every column takes exactly the state's steps (those of a plain run) and the columns
-    are the internal derivative of one and the same discrete flow. ``integrate`` renormalises δ after
-    every step and, with a negative transient, sums log‖δ‖ over all of them: the propagated vector
-    is exp(Σ log‖δ‖)·δ_final. x is sampled at ``ts`` into ``out`` on the first run. With no columns,
-    one plain run. Returns (status, accepted steps, rejected steps, x(t_end), Φ·D0); NaN unless finished.
+    Column j is the tangent vector of :func:`integrate` on the pair (x, δ) from (y0, D0[:, j]) without δ in
+    the step control, so every column takes exactly the state's steps (those of a plain run) and the
+    columns are the internal derivative of one and the same discrete flow. The state is advanced once for
+    all columns (:func:`_columns_step`), each column by the very operations of its own run of
+    :func:`integrate`, so whenever every run finishes the numbers are those of the runs one column at a
+    time (tests/test_integrator.py). δ is renormalised after every step, log‖δ‖ summed over all of them
+    (in the natural units ``scale``): the propagated vector is exp(Σ log‖δ‖)·δ_final. x is sampled at
+    ``ts`` into ``out``. With no columns, one plain run. Returns (status, accepted steps, rejected steps,
+    x(t_end), Φ·D0); NaN unless finished (a step with any non-finite δ number is rejected, a zero or
+    non-finite ‖δ‖ ends the run as not finite).
     """
     n = y0.shape[0]
     m = D0.shape[1]
+    s = B.shape[0]
     y_end = np.full(n, np.nan)
     phi = np.full((n, m), np.nan)
-    none = np.empty(0)
-    no_out = np.empty((0, n))
     if m == 0:
-        ws = workspace(n, B.shape[0], False)
+        ws = workspace(n, s, False)
+        none = np.empty(0)
         st, acc, rej, _, _ = integrate(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, i_deps,
                                        eps_bound, deps_bound, A, C, B, E, gamma, False, False, none, none, 0.0, none,
                                        none, ws)
@@ -516,22 +612,83 @@ def flow(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, 
             for i in range(n):
                 y_end[i] = ws[0][i]
         return st, acc, rej, y_end, phi
-    ws = workspace(n, B.shape[0], True)
-    st, acc, rej = FINISHED, 0, 0
-    for j in range(m):
-        d = D0[:, j].copy()
-        st, acc, rej, _, log_sum = integrate(system, P, y0, t_end, ts if j == 0 else none, out if j == 0 else no_out,
-                                             atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
-                                             A, C, B, E, gamma, True, False, d, scale, -1.0, none, none, ws)
-        if st != FINISHED:
-            return st, acc, rej, y_end, phi
-        if j == 0:
-            for i in range(n):
-                y_end[i] = ws[0][i]
-        grow = np.exp(log_sum)
+    y, ynew, f0, f1, r, k, J, W, _, _, _, Js, J2 = workspace(n, s, True)
+    D = np.ascontiguousarray(D0.T)
+    KD = np.zeros((m, s, n))
+    DN = np.empty((m, n))
+    RD = np.empty((m, n))
+    log_sum = np.zeros(m)
+    for i in range(n):
+        y[i] = y0[i]
+    for q in range(ts.shape[0]):
         for i in range(n):
-            phi[i, j] = grow * d[i]
-    return st, acc, rej, y_end, phi
+            out[q, i] = np.nan
+    kernels.rhs(system, y, P, f0)
+    t = 0.0
+    h = min(h0, t_end)
+    isample = 0
+    while isample < ts.shape[0] and ts[isample] <= 0.0:
+        for i in range(n):
+            out[isample, i] = y[i]
+        isample += 1
+    accepted = 0
+    rejected = 0
+    last_rejected = False
+    hmin = 1e-14 * max(t_end, 1e-300)
+    while t < t_end:       # integrate()'s loop, its steps those of the state alone
+        if accepted + rejected >= max_steps:
+            return BUDGET, accepted, rejected, y_end, phi
+        if t + h > t_end:
+            h = t_end - t
+        if not factor_w(system, y, P, h, gamma, J, W, not last_rejected):
+            return NOT_FINITE, accepted, rejected, y_end, phi
+        err, finite = _columns_step(system, P, y, f0, h, J, W, A, C, B, E, atol, rtol, k, ynew, r, D, KD, DN, RD,
+                                    scale, Js, J2)
+        verdict, h_next = control(err, finite, h, hmin, hmax, last_rejected)
+        if verdict != ACCEPT:
+            rejected += 1
+            last_rejected = True
+            h = h_next
+            if verdict != RETRY:
+                return verdict, accepted, rejected, y_end, phi
+            continue
+        kernels.rhs(system, ynew, P, f1)
+        t1 = t + h
+        while isample < ts.shape[0] and ts[isample] <= t1:
+            th = (ts[isample] - t) / h
+            h00 = (1 + 2 * th) * (1 - th) ** 2
+            h10 = th * (1 - th) ** 2
+            h01 = th * th * (3 - 2 * th)
+            h11 = th * th * (th - 1)
+            for i in range(n):
+                out[isample, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f1[i]
+            isample += 1
+        t = t1
+        for i in range(n):
+            y[i] = ynew[i]
+            f0[i] = f1[i]
+        accepted += 1
+        for c in range(m):
+            norm = 0.0
+            for i in range(n):
+                norm += (DN[c, i] / scale[i]) ** 2
+            norm = np.sqrt(norm)
+            if norm == 0.0 or not np.isfinite(norm):
+                return NOT_FINITE, accepted, rejected, y_end, phi
+            for i in range(n):
+                D[c, i] = DN[c, i] / norm
+            log_sum[c] += np.log(norm)
+        if abs(y[i_eps]) > eps_bound or abs(y[i_deps]) > deps_bound:
+            return DIVERGED, accepted, rejected, y_end, phi
+        h = h_next
+        last_rejected = False
+    for i in range(n):
+        y_end[i] = y[i]
+    for c in range(m):
+        grow = np.exp(log_sum[c])
+        for i in range(n):
+            phi[i, c] = grow * D[c, i]
+    return FINISHED, accepted, rejected, y_end, phi
 
 
 @njit(cache=True)
