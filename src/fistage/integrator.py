@@ -349,6 +349,42 @@ def rosenbrock_step(system, P, y, f0, h, J, W, A, C, B, E, atol, rtol, k, ynew, 
     return err, finite
 
 
+@njit(cache=True, inline="always")
+def _begin(system, P, y0, y, f0, ts, out):
+    """The start of a run: y = y0, f0 = f(y0), every sample NaN but those at t ≤ 0 (y0). Returns the next
+    sample's index."""
+    n = y0.shape[0]
+    for i in range(n):
+        y[i] = y0[i]
+    for q in range(ts.shape[0]):
+        for i in range(n):
+            out[q, i] = np.nan
+    kernels.rhs(system, y, P, f0)
+    isample = 0
+    while isample < ts.shape[0] and ts[isample] <= 0.0:
+        for i in range(n):
+            out[isample, i] = y[i]
+        isample += 1
+    return isample
+
+
+@njit(cache=True, inline="always")
+def _sample(ts, out, isample, t, h, y, f0, ynew, f1):
+    """The samples at ``ts`` on the accepted step [t, t + h] from ``isample`` on, by cubic Hermite
+    interpolation of y, f0 = f(y) and ynew, f1 = f(ynew). Returns the next sample's index."""
+    t1 = t + h
+    while isample < ts.shape[0] and ts[isample] <= t1:
+        th = (ts[isample] - t) / h
+        h00 = (1 + 2 * th) * (1 - th) ** 2
+        h10 = th * (1 - th) ** 2
+        h01 = th * th * (3 - 2 * th)
+        h11 = th * th * (th - 1)
+        for i in range(y.shape[0]):
+            out[isample, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f1[i]
+        isample += 1
+    return isample
+
+
 @njit(cache=True)
 def workspace(n, s, tangent):
     """The arrays :func:`integrate` works in, for n states and s stages: y, y_new, f(y), f(y_new), a
@@ -380,19 +416,9 @@ def integrate(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_
     """
     y, ynew, f0, f1, r, k, J, W, dnew, rd, kd, Js, J2 = ws
     n = y0.shape[0]
-    for i in range(n):
-        y[i] = y0[i]
-    for q in range(ts.shape[0]):
-        for i in range(n):
-            out[q, i] = np.nan
-    kernels.rhs(system, y, P, f0)
+    isample = _begin(system, P, y0, y, f0, ts, out)
     t = 0.0
     h = min(h0, t_end)
-    isample = 0
-    while isample < ts.shape[0] and ts[isample] <= 0.0:
-        for i in range(n):
-            out[isample, i] = y[i]
-        isample += 1
     log_sum = 0.0
     icp = 0
     accepted = 0
@@ -417,17 +443,8 @@ def integrate(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_
                 return verdict, accepted, rejected, t, log_sum
             continue
         kernels.rhs(system, ynew, P, f1)
-        t1 = t + h
-        while isample < ts.shape[0] and ts[isample] <= t1:
-            th = (ts[isample] - t) / h               # cubic Hermite on [t, t + h]
-            h00 = (1 + 2 * th) * (1 - th) ** 2
-            h10 = th * (1 - th) ** 2
-            h01 = th * th * (3 - 2 * th)
-            h11 = th * th * (th - 1)
-            for i in range(n):
-                out[isample, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f1[i]
-            isample += 1
-        t = t1
+        isample = _sample(ts, out, isample, t, h, y, f0, ynew, f1)
+        t = t + h
         for i in range(n):
             y[i] = ynew[i]
             f0[i] = f1[i]
@@ -618,19 +635,9 @@ def flow(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, 
     DN = np.empty((m, n))
     RD = np.empty((m, n))
     log_sum = np.zeros(m)
-    for i in range(n):
-        y[i] = y0[i]
-    for q in range(ts.shape[0]):
-        for i in range(n):
-            out[q, i] = np.nan
-    kernels.rhs(system, y, P, f0)
+    isample = _begin(system, P, y0, y, f0, ts, out)
     t = 0.0
     h = min(h0, t_end)
-    isample = 0
-    while isample < ts.shape[0] and ts[isample] <= 0.0:
-        for i in range(n):
-            out[isample, i] = y[i]
-        isample += 1
     accepted = 0
     rejected = 0
     last_rejected = False
@@ -653,17 +660,8 @@ def flow(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, 
                 return verdict, accepted, rejected, y_end, phi
             continue
         kernels.rhs(system, ynew, P, f1)
-        t1 = t + h
-        while isample < ts.shape[0] and ts[isample] <= t1:
-            th = (ts[isample] - t) / h
-            h00 = (1 + 2 * th) * (1 - th) ** 2
-            h10 = th * (1 - th) ** 2
-            h01 = th * th * (3 - 2 * th)
-            h11 = th * th * (th - 1)
-            for i in range(n):
-                out[isample, i] = h00 * y[i] + h10 * h * f0[i] + h01 * ynew[i] + h11 * h * f1[i]
-            isample += 1
-        t = t1
+        isample = _sample(ts, out, isample, t, h, y, f0, ynew, f1)
+        t = t + h
         for i in range(n):
             y[i] = ynew[i]
             f0[i] = f1[i]
