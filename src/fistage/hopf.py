@@ -1948,8 +1948,10 @@ def _continue(XY, gf, gi, p0, fo, io, with_l1, cap):
             nc += 1
             starts[nc] = total
     # one float and one integer array out (numba unpickles a dtype for every array it returns):
-    # floats U, T, XYW (3 per point each), L1, REST, then the special points' (x, y, ω)
-    fl = np.empty(11 * total + 9 * total)
+    # floats U, T, XYW (3 per point each), L1, then the special points' (x, y, ω); REST as bytes at the
+    # integer array's end (a bool view of them is the boundary flag, no comparison needed)
+    fl = np.empty(10 * total + 9 * total)
+    rest_all = np.zeros(total, np.uint8)
     XYW = fl[6 * total:9 * total].reshape((total, 3))
     fl[:3 * total] = U[:total].ravel()
     fl[3 * total:6 * total] = T[:total].ravel()
@@ -1963,20 +1965,23 @@ def _continue(XY, gf, gi, p0, fo, io, with_l1, cap):
         XYW[a:b] = xyw
         fl[9 * total + a:9 * total + b] = l1
         for i in range(b - a):
-            fl[10 * total + a + i] = 1.0 if rest[i] else 0.0
+            rest_all[a + i] = 1 if rest[i] else 0
         for j in range(kinds.shape[0]):
             sp_kind[found], sp_curve[found] = kinds[j], ci
             sp_xyw[found] = spv[j]
             found += 1
-    fl[11 * total:11 * total + 3 * found] = sp_xyw[:found].ravel()
-    # integers: nc, total, found, starts (nc + 1), ends (2 per curve), sp_kind, sp_curve (found each)
-    it = np.empty(3 + nc + 1 + 2 * nc + 2 * found, np.int64)
+    fl[10 * total:10 * total + 3 * found] = sp_xyw[:found].ravel()
+    # integers: nc, total, found, starts (nc + 1), ends (2 per curve), sp_kind, sp_curve (found each), then
+    # REST's bytes (total of them, in (total + 7) // 8 integers)
+    head = 3 + nc + 1 + 2 * nc + 2 * found
+    it = np.zeros(head + (total + 7) // 8, np.int64)
     it[0], it[1], it[2] = nc, total, found
     it[3:4 + nc] = starts[:nc + 1]
     it[4 + nc:4 + 3 * nc] = ends[:nc].ravel()
     it[4 + 3 * nc:4 + 3 * nc + found] = sp_kind[:found]
-    it[4 + 3 * nc + found:] = sp_curve[:found]
-    return fl[:11 * total + 3 * found], it
+    it[4 + 3 * nc + found:head] = sp_curve[:found]
+    it.view(np.uint8)[8 * head:8 * head + total] = rest_all
+    return fl[:10 * total + 3 * found], it
 
 
 # -- the Python side --------------------------------------------------------------------------------------
@@ -2054,20 +2059,23 @@ def _setup(pl: Plane, seeds, options: ContinuationOptions | None):
             _CHECKED.clear()
         known = _CHECKED[id(o)] = (o, fo, io)          # the compiled driver reads them, never writes
     _, fo, io = known
-    xy = [(float(x), float(y)) for x, y in seeds]
-    if not xy:
+    gf, gi, p0 = pl.packed
+    gf = gf.copy()                              # ω_ref (0 there): set by the first seed with a complex pair
+    # the internal coordinates of the seeds inside the box (Plane.to_internal, on Python floats: a few
+    # seeds; ln(x_max/x_min), ln(y_max/y_min) as gf holds them)
+    (lx, ly), (x0, x1, y0, y1) = pl.log, pl.box
+    sx, sy = (float(gf[G_LX]) if lx else x1 - x0), (float(gf[G_LY]) if ly else y1 - y0)
+    n, XY = 0, []
+    for x, y in seeds:
+        x, y = float(x), float(y)
+        n += 1
+        if x0 <= x <= x1 and y0 <= y <= y1:
+            XY.append(((math.log(x / x0) if lx else x - x0) / sx, (math.log(y / y0) if ly else y - y0) / sy))
+    if not n:
         raise ValueError("no seed given")
-    box = pl.box
-    inside = [(x, y) for x, y in xy if box[0] <= x <= box[1] and box[2] <= y <= box[3]]
-    if not inside:
-        raise ValueError(f"no seed inside the box {pl.x} ∈ [{box[0]:g}, {box[1]:g}], "
-                         f"{pl.y} ∈ [{box[2]:g}, {box[3]:g}]")
-    gf, gi, p0 = pl.geometry(0.0)               # ω_ref: set by the first seed with a complex pair
-    # the seeds' internal coordinates (Plane.to_internal, on Python floats: a few seeds)
-    (lx, ly), (x0, x1, y0, y1) = pl.log, box
-    XY = [((math.log(x / x0) / math.log(x1 / x0) if lx else (x - x0) / (x1 - x0)),
-           (math.log(y / y0) / math.log(y1 / y0) if ly else (y - y0) / (y1 - y0))) for x, y in inside]
-    return o, len(xy), XY, gf, gi, p0, fo, io
+    if not XY:
+        raise ValueError(f"no seed inside the box {pl.x} ∈ [{x0:g}, {x1:g}], {pl.y} ∈ [{y0:g}, {y1:g}]")
+    return o, n, XY, gf, gi, p0, fo, io
 
 
 #: options objects checked by :func:`_setup` (frozen: checked once), with their packed (fo, io)
@@ -2091,19 +2099,21 @@ def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, 
         raise ValueError("no seed converged onto a Hopf curve inside the box")
     # the arrays _continue packs (U, T, XYW, L1, REST, then the special points; ints: counts, starts, ends,
     # kinds, curves), taken per curve straight from fl as views (a few numpy calls per curve)
-    ints = it.tolist()
-    nc, total, found = ints[:3]
+    nc, total, found = it[:3].tolist()
+    head = 4 + 3 * nc + 2 * found
+    ints = it[:head].tolist()
     starts, ends = ints[3:4 + nc], ints[4 + nc:4 + 3 * nc]
     sp_kind, sp_curve = ints[4 + 3 * nc:4 + 3 * nc + found], ints[4 + 3 * nc + found:]
-    sp_xyw = fl[11 * total:].tolist()
-    ox, ot, ow, ol = 3 * total, 6 * total, 9 * total, 10 * total          # T, XYW, L1, REST
+    sp_xyw = fl[10 * total:].tolist()
+    rest = it.view(np.bool_)[8 * head:8 * head + total]                 # REST's bytes, as flags
+    ox, ot, ow = 3 * total, 6 * total, 9 * total                         # T, XYW, L1
     curves, special = [], []
     for ci in range(nc):
         a, b = starts[ci], starts[ci + 1]
         e = (ENDS[ends[2 * ci]], ENDS[ends[2 * ci + 1]])
         x0, x1 = ot + 3 * a, ot + 3 * b
         curves.append(_built(Curve, fl[x0:x1:3], fl[x0 + 1:x1:3], fl[x0 + 2:x1:3], fl[ow + a:ow + b],
-                             fl[ol + a:ol + b] != 0, e, fl[3 * a:3 * b].reshape(b - a, 3),
+                             rest[a:b], e, fl[3 * a:3 * b].reshape(b - a, 3),
                              fl[ox + 3 * a:ox + 3 * b].reshape(b - a, 3)))
         pts = [_built(SpecialPoint, "bogdanov_takens", *fl[ot + 3 * k:ot + 3 * k + 3].tolist(), ci)
                for k, end in ((a, e[0]), (b - 1, e[1])) if end == "bogdanov_takens"]
