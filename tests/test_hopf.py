@@ -126,6 +126,59 @@ def test_gain_plane_jacobian_equals_the_general_paths_forward_differences(system
             assert np.all(np.abs(J[r] - Jg[r]) <= 1e-5 * np.abs(Jg[r]).max()), (J, Jg)
 
 
+
+@pytest.mark.parametrize("system,base,x,y,box,along", [
+    ("alpha", Params(ki=0.0), "kp", "kd", (1e3, 1e7, 1.0, 1e4), "kd"),
+    ("beta", Params(ki=0.0), "kp", "kd", (1e3, 1e7, 1.0, 1e4), "kd"),
+    ("beta", Params(ki=0.0, vr=0.005), "kp", "kd", (1e3, 1e7, 1.0, 1e4), "kd"),
+    ("alpha", Params(), "kp", "ki", (1e3, 1e7, 1e3, 1e9), "ki"),
+    ("beta", Params(), "kp", "ki", (1e3, 1e7, 1e3, 1e9), "ki")])
+def test_gain_plane_curve_points_satisfy_the_defining_equations_to_rounding(system, base, x, y, box, along):
+    """On a plane of two gains the traced points are the D-decomposition's (hopf._gains_point, the 2×2
+    solution at each ω): every one satisfies the defining equations, evaluated on the general path (the
+    coefficients from the packed parameters at the point), to rounding; du/dW equals central differences
+    of the explicit points in W."""
+    pl = hopf.plane(system, base, x, y, box)
+    result = hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, along, 2e4, num=61), l1=False)
+    gf, gi, p0 = pl.geometry(result.wref)
+    assert gi[5] == 1
+    general = gi.copy()
+    general[5] = 0
+    wk = hopf._work(p0.shape[0])
+    F, u, du, up, dup = np.empty(2), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for c in result.curves:
+        for point in c.u:
+            if point[2] <= 0:
+                continue                                  # a Bogdanov–Takens end: the scaled residual is 0/0
+            hopf._residual(np.ascontiguousarray(point), gf, general, p0, wk[0], wk[1], F)
+            assert np.abs(F).max() < 1e-12, (point, F)
+        for point in c.u[1:-1:7]:
+            w = point[2]
+            assert hopf._gains_point(w, gf, gi, u, du) == 0
+            h = 1e-5 / max(1.0, np.abs(du).max())        # where the curve runs steeply in W (near its asymptotes)
+            np.testing.assert_allclose(u, point, rtol=0, atol=1e-12)
+            fd = np.zeros(3)                              # fourth-order central differences
+            for k, weight in ((2, -1.0), (1, 8.0), (-1, -8.0), (-2, 1.0)):
+                assert hopf._gains_point(w + k * h, gf, gi, up, dup) == 0
+                fd += weight * up / (12 * h)
+            np.testing.assert_allclose(du, fd, rtol=1e-6, atol=1e-8 * np.abs(du).max())
+
+
+def test_gain_plane_with_constant_omega_falls_back_on_the_general_corrector():
+    """In the k_d–k_i plane ω is constant along the curve (α: the 2×2 determinant vanishes identically):
+    hopf._gains_point reports it singular, and the curve is traced by Newton's method, through every
+    refined boundary vertex."""
+    pl = hopf.plane("alpha", Params(), "kd", "ki", (1.0, 1e4, 1e3, 1e9))
+    result = hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "ki", 200.0, num=61), l1=False)
+    gf, gi, p0 = pl.geometry(result.wref)
+    u, du = np.empty(3), np.empty(3)
+    assert [hopf._gains_point(w, gf, gi, u, du) for w in result.curves[0].u[::10, 2]] == \
+        [hopf.SINGULAR] * len(result.curves[0].u[::10])
+    np.testing.assert_allclose(result.curves[0].omega, result.curves[0].omega[0], rtol=1e-9)
+    bx, by, xs = refined_boundary(pl)
+    d = vertex_distance(result, bx, by, xs)
+    assert np.all(d[np.isfinite(bx)] <= 1e-6)
+
 def test_seed_frequency_by_newton_is_the_eigenvalue_pair_nearest_the_axis():
     """hopf._pair_nearest_axis (Newton on p from iω near the pair) against numpy's eigenvalues of the
     Jacobian: where it answers, the pair nearest the imaginary axis; it answers at many points."""

@@ -26,7 +26,13 @@ from differences of the coefficients (the residual itself is exact; only the two
 of the packed parameters are reset for them), all compiled with numba on the packed
 parameter vector of :mod:`fistage.kernels`. On a plane of two gains (k_p, k_d, k_i) the
 coefficients are affine in each, c = c0 + x·∂c/∂x + y·∂c/∂y (:func:`dpoly`): there the residual
-and F_u are scalar code on c0 and the slopes, the same forward differences in closed form.
+and F_u are scalar code on c0 and the slopes, the same forward differences in closed form. And for a
+given ω the defining equations are then linear in the two gains: the curve is the graph over ω of
+their 2×2 solution (the D-decomposition, :func:`_gains_point`), so the corrector is explicit: a step's
+point is the curve's point at the predictor's W, its tangent du/dW (exactly on the curve, the
+residual at rounding level); the box edges and the special points are solved for in W alone
+(:func:`_correct_gains`, :func:`_locate_gains`). Where the 2×2 system is singular (ω constant along
+the curve, as in the k_d–k_i plane) Newton's corrector above takes over.
 
 Along a curve: leaving the box ends it exactly on the edge (Newton with the edge's
 coordinate fixed); returning to its start closes it; ω → 0 (W changes sign) is a
@@ -83,6 +89,11 @@ SLOTS = {
 }
 W_SCALE = 10.0          # W = asinh(ω/ω_ref)/W_SCALE
 W_REF = 1e-3            # ω_ref = W_REF·ω at the first seed
+#: a plane of two gains: the 2×2 system of the D-decomposition counts as singular below this relative
+#: determinant (there the general corrector takes over; e.g. α in the k_d–k_i plane, where ω is constant)
+GAINS_CONDITION = 1e-9
+#: :func:`_gains_point`'s failures
+SINGULAR, NO_POINT = 2, 1
 #: slots of the float geometry vector gf (Plane.packed); G_DC: on a plane of two gains, the
 #: coefficients' derivatives in each (8 + 8 floats, highest power first), G_C0 the coefficients with
 #: both gains 0 (8 floats): c = c0 + f_x·x·∂c/∂x + f_y·y·∂c/∂y there
@@ -727,6 +738,136 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     return -1
 
 
+# -- the explicit corrector of a plane of two gains (D-decomposition) ---------------------------------
+#
+# On a plane of two gains c = c0 + p_x·∂c/∂x + p_y·∂c/∂y (p_x = f_x·x, p_y = f_y·y), so for a given ω the
+# unscaled Re p(iω) = R0 + p_x·Rx + p_y·Ry and Im p(iω)/ω = I0 + p_x·Ix + p_y·Iy are linear in (p_x, p_y):
+# the Hopf curve is the graph u(W) = (X(p_x(ω)), Y(p_y(ω)), W) of the 2×2 solution (the D-decomposition),
+# W strictly monotone along every branch (the scaled defining equations share the unscaled ones' zeros).
+# The corrector then is Newton's method in W alone on a·u(W) = d, with u(W) and du/dW explicit: its points
+# satisfy F = 0 to rounding, its tangent is du/dW.
+
+@njit(cache=True, inline="always")
+def _gains_point(W, gf, gi, out, du):
+    """u(W) into out and du/dW into du on a plane of two gains; returns 0, or SINGULAR where the 2×2
+    system is (near) singular (GAINS_CONDITION), NO_POINT where its solution has a non-positive gain on a
+    log axis or is not finite (no point of the box)."""
+    n = _degree(gi)
+    sh, ch = _sinh_cosh(W_SCALE * W)
+    om = gf[G_WREF] * sh
+    dom = gf[G_WREF] * W_SCALE * ch
+    r0, rx, ry, i0, ix, iy = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0          # the sums, and their ω-derivatives
+    dr0, drx, dry, di0, dix, diy = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    pj, pm1, pm2 = 1.0, 0.0, 0.0                                  # ω^j, ω^(j−1), ω^(j−2)
+    for j in range(n + 1):
+        i = n - j
+        c0, cx, cy = gf[G_C0 + i], gf[G_DC + i], gf[G_DC + 8 + i]
+        if j % 2 == 0:                                            # Re: (−1)^(j/2) c_j ω^j
+            w = pj if (j // 2) % 2 == 0 else -pj
+            dw = j * pm1 if (j // 2) % 2 == 0 else -j * pm1
+            r0 += c0 * w
+            rx += cx * w
+            ry += cy * w
+            dr0 += c0 * dw
+            drx += cx * dw
+            dry += cy * dw
+        else:                                                     # Im/ω: (−1)^((j−1)/2) c_j ω^(j−1)
+            w = pm1 if ((j - 1) // 2) % 2 == 0 else -pm1
+            dw = (j - 1) * pm2 if ((j - 1) // 2) % 2 == 0 else -(j - 1) * pm2
+            i0 += c0 * w
+            ix += cx * w
+            iy += cy * w
+            di0 += c0 * dw
+            dix += cx * dw
+            diy += cy * dw
+        pm2, pm1, pj = pm1, pj, pj * om
+    det = rx * iy - ry * ix
+    if not abs(det) > GAINS_CONDITION * (abs(rx * iy) + abs(ry * ix)):
+        return SINGULAR if np.isfinite(det) else NO_POINT
+    idet = 1.0 / det
+    px = (ry * i0 - r0 * iy) * idet
+    py = (ix * r0 - rx * i0) * idet
+    # (M p)' + r0' = 0: M p' = −(M' p + r0')
+    bx = -(drx * px + dry * py + dr0)
+    by = -(dix * px + diy * py + di0)
+    dpx = (bx * iy - ry * by) * idet
+    dpy = (rx * by - ix * bx) * idet
+    for k in range(2):
+        p, dp = (px, dpx) if k == 0 else (py, dpy)
+        v = p / gf[6 + k]
+        if gf[4 + k] > 0.5:
+            if not v > 0.0:
+                return NO_POINT
+            out[k] = np.log(v / gf[2 * k]) / gf[G_LX + k]
+            du[k] = dp / (p * gf[G_LX + k]) * dom
+        else:
+            span = gf[2 * k + 1] - gf[2 * k]
+            out[k] = (v - gf[2 * k]) / span
+            du[k] = dp / (gf[6 + k] * span) * dom
+    out[2] = W
+    du[2] = 1.0
+    return 0 if np.isfinite(out[0]) and np.isfinite(out[1]) and np.isfinite(du[0]) and np.isfinite(du[1]) \
+        else NO_POINT
+
+
+@njit(cache=True, _nrt=False)
+def _correct_gains(u, a, d, gf, gi, tol, max_newton, out, tn):
+    """:func:`_correct` on a plane of two gains: the point u(W) of the curve with a·u(W) = d, by Newton's
+    method in W from W = u[2] (u(W) explicit, :func:`_gains_point`), into ``out``, and the unit tangent
+    du/dW there into ``tn`` (W increasing); returns the iterations used, −1, or −2 where the D-decomposition
+    is singular (:func:`_corrector` then takes the general corrector). Converged when the last Newton step
+    moved u by less than tol, or (quadratic convergence, as :func:`_correct`) the next would."""
+    W = u[2]
+    last = np.inf
+    for it in range(1, max_newton + 1):
+        status = _gains_point(W, gf, gi, out, tn)
+        if status != 0:
+            return -2 if status == SINGULAR else -1
+        g = a[0] * out[0] + a[1] * out[1] + a[2] * out[2] - d
+        dg = a[0] * tn[0] + a[1] * tn[1] + a[2] * tn[2]
+        if dg == 0.0:
+            return -1
+        dW = -g / dg
+        norm = np.sqrt(tn[0] ** 2 + tn[1] ** 2 + tn[2] ** 2)
+        step = abs(dW) * norm
+        if not np.isfinite(step):
+            return -1
+        W += dW
+        if step < tol or (it > 1 and step < 1e-4 and step**3 < tol * last**2):
+            status = _gains_point(W, gf, gi, out, tn)
+            if status != 0:
+                return -2 if status == SINGULAR else -1
+            norm = np.sqrt(tn[0] ** 2 + tn[1] ** 2 + tn[2] ** 2)
+            for k in range(3):
+                tn[k] /= norm
+            return it
+        last = step
+    return -1
+
+
+@njit(cache=True, inline="always")
+def _corrector(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
+    """:func:`_correct_gains` on a plane of two gains, else (or where it is singular) :func:`_correct`."""
+    if gi[5]:
+        it = _correct_gains(u, a, d, gf, gi, tol, max_newton, out, wk[5])
+        if it != -2:
+            return it
+    return _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk)
+
+
+@njit(cache=True, inline="always")
+def _tangent(u, gf, gi, p0, wk, out):
+    """The unit tangent at curve point u, in no particular orientation: du/dW on a plane of two gains
+    (:func:`_gains_point` at W = u[2]), else the null vector of F_u."""
+    if gi[5] and _gains_point(u[2], gf, gi, wk[6], out) == 0:
+        norm = np.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2)
+        for k in range(3):
+            out[k] /= norm
+        return
+    _jacobian(u, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
+    _cross(wk[3], out)
+
+
 @njit(cache=True)
 def correct(u, a, d, gf, gi, p0, tol, max_newton, out):
     """Newton on F(u) = 0, a·u = d from u into ``out``; returns the iterations used, or −1."""
@@ -748,7 +889,8 @@ MAX_POINTS, LEFT_BOX, CLOSED, STEP_FAILED, OMEGA_ZERO, JOINS = 0, 1, 2, 3, 4, 5
 @njit(cache=True)
 def _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk):
     """Pseudo-arclength continuation from u0 along t0 (a second-order predictor, Newton's corrector on
-    the hyperplane through it normal to the last tangent); points into us, tangents into ts.
+    the hyperplane through it normal to the last tangent; on a plane of two gains the curve's point at
+    the predictor's W, :func:`_gains_point`); points into us, tangents into ts.
     fo = [h0, h_min, h_max, grow, tol, max_turn], io = [easy, max_newton, max_points].
     Returns (number of points, end code); on LEFT_BOX the first corrected point outside the
     box is in ``outside``, on OMEGA_ZERO the first point with W < 0 is. A point within half a
@@ -779,10 +921,21 @@ def _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk):
             bend = 0.5 * h * h * (t[k] - ts[count - 2, k]) / s_prev if s_prev > 0 else 0.0
             pred[k] = us[count - 1, k] + h * t[k] + bend
         d = t[0] * pred[0] + t[1] * pred[1] + t[2] * pred[2]
-        it = _correct(pred, t, d, gf, gi, p0, tol, max_newton, new, wk)
+        it = -2
+        if gi[5]:                     # a plane of two gains: the curve's point at the predictor's W, du/dW
+            status = _gains_point(pred[2], gf, gi, new, tn)
+            it = 1 if status == 0 else (-2 if status == SINGULAR else -1)
+            if it == 1:
+                norm = np.sqrt(tn[0] ** 2 + tn[1] ** 2 + tn[2] ** 2)
+                for k in range(3):
+                    tn[k] /= norm
+        explicit = it != -2
+        if not explicit:
+            it = _correct(pred, t, d, gf, gi, p0, tol, max_newton, new, wk)
         ok = it > 0
         if ok:
-            _cross(Ju, tn)
+            if not explicit:
+                _cross(Ju, tn)
             dot = tn[0] * t[0] + tn[1] * t[1] + tn[2] * t[2]
             if dot < 0:
                 for k in range(3):
@@ -1627,7 +1780,12 @@ def _g(kind, u, gf, gi, p0, P, c, q, H, tv):
 @njit(cache=True)
 def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
     """The zero of test function ``kind`` between curve points u0 and u1 (regula falsi, Illinois, on the
-    arclength s along t0, each point corrected onto the curve) into ``out``; False if none."""
+    arclength s along t0, each point corrected onto the curve) into ``out``; False if none. On a plane of
+    two gains, regula falsi in W on the curve's explicit points (:func:`_locate_gains`) where it applies."""
+    if gi[5]:
+        found = _locate_gains(u0, u1, kind, gf, gi, p0, out, iters)
+        if found != -2:
+            return found == 1
     P = np.empty(p0.shape[0])
     c = np.zeros(8)
     q = np.zeros(8)
@@ -1651,7 +1809,7 @@ def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
         for k in range(3):
             pred[k] = out[k] + (s - s_out) * t0[k]
         d = t0[0] * (u0[0] + s * t0[0]) + t0[1] * (u0[1] + s * t0[1]) + t0[2] * (u0[2] + s * t0[2])
-        if _correct(pred, t0, d, gf, gi, p0, tol, max_newton, u, wk) < 0:
+        if _corrector(pred, t0, d, gf, gi, p0, tol, max_newton, u, wk) < 0:
             return False
         gs = _g(kind, u, gf, gi, p0, P, c, q, H, tv)
         for k in range(3):
@@ -1674,6 +1832,54 @@ def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
 
 
 @njit(cache=True)
+def _locate_gains(u0, u1, kind, gf, gi, p0, out, iters):
+    """:func:`_locate` on a plane of two gains: regula falsi (Illinois) in W between the curve points u0
+    and u1, every iterate the curve's point u(W) itself (:func:`_gains_point`), into ``out``. Returns 1
+    (found), 0 (no sign change, or no point), −2 (the D-decomposition is singular there: :func:`_locate`
+    takes the corrector's way)."""
+    P = np.empty(p0.shape[0])
+    c = np.zeros(8)
+    q = np.zeros(8)
+    H = np.zeros((8, 10))
+    tv = np.empty(2)
+    u = np.empty(3)
+    du = np.empty(3)
+    w0, w1 = u0[2], u1[2]
+    if w1 == w0:
+        return -2
+    a, b = w0, w1
+    ga, gb = _g(kind, u0, gf, gi, p0, P, c, q, H, tv), _g(kind, u1, gf, gi, p0, P, c, q, H, tv)
+    if not (np.isfinite(ga) and np.isfinite(gb)) or ga * gb > 0:
+        return 0
+    for k in range(3):
+        out[k] = u1[k]
+    side = 0
+    span = abs(w1 - w0)
+    for _ in range(iters):
+        w = b - gb * (b - a) / (gb - ga)
+        status = _gains_point(w, gf, gi, u, du)
+        if status != 0:
+            return -2 if status == SINGULAR else 0
+        gs = _g(kind, u, gf, gi, p0, P, c, q, H, tv)
+        for k in range(3):
+            out[k] = u[k]
+        if gs == 0 or abs(b - a) < 1e-13 * max(1.0, span):
+            break
+        if gs * gb < 0:
+            a, ga = b, gb
+            b, gb = w, gs
+            side = 0
+        else:
+            b, gb = w, gs
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        if abs(b - a) < 1e-12 * span:
+            break
+    return 1
+
+
+@njit(cache=True)
 def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk):
     """The curve's crossing of the box edge between an inside and an outside point, exactly on it."""
     best_s, best_k, best_e = np.inf, -1, 0.0
@@ -1690,7 +1896,7 @@ def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk):
     pred = np.empty(3)
     for k in range(3):
         pred[k] = inside[k] + best_s * (outside[k] - inside[k])
-    if _correct(pred, a, best_e, gf, gi, p0, tol, max_newton, out, wk) < 0:
+    if _corrector(pred, a, best_e, gf, gi, p0, tol, max_newton, out, wk) < 0:
         return False
     out[best_k] = best_e
     return True
@@ -1746,8 +1952,7 @@ def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk):
                 ts[n, k] /= norm
             n += 1
         elif ok:
-            _jacobian(us[n], gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
-            _cross(wk[3], ts[n])
+            _tangent(us[n], gf, gi, p0, wk, ts[n])
             if ts[n, 0] * ts[n - 1, 0] + ts[n, 1] * ts[n - 1, 1] + ts[n, 2] * ts[n - 1, 2] < 0:
                 for k in range(3):
                     ts[n, k] = -ts[n, k]
@@ -1776,7 +1981,7 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
     _jacobian(u, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
     _cross(wk[3], t)
     v = np.empty(3)
-    if _correct(u, t, t[0] * u[0] + t[1] * u[1] + t[2] * u[2], gf, gi, p0, tol, max_newton, v, wk) < 0:
+    if _corrector(u, t, t[0] * u[0] + t[1] * u[1] + t[2] * u[2], gf, gi, p0, tol, max_newton, v, wk) < 0:
         return 0, -1, -1
     if not (0 <= v[0] <= 1 and 0 <= v[1] <= 1) or v[2] <= 0:
         return 0, -1, -1
@@ -1784,6 +1989,12 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
         return 0, -1, -1
     _jacobian(v, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
     _cross(wk[3], t)
+    if gi[5]:                            # du/dW there, oriented as the null vector of F_u
+        tg = np.empty(3)
+        _tangent(v, gf, gi, p0, wk, tg)
+        sgn = 1.0 if tg[0] * t[0] + tg[1] * t[1] + tg[2] * t[2] >= 0 else -1.0
+        for k in range(3):
+            t[k] = sgn * tg[k]
     nf, ef = _run(v, t, gf, gi, p0, fo, io, others, fu, ft, wk)
     if ef == CLOSED:
         cu[:nf] = fu[:nf]
