@@ -98,6 +98,9 @@ SINGULAR, NO_POINT = 2, 1
 #: coefficients' derivatives in each (8 + 8 floats, highest power first), G_C0 the coefficients with
 #: both gains 0 (8 floats): c = c0 + f_x·x·∂c/∂x + f_y·y·∂c/∂y there
 G_WREF, G_LX, G_LY, G_FRICTION, G_DC, G_C0 = 8, 9, 10, 11, 15, 31
+#: on a plane of two gains, Re p(iω) and Im p(iω)/ω as polynomials in z = ω² (lowest power first, 4 floats
+#: each, signs applied): of c0, of ∂c/∂x and of ∂c/∂y for Re (G_ZR), then for Im (G_ZI); f_x, f_y as in c
+G_ZR, G_ZI = 39, 51
 #: the gains: the characteristic polynomial is affine in each (its slope constant over a plane of two)
 GAIN_SLOTS = {kernels.KP, kernels.KD, kernels.KI}
 #: slots of the packed parameters the friction's linearisation at the equilibrium depends on
@@ -173,7 +176,16 @@ class Plane:
             zero = p0.copy()
             zero[ix] = zero[iy] = 0.0
             charpoly(sid, self.pid, zero, dc[16:])
-        gf = np.array([*self.box, float(self.log[0]), float(self.log[1]), fx, fy, 0.0, lx, ly, *_sliding(p0)[:4], *dc])
+        # Re p(iω) = Σ_k (−1)^k c_2k z^k, Im p(iω)/ω = Σ_k (−1)^k c_(2k+1) z^k (c_j of s^j: dc[n − j] of a block)
+        zr, zi = np.zeros(12), np.zeros(12)
+        if gains:
+            n = (4 if sid == kernels.ALPHA else 6) - (0 if self.pid else 1)
+            for b, block in enumerate((16, 0, 8)):           # c0, ∂c/∂x, ∂c/∂y
+                for j in range(n + 1):
+                    k, sign = j // 2, (1.0 if (j // 2) % 2 == 0 else -1.0)
+                    (zr if j % 2 == 0 else zi)[4 * b + k] = sign * dc[block + n - j]
+        gf = np.array([*self.box, float(self.log[0]), float(self.log[1]), fx, fy, 0.0, lx, ly, *_sliding(p0)[:4], *dc,
+                       *zr, *zi])
         gi = np.array([sid, int(self.pid), ix, iy, int(fixed), int(gains)], dtype=np.int64)
         object.__setattr__(self, "packed", (gf, gi, p0))
 
@@ -752,35 +764,20 @@ def _gains_point(W, gf, gi, out, du):
     """u(W) into out and du/dW into du on a plane of two gains; returns 0, or SINGULAR where the 2×2
     system is (near) singular (GAINS_CONDITION), NO_POINT where its solution has a non-positive gain on a
     log axis or is not finite (no point of the box)."""
-    n = _degree(gi)
     sh, ch = _sinh_cosh(W_SCALE * W)
     om = gf[G_WREF] * sh
     dom = gf[G_WREF] * W_SCALE * ch
-    r0, rx, ry, i0, ix, iy = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0          # the sums, and their ω-derivatives
+    z = om * om
+    # Horner in z = ω² on the six polynomials (gf[G_ZR:], gf[G_ZI:]), values and z-derivatives; d/dω = 2ω·d/dz
+    r0, rx, ry, i0, ix, iy = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     dr0, drx, dry, di0, dix, diy = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    pj, pm1, pm2 = 1.0, 0.0, 0.0                                  # ω^j, ω^(j−1), ω^(j−2)
-    for j in range(n + 1):
-        i = n - j
-        c0, cx, cy = gf[G_C0 + i], gf[G_DC + i], gf[G_DC + 8 + i]
-        if j % 2 == 0:                                            # Re: (−1)^(j/2) c_j ω^j
-            w = pj if (j // 2) % 2 == 0 else -pj
-            dw = j * pm1 if (j // 2) % 2 == 0 else -j * pm1
-            r0 += c0 * w
-            rx += cx * w
-            ry += cy * w
-            dr0 += c0 * dw
-            drx += cx * dw
-            dry += cy * dw
-        else:                                                     # Im/ω: (−1)^((j−1)/2) c_j ω^(j−1)
-            w = pm1 if ((j - 1) // 2) % 2 == 0 else -pm1
-            dw = (j - 1) * pm2 if ((j - 1) // 2) % 2 == 0 else -(j - 1) * pm2
-            i0 += c0 * w
-            ix += cx * w
-            iy += cy * w
-            di0 += c0 * dw
-            dix += cx * dw
-            diy += cy * dw
-        pm2, pm1, pj = pm1, pj, pj * om
+    for k in range(3, -1, -1):
+        dr0, drx, dry = dr0 * z + r0, drx * z + rx, dry * z + ry
+        di0, dix, diy = di0 * z + i0, dix * z + ix, diy * z + iy
+        r0, rx, ry = r0 * z + gf[G_ZR + k], rx * z + gf[G_ZR + 4 + k], ry * z + gf[G_ZR + 8 + k]
+        i0, ix, iy = i0 * z + gf[G_ZI + k], ix * z + gf[G_ZI + 4 + k], iy * z + gf[G_ZI + 8 + k]
+    two = 2.0 * om
+    dr0, drx, dry, di0, dix, diy = two * dr0, two * drx, two * dry, two * di0, two * dix, two * diy
     det = rx * iy - ry * ix
     if not abs(det) > GAINS_CONDITION * (abs(rx * iy) + abs(ry * ix)):
         return SINGULAR if np.isfinite(det) else NO_POINT
