@@ -26,7 +26,13 @@ from differences of the coefficients (the residual itself is exact; only the two
 of the packed parameters are reset for them), all compiled with numba on the packed
 parameter vector of :mod:`fistage.kernels`. On a plane of two gains (k_p, k_d, k_i) the
 coefficients are affine in each, c = c0 + x·∂c/∂x + y·∂c/∂y (:func:`dpoly`): there the residual
-and F_u are scalar code on c0 and the slopes, the same forward differences in closed form.
+and F_u are scalar code on c0 and the slopes, the same forward differences in closed form. And for a
+given ω the defining equations are then linear in the two gains: the curve is the graph over ω of
+their 2×2 solution (the D-decomposition, :func:`_gains_point`), so the corrector is explicit: a step's
+point is the curve's point at the predictor's W, its tangent du/dW (exactly on the curve, the
+residual at rounding level); the box edges and the special points are solved for in W alone
+(:func:`_correct_gains`, :func:`_locate_gains`). Where the 2×2 system is singular (ω constant along
+the curve, as in the k_d–k_i plane) Newton's corrector above takes over.
 
 Along a curve: leaving the box ends it exactly on the edge (Newton with the edge's
 coordinate fixed); returning to its start closes it; ω → 0 (W changes sign) is a
@@ -83,10 +89,18 @@ SLOTS = {
 }
 W_SCALE = 10.0          # W = asinh(ω/ω_ref)/W_SCALE
 W_REF = 1e-3            # ω_ref = W_REF·ω at the first seed
+#: a plane of two gains: the 2×2 system of the D-decomposition counts as singular below this relative
+#: determinant (there the general corrector takes over; e.g. α in the k_d–k_i plane, where ω is constant)
+GAINS_CONDITION = 1e-9
+#: :func:`_gains_point`'s failures
+SINGULAR, NO_POINT = 2, 1
 #: slots of the float geometry vector gf (Plane.packed); G_DC: on a plane of two gains, the
 #: coefficients' derivatives in each (8 + 8 floats, highest power first), G_C0 the coefficients with
 #: both gains 0 (8 floats): c = c0 + f_x·x·∂c/∂x + f_y·y·∂c/∂y there
 G_WREF, G_LX, G_LY, G_FRICTION, G_DC, G_C0 = 8, 9, 10, 11, 15, 31
+#: on a plane of two gains, Re p(iω) and Im p(iω)/ω as polynomials in z = ω² (lowest power first, 4 floats
+#: each, signs applied): of c0, of ∂c/∂x and of ∂c/∂y for Re (G_ZR), then for Im (G_ZI); f_x, f_y as in c
+G_ZR, G_ZI = 39, 51
 #: the gains: the characteristic polynomial is affine in each (its slope constant over a plane of two)
 GAIN_SLOTS = {kernels.KP, kernels.KD, kernels.KI}
 #: slots of the packed parameters the friction's linearisation at the equilibrium depends on
@@ -162,7 +176,16 @@ class Plane:
             zero = p0.copy()
             zero[ix] = zero[iy] = 0.0
             charpoly(sid, self.pid, zero, dc[16:])
-        gf = np.array([*self.box, float(self.log[0]), float(self.log[1]), fx, fy, 0.0, lx, ly, *_sliding(p0)[:4], *dc])
+        # Re p(iω) = Σ_k (−1)^k c_2k z^k, Im p(iω)/ω = Σ_k (−1)^k c_(2k+1) z^k (c_j of s^j: dc[n − j] of a block)
+        zr, zi = np.zeros(12), np.zeros(12)
+        if gains:
+            n = (4 if sid == kernels.ALPHA else 6) - (0 if self.pid else 1)
+            for b, block in enumerate((16, 0, 8)):           # c0, ∂c/∂x, ∂c/∂y
+                for j in range(n + 1):
+                    k, sign = j // 2, (1.0 if (j // 2) % 2 == 0 else -1.0)
+                    (zr if j % 2 == 0 else zi)[4 * b + k] = sign * dc[block + n - j]
+        gf = np.array([*self.box, float(self.log[0]), float(self.log[1]), fx, fy, 0.0, lx, ly, *_sliding(p0)[:4], *dc,
+                       *zr, *zi])
         gi = np.array([sid, int(self.pid), ix, iy, int(fixed), int(gains)], dtype=np.int64)
         object.__setattr__(self, "packed", (gf, gi, p0))
 
@@ -727,6 +750,121 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     return -1
 
 
+# -- the explicit corrector of a plane of two gains (D-decomposition) ---------------------------------
+#
+# On a plane of two gains c = c0 + p_x·∂c/∂x + p_y·∂c/∂y (p_x = f_x·x, p_y = f_y·y), so for a given ω the
+# unscaled Re p(iω) = R0 + p_x·Rx + p_y·Ry and Im p(iω)/ω = I0 + p_x·Ix + p_y·Iy are linear in (p_x, p_y):
+# the Hopf curve is the graph u(W) = (X(p_x(ω)), Y(p_y(ω)), W) of the 2×2 solution (the D-decomposition),
+# W strictly monotone along every branch (the scaled defining equations share the unscaled ones' zeros).
+# The corrector then is Newton's method in W alone on a·u(W) = d, with u(W) and du/dW explicit: its points
+# satisfy F = 0 to rounding, its tangent is du/dW.
+
+@njit(cache=True, inline="always")
+def _gains_point(W, gf, gi, out, du):
+    """u(W) into out and du/dW into du on a plane of two gains; returns 0, or SINGULAR where the 2×2
+    system is (near) singular (GAINS_CONDITION), NO_POINT where its solution has a non-positive gain on a
+    log axis or is not finite (no point of the box)."""
+    sh, ch = _sinh_cosh(W_SCALE * W)
+    om = gf[G_WREF] * sh
+    dom = gf[G_WREF] * W_SCALE * ch
+    z = om * om
+    # Horner in z = ω² on the six polynomials (gf[G_ZR:], gf[G_ZI:]), values and z-derivatives; d/dω = 2ω·d/dz
+    r0, rx, ry, i0, ix, iy = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    dr0, drx, dry, di0, dix, diy = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for k in range(3, -1, -1):
+        dr0, drx, dry = dr0 * z + r0, drx * z + rx, dry * z + ry
+        di0, dix, diy = di0 * z + i0, dix * z + ix, diy * z + iy
+        r0, rx, ry = r0 * z + gf[G_ZR + k], rx * z + gf[G_ZR + 4 + k], ry * z + gf[G_ZR + 8 + k]
+        i0, ix, iy = i0 * z + gf[G_ZI + k], ix * z + gf[G_ZI + 4 + k], iy * z + gf[G_ZI + 8 + k]
+    two = 2.0 * om
+    dr0, drx, dry, di0, dix, diy = two * dr0, two * drx, two * dry, two * di0, two * dix, two * diy
+    det = rx * iy - ry * ix
+    if not abs(det) > GAINS_CONDITION * (abs(rx * iy) + abs(ry * ix)):
+        return SINGULAR if np.isfinite(det) else NO_POINT
+    idet = 1.0 / det
+    px = (ry * i0 - r0 * iy) * idet
+    py = (ix * r0 - rx * i0) * idet
+    # (M p)' + r0' = 0: M p' = −(M' p + r0')
+    bx = -(drx * px + dry * py + dr0)
+    by = -(dix * px + diy * py + di0)
+    dpx = (bx * iy - ry * by) * idet
+    dpy = (rx * by - ix * bx) * idet
+    for k in range(2):
+        p, dp = (px, dpx) if k == 0 else (py, dpy)
+        v = p / gf[6 + k]
+        if gf[4 + k] > 0.5:
+            if not v > 0.0:
+                return NO_POINT
+            out[k] = np.log(v / gf[2 * k]) / gf[G_LX + k]
+            du[k] = dp / (p * gf[G_LX + k]) * dom
+        else:
+            span = gf[2 * k + 1] - gf[2 * k]
+            out[k] = (v - gf[2 * k]) / span
+            du[k] = dp / (gf[6 + k] * span) * dom
+    out[2] = W
+    du[2] = 1.0
+    return 0 if np.isfinite(out[0]) and np.isfinite(out[1]) and np.isfinite(du[0]) and np.isfinite(du[1]) \
+        else NO_POINT
+
+
+@njit(cache=True, _nrt=False)
+def _correct_gains(u, a, d, gf, gi, tol, max_newton, out, tn):
+    """:func:`_correct` on a plane of two gains: the point u(W) of the curve with a·u(W) = d, by Newton's
+    method in W from W = u[2] (u(W) explicit, :func:`_gains_point`), into ``out``, and the unit tangent
+    du/dW there into ``tn`` (W increasing); returns the iterations used, −1, or −2 where the D-decomposition
+    is singular (:func:`_corrector` then takes the general corrector). Converged when the last Newton step
+    moved u by less than tol, or (quadratic convergence, as :func:`_correct`) the next would."""
+    W = u[2]
+    last = np.inf
+    for it in range(1, max_newton + 1):
+        status = _gains_point(W, gf, gi, out, tn)
+        if status != 0:
+            return -2 if status == SINGULAR else -1
+        g = a[0] * out[0] + a[1] * out[1] + a[2] * out[2] - d
+        dg = a[0] * tn[0] + a[1] * tn[1] + a[2] * tn[2]
+        if dg == 0.0:
+            return -1
+        dW = -g / dg
+        norm = np.sqrt(tn[0] ** 2 + tn[1] ** 2 + tn[2] ** 2)
+        step = abs(dW) * norm
+        if not np.isfinite(step):
+            return -1
+        W += dW
+        if step < tol or (it > 1 and step < 1e-4 and step**3 < tol * last**2):
+            status = _gains_point(W, gf, gi, out, tn)
+            if status != 0:
+                return -2 if status == SINGULAR else -1
+            norm = np.sqrt(tn[0] ** 2 + tn[1] ** 2 + tn[2] ** 2)
+            for k in range(3):
+                tn[k] /= norm
+            return it
+        last = step
+    return -1
+
+
+@njit(cache=True, inline="always")
+def _corrector(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
+    """:func:`_correct_gains` on a plane of two gains, else (or where it is singular) :func:`_correct`."""
+    if gi[5]:
+        it = _correct_gains(u, a, d, gf, gi, tol, max_newton, out, wk[5])
+        if it != -2:
+            return it
+    return _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk)
+
+
+@njit(cache=True, inline="always")
+def _tangent(u, gf, gi, p0, wk, out):
+    """The unit tangent at curve point u, in no particular orientation: du/dW on a plane of two gains
+    (:func:`_gains_point` at W = u[2]), else the null vector of F_u."""
+    if gi[5] and _gains_point(u[2], gf, gi, wk[6], out) == 0:
+        norm = np.sqrt(out[0] ** 2 + out[1] ** 2 + out[2] ** 2)
+        for k in range(3):
+            out[k] /= norm
+        return
+    _jacobian(u, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
+    _cross(wk[3], out)
+
+
 @njit(cache=True)
 def correct(u, a, d, gf, gi, p0, tol, max_newton, out):
     """Newton on F(u) = 0, a·u = d from u into ``out``; returns the iterations used, or −1."""
@@ -748,7 +886,8 @@ MAX_POINTS, LEFT_BOX, CLOSED, STEP_FAILED, OMEGA_ZERO, JOINS = 0, 1, 2, 3, 4, 5
 @njit(cache=True)
 def _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk):
     """Pseudo-arclength continuation from u0 along t0 (a second-order predictor, Newton's corrector on
-    the hyperplane through it normal to the last tangent); points into us, tangents into ts.
+    the hyperplane through it normal to the last tangent; on a plane of two gains the curve's point at
+    the predictor's W, :func:`_gains_point`); points into us, tangents into ts.
     fo = [h0, h_min, h_max, grow, tol, max_turn], io = [easy, max_newton, max_points].
     Returns (number of points, end code); on LEFT_BOX the first corrected point outside the
     box is in ``outside``, on OMEGA_ZERO the first point with W < 0 is. A point within half a
@@ -779,10 +918,21 @@ def _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk):
             bend = 0.5 * h * h * (t[k] - ts[count - 2, k]) / s_prev if s_prev > 0 else 0.0
             pred[k] = us[count - 1, k] + h * t[k] + bend
         d = t[0] * pred[0] + t[1] * pred[1] + t[2] * pred[2]
-        it = _correct(pred, t, d, gf, gi, p0, tol, max_newton, new, wk)
+        it = -2
+        if gi[5]:                     # a plane of two gains: the curve's point at the predictor's W, du/dW
+            status = _gains_point(pred[2], gf, gi, new, tn)
+            it = 1 if status == 0 else (-2 if status == SINGULAR else -1)
+            if it == 1:
+                norm = np.sqrt(tn[0] ** 2 + tn[1] ** 2 + tn[2] ** 2)
+                for k in range(3):
+                    tn[k] /= norm
+        explicit = it != -2
+        if not explicit:
+            it = _correct(pred, t, d, gf, gi, p0, tol, max_newton, new, wk)
         ok = it > 0
         if ok:
-            _cross(Ju, tn)
+            if not explicit:
+                _cross(Ju, tn)
             dot = tn[0] * t[0] + tn[1] * t[1] + tn[2] * t[2]
             if dot < 0:
                 for k in range(3):
@@ -1627,7 +1777,12 @@ def _g(kind, u, gf, gi, p0, P, c, q, H, tv):
 @njit(cache=True)
 def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
     """The zero of test function ``kind`` between curve points u0 and u1 (regula falsi, Illinois, on the
-    arclength s along t0, each point corrected onto the curve) into ``out``; False if none."""
+    arclength s along t0, each point corrected onto the curve) into ``out``; False if none. On a plane of
+    two gains, regula falsi in W on the curve's explicit points (:func:`_locate_gains`) where it applies."""
+    if gi[5]:
+        found = _locate_gains(u0, u1, kind, gf, gi, p0, out, iters)
+        if found != -2:
+            return found == 1
     P = np.empty(p0.shape[0])
     c = np.zeros(8)
     q = np.zeros(8)
@@ -1651,7 +1806,7 @@ def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
         for k in range(3):
             pred[k] = out[k] + (s - s_out) * t0[k]
         d = t0[0] * (u0[0] + s * t0[0]) + t0[1] * (u0[1] + s * t0[1]) + t0[2] * (u0[2] + s * t0[2])
-        if _correct(pred, t0, d, gf, gi, p0, tol, max_newton, u, wk) < 0:
+        if _corrector(pred, t0, d, gf, gi, p0, tol, max_newton, u, wk) < 0:
             return False
         gs = _g(kind, u, gf, gi, p0, P, c, q, H, tv)
         for k in range(3):
@@ -1674,6 +1829,54 @@ def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
 
 
 @njit(cache=True)
+def _locate_gains(u0, u1, kind, gf, gi, p0, out, iters):
+    """:func:`_locate` on a plane of two gains: regula falsi (Illinois) in W between the curve points u0
+    and u1, every iterate the curve's point u(W) itself (:func:`_gains_point`), into ``out``. Returns 1
+    (found), 0 (no sign change, or no point), −2 (the D-decomposition is singular there: :func:`_locate`
+    takes the corrector's way)."""
+    P = np.empty(p0.shape[0])
+    c = np.zeros(8)
+    q = np.zeros(8)
+    H = np.zeros((8, 10))
+    tv = np.empty(2)
+    u = np.empty(3)
+    du = np.empty(3)
+    w0, w1 = u0[2], u1[2]
+    if w1 == w0:
+        return -2
+    a, b = w0, w1
+    ga, gb = _g(kind, u0, gf, gi, p0, P, c, q, H, tv), _g(kind, u1, gf, gi, p0, P, c, q, H, tv)
+    if not (np.isfinite(ga) and np.isfinite(gb)) or ga * gb > 0:
+        return 0
+    for k in range(3):
+        out[k] = u1[k]
+    side = 0
+    span = abs(w1 - w0)
+    for _ in range(iters):
+        w = b - gb * (b - a) / (gb - ga)
+        status = _gains_point(w, gf, gi, u, du)
+        if status != 0:
+            return -2 if status == SINGULAR else 0
+        gs = _g(kind, u, gf, gi, p0, P, c, q, H, tv)
+        for k in range(3):
+            out[k] = u[k]
+        if gs == 0 or abs(b - a) < 1e-13 * max(1.0, span):
+            break
+        if gs * gb < 0:
+            a, ga = b, gb
+            b, gb = w, gs
+            side = 0
+        else:
+            b, gb = w, gs
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        if abs(b - a) < 1e-12 * span:
+            break
+    return 1
+
+
+@njit(cache=True)
 def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk):
     """The curve's crossing of the box edge between an inside and an outside point, exactly on it."""
     best_s, best_k, best_e = np.inf, -1, 0.0
@@ -1690,7 +1893,7 @@ def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk):
     pred = np.empty(3)
     for k in range(3):
         pred[k] = inside[k] + best_s * (outside[k] - inside[k])
-    if _correct(pred, a, best_e, gf, gi, p0, tol, max_newton, out, wk) < 0:
+    if _corrector(pred, a, best_e, gf, gi, p0, tol, max_newton, out, wk) < 0:
         return False
     out[best_k] = best_e
     return True
@@ -1746,8 +1949,7 @@ def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk):
                 ts[n, k] /= norm
             n += 1
         elif ok:
-            _jacobian(us[n], gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
-            _cross(wk[3], ts[n])
+            _tangent(us[n], gf, gi, p0, wk, ts[n])
             if ts[n, 0] * ts[n - 1, 0] + ts[n, 1] * ts[n - 1, 1] + ts[n, 2] * ts[n - 1, 2] < 0:
                 for k in range(3):
                     ts[n, k] = -ts[n, k]
@@ -1776,7 +1978,7 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
     _jacobian(u, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
     _cross(wk[3], t)
     v = np.empty(3)
-    if _correct(u, t, t[0] * u[0] + t[1] * u[1] + t[2] * u[2], gf, gi, p0, tol, max_newton, v, wk) < 0:
+    if _corrector(u, t, t[0] * u[0] + t[1] * u[1] + t[2] * u[2], gf, gi, p0, tol, max_newton, v, wk) < 0:
         return 0, -1, -1
     if not (0 <= v[0] <= 1 and 0 <= v[1] <= 1) or v[2] <= 0:
         return 0, -1, -1
@@ -1784,6 +1986,12 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
         return 0, -1, -1
     _jacobian(v, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
     _cross(wk[3], t)
+    if gi[5]:                            # du/dW there, oriented as the null vector of F_u
+        tg = np.empty(3)
+        _tangent(v, gf, gi, p0, wk, tg)
+        sgn = 1.0 if tg[0] * t[0] + tg[1] * t[1] + tg[2] * t[2] >= 0 else -1.0
+        for k in range(3):
+            t[k] = sgn * tg[k]
     nf, ef = _run(v, t, gf, gi, p0, fo, io, others, fu, ft, wk)
     if ef == CLOSED:
         cu[:nf] = fu[:nf]
@@ -1948,8 +2156,10 @@ def _continue(XY, gf, gi, p0, fo, io, with_l1, cap):
             nc += 1
             starts[nc] = total
     # one float and one integer array out (numba unpickles a dtype for every array it returns):
-    # floats U, T, XYW (3 per point each), L1, REST, then the special points' (x, y, ω)
-    fl = np.empty(11 * total + 9 * total)
+    # floats U, T, XYW (3 per point each), L1, then the special points' (x, y, ω); REST as bytes at the
+    # integer array's end (a bool view of them is the boundary flag, no comparison needed)
+    fl = np.empty(10 * total + 9 * total)
+    rest_all = np.zeros(total, np.uint8)
     XYW = fl[6 * total:9 * total].reshape((total, 3))
     fl[:3 * total] = U[:total].ravel()
     fl[3 * total:6 * total] = T[:total].ravel()
@@ -1963,20 +2173,23 @@ def _continue(XY, gf, gi, p0, fo, io, with_l1, cap):
         XYW[a:b] = xyw
         fl[9 * total + a:9 * total + b] = l1
         for i in range(b - a):
-            fl[10 * total + a + i] = 1.0 if rest[i] else 0.0
+            rest_all[a + i] = 1 if rest[i] else 0
         for j in range(kinds.shape[0]):
             sp_kind[found], sp_curve[found] = kinds[j], ci
             sp_xyw[found] = spv[j]
             found += 1
-    fl[11 * total:11 * total + 3 * found] = sp_xyw[:found].ravel()
-    # integers: nc, total, found, starts (nc + 1), ends (2 per curve), sp_kind, sp_curve (found each)
-    it = np.empty(3 + nc + 1 + 2 * nc + 2 * found, np.int64)
+    fl[10 * total:10 * total + 3 * found] = sp_xyw[:found].ravel()
+    # integers: nc, total, found, starts (nc + 1), ends (2 per curve), sp_kind, sp_curve (found each), then
+    # REST's bytes (total of them, in (total + 7) // 8 integers)
+    head = 3 + nc + 1 + 2 * nc + 2 * found
+    it = np.zeros(head + (total + 7) // 8, np.int64)
     it[0], it[1], it[2] = nc, total, found
     it[3:4 + nc] = starts[:nc + 1]
     it[4 + nc:4 + 3 * nc] = ends[:nc].ravel()
     it[4 + 3 * nc:4 + 3 * nc + found] = sp_kind[:found]
-    it[4 + 3 * nc + found:] = sp_curve[:found]
-    return fl[:11 * total + 3 * found], it
+    it[4 + 3 * nc + found:head] = sp_curve[:found]
+    it.view(np.uint8)[8 * head:8 * head + total] = rest_all
+    return fl[:10 * total + 3 * found], it
 
 
 # -- the Python side --------------------------------------------------------------------------------------
@@ -2054,20 +2267,23 @@ def _setup(pl: Plane, seeds, options: ContinuationOptions | None):
             _CHECKED.clear()
         known = _CHECKED[id(o)] = (o, fo, io)          # the compiled driver reads them, never writes
     _, fo, io = known
-    xy = [(float(x), float(y)) for x, y in seeds]
-    if not xy:
+    gf, gi, p0 = pl.packed
+    gf = gf.copy()                              # ω_ref (0 there): set by the first seed with a complex pair
+    # the internal coordinates of the seeds inside the box (Plane.to_internal, on Python floats: a few
+    # seeds; ln(x_max/x_min), ln(y_max/y_min) as gf holds them)
+    (lx, ly), (x0, x1, y0, y1) = pl.log, pl.box
+    sx, sy = (float(gf[G_LX]) if lx else x1 - x0), (float(gf[G_LY]) if ly else y1 - y0)
+    n, XY = 0, []
+    for x, y in seeds:
+        x, y = float(x), float(y)
+        n += 1
+        if x0 <= x <= x1 and y0 <= y <= y1:
+            XY.append(((math.log(x / x0) if lx else x - x0) / sx, (math.log(y / y0) if ly else y - y0) / sy))
+    if not n:
         raise ValueError("no seed given")
-    box = pl.box
-    inside = [(x, y) for x, y in xy if box[0] <= x <= box[1] and box[2] <= y <= box[3]]
-    if not inside:
-        raise ValueError(f"no seed inside the box {pl.x} ∈ [{box[0]:g}, {box[1]:g}], "
-                         f"{pl.y} ∈ [{box[2]:g}, {box[3]:g}]")
-    gf, gi, p0 = pl.geometry(0.0)               # ω_ref: set by the first seed with a complex pair
-    # the seeds' internal coordinates (Plane.to_internal, on Python floats: a few seeds)
-    (lx, ly), (x0, x1, y0, y1) = pl.log, box
-    XY = [((math.log(x / x0) / math.log(x1 / x0) if lx else (x - x0) / (x1 - x0)),
-           (math.log(y / y0) / math.log(y1 / y0) if ly else (y - y0) / (y1 - y0))) for x, y in inside]
-    return o, len(xy), XY, gf, gi, p0, fo, io
+    if not XY:
+        raise ValueError(f"no seed inside the box {pl.x} ∈ [{x0:g}, {x1:g}], {pl.y} ∈ [{y0:g}, {y1:g}]")
+    return o, n, XY, gf, gi, p0, fo, io
 
 
 #: options objects checked by :func:`_setup` (frozen: checked once), with their packed (fo, io)
@@ -2091,19 +2307,21 @@ def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, 
         raise ValueError("no seed converged onto a Hopf curve inside the box")
     # the arrays _continue packs (U, T, XYW, L1, REST, then the special points; ints: counts, starts, ends,
     # kinds, curves), taken per curve straight from fl as views (a few numpy calls per curve)
-    ints = it.tolist()
-    nc, total, found = ints[:3]
+    nc, total, found = it[:3].tolist()
+    head = 4 + 3 * nc + 2 * found
+    ints = it[:head].tolist()
     starts, ends = ints[3:4 + nc], ints[4 + nc:4 + 3 * nc]
     sp_kind, sp_curve = ints[4 + 3 * nc:4 + 3 * nc + found], ints[4 + 3 * nc + found:]
-    sp_xyw = fl[11 * total:].tolist()
-    ox, ot, ow, ol = 3 * total, 6 * total, 9 * total, 10 * total          # T, XYW, L1, REST
+    sp_xyw = fl[10 * total:].tolist()
+    rest = it.view(np.bool_)[8 * head:8 * head + total]                 # REST's bytes, as flags
+    ox, ot, ow = 3 * total, 6 * total, 9 * total                         # T, XYW, L1
     curves, special = [], []
     for ci in range(nc):
         a, b = starts[ci], starts[ci + 1]
         e = (ENDS[ends[2 * ci]], ENDS[ends[2 * ci + 1]])
         x0, x1 = ot + 3 * a, ot + 3 * b
         curves.append(_built(Curve, fl[x0:x1:3], fl[x0 + 1:x1:3], fl[x0 + 2:x1:3], fl[ow + a:ow + b],
-                             fl[ol + a:ol + b] != 0, e, fl[3 * a:3 * b].reshape(b - a, 3),
+                             rest[a:b], e, fl[3 * a:3 * b].reshape(b - a, 3),
                              fl[ox + 3 * a:ox + 3 * b].reshape(b - a, 3)))
         pts = [_built(SpecialPoint, "bogdanov_takens", *fl[ot + 3 * k:ot + 3 * k + 3].tolist(), ci)
                for k, end in ((a, e[0]), (b - 1, e[1])) if end == "bogdanov_takens"]
