@@ -973,14 +973,23 @@ def _vrhs(system, V, ox, oout, keep, nl, w, fast_exp):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _vfriction_entries(az, daz, z, s0, s1, s2, mass, damping):
+    """The Jacobian's four entries that change with the state (:func:`fistage.kernels.jacobian`'s expressions),
+    from a_z, ∂a_z/∂v and the bristle state z: (∂ż/∂v, ∂v̇/∂v, ∂v̇/∂z, ∂ż/∂z) of the mass the friction acts on."""
+    azv = 1.0 - z * daz
+    jvv = -(damping + s2 + s1 * azv) / mass
+    jvz = -(s0 - s1 * az) / mass
+    jzz = -az
+    return azv, jvv, jvz, jzz
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _vfriction_rows(V, o, az, daz, s1, s2, iv, mass, damping, r_vv, r_vz, r_zv, r_zz):
     """The Jacobian's four entries that change with the state, in α and in β alike: the rows of the velocity
     (state ``iv``) of the mass the friction acts on and of the bristle state z, from a_z, ∂a_z/∂v; stored
     into rows _OJ + r_·· and returned (∂ż/∂v, ∂v̇/∂v, ∂v̇/∂z, ∂ż/∂z)."""
-    azv = 1.0 - _ld(V, _OY + iv, o) * daz
-    jvv = -(damping + s2 + s1 * azv) / mass
-    jvz = -(_ld(V, _OP + kernels.S0, o) - s1 * az) / mass
-    jzz = -az
+    azv, jvv, jvz, jzz = _vfriction_entries(az, daz, _ld(V, _OY + iv, o), _ld(V, _OP + kernels.S0, o), s1, s2, mass,
+                                            damping)
     _st(V, _OJ + r_vv, o, jvv)
     _st(V, _OJ + r_vz, o, jvz)
     _st(V, _OJ + r_zv, o, azv)
@@ -1279,3 +1288,397 @@ def integrate_many(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_
     return integrate_lanes(*kernel_args(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps,
                                         eps_bound, deps_bound, A, C, B, E, gamma), vec4.exp_is_libm(),
                            vec4.pow_is_libm((STEP_POWER,)))
+
+
+# --- Tangent vectors in lanes (Lyapunov exponents) ----------------------------------------------------------
+#
+# integrate_tangent_many is integrate_tangent (with δ in the step control, as fistage.lyapunov runs it) for
+# every row of an ensemble, LANES pairs (x, δ) advanced together as the plain lanes advance x: the same work
+# array V with more rows (δ, its stage points, its stages, the states' natural sizes), the same refill and
+# compaction, and the step on fistage.vec4.F4. Every lane performs the operations of the one-trajectory loop
+# (integrate with tangent=True, control_tangent=True) in the same order, so every number is bit for bit that
+# of integrate_tangent. What it leaves out, beyond what the plain lanes leave out: the terms of J(stage
+# point)·δ and of H·k = (J(y + η·k) − J(y − η·k))·δ/(2η) that multiply a structural zero of J or an entry
+# that depends on the parameters only (whose difference is exactly 0). A running sum started at +0.0 is never
+# −0.0, so adding such a ±0 term leaves it as it is; a δ that is not finite makes the step's δ_new not finite
+# in either form, and the step is retried. The Jacobian at a stage point reuses a_z and ∂a_z/∂v of f there
+# (one exponential, where the one-trajectory step takes two), and the renormalised δ_new is computed in the
+# step, four lanes at a time, and kept if the step is accepted.
+
+# rows of V after the plain lanes' _ROWS: δ at y, δ's stage points (then δ_new), δ_new/‖δ_new‖, the states'
+# natural sizes, the δ stages kd (_SMAX × _NMAX), ‖δ_new‖
+_OD = _ROWS
+_ODS = _OD + _NMAX
+_ODN = _ODS + _NMAX
+_OSC = _ODN + _NMAX
+_OKD = _OSC + _NMAX
+_ONRM = _OKD + _SMAX * _NMAX
+_TROWS = _ONRM + 1
+
+
+@njit(cache=True, error_model="numpy")
+def _tlane_start(system, q, lane, V, P, y0, d0, scale, atol, t_end, ts, out, h0, T, HMIN, ISAMP, ACC, REJ, LASTREJ,
+                 TRAJ, LOGS, ICP):
+    """Pair ``q`` takes lane ``lane``: :func:`_lane_start` (``ts`` with no samples), then δ from ``d0``."""
+    _lane_start(system, q, lane, V, P, y0, atol, t_end, ts, out, h0, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
+    for i in range(y0.shape[1]):
+        V[_ix(_OD + i, lane)] = d0[q, i]
+        V[_ix(_OSC + i, lane)] = scale[q, i]
+    LOGS[lane] = 0.0
+    ICP[lane] = 0
+
+
+@njit(cache=True, error_model="numpy")
+def _tlane_end(system, verdict, lane, nxt, w, V, P, y0, d0, scale, atol, t_end, ts, out, h0, status, steps, t_reached,
+               log_sum, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ, LOGS, ICP):
+    """:func:`_lane_end` for the pairs (x, δ): also Σ log‖δ‖ into ``log_sum``. Returns (next pair to start, lanes
+    in use)."""
+    q = TRAJ[lane]
+    status[q], steps[q, 0], steps[q, 1], t_reached[q], log_sum[q] = verdict, ACC[lane], REJ[lane], T[lane], LOGS[lane]
+    if nxt < y0.shape[0]:
+        _tlane_start(system, nxt, lane, V, P, y0, d0, scale, atol, t_end, ts, out, h0, T, HMIN, ISAMP, ACC, REJ,
+                     LASTREJ, TRAJ, LOGS, ICP)
+        return nxt + 1, w
+    w -= 1
+    if lane != w:
+        for row in range(_TROWS):
+            V[_ix(row, lane)] = V[_ix(row, w)]
+        T[lane], HMIN[lane], ISAMP[lane], ACC[lane] = T[w], HMIN[w], ISAMP[w], ACC[w]
+        REJ[lane], LASTREJ[lane], TRAJ[lane] = REJ[w], LASTREJ[w], TRAJ[w]
+        LOGS[lane], ICP[lane] = LOGS[w], ICP[w]
+    TRAJ[w] = -1
+    return nxt, w
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _vslope(V, o, x, k_exp, fast_exp):
+    """a_z and ∂a_z/∂v at the velocity state ``x`` (:func:`fistage.kernels._friction`'s operations, four lanes at
+    offset ``o``; exponentials of the first ``k_exp`` lanes)."""
+    vr, vs = _ld(V, _OP + kernels.VR, o), _ld(V, _OP + kernels.VS, o)
+    arg = -(((x + vr) / vs) * ((x + vr) / vs))
+    ex = vec4.vexp_fma(arg, k_exp) if fast_exp else vec4.vexp(arg, k_exp)
+    v = x + vr
+    fc, s0 = _ld(V, _OP + kernels.FC, o), _ld(V, _OP + kernels.S0, o)
+    fk = fc + (_ld(V, _OP + kernels.FS, o) - fc) * ex
+    g = fk / s0
+    az = abs(v) / g
+    daz = vec4.sign(v) * (g * (vs * vs) + 2.0 * v * v * (g - fc / s0)) / (g * g * (vs * vs))
+    return az, daz
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _vcsum(V, C, st, i, o):
+    """Σ_j c_ij·kd_j of component i (from +0.0), four lanes at offset o."""
+    acc = vec4.splat(0.0)
+    for j in range(st):
+        acc = acc + C[st, j] * _ld(V, _OKD + j * _NMAX + i, o)
+    return acc
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _vtangent_stage(system, V, C, n, st, nl, w, fast_exp):
+    """δ's part of stage ``st`` of lanes 0…nl−1 (:func:`rosenbrock_step` with ``tangent``), its state stage
+    k_st already in rows _OK + st·_NMAX and, for st > 0, a_z and ∂a_z/∂v at the state's stage point in rows
+    _OAZ1, _ODAZ1: rd = Σ_j (c_ij/h)·kd_j + J(stage point)·(δ's stage point) + H·k_st into rows _OR, then
+    solved with the state's W into rows _OKD + st·_NMAX."""
+    ods = _OD if st == 0 else _ODS               # δ's stage point: δ itself at stage 0
+    iv = 2 if system == kernels.ALPHA else 4     # the velocity the friction sees, and z after it
+    iz = iv + 1
+    for o in range(0, nl, 4):
+        s0, s1, s2 = _ld(V, _OP + kernels.S0, o), _ld(V, _OP + kernels.S1, o), _ld(V, _OP + kernels.S2, o)
+        if system == kernels.ALPHA:
+            mass, damping = _ld(V, _OP + kernels.MT, o) + _ld(V, _OP + kernels.MB, o), _ld(V, _OP + kernels.KD, o)
+            rv, rz = A22, A32
+        else:
+            mass, damping = _ld(V, _OP + kernels.MB, o), _ld(V, _OP + kernels.CFI, o)
+            rv, rz = B44, B54
+        # the friction entries of J at the stage point: J's own at stage 0 (the one W is made of)
+        if st == 0:
+            azv, jvv = _ld(V, _OJ + rz, o), _ld(V, _OJ + rv, o)
+            jvz, jzz = _ld(V, _OJ + rv + 1, o), _ld(V, _OJ + rz + 1, o)
+        else:
+            azv, jvv, jvz, jzz = _vfriction_entries(_ld(V, _OAZ1, o), _ld(V, _ODAZ1, o), _ld(V, _OYN + iz, o), s0, s1,
+                                                    s2, mass, damping)
+        # J(stage point)·(δ's stage point), row by row over J's entries that are not structural zeros, each
+        # sum from +0.0 as the one-trajectory loop's
+        ki = _ld(V, _OP + kernels.KI, o)
+        d0_, d1_, d2_, d3_ = _ld(V, ods, o), _ld(V, ods + 1, o), _ld(V, ods + 2, o), _ld(V, ods + 3, o)
+        zero = vec4.splat(0.0)
+        if system == kernels.ALPHA:
+            jd0 = zero + ki * d1_
+            jd1 = zero + d2_
+            jd2 = (zero + _ld(V, _OJ + A20, o) * d0_ + _ld(V, _OJ + A21, o) * d1_ + jvv * d2_) + jvz * d3_
+            jd3 = zero + azv * d2_ + jzz * d3_
+            jd4, jd5 = jd3, jd3                  # (no such rows)
+        else:
+            d4_, d5_ = _ld(V, ods + 4, o), _ld(V, ods + 5, o)
+            jd0 = zero + ki * d1_
+            jd1 = zero + d3_
+            jd2 = zero + d4_
+            jd3 = (zero + _ld(V, _OJ + B30, o) * d0_ + _ld(V, _OJ + B31, o) * d1_ + _ld(V, _OJ + B32, o) * d2_
+                   + _ld(V, _OJ + B33, o) * d3_ + _ld(V, _OJ + B34, o) * d4_)
+            jd4 = (zero + _ld(V, _OJ + B41, o) * d1_ + _ld(V, _OJ + B42, o) * d2_ + _ld(V, _OJ + B43, o) * d3_
+                   + jvv * d4_ + jvz * d5_)
+            jd5 = zero + azv * d4_ + jzz * d5_
+        h = _ld(V, _OH, o)                       # + Σ_j (c_ij/h)·kd_j
+        _st(V, _OR, o, _vcsum(V, C, st, 0, o) / h + jd0)
+        _st(V, _OR + 1, o, _vcsum(V, C, st, 1, o) / h + jd1)
+        _st(V, _OR + 2, o, _vcsum(V, C, st, 2, o) / h + jd2)
+        _st(V, _OR + 3, o, _vcsum(V, C, st, 3, o) / h + jd3)
+        if system != kernels.ALPHA:
+            _st(V, _OR + 4, o, _vcsum(V, C, st, 4, o) / h + jd4)
+            _st(V, _OR + 5, o, _vcsum(V, C, st, 5, o) / h + jd5)
+        # + H·k_st, η = 1e-6 over k_st's largest component in natural units (where it is > 0): only the two
+        # friction rows of J change along k_st
+        big = vec4.splat(0.0)
+        for i in range(n):
+            big = vec4.vmax(big, abs(_ld(V, _OK + st * _NMAX + i, o)) / _ld(V, _OSC + i, o))
+        eps = 1e-6 / big
+        kv, kz = _ld(V, _OK + st * _NMAX + iv, o), _ld(V, _OK + st * _NMAX + iz, o)
+        yv, yz = _ld(V, _OY + iv, o), _ld(V, _OY + iz, o)
+        k_exp = min(4, w - o)
+        xp, zp = yv + eps * kv, yz + eps * kz
+        az, daz = _vslope(V, o, xp, k_exp, fast_exp)
+        azv_p, jvv_p, jvz_p, jzz_p = _vfriction_entries(az, daz, zp, s0, s1, s2, mass, damping)
+        xm, zm = yv - eps * kv, yz - eps * kz
+        az, daz = _vslope(V, o, xm, k_exp, fast_exp)
+        azv_m, jvv_m, jvz_m, jzz_m = _vfriction_entries(az, daz, zm, s0, s1, s2, mass, damping)
+        dv, dz = _ld(V, _OD + iv, o), _ld(V, _OD + iz, o)
+        hv = zero + (jvv_p - jvv_m) * dv + (jvz_p - jvz_m) * dz
+        hz = zero + (azv_p - azv_m) * dv + (jzz_p - jzz_m) * dz
+        rv_, rz_ = _ld(V, _OR + iv, o), _ld(V, _OR + iz, o)
+        _st(V, _OR + iv, o, vec4.where_gt(big, zero, rv_ + hv / (2.0 * eps), rv_))
+        _st(V, _OR + iz, o, vec4.where_gt(big, zero, rz_ + hz / (2.0 * eps), rz_))
+    _vsolve(system, V, nl)
+    for i in range(n):
+        for o in range(0, nl, 4):
+            _st(V, _OKD + st * _NMAX + i, o, _ld(V, _OR + i, o))
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _vtstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, nl, w, fast_exp, fast_pow):
+    """:func:`_vstep` of the pairs (x, δ), δ in the error norm: W, the stages of x and δ, y_new (rows _OYN),
+    δ_new (rows _ODS), δ_new/‖δ_new‖ (rows _ODN) and ‖δ_new‖ (row _ONRM), the error norm over the 2n components
+    (rows _OERR, and its step_power in rows _OPOW with ``fast_pow``) and f(y_new) (rows _OF1)."""
+    _vfactor(system, V, gamma, nl)
+    for st in range(s):
+        if st == 0:
+            for i in range(n):
+                for o in range(0, nl, 4):
+                    _st(V, _OR + i, o, _ld(V, _OF0 + i, o))
+        else:
+            for i in range(n):
+                for o in range(0, nl, 4):
+                    if chain[st]:              # the previous stage points + k_{i−1}, kd_{i−1}
+                        acc = _ld(V, _OYN + i, o) + _ld(V, _OK + (st - 1) * _NMAX + i, o)
+                        accd = _ld(V, _ODS + i, o) + _ld(V, _OKD + (st - 1) * _NMAX + i, o)
+                    else:                      # y + Σ_j a_ij·k_j, δ + Σ_j a_ij·kd_j
+                        acc = _ld(V, _OY + i, o)
+                        accd = _ld(V, _OD + i, o)
+                        for j in range(st):
+                            acc = acc + A[st, j] * _ld(V, _OK + j * _NMAX + i, o)
+                            accd = accd + A[st, j] * _ld(V, _OKD + j * _NMAX + i, o)
+                    _st(V, _OYN + i, o, acc)
+                    _st(V, _ODS + i, o, accd)
+            _vrhs(system, V, _OYN, _OR, True, nl, w, fast_exp)    # f and a_z, ∂a_z/∂v at the stage point
+            for i in range(n):                 # + Σ_j (c_ij/h)·k_j
+                for o in range(0, nl, 4):
+                    acc = vec4.splat(0.0)
+                    for j in range(st):
+                        acc = acc + C[st, j] * _ld(V, _OK + j * _NMAX + i, o)
+                    _st(V, _OR + i, o, _ld(V, _OR + i, o) + acc / _ld(V, _OH, o))
+        _vsolve(system, V, nl)
+        for i in range(n):
+            for o in range(0, nl, 4):
+                _st(V, _OK + st * _NMAX + i, o, _ld(V, _OR + i, o))
+        _vtangent_stage(system, V, C, n, st, nl, w, fast_exp)
+    for o in range(0, nl, 4):
+        err = vec4.splat(0.0)
+        for i in range(n):
+            ks = _OK + (s - 1) * _NMAX + i
+            kds = _OKD + (s - 1) * _NMAX + i
+            if last:                           # y_new, δ_new: the last stage points + k_s, kd_s
+                yn = _ld(V, _OYN + i, o) + _ld(V, ks, o)
+                dn = _ld(V, _ODS + i, o) + _ld(V, kds, o)
+            else:
+                yn = _ld(V, _OY + i, o)
+                dn = _ld(V, _OD + i, o)
+                for j in range(s):
+                    yn = yn + B[j] * _ld(V, _OK + j * _NMAX + i, o)
+                    dn = dn + B[j] * _ld(V, _OKD + j * _NMAX + i, o)
+            _st(V, _OYN + i, o, yn)
+            _st(V, _ODS + i, o, dn)
+            if unit_error:                     # the error estimates: k_s, kd_s
+                est, estd = _ld(V, ks, o), _ld(V, kds, o)
+            else:
+                est, estd = vec4.splat(0.0), vec4.splat(0.0)
+                for j in range(s):
+                    est = est + E[j] * _ld(V, _OK + j * _NMAX + i, o)
+                    estd = estd + E[j] * _ld(V, _OKD + j * _NMAX + i, o)
+            atol = _ld(V, _OATOL + i, o)
+            q = est / (atol + rtol * vec4.vmax(abs(_ld(V, _OY + i, o)), abs(yn)))
+            err = err + q * q
+            q = estd / (atol + rtol * vec4.vmax(abs(_ld(V, _OD + i, o)), abs(dn)))
+            err = err + q * q
+        err = vec4.vsqrt(err / (2 * n))
+        _st(V, _OERR, o, err)
+        if fast_pow:                           # err^{−1/4} (read only where err > 0)
+            _st(V, _OPOW, o, vec4.vpow_fma(err, STEP_POWER, min(4, w - o)))
+        norm = vec4.splat(0.0)                 # ‖δ_new‖ in the states' natural units, and δ_new renormalised
+        for i in range(n):
+            q = _ld(V, _ODS + i, o) / _ld(V, _OSC + i, o)
+            norm = norm + q * q
+        norm = vec4.vsqrt(norm)
+        _st(V, _ONRM, o, norm)
+        for i in range(n):
+            _st(V, _ODN + i, o, _ld(V, _ODS + i, o) / norm)
+    _vrhs(system, V, _OYN, _OF1, True, nl, w, fast_exp)   # f(y_new), a_z at y_new: used if accepted
+
+
+@njit(cache=True, _nrt=False, error_model="numpy")
+def _integrate_tangent_lanes(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, hmax, max_steps, i_eps,
+                             i_deps, eps_bound, deps_bound, checkpoints, A, C, B, E, gamma, status, steps, t_reached,
+                             log_sum, running, chain, last, unit_error, fast_exp, fast_pow, ts, out, V, T, HMIN, ISAMP,
+                             ACC, REJ, LASTREJ, TRAJ, LOGS, ICP):
+    """The loop of :func:`integrate` with a tangent vector (δ in the step control), in lanes: the plain lanes'
+    loop (:func:`_integrate_lanes`) with, after an accepted step, Benettin's renormalisation, Σ log‖δ‖ past the
+    transient and the running estimates at the checkpoints. ``ts``, ``out`` hold no samples."""
+    m, n = y0.shape
+    s = B.shape[0]
+    ncp = checkpoints.shape[1]
+    nxt = 0
+    w = min(LANES, m)
+    for lane in range(w):
+        _tlane_start(system, nxt, lane, V, P, y0, d0, scale, atol, t_end, ts, out, h0, T, HMIN, ISAMP, ACC, REJ,
+                     LASTREJ, TRAJ, LOGS, ICP)
+        nxt += 1
+    while w > 0:
+        for lane in range(w - 1, -1, -1):
+            while lane < w:
+                q = TRAJ[lane]
+                if not T[lane] < t_end[q]:
+                    verdict = FINISHED
+                elif ACC[lane] + REJ[lane] >= max_steps:
+                    verdict = BUDGET
+                else:
+                    if T[lane] + V[_ix(_OH, lane)] > t_end[q]:
+                        V[_ix(_OH, lane)] = t_end[q] - T[lane]
+                    break
+                nxt, w = _tlane_end(system, verdict, lane, nxt, w, V, P, y0, d0, scale, atol, t_end, ts, out, h0,
+                                    status, steps, t_reached, log_sum, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ, LOGS,
+                                    ICP)
+        if w == 0:
+            break
+        vpow = fast_pow and w > 1
+        _vtstep(system, V, A, C, B, E, gamma, rtol, n, s, chain, last, unit_error, LANES if w > LANES // 2 else 4, w,
+                fast_exp, vpow)
+        for lane in range(w - 1, -1, -1):
+            q = TRAJ[lane]
+            h = V[_ix(_OH, lane)]
+            det, d = V[_ix(_OW + _WDET, lane)], V[_ix(_OW + _WD, lane)]
+            if det == 0.0 or not np.isfinite(det) or not np.isfinite(d):
+                nxt, w = _tlane_end(system, NOT_FINITE, lane, nxt, w, V, P, y0, d0, scale, atol, t_end, ts, out, h0,
+                                    status, steps, t_reached, log_sum, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ, LOGS,
+                                    ICP)
+                continue
+            finite = True
+            for i in range(n):
+                if not np.isfinite(V[_ix(_OYN + i, lane)]) or not np.isfinite(V[_ix(_ODS + i, lane)]):
+                    finite = False
+            err = V[_ix(_OERR, lane)]
+            verdict, h_next = control_power(err, V[_ix(_OPOW, lane)] if vpow else step_power(err), finite, h,
+                                            HMIN[lane], hmax[q], LASTREJ[lane])
+            if verdict != ACCEPT:
+                REJ[lane] += 1
+                LASTREJ[lane] = True
+                V[_ix(_OH, lane)] = h_next
+                if verdict != RETRY:
+                    nxt, w = _tlane_end(system, verdict, lane, nxt, w, V, P, y0, d0, scale, atol, t_end, ts, out, h0,
+                                        status, steps, t_reached, log_sum, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ,
+                                        LOGS, ICP)
+                continue
+            t = T[lane] + h
+            T[lane] = t
+            for i in range(n):
+                V[_ix(_OY + i, lane)] = V[_ix(_OYN + i, lane)]
+                V[_ix(_OF0 + i, lane)] = V[_ix(_OF1 + i, lane)]
+            V[_ix(_OAZ0, lane)], V[_ix(_ODAZ0, lane)] = V[_ix(_OAZ1, lane)], V[_ix(_ODAZ1, lane)]
+            ACC[lane] += 1
+            V[_ix(_OH, lane)] = h_next
+            LASTREJ[lane] = False
+            norm = V[_ix(_ONRM, lane)]
+            if norm == 0.0 or not np.isfinite(norm):
+                nxt, w = _tlane_end(system, NOT_FINITE, lane, nxt, w, V, P, y0, d0, scale, atol, t_end, ts, out, h0,
+                                    status, steps, t_reached, log_sum, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ, LOGS,
+                                    ICP)
+                continue
+            for i in range(n):
+                V[_ix(_OD + i, lane)] = V[_ix(_ODN + i, lane)]      # renormalise (Benettin)
+            if t > t_transient[q]:
+                LOGS[lane] += np.log(norm)
+            icp = ICP[lane]
+            while icp < ncp and checkpoints[q, icp] <= t:
+                running[q, icp] = LOGS[lane] / max(t - t_transient[q], 1e-300)
+                icp += 1
+            ICP[lane] = icp
+            if abs(V[_ix(_OY + i_eps, lane)]) > eps_bound[q] or abs(V[_ix(_OY + i_deps, lane)]) > deps_bound[q]:
+                nxt, w = _tlane_end(system, DIVERGED, lane, nxt, w, V, P, y0, d0, scale, atol, t_end, ts, out, h0,
+                                    status, steps, t_reached, log_sum, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ, LOGS,
+                                    ICP)
+
+
+@njit(cache=True)
+def integrate_tangent_lanes(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, hmax, max_steps, i_eps,
+                            i_deps, eps_bound, deps_bound, checkpoints, A, C, B, E, gamma, fast_exp=False,
+                            fast_pow=False):
+    """:func:`integrate_tangent` with δ in the step control for every row (row m of P, y0, d0, scale,
+    t_transient, t_end, atol, h0, hmax, eps_bound, deps_bound, checkpoints is pair m), :data:`LANES` pairs
+    advanced together, without samples of x; ``fast_exp``, ``fast_pow`` as for :func:`integrate_lanes`.
+    Returns (status, steps (m, 2): accepted and rejected, time reached, Σ log‖δ‖ past the transient, running
+    estimates (m, checkpoints)), bit for bit those of :func:`integrate_tangent` row by row."""
+    m, n = y0.shape
+    s = B.shape[0]
+    status = np.empty(m, np.int64)
+    steps = np.empty((m, 2), np.int64)
+    t_reached = np.empty(m)
+    log_sum = np.empty(m)
+    running = np.full(checkpoints.shape, np.nan)
+    if n > _NMAX or s > _SMAX or P.shape[1] != kernels.N_PARAMS:
+        raise ValueError("integrate_tangent_lanes: too many states or stages for a lane")
+    chain, last, unit_error = shortcuts(A, B, E)
+    L = LANES
+    _integrate_tangent_lanes(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, hmax, max_steps, i_eps,
+                             i_deps, eps_bound, deps_bound, checkpoints, A, C, B, E, gamma, status, steps, t_reached,
+                             log_sum, running, chain, last, unit_error, fast_exp, fast_pow, np.empty((m, 0)),
+                             np.empty((m, 0, n)), np.zeros(_TROWS * L), np.zeros(L), np.zeros(L),
+                             np.zeros(L, np.int64), np.zeros(L, np.int64), np.zeros(L, np.int64),
+                             np.zeros(L, np.bool_), np.full(L, -1, np.int64), np.zeros(L), np.zeros(L, np.int64))
+    return status, steps, t_reached, log_sum, running
+
+
+def integrate_tangent_many(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, hmax, max_steps, i_eps,
+                           i_deps, eps_bound, deps_bound, checkpoints, A, C, B, E, gamma):
+    """:func:`integrate_tangent` (δ in the step control) for every row, in lanes (:func:`integrate_tangent_lanes`,
+    with the vectorised exp and pow where they are libm's to the bit): (status, steps, time reached, Σ log‖δ‖,
+    running estimates), bit for bit :func:`integrate_tangent_each`."""
+    return integrate_tangent_lanes(*kernel_args(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, hmax,
+                                                max_steps, i_eps, i_deps, eps_bound, deps_bound, checkpoints, A, C,
+                                                B, E, gamma), vec4.exp_is_libm(), vec4.pow_is_libm((STEP_POWER,)))
+
+
+def integrate_tangent_each(system, P, y0, d0, scale, t_transient, t_end, atol, rtol, h0, hmax, max_steps, i_eps,
+                           i_deps, eps_bound, deps_bound, checkpoints, A, C, B, E, gamma):
+    """:func:`integrate_tangent_many`'s results one row after the other: :func:`integrate_tangent` per row (the
+    loop :func:`fistage.lyapunov.largest_exponent` ran before the lanes), the reference the lanes are tested
+    against."""
+    m = y0.shape[0]
+    status = np.empty(m, np.int64)
+    steps = np.empty((m, 2), np.int64)
+    t_reached, log_sum = np.empty(m), np.empty(m)
+    running = np.full(np.shape(checkpoints), np.nan)
+    no_samples, no_out = np.empty(0), np.empty((0, y0.shape[1]))
+    for r in range(m):
+        status[r], steps[r, 0], steps[r, 1], t_reached[r], log_sum[r], running[r] = integrate_tangent(
+            system, P[r], y0[r], d0[r], scale[r], t_transient[r], t_end[r], no_samples, no_out, atol[r], rtol, h0[r],
+            hmax[r], max_steps, i_eps, i_deps, eps_bound[r], deps_bound[r], checkpoints[r], A, C, B, E, gamma, True)
+    return status, steps, t_reached, log_sum, running

@@ -210,6 +210,12 @@ def vmax(a, b):
 
 
 @njit(inline="always")
+def where_gt(a, b, x, y):
+    """Per lane: x if a > b else y (false where a or b is NaN), the scalar ``x if a > b else y``."""
+    return _select_gt(a, b, x, y)
+
+
+@njit(inline="always")
 def sign(a):
     """1.0 if a > 0 else (−1.0 if a < 0 else 0.0), per lane."""
     zero = splat(0.0)
@@ -781,5 +787,5 @@ def pow_is_libm(exponents: tuple[float, ...] = POW_EXPONENTS, samples: int = 1 <
     return ok
 
 
-__all__ = ["F4", "load", "store", "splat", "lane", "vmax", "sign", "vexp", "vexp_fma", "exp_is_libm", "vpow_fma",
-           "pow_is_libm", "vsqrt"]
+__all__ = ["F4", "load", "store", "splat", "lane", "vmax", "where_gt", "sign", "vexp", "vexp_fma", "exp_is_libm",
+           "vpow_fma", "pow_is_libm", "vsqrt"]
