@@ -30,7 +30,7 @@ import numpy as np
 
 from . import integrator
 from .params import Params
-from .simulation import SolverOptions, run_inputs
+from .simulation import RunInputs, SolverOptions, run_inputs
 from .systems import System
 
 
@@ -46,25 +46,15 @@ def largest_exponent(system: System, p: Params, horizon_tn: float, transient_tn:
     (S + (n_checkpoints,), 1/s: the exponent over each block between checkpoints, :func:`block_means`), ``status``.
     """
     k = run_inputs(system, p, horizon_tn, opts)
-    m = k.P.shape[0]
-    d0 = initial_tangent(system, seed) * k.scales
-    y0 = initial_states(k.y0, k.scales, perturbation, seed)
-    no_samples, no_out = np.empty(0), np.empty((0, system.n))
-    lam = np.full(m, np.nan)
-    running = np.full((m, n_checkpoints), np.nan)
-    status = np.zeros(m, np.int64)
-    blocks = np.full((m, n_checkpoints), np.nan)
-    for r in range(m):
-        t_end, t_tr = k.t_end[r], transient_tn / k.wn[r]
-        cps = np.linspace(t_tr, t_end, n_checkpoints + 1)[1:]
-        st, _, _, _, log_sum, running[r] = integrator.integrate_tangent(
-            k.system_id, k.P[r], y0[r], d0[r], k.scales[r], t_tr, t_end, no_samples, no_out, k.atol[r], k.rtol,
-            k.h0[r], k.hmax[r], k.max_steps, k.i_eps, k.i_deps, k.eps_bound[r], k.deps_bound[r], cps, *k.tableau,
-            True)
-        status[r] = st
-        if st == integrator.FINISHED:
-            lam[r] = log_sum / (t_end - t_tr)      # λ_max = (1/T)·Σ log‖δ_k‖ over T = t_end − t_transient
-            blocks[r] = block_means(running[r], t_tr, t_end)
+    status, _, _, log_sum, running = integrator.integrate_tangent_many(*tangent_inputs(k, system, transient_tn,
+                                                                                      n_checkpoints, seed,
+                                                                                      perturbation))
+    t_tr = transient_tn / k.wn
+    lam = np.full(k.P.shape[0], np.nan)
+    blocks = np.full(running.shape, np.nan)
+    for r in np.flatnonzero(status == integrator.FINISHED):
+        lam[r] = log_sum[r] / (k.t_end[r] - t_tr[r])      # λ_max = (1/T)·Σ log‖δ_k‖ over T = t_end − t_transient
+        blocks[r] = block_means(running[r], t_tr[r], k.t_end[r])
     half = running[:, n_checkpoints // 2:]
     with np.errstate(invalid="ignore"):
         spread = np.where(np.isfinite(half).all(axis=1), np.ptp(half, axis=1), np.nan)
@@ -72,6 +62,20 @@ def largest_exponent(system: System, p: Params, horizon_tn: float, transient_tn:
     return {"lyapunov": lam.reshape(shape), "lyapunov_n": (lam / k.wn).reshape(shape),
             "running": running.reshape(shape + (n_checkpoints,)), "spread": spread.reshape(shape),
             "blocks": blocks.reshape(shape + (n_checkpoints,)), "status": status.reshape(shape)}
+
+
+def tangent_inputs(k: RunInputs, system: System, transient_tn: float, n_checkpoints: int, seed: int,
+                   perturbation: float) -> tuple:
+    """The arguments of :func:`fistage.integrator.integrate_tangent_many` for every parameter set of ``k``
+    (:func:`fistage.simulation.run_inputs`): from rest (perturbed by ``perturbation`` natural units), δ from
+    :func:`initial_tangent` in natural units, the transient ``transient_tn`` and ``n_checkpoints`` evenly spaced
+    checkpoints after it, per parameter set."""
+    d0 = initial_tangent(system, seed) * k.scales
+    y0 = initial_states(k.y0, k.scales, perturbation, seed)
+    t_tr = transient_tn / k.wn
+    cps = np.array([np.linspace(t_tr[r], k.t_end[r], n_checkpoints + 1)[1:] for r in range(k.P.shape[0])])
+    return (k.system_id, k.P, y0, d0, k.scales, t_tr, k.t_end, k.atol, k.rtol, k.h0, k.hmax, k.max_steps, k.i_eps,
+            k.i_deps, k.eps_bound, k.deps_bound, cps.reshape(k.P.shape[0], n_checkpoints), *k.tableau)
 
 
 def block_means(running, t_transient: float, t_end: float) -> np.ndarray:
