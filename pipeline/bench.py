@@ -29,7 +29,7 @@ import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from fistage import boundary, hopf, integrator, kernels, simulation, stability, systems
+from fistage import boundary, hopf, integrator, kernels, lyapunov, simulation, stability, systems
 from fistage.params import Params
 
 from . import run as R
@@ -545,6 +545,38 @@ def _best_times(fns: dict, repeats: int) -> dict:
     return best
 
 
+def fig21_points(n: int, seed: int = 0) -> Params:
+    """``n`` random points of Fig. 21's 64 × 64 kp–ki grid (conf/figure/fig21.yaml; kd, v_r at their defaults)."""
+    kp, ki = np.geomspace(5e3, 2e5, 64), np.geomspace(1e5, 3e7, 64)
+    idx = np.random.default_rng(seed).choice(64 * 64, n, replace=False)
+    return Params(kp=kp[idx // 64], ki=ki[idx % 64])
+
+
+def run_lyapunov(points: int, repeats: int = 3, horizon_tn: float = 450.0) -> list[dict]:
+    """The largest Lyapunov exponent's integrator on ``points`` random points of Fig. 21's plane (β, RODAS4, to
+    Fig. 21's horizon of 450 t_n, the default transient): the tangent lanes
+    (:func:`integrator.integrate_tangent_many`, what :func:`fistage.lyapunov.largest_exponent` runs) against the
+    per-row loop it replaced
+    (:func:`integrator.integrate_tangent_each`), the best of ``repeats`` runs each, interleaved. Agreement: the
+    share of points whose every output (status, steps, time reached, Σ log‖δ‖, running estimates) is the
+    loop's to the bit."""
+    opts = simulation.SolverOptions(max_steps=5_000_000)
+    k = simulation.run_inputs(systems.BETA, fig21_points(points), horizon_tn, opts)
+    args = lyapunov.tangent_inputs(k, systems.BETA, opts.lyapunov_transient_tn, opts.lyapunov_checkpoints, 0, 0.0)
+    got = {"lanes": integrator.integrate_tangent_many(*args), "loop": integrator.integrate_tangent_each(*args)}
+    same = np.ones(points, bool)
+    for a, b in zip(got["lanes"], got["loop"]):            # equal, or both NaN
+        same &= ((a == b) | (np.isnan(a) & np.isnan(b))).reshape(points, -1).all(axis=1)
+    best = _best_times({"lanes": lambda: integrator.integrate_tangent_many(*args),
+                        "loop": lambda: integrator.integrate_tangent_each(*args)}, repeats)
+    steps = int(got["loop"][1].sum())
+    ratio = best["loop"] / best["lanes"]
+    return [{"name": "β: Lyapunov exponent, tangent lanes (RODAS4, Fig. 21's plane)", "points": points,
+             "rate": points / best["lanes"], "baseline_rate": points / best["loop"], "ratio": ratio,
+             "agreement": float(same.mean()), "steps": steps, "ns_per_step": 1e9 * best["lanes"] / steps,
+             "ns_per_step_one_by_one": 1e9 * best["loop"] / steps, "ratio_to_one_by_one": ratio}]
+
+
 def _task_stage(figure: str, outputs: Path, n_workers: int, workers_write: bool, overrides=()) -> tuple[float, Path]:
     """Seconds of a figure's task stage — every block of every panel computed and written into a fresh
     store, as ``pipeline.run`` does — on a LocalCluster of ``n_workers`` single-threaded processes
@@ -885,6 +917,8 @@ def main(argv=None) -> None:
                     help="the scaling runs' figure.resolution (points per axis; default: the config's own)")
     ap.add_argument("--hopf-repeats", type=int, default=HOPF_REPEATS,
                     help="runs of each Hopf route and continuation, interleaved (the fastest kept)")
+    ap.add_argument("--lyap-points", type=int, default=0,
+                    help="Fig. 21 points for the Lyapunov integrator, lanes against the per-row loop (0: skip)")
     ap.add_argument("--out", type=Path, default=Path("outputs/bench/results.json"))
     ap.add_argument("--readme", type=Path, default=None,
                     help="rewrite this file's <!-- bench: NAME --> blocks from the rows measured now (make bench)")
@@ -917,6 +951,8 @@ def main(argv=None) -> None:
                             min(args.sim_baseline_points, args.sim_points), horizon_tn=args.sim_horizon)
     if args.hopf_side > 0 and not args.only_scaling:
         results += measured("hopf", run_hopf, args.hopf_side, args.hopf_repeats)
+    if args.lyap_points > 0 and not args.only_scaling:
+        results += measured("lyapunov", run_lyapunov, args.lyap_points)
     if args.scaling_resolution is not None and args.scaling_resolution < 2:
         ap.error(f"--scaling-resolution must be at least 2, not {args.scaling_resolution}")
     scaling = (measured("scaling", run_scaling, repeats=args.scaling_repeats, resolution=args.scaling_resolution)
