@@ -973,23 +973,14 @@ def _vrhs(system, V, ox, oout, keep, nl, w, fast_exp):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _vfriction_entries(az, daz, z, s0, s1, s2, mass, damping):
-    """The Jacobian's four entries that change with the state (:func:`fistage.kernels.jacobian`'s expressions),
-    from a_z, ∂a_z/∂v and the bristle state z: (∂ż/∂v, ∂v̇/∂v, ∂v̇/∂z, ∂ż/∂z) of the mass the friction acts on."""
-    azv = 1.0 - z * daz
-    jvv = -(damping + s2 + s1 * azv) / mass
-    jvz = -(s0 - s1 * az) / mass
-    jzz = -az
-    return azv, jvv, jvz, jzz
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def _vfriction_rows(V, o, az, daz, s1, s2, iv, mass, damping, r_vv, r_vz, r_zv, r_zz):
     """The Jacobian's four entries that change with the state, in α and in β alike: the rows of the velocity
     (state ``iv``) of the mass the friction acts on and of the bristle state z, from a_z, ∂a_z/∂v; stored
     into rows _OJ + r_·· and returned (∂ż/∂v, ∂v̇/∂v, ∂v̇/∂z, ∂ż/∂z)."""
-    azv, jvv, jvz, jzz = _vfriction_entries(az, daz, _ld(V, _OY + iv, o), _ld(V, _OP + kernels.S0, o), s1, s2, mass,
-                                            damping)
+    azv = 1.0 - _ld(V, _OY + iv, o) * daz
+    jvv = -(damping + s2 + s1 * azv) / mass
+    jvz = -(_ld(V, _OP + kernels.S0, o) - s1 * az) / mass
+    jzz = -az
     _st(V, _OJ + r_vv, o, jvv)
     _st(V, _OJ + r_vz, o, jvz)
     _st(V, _OJ + r_zv, o, azv)
@@ -1348,6 +1339,18 @@ def _tlane_end(system, verdict, lane, nxt, w, V, P, y0, d0, scale, atol, t_end, 
         LOGS[lane], ICP[lane] = LOGS[w], ICP[w]
     TRAJ[w] = -1
     return nxt, w
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _vfriction_entries(az, daz, z, s0, s1, s2, mass, damping):
+    """The Jacobian's four entries that change with the state (:func:`fistage.kernels.jacobian`'s expressions, as
+    :func:`_vfriction_rows` writes them at y), from a_z, ∂a_z/∂v and the bristle state z: (∂ż/∂v, ∂v̇/∂v, ∂v̇/∂z,
+    ∂ż/∂z) of the mass the friction acts on, for the tangent lanes at any point."""
+    azv = 1.0 - z * daz
+    jvv = -(damping + s2 + s1 * azv) / mass
+    jvz = -(s0 - s1 * az) / mass
+    jzz = -az
+    return azv, jvv, jvz, jzz
 
 
 @njit(cache=True, inline="always", error_model="numpy")
