@@ -5,7 +5,7 @@ import pytest
 from numba import njit
 
 from fistage import vec4
-from fistage.vec4 import load, sign, splat, store, vexp, vexp_fma, vmax, vsqrt
+from fistage.vec4 import load, sign, splat, store, vexp, vexp_fma, vmax, vsqrt, where_gt
 
 
 @njit(error_model="numpy")
@@ -15,6 +15,7 @@ def _vector(X, m, out):
         r = (a + b) * c - a / b + 2.0 * a - abs(c) / 3 - (-b) * 0.5
         r = r + vmax(abs(a), abs(b)) * sign(c) - (1.0 - a) * (a / 7.0)
         r = r + vexp(-(a / b) * (a / b)) + vsqrt(abs(c)) + splat(0.25) * a
+        r = r + where_gt(a, b, c, -a)
         store(out, o, r)
 
 
@@ -26,6 +27,7 @@ def _scalar(X, m, out):
         s = 1.0 if c > 0 else (-1.0 if c < 0 else 0.0)
         r = r + max(abs(a), abs(b)) * s - (1.0 - a) * (a / 7.0)
         r = r + np.exp(-((a / b) ** 2)) + np.sqrt(abs(c)) + 0.25 * a
+        r = r + (c if a > b else -a)
         out[o] = r
 
 
