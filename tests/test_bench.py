@@ -268,3 +268,13 @@ def test_a_scaling_resolution_below_two_is_refused_before_anything_is_measured(t
         bench.main(["--only-scaling", "--scaling-resolution", "1", "--out", str(tmp_path / "r.json")])
     assert "--scaling-resolution must be at least 2, not 1" in capsys.readouterr().err
     assert not (tmp_path / "r.json").exists()
+
+
+def test_the_lyapunov_row_times_the_tangent_lanes_against_the_per_row_loop_on_the_same_points():
+    """--lyap-points (off by default): the lanes and the loop they replaced on the same Fig. 21 points, every
+    output equal to the bit (agreement 1), the ratio that of the two rates."""
+    (row,) = bench.run_lyapunov(3, repeats=1, horizon_tn=30.0)
+    assert row["points"] == 3 and row["agreement"] == 1.0 and row["steps"] > 0
+    assert row["ratio"] == pytest.approx(row["rate"] / row["baseline_rate"])
+    p = bench.fig21_points(64 * 64)
+    assert np.unique(np.stack([p.kp, p.ki]), axis=1).shape[1] == 64 * 64        # every grid point once
