@@ -5,7 +5,9 @@ tangent vector δ obeys δ̇ = J(x)·δ with the analytic Jacobian J of
 :mod:`fistage.kernels`. Both are advanced by the same Rosenbrock steps (RODAS4 by default): the
 one step, controller and loop of :mod:`fistage.integrator` run on the pair (x, δ), whose
 Jacobian [[J, 0], [H, J]] is block triangular, so one factorisation of W serves both and
-the δ stages see H·k, a directional second derivative of f. After every accepted step δ is renormalised in
+the δ stages see H·k, a directional second derivative of f. Every parameter set's run is one lane of
+:func:`fistage.integrator.integrate_tangent_many` (8 advanced together, each bit for bit the one-trajectory loop
+:func:`fistage.integrator.integrate_tangent`). After every accepted step δ is renormalised in
 the states' natural units and, past the transient, log‖δ‖ is accumulated:
 
     λ_max = lim (1/T)·Σ_k log‖δ_k‖        (1/s)
