@@ -8,7 +8,9 @@ the registry (:mod:`pipeline.analyses`), never decided by name.
 from __future__ import annotations
 
 import math
+import queue
 import sys
+import threading
 from pathlib import Path
 
 import yaml
@@ -16,6 +18,7 @@ from distributed import as_completed
 
 from . import analyses, identity
 from . import dataset as D
+from .analyses.parts import Parts
 from .cluster import client, workers_write
 from .grid import Grid
 from .progress import bar
@@ -63,8 +66,10 @@ def compute(resolved: Resolved, clients=client) -> Path:
 
 
 def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path, clients=client) -> Path:
-    """Analyses computed at once, no grid: one panel in this process (identification: no cluster),
-    several (Fig. 23's two branches) as one task each on the cluster, side by side."""
+    """Analyses computed at once, no grid. Each panel is one task, or one per part when its analysis
+    declares independent parts (:class:`pipeline.analyses.parts.Parts`: Fig. 28's fronts), joined here.
+    A single task runs in this process (identification: no cluster); several run side by side on the
+    cluster (Fig. 23's two branches, Fig. 28's fronts). Nothing is written until all are done."""
     name = resolved.sweep.figure
     digest = identity.digest(resolved.sweep)
     try:
@@ -76,17 +81,19 @@ def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path, clie
             print(f"{name}: {path}: {describe(exc.damage)}; recomputing it", flush=True)
     except StoreError:
         pass
-    groups, after = {}, []
-    if len(panels) > 1:
+    params = resolved.sweep.params
+    tasks = [(i, *task) for i, p in enumerate(panels) for task in _whole_tasks(p, params)]
+    if len(tasks) > 1:
         with clients(resolved.cluster) as c:
-            futures = [c.submit(p.kind.whole, resolved.sweep.params, p.options, pure=False) for p in panels]
-            try:
-                results = [f.result() for f in futures]
-            finally:
-                for f in futures:
-                    f.cancel()
+            done = _side_by_side(c, [(fn, args) for _, fn, args, _ in tasks],
+                                 sorted(range(len(tasks)), key=lambda t: -tasks[t][3]))
     else:
-        results = [panels[0].kind.whole(resolved.sweep.params, panels[0].options)]
+        done = [fn(*args) for _, fn, args, _ in tasks]
+    results = []
+    for i, p in enumerate(panels):
+        mine = [r for (j, *_), r in zip(tasks, done) if j == i]
+        results.append(p.kind.whole.join(params, p.options, mine) if isinstance(p.kind.whole, Parts) else mine[0])
+    groups, after = {}, []
     for p, result in zip(panels, results):
         for group, ds in result.groups.items():
             role = str(ds.attrs.get(D.ROLE, group))
@@ -100,6 +107,39 @@ def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path, clie
             print(f"{name}: {line}", flush=True)
     print(f"{name}: done, {path}", flush=True)
     return path
+
+
+def _whole_tasks(p: PanelSpec, params) -> list[tuple]:
+    """A whole panel's tasks ``(fn, args, cost)``: one per part of an analysis in parts, in key order,
+    with the part's rough relative cost; else one, of cost 1."""
+    whole = p.kind.whole
+    if isinstance(whole, Parts):
+        return [(whole.part, (params, p.options, key), whole.cost(p.options, key) if whole.cost else 1.0)
+                for key in whole.keys(p.options)]
+    return [(whole, (params, p.options), 1.0)]
+
+
+def _side_by_side(c, tasks: list[tuple], order: list[int]) -> list:
+    """``fn(*args)`` of every task on the cluster, started in ``order`` (the dearest first), results in
+    task order. No more tasks are in flight than the cluster has threads (at least two), so that each
+    starts on the first worker that is free rather than queued behind another on a busy one."""
+    slots = max(2, sum(c.nthreads().values()))
+    todo, results, running = list(order), [None] * len(tasks), {}
+    try:
+        pending = as_completed()
+        while todo or running:
+            while todo and len(running) < slots:
+                i = todo.pop(0)
+                fn, args = tasks[i]
+                fut = c.submit(fn, *args, pure=False)
+                running[fut] = i
+                pending.add(fut)
+            fut = next(pending)
+            results[running.pop(fut)] = fut.result()
+    finally:
+        for fut in running:
+            fut.cancel()
+    return results
 
 
 def _compute_grid(resolved: Resolved, path: Path, clients=client) -> Path:
@@ -195,19 +235,42 @@ def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progre
 
 def _derive(c, sweep: Sweep, gs: dict[str, Grid], store: Store, progress: bool) -> None:
     """Results that need a panel's whole grid (e.g. refined boundaries), then the panel is whole; a panel
-    already whole (none of its blocks recomputed, its derived results not damaged) is left as it is."""
-    for p in sweep.panels:
-        if store.is_whole(p.name):
-            continue
-        if p.kind.derive is not None and p.plane:
-            def run(fn, tasks, desc):
-                return _map(c, fn, tasks, f"{sweep.figure} {desc}", progress)
+    already whole (none of its blocks recomputed, its derived results not damaged) is left as it is.
 
-            def read(var, panel=p.name):
+    The panels' derived results are computed side by side (each panel's derive in a thread of its own
+    here, their tasks on the cluster: Fig. 27's four panels each refine their boundaries as one task), and
+    each is written, and its panel marked whole, here as soon as it is done (an interrupted run keeps it)."""
+    todo = [p for p in sweep.panels if not store.is_whole(p.name)]
+    lock = threading.Lock()                     # the store is read by the derives, written here
+    done: queue.Queue = queue.Queue()
+
+    def derived(p: PanelSpec):
+        def run(fn, tasks, desc):
+            return _map(c, fn, tasks, f"{sweep.figure} {desc}", progress)
+
+        def read(var, panel=p.name):
+            with lock:
                 return store.read(panel, var)
 
-            store.add(p.name, p.kind.derive(run, gs[p.name], p.plane, p.options, read))
-        store.finish_panel(p.name)
+        try:
+            done.put((p, p.kind.derive(run, gs[p.name], p.plane, p.options, read), None))
+        except BaseException as exc:            # noqa: BLE001 (raised again below, in this thread)
+            done.put((p, None, exc))
+
+    for p in todo:
+        if p.kind.derive is not None and p.plane:
+            # daemon threads: an interrupted run is not held by a derive waiting on the cluster
+            threading.Thread(target=derived, args=(p,), daemon=True).start()
+        else:
+            done.put((p, None, None))
+    for _ in todo:
+        p, ds, exc = done.get()
+        if exc is not None:
+            raise exc
+        with lock:
+            if ds is not None:
+                store.add(p.name, ds)
+            store.finish_panel(p.name)
 
 
 def _map(c, fn, tasks: list[tuple], desc: str, progress: bool) -> list:

@@ -21,6 +21,7 @@ from fistage import robust, systems
 from fistage.params import Params
 
 from .base import Analysis, Context, OptionError
+from .parts import Parts
 from .robust import resolve_set, set_identity
 
 DESIGNED = ("kd", "ki", "uk", "uc")
@@ -108,26 +109,38 @@ class Fronts:
     groups: dict
 
 
-def whole(params: Params, o: ParetoOptions) -> Fronts:
+def front(params: Params, o: ParetoOptions, key: tuple[str, str, tuple[str, ...]]) -> tuple[dict, dict]:
+    """One front (a part of the analysis, :func:`fronts`' ``key``): its row per point and its design optimum."""
     bounds = {n: (lo, hi) for n, lo, hi in o.bounds}
-    names, rows, design = [], [], []
-    for name, system, variables in fronts(o):
-        problem = robust.DesignProblem(systems.get(system), params, o.uset,
-                                       tuple((v, *bounds[v]) for v in variables), search=o.search)
-        f = robust.pareto(problem, o.points, samples=o.samples, iterations=o.iterations, seed=o.seed,
-                          rounds=o.rounds, design_seed=o.design_seed, maxiter=o.maxiter, popsize=o.popsize)
-        at = problem.at(f.x)
-        # every point re-certified by the far larger search that certifies a design (all points at once)
-        certified = robust.worst_case(problem.system, at, o.uset, robust.CERTIFY)[0]
-        row = {"kp": f.kp, "bandwidth": f.bandwidth, "margin_worst": f.margin, "margin_certified": certified,
-               "nondominated": nondominated(f.bandwidth, f.margin)}
-        for v in DESIGNED:
-            row[v] = np.broadcast_to(np.asarray(getattr(at, v), float), f.kp.shape).copy()
-        d = problem.at(f.design)
-        design.append({"design_kp": float(d.kp), "design_bandwidth": float(robust.bandwidth(problem.system, d)),
-                       "design_margin": f.design_margin, "dominance_passes": f.passes})
-        names.append(name)
-        rows.append(row)
+    _, system, variables = key
+    problem = robust.DesignProblem(systems.get(system), params, o.uset,
+                                   tuple((v, *bounds[v]) for v in variables), search=o.search)
+    f = robust.pareto(problem, o.points, samples=o.samples, iterations=o.iterations, seed=o.seed,
+                      rounds=o.rounds, design_seed=o.design_seed, maxiter=o.maxiter, popsize=o.popsize)
+    at = problem.at(f.x)
+    # every point re-certified by the far larger search that certifies a design (all points at once)
+    certified = robust.worst_case(problem.system, at, o.uset, robust.CERTIFY)[0]
+    row = {"kp": f.kp, "bandwidth": f.bandwidth, "margin_worst": f.margin, "margin_certified": certified,
+           "nondominated": nondominated(f.bandwidth, f.margin)}
+    for v in DESIGNED:
+        row[v] = np.broadcast_to(np.asarray(getattr(at, v), float), f.kp.shape).copy()
+    d = problem.at(f.design)
+    design = {"design_kp": float(d.kp), "design_bandwidth": float(robust.bandwidth(problem.system, d)),
+              "design_margin": f.design_margin, "dominance_passes": f.passes}
+    return row, design
+
+
+def cost(o: ParetoOptions, key: tuple[str, str, tuple[str, ...]]) -> float:
+    """A front's rough relative cost: its free variables times its states (β with υk, υc free is the dearest)."""
+    _, system, variables = key
+    return float(len(variables) * len(systems.get(system).states))
+
+
+def join(params: Params, o: ParetoOptions, parts: list[tuple[dict, dict]]) -> Fronts:
+    """The fronts (in :func:`fronts`' order) as one dataset."""
+    rows = [row for row, _ in parts]
+    design = [d for _, d in parts]
+    names = [f[0] for f in fronts(o)]
     meta = {"kp": ("N/m", "proportional gain k_p"), "bandwidth": ("rad/s", "bandwidth √(k_p/m_α)"),
             "margin_worst": ("1/s", "least worst-case margin over the other design variables"),
             "margin_certified": ("1/s", "worst-case margin of the point attaining it, by the certifying search"),
@@ -150,6 +163,9 @@ def whole(params: Params, o: ParetoOptions) -> Fronts:
                                                                      for n, lo, hi in o.uset.ranges)})
     return Fronts({"pareto": ds})
 
+
+#: the serial path (``whole(params, options)``) and, run by the compute stage, one task per front
+whole = Parts(fronts, front, join, cost)
 
 PARETO = Analysis("pareto", _options, identity=_identity, whole=whole, roles=("pareto",),
                   config_groups=("uncertainty",))
