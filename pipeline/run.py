@@ -172,8 +172,9 @@ def _compute_grid(resolved: Resolved, path: Path, clients=client) -> Path:
     progress = resolved.cluster.progress
     with clients(resolved.cluster) as c:
         try:
-            _run_blocks(c, sweep, gs, store, todo, progress, workers_write(resolved.cluster))
-            _derive(c, sweep, gs, store, progress)
+            derived = _Derived(c, sweep, gs, store, progress)
+            _run_blocks(c, sweep, gs, store, todo, progress, workers_write(resolved.cluster), derived)
+            derived.write(wait=True)
         except KeyboardInterrupt:
             done = total - len(store.missing())
             print(f"\ninterrupted: {done} of {total} blocks are kept in {path}; "
@@ -197,10 +198,18 @@ def _write_block(target: BlockTarget, block, kernel, options, system, base, axes
 
 
 def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progress: bool,
-                workers_write: bool = False) -> None:
+                workers_write: bool = False, derived: "_Derived | None" = None) -> None:
     """Every block on the cluster. With ``workers_write`` each block is written by the worker that
     computed it (its region is its own chunks), otherwise here; either way it is marked complete here,
-    once written, a batch of finished blocks at a time (an interrupted run keeps every block marked)."""
+    once written, a batch of finished blocks at a time (an interrupted run keeps every block marked).
+    A panel whose blocks are all marked has its derived results started (``derived``) at once."""
+    left = {p.name: 0 for p in sweep.panels}
+    for block in todo:
+        left[block.panel] += 1
+    lock = derived.lock if derived is not None else threading.Lock()
+    for p in sweep.panels:
+        if derived is not None and not left[p.name]:
+            derived.start(p)
     if not todo:
         return
     panels = {p.name: p for p in sweep.panels}
@@ -223,54 +232,76 @@ def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progre
                     for fut in batch:
                         block = futures[fut]
                         result = fut.result()
-                        written.append((block, result if fut in writes
-                                        else store.target(block.panel).write(block, result)))
+                        with lock:
+                            written.append((block, result if fut in writes
+                                            else store.target(block.panel).write(block, result)))
                 finally:
-                    store.mark(written)
+                    with lock:
+                        store.mark(written)
                 pbar.update(len(written))
+                if derived is not None:
+                    for block, _ in written:
+                        left[block.panel] -= 1
+                        if not left[block.panel]:
+                            derived.start(panels[block.panel])
+                    derived.write()
     finally:
         for fut in futures:
             fut.cancel()
 
 
-def _derive(c, sweep: Sweep, gs: dict[str, Grid], store: Store, progress: bool) -> None:
+class _Derived:
     """Results that need a panel's whole grid (e.g. refined boundaries), then the panel is whole; a panel
     already whole (none of its blocks recomputed, its derived results not damaged) is left as it is.
 
-    The panels' derived results are computed side by side (each panel's derive in a thread of its own
-    here, their tasks on the cluster: Fig. 27's four panels each refine their boundaries as one task), and
-    each is written, and its panel marked whole, here as soon as it is done (an interrupted run keeps it)."""
-    todo = [p for p in sweep.panels if not store.is_whole(p.name)]
-    lock = threading.Lock()                     # the store is read by the derives, written here
-    done: queue.Queue = queue.Queue()
+    Each panel's derive starts as soon as its grid is whole (:meth:`start`), in a thread of its own here,
+    its tasks on the cluster, while the other panels' blocks and derives still run (Fig. 27's four panels
+    each refine their boundaries in one task); what it derived is written, and the panel marked whole, here
+    (:meth:`write`), as soon as it is done (an interrupted run keeps it)."""
 
-    def derived(p: PanelSpec):
+    def __init__(self, c, sweep: Sweep, gs: dict[str, Grid], store: Store, progress: bool):
+        self.c, self.sweep, self.gs, self.store, self.progress = c, sweep, gs, store, progress
+        self.lock = threading.Lock()             # the store: read by the derives, written here
+        self.done: queue.Queue = queue.Queue()
+        self.running = 0
+
+    def start(self, p: PanelSpec) -> None:
+        with self.lock:
+            if self.store.is_whole(p.name):
+                return
+        self.running += 1
+        if p.kind.derive is None or not p.plane:
+            self.done.put((p, None, None))
+        else:   # a daemon thread: an interrupted run is not held by a derive waiting on the cluster
+            threading.Thread(target=self._derive, args=(p,), daemon=True).start()
+
+    def _derive(self, p: PanelSpec) -> None:
         def run(fn, tasks, desc):
-            return _map(c, fn, tasks, f"{sweep.figure} {desc}", progress)
+            return _map(self.c, fn, tasks, f"{self.sweep.figure} {desc}", self.progress)
 
         def read(var, panel=p.name):
-            with lock:
-                return store.read(panel, var)
+            with self.lock:
+                return self.store.read(panel, var)
 
         try:
-            done.put((p, p.kind.derive(run, gs[p.name], p.plane, p.options, read), None))
-        except BaseException as exc:            # noqa: BLE001 (raised again below, in this thread)
-            done.put((p, None, exc))
+            self.done.put((p, p.kind.derive(run, self.gs[p.name], p.plane, p.options, read), None))
+        except BaseException as exc:             # noqa: BLE001 (raised again in the thread that writes)
+            self.done.put((p, None, exc))
 
-    for p in todo:
-        if p.kind.derive is not None and p.plane:
-            # daemon threads: an interrupted run is not held by a derive waiting on the cluster
-            threading.Thread(target=derived, args=(p,), daemon=True).start()
-        else:
-            done.put((p, None, None))
-    for _ in todo:
-        p, ds, exc = done.get()
-        if exc is not None:
-            raise exc
-        with lock:
-            if ds is not None:
-                store.add(p.name, ds)
-            store.finish_panel(p.name)
+    def write(self, wait: bool = False) -> None:
+        """Write what the derives finished (with ``wait``: every derive started, as each finishes)."""
+        while self.running:
+            try:
+                p, ds, exc = self.done.get(block=wait)
+            except queue.Empty:
+                return
+            self.running -= 1
+            if exc is not None:
+                raise exc
+            with self.lock:
+                if ds is not None:
+                    self.store.add(p.name, ds)
+                self.store.finish_panel(p.name)
 
 
 def _map(c, fn, tasks: list[tuple], desc: str, progress: bool) -> list:

@@ -2,8 +2,9 @@
 path gives, bit for bit; a single part stays in this process; panels derive side by side (Fig. 27) as they did one
 after the other."""
 
-import dataclasses
+import threading
 import time
+import types
 from contextlib import contextmanager
 
 import numpy as np
@@ -90,19 +91,25 @@ def test_the_parts_path_joins_in_key_order_whatever_order_they_finish_in(tmp_pat
         assert run._side_by_side(c, tasks, [2, 0, 3, 1]) == [0, 1, 2, 3]
 
 
+class _Inline:
+    """A thread that runs its target at once, in the caller's thread: each panel's derive alone, one after another."""
+
+    def __init__(self, target, args=(), daemon=None):
+        self.target, self.args = target, args
+
+    def start(self):
+        self.target(*self.args)
+
+
 def test_panels_derived_side_by_side_equal_those_derived_one_after_the_other(tmp_path, monkeypatch):
-    parallel = open_complete(run.compute(api.resolve("fig27", [f"paths.outputs={tmp_path / 'par'}", "cluster=threads",
-                                                               "figure.resolution=6", *QUICK["fig27"]])))
-    # the serial reference: the same derive of every panel, one panel at a time (one thread at a time)
-    real = run._derive
-
-    def one_at_a_time(c, sweep, gs, store, progress):
-        for p in sweep.panels:
-            real(c, dataclasses.replace(sweep, panels=(p,)), gs, store, progress)
-
-    monkeypatch.setattr(run, "_derive", one_at_a_time)
-    serial = open_complete(run.compute(api.resolve("fig27", [f"paths.outputs={tmp_path / 'ser'}", "cluster=threads",
-                                                             "figure.resolution=6", *QUICK["fig27"]])))
+    over = ["cluster=threads", "figure.resolution=6", *QUICK["fig27"]]
+    started = []
+    real = run._Derived.start
+    monkeypatch.setattr(run._Derived, "start", lambda self, p: (started.append(p.name), real(self, p))[1])
+    parallel = open_complete(run.compute(api.resolve("fig27", [f"paths.outputs={tmp_path / 'par'}", *over])))
+    assert sorted(started) == ["pd_alpha", "pd_beta", "pid_alpha", "pid_beta"]
+    monkeypatch.setattr(run, "threading", types.SimpleNamespace(Thread=_Inline, Lock=threading.Lock))
+    serial = open_complete(run.compute(api.resolve("fig27", [f"paths.outputs={tmp_path / 'ser'}", *over])))
     assert list(parallel) == list(serial) == ["pd_alpha", "pd_beta", "pid_alpha", "pid_beta"]
     for name in serial:
         assert "boundary_x" in serial[name] and "nominal_boundary_x" in serial[name]
