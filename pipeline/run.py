@@ -8,7 +8,9 @@ the registry (:mod:`pipeline.analyses`), never decided by name.
 from __future__ import annotations
 
 import math
+import queue
 import sys
+import threading
 from pathlib import Path
 
 import yaml
@@ -16,6 +18,7 @@ from distributed import as_completed
 
 from . import analyses, identity
 from . import dataset as D
+from .analyses.parts import Parts
 from .cluster import client, workers_write
 from .grid import Grid
 from .progress import bar
@@ -63,8 +66,10 @@ def compute(resolved: Resolved, clients=client) -> Path:
 
 
 def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path, clients=client) -> Path:
-    """Analyses computed at once, no grid: one panel in this process (identification: no cluster),
-    several (Fig. 23's two branches) as one task each on the cluster, side by side."""
+    """Analyses computed at once, no grid. Each panel is one task, or one per part when its analysis
+    declares independent parts (:class:`pipeline.analyses.parts.Parts`: Fig. 28's fronts), joined here.
+    A single task runs in this process (identification: no cluster); several run side by side on the
+    cluster (Fig. 23's two branches, Fig. 28's fronts). Nothing is written until all are done."""
     name = resolved.sweep.figure
     digest = identity.digest(resolved.sweep)
     try:
@@ -76,17 +81,19 @@ def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path, clie
             print(f"{name}: {path}: {describe(exc.damage)}; recomputing it", flush=True)
     except StoreError:
         pass
-    groups, after = {}, []
-    if len(panels) > 1:
+    params = resolved.sweep.params
+    tasks = [(i, *task) for i, p in enumerate(panels) for task in _whole_tasks(p, params)]
+    if len(tasks) > 1:
         with clients(resolved.cluster) as c:
-            futures = [c.submit(p.kind.whole, resolved.sweep.params, p.options, pure=False) for p in panels]
-            try:
-                results = [f.result() for f in futures]
-            finally:
-                for f in futures:
-                    f.cancel()
+            done = _side_by_side(c, [(fn, args) for _, fn, args, _ in tasks],
+                                 sorted(range(len(tasks)), key=lambda t: -tasks[t][3]))
     else:
-        results = [panels[0].kind.whole(resolved.sweep.params, panels[0].options)]
+        done = [fn(*args) for _, fn, args, _ in tasks]
+    results = []
+    for i, p in enumerate(panels):
+        mine = [r for (j, *_), r in zip(tasks, done) if j == i]
+        results.append(p.kind.whole.join(params, p.options, mine) if isinstance(p.kind.whole, Parts) else mine[0])
+    groups, after = {}, []
     for p, result in zip(panels, results):
         for group, ds in result.groups.items():
             role = str(ds.attrs.get(D.ROLE, group))
@@ -100,6 +107,39 @@ def _compute_whole(resolved: Resolved, panels: list[PanelSpec], path: Path, clie
             print(f"{name}: {line}", flush=True)
     print(f"{name}: done, {path}", flush=True)
     return path
+
+
+def _whole_tasks(p: PanelSpec, params) -> list[tuple]:
+    """A whole panel's tasks ``(fn, args, cost)``: one per part of an analysis in parts, in key order,
+    with the part's rough relative cost; else one, of cost 1."""
+    whole = p.kind.whole
+    if isinstance(whole, Parts):
+        return [(whole.part, (params, p.options, key), whole.cost(p.options, key) if whole.cost else 1.0)
+                for key in whole.keys(p.options)]
+    return [(whole, (params, p.options), 1.0)]
+
+
+def _side_by_side(c, tasks: list[tuple], order: list[int]) -> list:
+    """``fn(*args)`` of every task on the cluster, started in ``order`` (the dearest first), results in
+    task order. No more tasks are in flight than the cluster has threads (at least two), so that each
+    starts on the first worker that is free rather than queued behind another on a busy one."""
+    slots = max(2, sum(c.nthreads().values()))
+    todo, results, running = list(order), [None] * len(tasks), {}
+    try:
+        pending = as_completed()
+        while todo or running:
+            while todo and len(running) < slots:
+                i = todo.pop(0)
+                fn, args = tasks[i]
+                fut = c.submit(fn, *args, pure=False)
+                running[fut] = i
+                pending.add(fut)
+            fut = next(pending)
+            results[running.pop(fut)] = fut.result()
+    finally:
+        for fut in running:
+            fut.cancel()
+    return results
 
 
 def _compute_grid(resolved: Resolved, path: Path, clients=client) -> Path:
@@ -132,8 +172,9 @@ def _compute_grid(resolved: Resolved, path: Path, clients=client) -> Path:
     progress = resolved.cluster.progress
     with clients(resolved.cluster) as c:
         try:
-            _run_blocks(c, sweep, gs, store, todo, progress, workers_write(resolved.cluster))
-            _derive(c, sweep, gs, store, progress)
+            derived = _Derived(c, sweep, gs, store, progress)
+            _run_blocks(c, sweep, gs, store, todo, progress, workers_write(resolved.cluster), derived)
+            derived.write(wait=True)
         except KeyboardInterrupt:
             done = total - len(store.missing())
             print(f"\ninterrupted: {done} of {total} blocks are kept in {path}; "
@@ -157,10 +198,18 @@ def _write_block(target: BlockTarget, block, kernel, options, system, base, axes
 
 
 def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progress: bool,
-                workers_write: bool = False) -> None:
+                workers_write: bool = False, derived: "_Derived | None" = None) -> None:
     """Every block on the cluster. With ``workers_write`` each block is written by the worker that
     computed it (its region is its own chunks), otherwise here; either way it is marked complete here,
-    once written, a batch of finished blocks at a time (an interrupted run keeps every block marked)."""
+    once written, a batch of finished blocks at a time (an interrupted run keeps every block marked).
+    A panel whose blocks are all marked has its derived results started (``derived``) at once."""
+    left = {p.name: 0 for p in sweep.panels}
+    for block in todo:
+        left[block.panel] += 1
+    lock = derived.lock if derived is not None else threading.Lock()
+    for p in sweep.panels:
+        if derived is not None and not left[p.name]:
+            derived.start(p)
     if not todo:
         return
     panels = {p.name: p for p in sweep.panels}
@@ -183,31 +232,76 @@ def _run_blocks(c, sweep: Sweep, gs: dict[str, Grid], store: Store, todo, progre
                     for fut in batch:
                         block = futures[fut]
                         result = fut.result()
-                        written.append((block, result if fut in writes
-                                        else store.target(block.panel).write(block, result)))
+                        with lock:
+                            written.append((block, result if fut in writes
+                                            else store.target(block.panel).write(block, result)))
                 finally:
-                    store.mark(written)
+                    with lock:
+                        store.mark(written)
                 pbar.update(len(written))
+                if derived is not None:
+                    for block, _ in written:
+                        left[block.panel] -= 1
+                        if not left[block.panel]:
+                            derived.start(panels[block.panel])
+                    derived.write()
     finally:
         for fut in futures:
             fut.cancel()
 
 
-def _derive(c, sweep: Sweep, gs: dict[str, Grid], store: Store, progress: bool) -> None:
+class _Derived:
     """Results that need a panel's whole grid (e.g. refined boundaries), then the panel is whole; a panel
-    already whole (none of its blocks recomputed, its derived results not damaged) is left as it is."""
-    for p in sweep.panels:
-        if store.is_whole(p.name):
-            continue
-        if p.kind.derive is not None and p.plane:
-            def run(fn, tasks, desc):
-                return _map(c, fn, tasks, f"{sweep.figure} {desc}", progress)
+    already whole (none of its blocks recomputed, its derived results not damaged) is left as it is.
 
-            def read(var, panel=p.name):
-                return store.read(panel, var)
+    Each panel's derive starts as soon as its grid is whole (:meth:`start`), in a thread of its own here,
+    its tasks on the cluster, while the other panels' blocks and derives still run (Fig. 27's four panels
+    each refine their boundaries in one task); what it derived is written, and the panel marked whole, here
+    (:meth:`write`), as soon as it is done (an interrupted run keeps it)."""
 
-            store.add(p.name, p.kind.derive(run, gs[p.name], p.plane, p.options, read))
-        store.finish_panel(p.name)
+    def __init__(self, c, sweep: Sweep, gs: dict[str, Grid], store: Store, progress: bool):
+        self.c, self.sweep, self.gs, self.store, self.progress = c, sweep, gs, store, progress
+        self.lock = threading.Lock()             # the store: read by the derives, written here
+        self.done: queue.Queue = queue.Queue()
+        self.running = 0
+
+    def start(self, p: PanelSpec) -> None:
+        with self.lock:
+            if self.store.is_whole(p.name):
+                return
+        self.running += 1
+        if p.kind.derive is None or not p.plane:
+            self.done.put((p, None, None))
+        else:   # a daemon thread: an interrupted run is not held by a derive waiting on the cluster
+            threading.Thread(target=self._derive, args=(p,), daemon=True).start()
+
+    def _derive(self, p: PanelSpec) -> None:
+        def run(fn, tasks, desc):
+            return _map(self.c, fn, tasks, f"{self.sweep.figure} {desc}", self.progress)
+
+        def read(var, panel=p.name):
+            with self.lock:
+                return self.store.read(panel, var)
+
+        try:
+            self.done.put((p, p.kind.derive(run, self.gs[p.name], p.plane, p.options, read), None))
+        except BaseException as exc:             # noqa: BLE001 (raised again in the thread that writes)
+            self.done.put((p, None, exc))
+
+    def write(self, wait: bool = False) -> None:
+        """Write what the derives finished (with ``wait``: every derive started, as each finishes)."""
+        while self.running:
+            try:
+                p, ds, exc = self.done.get(block=wait)
+            except queue.Empty:
+                return
+            self.running -= 1
+            if exc is not None:
+                raise exc
+            with self.lock:
+                if ds is not None:
+                    self.store.add(p.name, ds)
+                self.store.finish_panel(p.name)
 
 
 def _map(c, fn, tasks: list[tuple], desc: str, progress: bool) -> list:
