@@ -1774,6 +1774,17 @@ def _g(kind, u, gf, gi, p0, P, c, q, H, tv):
     return tv[0] if kind == ZERO_HOPF else tv[1]
 
 
+@njit(cache=True, inline="always")
+def _illinois(a, ga, b, gb, s, gs, side):
+    """One update of the Illinois regula falsi's bracket [a, b] (values ga, gb) by the new iterate s (value gs):
+    (a, ga, b, gb, side), the retained end's value halved when the same side is kept twice."""
+    if gs * gb < 0:
+        return b, gb, s, gs, 0
+    if side == -1:
+        ga *= 0.5
+    return a, ga, s, gs, -1
+
+
 @njit(cache=True)
 def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
     """The zero of test function ``kind`` between curve points u0 and u1 (regula falsi, Illinois, on the
@@ -1814,15 +1825,7 @@ def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
         s_out = s
         if gs == 0 or abs(b - a) < 1e-13 * max(1.0, abs(s1)):
             break
-        if gs * gb < 0:
-            a, ga = b, gb
-            b, gb = s, gs
-            side = 0
-        else:
-            b, gb = s, gs
-            if side == -1:
-                ga *= 0.5
-            side = -1
+        a, ga, b, gb, side = _illinois(a, ga, b, gb, s, gs, side)
         if abs(b - a) < 1e-12 * abs(s1):
             break
     return True
@@ -1862,15 +1865,7 @@ def _locate_gains(u0, u1, kind, gf, gi, p0, out, iters):
             out[k] = u[k]
         if gs == 0 or abs(b - a) < 1e-13 * max(1.0, span):
             break
-        if gs * gb < 0:
-            a, ga = b, gb
-            b, gb = w, gs
-            side = 0
-        else:
-            b, gb = w, gs
-            if side == -1:
-                ga *= 0.5
-            side = -1
+        a, ga, b, gb, side = _illinois(a, ga, b, gb, w, gs, side)
         if abs(b - a) < 1e-12 * span:
             break
     return 1
