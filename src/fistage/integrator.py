@@ -608,7 +608,7 @@ def flow(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, 
     columns are the internal derivative of one and the same discrete flow. The state is advanced once for
     all columns (:func:`_columns_step`), each column by the very operations of its own run of
     :func:`integrate`, so whenever every run finishes the numbers are those of the runs one column at a
-    time (tests/test_integrator.py). δ is renormalised after every step, log‖δ‖ summed over all of them
+    time (tests/test_cycles.py). δ is renormalised after every step, log‖δ‖ summed over all of them
     (in the natural units ``scale``): the propagated vector is exp(Σ log‖δ‖)·δ_final. x is sampled at
     ``ts`` into ``out``. With no columns, one plain run. Returns (status, accepted steps, rejected steps,
     x(t_end), Φ·D0); NaN unless finished (a step with any non-finite δ number is rejected, a zero or
@@ -904,13 +904,20 @@ def _lane_end(system, verdict, lane, nxt, w, V, P, y0, atol, t_end, ts, out, h0,
         _lane_start(system, nxt, lane, V, P, y0, atol, t_end, ts, out, h0, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
         return nxt + 1, w
     w -= 1
+    _lane_move(V, _ROWS, lane, w, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
+    return nxt, w
+
+
+@njit(cache=True, inline="always")
+def _lane_move(V, rows, lane, w, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ):
+    """The last lane in use, ``w``, moves into lane ``lane`` (its first ``rows`` rows of V and its per-lane
+    state), and lane ``w`` is left empty."""
     if lane != w:
-        for row in range(_ROWS):
+        for row in range(rows):
             V[_ix(row, lane)] = V[_ix(row, w)]
         T[lane], HMIN[lane], ISAMP[lane], ACC[lane] = T[w], HMIN[w], ISAMP[w], ACC[w]
         REJ[lane], LASTREJ[lane], TRAJ[lane] = REJ[w], LASTREJ[w], TRAJ[w]
     TRAJ[w] = -1
-    return nxt, w
 
 
 # --- The lanes' step on AVX2 vectors ---------------------------------------------------------------------------
@@ -1331,13 +1338,8 @@ def _tlane_end(system, verdict, lane, nxt, w, V, P, y0, d0, scale, atol, t_end, 
                      LASTREJ, TRAJ, LOGS, ICP)
         return nxt + 1, w
     w -= 1
-    if lane != w:
-        for row in range(_TROWS):
-            V[_ix(row, lane)] = V[_ix(row, w)]
-        T[lane], HMIN[lane], ISAMP[lane], ACC[lane] = T[w], HMIN[w], ISAMP[w], ACC[w]
-        REJ[lane], LASTREJ[lane], TRAJ[lane] = REJ[w], LASTREJ[w], TRAJ[w]
-        LOGS[lane], ICP[lane] = LOGS[w], ICP[w]
-    TRAJ[w] = -1
+    LOGS[lane], ICP[lane] = LOGS[w], ICP[w]
+    _lane_move(V, _TROWS, lane, w, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ)
     return nxt, w
 
 
