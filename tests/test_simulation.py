@@ -317,8 +317,16 @@ def test_the_ensemble_in_lanes_equals_one_trajectory_after_the_other_bit_for_bit
         lanes, each = integrator.integrate_many(*args), integrator.integrate_each(*args)
         for a, b in zip(lanes, each):
             np.testing.assert_array_equal(a, b)
-        for a, b in zip(integrator.integrate_lanes(*args, False), each):    # libm's exp, one lane at a time
+        # libm's exp and pow, one lane at a time: both flags passed, so this is the specialisation integrate_many
+        # runs (an omitted flag is another argument type to numba: the whole kernel compiled again, ≈ 26 s of CPU)
+        for a, b in zip(integrator.integrate_lanes(*args, False, False), each):
             np.testing.assert_array_equal(a, b)
+        assert len(integrator.integrate_lanes.signatures) == 1, integrator.integrate_lanes.signatures
+        short = list(args)                           # fewer than 4 states: refused (samples go four states at a time)
+        short[2] = np.ascontiguousarray(k.y0[:, :3])
+        with pytest.raises(ValueError, match="fewer than 4 states"):
+            integrator.integrate_lanes(*short, False, False)
+        assert len(integrator.integrate_lanes.signatures) == 1, integrator.integrate_lanes.signatures
         budget = max(int(np.median(each[2].sum(axis=1))), 1)
         if m > integrator.LANES and max_steps:
             assert {integrator.FINISHED, integrator.DIVERGED} <= set(each[1].tolist())

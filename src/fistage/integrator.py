@@ -384,6 +384,17 @@ def _sample(ts, out, isample, t, h, y, f0, ynew, f1):
         isample += 1
     return isample
 
+@njit(cache=True, inline="always")
+def _accepted(system, P, ts, out, isample, t, h, y, f0, ynew, f1):
+    """An accepted step [t, t + h] from y to ``ynew``: f1 = f(ynew), the samples on it (:func:`_sample`), then
+    y = ynew and f0 = f1. Returns (the next sample's index, t + h)."""
+    kernels.rhs(system, ynew, P, f1)
+    isample = _sample(ts, out, isample, t, h, y, f0, ynew, f1)
+    for i in range(y.shape[0]):
+        y[i] = ynew[i]
+        f0[i] = f1[i]
+    return isample, t + h
+
 
 @njit(cache=True)
 def workspace(n, s, tangent):
@@ -442,12 +453,7 @@ def integrate(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_
             if verdict != RETRY:
                 return verdict, accepted, rejected, t, log_sum
             continue
-        kernels.rhs(system, ynew, P, f1)
-        isample = _sample(ts, out, isample, t, h, y, f0, ynew, f1)
-        t = t + h
-        for i in range(n):
-            y[i] = ynew[i]
-            f0[i] = f1[i]
+        isample, t = _accepted(system, P, ts, out, isample, t, h, y, f0, ynew, f1)
         accepted += 1
         if tangent:
             norm = 0.0
@@ -659,12 +665,7 @@ def flow(system, P, y0, t_end, ts, out, atol, rtol, h0, hmax, max_steps, i_eps, 
             if verdict != RETRY:
                 return verdict, accepted, rejected, y_end, phi
             continue
-        kernels.rhs(system, ynew, P, f1)
-        isample = _sample(ts, out, isample, t, h, y, f0, ynew, f1)
-        t = t + h
-        for i in range(n):
-            y[i] = ynew[i]
-            f0[i] = f1[i]
+        isample, t = _accepted(system, P, ts, out, isample, t, h, y, f0, ynew, f1)
         accepted += 1
         for c in range(m):
             norm = 0.0
@@ -1148,11 +1149,38 @@ def _vstep_rodas4_full(system, V, A, C, B, E, gamma, rtol, chain, last, unit_err
         _vstep(kernels.BETA, V, A, C, B, E, gamma, rtol, 6, 6, chain, last, unit_error, LANES, w, fast_exp, fast_pow)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _lane_samples(V, lane, ts, flat, q, isample, t, h, t1, n):
+    """The samples of lane ``lane``'s trajectory ``q`` at ``ts[q]`` on its accepted step [t, t1 = t + h] from
+    ``isample`` on, into ``flat`` (the samples (m, len ts, n) as one row), by the cubic Hermite interpolation of
+    :func:`_sample`: each sample's four weights as there, then the states four at a time (F4: states 0…3 and,
+    for n > 4, n−4…n−1, the states in both computed twice alike; 4 ≤ n ≤ _NMAX, which :func:`integrate_lanes` checks),
+    the same operations per state. Returns the next sample's index."""
+    g = n - 4                                      # the second group's first state (0: one group)
+    y, f0 = vec4.gather(V, _ix(_OY, lane), LANES), vec4.gather(V, _ix(_OF0, lane), LANES)
+    yn, f1 = vec4.gather(V, _ix(_OYN, lane), LANES), vec4.gather(V, _ix(_OF1, lane), LANES)
+    yg, f0g = vec4.gather(V, _ix(_OY + g, lane), LANES), vec4.gather(V, _ix(_OF0 + g, lane), LANES)
+    yng, f1g = vec4.gather(V, _ix(_OYN + g, lane), LANES), vec4.gather(V, _ix(_OF1 + g, lane), LANES)
+    while isample < ts.shape[1] and ts[q, isample] <= t1:
+        th = (ts[q, isample] - t) / h                # cubic Hermite on [t, t + h]
+        h00 = (1 + 2 * th) * (1 - th) ** 2
+        h10 = th * (1 - th) ** 2
+        h01 = th * th * (3 - 2 * th)
+        h11 = th * th * (th - 1)
+        at = (q * ts.shape[1] + isample) * n
+        vec4.store(flat, at, h00 * y + h10 * h * f0 + h01 * yn + h11 * h * f1)
+        if g > 0:
+            vec4.store(flat, at + g, h00 * yg + h10 * h * f0g + h01 * yng + h11 * h * f1g)
+        isample += 1
+    return isample
+
+
 @njit(cache=True, _nrt=False, error_model="numpy")
 def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound,
-                     deps_bound, A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, fast_exp,
-                     fast_pow, V, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ):
-    """The ensemble loop in lanes (see the comment above :data:`LANES`); V and the per-lane arrays are work space."""
+                     deps_bound, A, C, B, E, gamma, out, flat, status, steps, t_reached, chain, last, unit_error,
+                     fast_exp, fast_pow, V, T, HMIN, ISAMP, ACC, REJ, LASTREJ, TRAJ):
+    """The ensemble loop in lanes (see the comment above :data:`LANES`); ``flat`` is ``out`` as one row (the
+    same memory); V and the per-lane arrays are work space."""
     m, n = y0.shape
     s = B.shape[0]
     nxt = 0
@@ -1216,17 +1244,8 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
             t = T[lane]
             t1 = t + h
             isample = ISAMP[lane]
-            while isample < ts.shape[1] and ts[q, isample] <= t1:
-                th = (ts[q, isample] - t) / h            # cubic Hermite on [t, t + h]
-                h00 = (1 + 2 * th) * (1 - th) ** 2
-                h10 = th * (1 - th) ** 2
-                h01 = th * th * (3 - 2 * th)
-                h11 = th * th * (th - 1)
-                for i in range(n):
-                    out[q, isample, i] = (h00 * V[_ix(_OY + i, lane)] + h10 * h * V[_ix(_OF0 + i, lane)]
-                                          + h01 * V[_ix(_OYN + i, lane)] + h11 * h * V[_ix(_OF1 + i, lane)])
-                isample += 1
-            ISAMP[lane] = isample
+            if isample < ts.shape[1] and ts[q, isample] <= t1:
+                ISAMP[lane] = _lane_samples(V, lane, ts, flat, q, isample, t, h, t1, n)
             T[lane] = t1
             for i in range(n):
                 V[_ix(_OY + i, lane)] = V[_ix(_OYN + i, lane)]
@@ -1242,12 +1261,13 @@ def _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, 
 
 @njit(cache=True)
 def integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
-                    A, C, B, E, gamma, fast_exp=False, fast_pow=False):
+                    A, C, B, E, gamma, fast_exp, fast_pow):
     """:func:`integrate_each` (same arguments, same results bit for bit) with :data:`LANES` trajectories
     advanced together; with ``fast_exp`` the friction law's exponential four lanes at a time
     (:func:`fistage.vec4.vexp_fma`: only where :func:`fistage.vec4.exp_is_libm`, which keeps every bit), with
     ``fast_pow`` the controller's err^{−1/4} likewise (:func:`fistage.vec4.vpow_fma`: only where
-    :func:`fistage.vec4.pow_is_libm`)."""
+    :func:`fistage.vec4.pow_is_libm`). Both flags are required: an omitted one is another argument type to numba,
+    and the whole kernel would be compiled again for it."""
     m, n = y0.shape
     s = B.shape[0]
     out = np.empty((m, ts.shape[1], n))
@@ -1256,10 +1276,13 @@ def integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i
     t_reached = np.empty(m)
     if n > _NMAX or s > _SMAX or P.shape[1] != kernels.N_PARAMS:
         raise ValueError("integrate_lanes: too many states or stages for a lane")
+    if n < 4:
+        raise ValueError("integrate_lanes: fewer than 4 states (a lane's samples are stored four states at a time)")
     chain, last, unit_error = shortcuts(A, B, E)
     L = LANES
     _integrate_lanes(system, P, y0, t_end, ts, atol, rtol, h0, hmax, max_steps, i_eps, i_deps, eps_bound, deps_bound,
-                     A, C, B, E, gamma, out, status, steps, t_reached, chain, last, unit_error, fast_exp, fast_pow,
+                     A, C, B, E, gamma, out, out.reshape(out.size), status, steps, t_reached, chain, last, unit_error,
+                     fast_exp, fast_pow,
                      np.zeros(_ROWS * L), np.zeros(L), np.zeros(L), np.zeros(L, np.int64), np.zeros(L, np.int64),
                      np.zeros(L, np.int64), np.zeros(L, np.bool_), np.full(L, -1, np.int64))
     return out, status, steps, t_reached

@@ -9,8 +9,9 @@ code. Every operation is the element-wise IEEE operation of the scalar code, rou
 does: ``+ − × ÷`` with F4 or float operands (a float is broadcast), unary −, ``abs``, :func:`vmax`
 (Python's ``max(a, b)``: b if b > a else a), :func:`sign` (1, −1 or 0, 0 for NaN), :func:`vexp`
 (the same libm ``exp`` per element), :func:`vsqrt`, :func:`load` / :func:`store` of four consecutive
-array elements. Besides, glibc's exp and pow computed on the four lanes at once (:func:`vexp_fma`,
-:func:`vpow_fma`: the same numbers where :func:`exp_is_libm`, :func:`pow_is_libm` find them so at run time).
+array elements, :func:`gather` of four at a stride. Besides, glibc's exp and pow computed on the four
+lanes at once (:func:`vexp_fma`, :func:`vpow_fma`: the same numbers where :func:`exp_is_libm`,
+:func:`pow_is_libm` find them so at run time).
 """
 
 from __future__ import annotations
@@ -201,6 +202,25 @@ def store(typingctx, arr, i, x):
         builder.store(args[2], builder.bitcast(ptr, _VEC.as_pointer()), align=8)
         return context.get_dummy_value()
     return types.void(arr, i, x), codegen
+
+
+@intrinsic
+def gather(typingctx, arr, i, stride):
+    """Elements i, i + stride, i + 2·stride, i + 3·stride of a contiguous float64 array, as one F4 (no bounds
+    check: the caller's indices)."""
+    if not (isinstance(arr, types.Array) and arr.dtype == types.float64 and isinstance(i, types.Integer)
+            and isinstance(stride, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        at, step = args[1], context.cast(builder, args[2], signature.args[2], signature.args[1])
+        v = ir.Constant(_VEC, ir.Undefined)
+        for j in range(4):
+            v = builder.insert_element(v, builder.load(builder.gep(ary.data, [at])), ir.Constant(ir.IntType(32), j))
+            at = builder.add(at, step)
+        return v
+    return F4(arr, i, stride), codegen
 
 
 @njit(inline="always")
@@ -787,5 +807,5 @@ def pow_is_libm(exponents: tuple[float, ...] = POW_EXPONENTS, samples: int = 1 <
     return ok
 
 
-__all__ = ["F4", "load", "store", "splat", "lane", "vmax", "where_gt", "sign", "vexp", "vexp_fma", "exp_is_libm",
-           "vpow_fma", "pow_is_libm", "vsqrt"]
+__all__ = ["F4", "load", "store", "gather", "splat", "lane", "vmax", "where_gt", "sign", "vexp", "vexp_fma",
+           "exp_is_libm", "vpow_fma", "pow_is_libm", "vsqrt"]
