@@ -92,16 +92,23 @@ def test_closed_form_last_hurwitz_determinant_equals_the_hurwitz_matrix_determin
         assert hopf._hurwitz_last(b, m, H) == pytest.approx(hopf._hurwitz_det(b, m, order, H), abs=1e-12 * scale)
 
 
-def test_results_built_without_init_equal_those_built_by_it():
-    """hopf._built (the instance dict filled at once) gives the objects the dataclasses' __init__ gives."""
-    sp = ("double_hopf", 1.0, 2.0, 3.0, 0)
-    assert hopf._built(hopf.SpecialPoint, *sp) == hopf.SpecialPoint(*sp)
-    arrays = [np.arange(3.0) + k for k in range(5)] + [("left_box", "closed"), np.ones((3, 3)), np.zeros((3, 3))]
-    a, b = hopf._built(hopf.Curve, *arrays), hopf.Curve(*arrays)
-    assert type(a) is type(b) and vars(a).keys() == vars(b).keys()
-    assert all(vars(a)[k] is vars(b)[k] for k in vars(b))
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        a.x = None
+def test_the_objects_a_result_builds_equal_those_its_init_builds():
+    """A result's Curve and SpecialPoint objects, built from the compiled driver's output with their instance
+    dicts filled at once (hopf._unpack), are the objects the dataclasses' __init__ makes of the same fields:
+    the same type, the same instance dict (fields in order, the very objects), equal, and frozen."""
+    pl = hopf.plane("beta", Params(ki=0.0, vr=0.005), "kp", "kd", (1e3, 1e7, 1.0, 1e4))
+    result = hopf.continue_hopf_along(pl, "kd", 2e4, 61)
+    assert result.curves and result.special
+    for obj in (*result.curves, *result.special):
+        twin = type(obj)(**vars(obj))
+        names = [f.name for f in dataclasses.fields(obj)]
+        assert type(obj) is type(twin) and list(vars(obj)) == list(vars(twin)) == names
+        assert all(vars(obj)[k] is vars(twin)[k] for k in vars(twin))
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            obj.x = None
+    for s in result.special:                   # Python's own scalars, as __init__ is given them by the reference
+        assert s == hopf.SpecialPoint(**vars(s))
+        assert [type(v) for v in vars(s).values()] == [str, float, float, float, int]
 
 
 @pytest.mark.parametrize("system", [systems.ALPHA, systems.BETA])
@@ -555,3 +562,72 @@ def test_compiled_driver_with_many_seeds_skips_them_as_the_reference_does(system
     ok = np.isfinite(bx)
     seeds = list(zip(bx[ok], by[ok]))
     assert_same_result(hopf.continue_hopf(pl, seeds), hopf.continue_hopf_reference(pl, seeds))
+
+
+def assert_identical_result(got, want):
+    """Two HopfResults hold the same curves, values, ends and special points to the bit."""
+    assert (got.plane, got.wref, got.skipped) == (want.plane, want.wref, want.skipped)
+    assert len(got.curves) == len(want.curves)
+    for a, b in zip(got.curves, want.curves):
+        assert a.ends == b.ends
+        for f in ("x", "y", "omega", "l1", "boundary", "u", "t"):
+            va, vb = getattr(a, f), getattr(b, f)
+            assert va.dtype == vb.dtype and va.shape == vb.shape and va.tobytes() == vb.tobytes(), f
+    assert [dataclasses.astuple(s) for s in got.special] == [dataclasses.astuple(s) for s in want.special]
+
+
+@pytest.mark.parametrize("system,base,x,y,box,along,at,options", DRIVER_PLANES)
+def test_the_one_call_seed_line_gives_the_seed_lines_curves_to_the_bit(system, base, x, y, box, along, at, options):
+    """continue_hopf_along (the seed line, the seeds' coordinates and the continuation in one compiled call)
+    against continue_hopf on seeds_by_bisection's seeds: the same numbers, not merely close ones."""
+    pl = hopf.plane(system, base, x, y, box)
+    for num, l1 in ((61, True), (61, False), (241, True)):
+        assert_identical_result(hopf.continue_hopf_along(pl, along, at, num, options=options, l1=l1),
+                                hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, along, at, num=num), options, l1=l1))
+
+
+def test_the_one_call_seed_line_on_a_linear_axis_and_along_x():
+    """The seed line along the plane's x axis, and along a linear axis (the seeds' other way through the
+    plane's coordinates), against the seed line through Python."""
+    for log, (x, y, box) in itertools.product(((True, False), (False, True), (False, False)),
+                                              (("kp", "kd", (1e3, 1e7, 1.0, 1e4)), ("kd", "kp", (1.0, 1e4, 1e3, 1e7)))):
+        pl = hopf.plane("beta", Params(ki=0.0), x, y, box, log)
+        seeds = hopf.seeds_by_bisection(pl, "kd", 2e4, num=61)
+        assert len(seeds) == 2
+        assert_identical_result(hopf.continue_hopf_along(pl, "kd", 2e4, 61), hopf.continue_hopf(pl, seeds))
+
+
+def test_the_one_call_seed_line_rejects_what_the_seed_line_rejects():
+    pl = hopf.plane("beta", Params(ki=0.0), "kp", "kd", (1e3, 1e7, 1.0, 1e4))
+    with pytest.raises(ValueError, match="along must be"):
+        hopf.continue_hopf_along(pl, "ki", 2e4)
+    with pytest.raises(ValueError, match="outside the box"):
+        hopf.continue_hopf_along(pl, "kd", 1e9)
+    with pytest.raises(ValueError, match="h0"):
+        hopf.continue_hopf_along(pl, "kd", 2e4, options=hopf.ContinuationOptions(h0=1.0))
+    # a line with no change of the stability flag: no seed
+    small = hopf.plane("beta", Params(ki=0.0), "kp", "kd", (1e3, 1.1e3, 100.0, 200.0))
+    assert not hopf.seeds_by_bisection(small, "kd", 1.05e3, num=61)
+    with pytest.raises(ValueError, match="no seed given"):
+        hopf.continue_hopf_along(small, "kd", 1.05e3, 61)
+
+
+def test_a_results_curves_are_built_when_first_read_and_equal_the_eager_ones():
+    """continue_hopf's result builds its curves and special points from the compiled driver's flat output
+    when they are first read: the same objects as built at once (HopfResult's __init__), kept once built;
+    the dataclass's equality, repr and asdict see them."""
+    pl = hopf.plane("beta", Params(ki=0.0, vr=0.005), "kp", "kd", (1e3, 1e7, 1.0, 1e4))
+    lazy = hopf.continue_hopf_along(pl, "kd", 2e4, 61)
+    assert "curves" not in vars(lazy) and "special" not in vars(lazy)
+    special = lazy.special
+    assert "curves" in vars(lazy) and lazy.special is special and lazy.curves is lazy.curves
+    eager = hopf.HopfResult(lazy.plane, lazy.curves, lazy.special, lazy.wref, lazy.skipped)
+    assert_identical_result(lazy, eager)
+    assert len(special) == 3 and {s.kind for s in special} == {"double_hopf", "generalized_hopf"}
+    fresh = hopf.continue_hopf_along(pl, "kd", 2e4, 61)
+    assert repr(fresh) == repr(eager)                               # repr reads the fields
+    assert dataclasses.asdict(hopf.continue_hopf_along(pl, "kd", 2e4, 61))["wref"] == eager.wref
+    with pytest.raises(AttributeError, match="no attribute 'curve'"):
+        lazy.curve
+    with pytest.raises(AttributeError):
+        object.__new__(hopf.HopfResult).curves                    # nothing to build from

@@ -68,7 +68,7 @@ its sign does not.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
@@ -1571,16 +1571,30 @@ class HopfResult:
     skipped: int             # seeds already on a traced curve (or not converging)
 
 
-def _built(cls, *values):
-    """``cls(*values)`` for :class:`Curve`, :class:`SpecialPoint` and :class:`HopfResult` (frozen dataclasses
-    with no ``__post_init__``), their instance dict filled at once: the same object as their ``__init__``
-    makes, which sets each field through ``object.__setattr__`` (≈ 0.3 µs a field)."""
-    obj = object.__new__(cls)
-    obj.__dict__.update(zip(_FIELDS[cls], values))
-    return obj
+class _FromPacked:
+    """``HopfResult.curves`` and ``.special`` of a result :func:`continue_hopf` made: built from its compiled
+    driver's output (``_packed``: the buffer and its head as floats, :func:`_packed`) when first read, and
+    kept in the instance dict. A non-data descriptor: a result made by ``__init__`` has both in its dict,
+    which is looked up first, so this is reached only while they are not set."""
+
+    __slots__ = ("second",)
+
+    def __init__(self, second: bool):
+        self.second = second
+
+    def __get__(self, obj, cls=None):
+        if obj is None:
+            return self
+        d = obj.__dict__
+        packed = d.get("_packed")
+        if packed is None:
+            raise AttributeError(f"{type(obj).__name__!r} object has no attribute "
+                                 f"{'special' if self.second else 'curves'!r}")
+        d["curves"], d["special"] = curves, special = _unpack(*packed)
+        return special if self.second else curves
 
 
-_FIELDS = {cls: tuple(f.name for f in fields(cls)) for cls in (Curve, SpecialPoint, HopfResult)}
+HopfResult.curves, HopfResult.special = _FromPacked(False), _FromPacked(True)
 
 
 # -- the compiled driver: one seed to one curve, one curve to its test functions and special points ---
@@ -2017,21 +2031,24 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
     l1 = np.full(n, np.nan)
     rest = np.empty(n, np.bool_)
     tv = np.empty((n, 2))
-    ui = np.empty(3)              # the point and its values copied in and out: no array views per point
-    vi = np.empty(3)
     ti = np.empty(2)
     fr = _l1_friction(p0)         # the friction's part of l1, when the plane's axes do not move it (gi[4])
+    for k in range(p0.shape[0]):
+        P[k] = p0[k]              # only the two axis slots change along the curve (:func:`_set_axes`)
     for i in range(n):
-        for k in range(3):
-            ui[k] = cu[i, k]
-        _xyw(ui, gf, vi)
-        _params_at(ui[0], ui[1], gf, gi, p0, P)          # the packed parameters there, for both
-        rest[i] = _test_at(P, vi[2], gf, gi, c, q, H, ti)
-        for k in range(3):
-            xyw[i, k] = vi[k]
+        # the packed parameters at the point (as _params_at), and its (x, y, ω) from the same axis values
+        # (as _xyw, which is exactly on the box's edge when the point is)
+        X, Y = cu[i, 0], cu[i, 1]
+        x, y = _axis(X, 0, gf), _axis(Y, 1, gf)
+        om = omega_of(cu[i, 2], gf)
+        _set_axes(x, y, gf, gi, P)
+        rest[i] = _test_at(P, om, gf, gi, c, q, H, ti)
+        xyw[i, 0] = gf[0] if X == 0.0 else (gf[1] if X == 1.0 else x)
+        xyw[i, 1] = gf[2] if Y == 0.0 else (gf[3] if Y == 1.0 else y)
+        xyw[i, 2] = om
         tv[i, 0], tv[i, 1] = ti[0], ti[1]
         if with_l1:
-            l1[i] = _l1_with(gi[0], gi[1] != 0, P, vi[2], fr if gi[4] else _l1_friction(P))
+            l1[i] = _l1_with(gi[0], gi[1] != 0, P, om, fr if gi[4] else _l1_friction(P))
     kinds = np.empty(3 * n, np.int64)
     spu = np.empty((3 * n, 3))
     spv = np.empty((3 * n, 3))
@@ -2109,18 +2126,23 @@ def _rows(a, need):
     return b
 
 
+#: floats at the head of :func:`_continue`'s output: curves, points, special points, ω_ref, seeds given
+#: (then the rest of its head, :func:`_packed`)
+HEAD = 5
+
+
 @njit(cache=True)
-def _continue(XY, gf, gi, p0, fo, io, with_l1, cap):
+def _continue(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out):
     """The whole continuation of :func:`continue_hopf` in one compiled call: every seed (internal
-    coordinates, rows of XY) to its curve by :func:`_trace_seed` (skipped near a curve already
-    traced), then every curve's values and special points by :func:`_finish`.
+    coordinates, rows of XY; ``n_given`` the seeds given, inside the box or not) to its curve by
+    :func:`_trace_seed` (skipped near a curve already traced), then every curve's values and special
+    points by :func:`_finish`. gf is not written (ω_ref is set in a copy by the first seed with a
+    complex pair).
 
     io[2] is max_points; the trace buffers hold ``cap`` points per direction and grow (×8, up to
     max_points, kept for the later seeds) when they, not max_points, end a curve: the curve is traced
-    again. ω_ref is set in gf by the first seed with a complex pair. Returns (U, T, XYW, L1, REST,
-    starts, ends, sp_kind, sp_xyw, sp_curve): curve i is rows starts[i]:starts[i + 1] of the
-    per-point arrays (internal u, tangents, (x, y, ω), l1, boundary flag), ends[i] its end codes;
-    the special points _finish located, curve after curve (KINDS indices, their (x, y, ω), curve)."""
+    again. Writes one float array into ``out`` (:func:`_packed`: its return value)."""
+    gf = gf.copy()
     max_points = io[2]
     iw = io.copy()
     n_seeds = XY.shape[0]
@@ -2150,41 +2172,97 @@ def _continue(XY, gf, gi, p0, fo, io, with_l1, cap):
             ends[nc, 0], ends[nc, 1] = e0, e1
             nc += 1
             starts[nc] = total
-    # one float and one integer array out (numba unpickles a dtype for every array it returns):
-    # floats U, T, XYW (3 per point each), L1, then the special points' (x, y, ω); REST as bytes at the
-    # integer array's end (a bool view of them is the boundary flag, no comparison needed)
-    fl = np.empty(10 * total + 9 * total)
+    return _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, iw, with_l1, out)
+
+
+@njit(cache=True)
+def _continue_along(k, fixed, num, span, rtol, gf, gi, p0, fo, io, with_l1, cap, out):
+    """:func:`seeds_by_bisection`'s seed line (internal axis k, the other at ``fixed``) and :func:`_continue`
+    from its seeds in one compiled call. The seeds take the way they take through Python: the bracket
+    midpoints to the plane's coordinate (as seeds_by_bisection), kept inside the box and back to internal
+    coordinates (as _setup), by the same operations. Writes _continue's output into ``out`` and returns what
+    it returns; when there is no seed, or none inside the box, only the HEAD floats (the seeds given, out[4],
+    0 or −1) and HEAD."""
+    mid = np.empty(num)
+    found = _bisect_line(k, fixed, num, span, rtol, gf, gi, p0, mid)
+    lo, hi = gf[2 * k], gf[2 * k + 1]
+    log = gf[4 + k] > 0.5
+    scale = gf[G_LX + k]                         # ln(hi/lo), as math.log(hi / lo)
+    XY = np.empty((found, 2))
+    n = 0
+    for i in range(found):
+        v = lo * np.exp(mid[i] * scale) if log else lo + mid[i] * (hi - lo)
+        if lo <= v <= hi:
+            XY[n, k] = np.log(v / lo) / scale if log else (v - lo) / (hi - lo)
+            XY[n, 1 - k] = fixed
+            n += 1
+    if n == 0:
+        out[:HEAD] = 0.0
+        out[4] = 0 if found == 0 else -1
+        return HEAD
+    return _continue(XY[:n], found, gf, gi, p0, fo, io, with_l1, cap, out)
+
+
+@njit(cache=True)
+def _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, io, with_l1, out):
+    """The traced curves (rows starts[i]:starts[i + 1] of U, T; end codes ends[i]) with their values and
+    special points (:func:`_finish`), written into the float array ``out`` (given by the caller: numba
+    unpickles a dtype for every array it returns). First its head, h floats that Python reads as one list:
+    the HEAD floats nc, total, found (the special points _finish located), ω_ref, n_given; the curves'
+    starts (nc + 1) and end codes (2 per curve), the special points' kinds (KINDS indices), curves and
+    (x, y, ω) (3 each), integers as floats (exact). Then the points' arrays, total floats each: x, y, ω, l1;
+    then U and T (3 per point: internal u, unit tangents); then the boundary flags as bytes (total of
+    them, in (total + 7) // 8 floats: a bool view of them is the flag). Returns h, or minus the length
+    ``out`` needs when it is shorter (nothing written)."""
     rest_all = np.zeros(total, np.uint8)
-    XYW = fl[6 * total:9 * total].reshape((total, 3))
-    fl[:3 * total] = U[:total].ravel()
-    fl[3 * total:6 * total] = T[:total].ravel()
+    xyw_all = np.empty((total, 3))
+    l1_all = np.empty(total)
     sp_kind = np.empty(3 * total, np.int64)
     sp_curve = np.empty(3 * total, np.int64)
     sp_xyw = np.empty((3 * total, 3))
     found = 0
     for ci in range(nc):
         a, b = starts[ci], starts[ci + 1]
-        xyw, l1, rest, kinds, _, spv = _finish(U[a:b], T[a:b], gf, gi, p0, with_l1, fo[4], iw[1])
-        XYW[a:b] = xyw
-        fl[9 * total + a:9 * total + b] = l1
+        xyw, l1, rest, kinds, _, spv = _finish(U[a:b], T[a:b], gf, gi, p0, with_l1, fo[4], io[1])
+        xyw_all[a:b] = xyw
+        l1_all[a:b] = l1
         for i in range(b - a):
             rest_all[a + i] = 1 if rest[i] else 0
         for j in range(kinds.shape[0]):
             sp_kind[found], sp_curve[found] = kinds[j], ci
             sp_xyw[found] = spv[j]
             found += 1
-    fl[10 * total:10 * total + 3 * found] = sp_xyw[:found].ravel()
-    # integers: nc, total, found, starts (nc + 1), ends (2 per curve), sp_kind, sp_curve (found each), then
-    # REST's bytes (total of them, in (total + 7) // 8 integers)
-    head = 3 + nc + 1 + 2 * nc + 2 * found
-    it = np.zeros(head + (total + 7) // 8, np.int64)
-    it[0], it[1], it[2] = nc, total, found
-    it[3:4 + nc] = starts[:nc + 1]
-    it[4 + nc:4 + 3 * nc] = ends[:nc].ravel()
-    it[4 + 3 * nc:4 + 3 * nc + found] = sp_kind[:found]
-    it[4 + 3 * nc + found:head] = sp_curve[:found]
-    it.view(np.uint8)[8 * head:8 * head + total] = rest_all
-    return fl[:10 * total + 3 * found], it
+    h = HEAD + 3 * nc + 1 + 5 * found
+    nb = (total + 7) // 8
+    need = h + 10 * total + nb
+    if need > out.shape[0]:
+        return -need
+    out[0], out[1], out[2], out[3], out[4] = nc, total, found, gf[G_WREF], n_given
+    o = HEAD
+    for i in range(nc + 1):
+        out[o + i] = starts[i]
+    o += nc + 1
+    for i in range(nc):
+        out[o + 2 * i], out[o + 2 * i + 1] = ends[i, 0], ends[i, 1]
+    o += 2 * nc
+    for j in range(found):
+        out[o + j] = sp_kind[j]
+        out[o + found + j] = sp_curve[j]
+        for k in range(3):
+            out[o + 2 * found + 3 * j + k] = sp_xyw[j, k]
+    o = h
+    for i in range(total):
+        out[o + i] = xyw_all[i, 0]
+        out[o + total + i] = xyw_all[i, 1]
+        out[o + 2 * total + i] = xyw_all[i, 2]
+        out[o + 3 * total + i] = l1_all[i]
+        for k in range(3):
+            out[o + 4 * total + 3 * i + k] = U[i, k]
+            out[o + 7 * total + 3 * i + k] = T[i, k]
+    o += 10 * total
+    out[o:o + nb] = 0.0
+    out[o:o + nb].view(np.uint8)[:total] = rest_all
+    return h
 
 
 # -- the Python side --------------------------------------------------------------------------------------
@@ -2221,20 +2299,12 @@ def seeds_by_bisection(pl: Plane, along: str, at: float, num: int = 241, rtol: f
     """Points (x, y) where the stability flag changes along the axis ``along`` (x or y) of the box,
     the other parameter fixed at ``at``: ``num`` samples (spaced as the axis), each sign change
     bisected on the Routh–Hurwitz flag to ``rtol`` (the corrector takes it from there)."""
-    if along not in (pl.x, pl.y):
-        raise ValueError(f"along must be {pl.x!r} or {pl.y!r} (got {along!r})")
-    k = 0 if along == pl.x else 1
-    lo, hi = pl.box[2 * k], pl.box[2 * k + 1]
-    olo, ohi = pl.box[2 * (1 - k)], pl.box[2 * (1 - k) + 1]
-    if not (min(olo, ohi) <= at <= max(olo, ohi)):
-        raise ValueError(f"{pl.y if k == 0 else pl.x}={at:g} lies outside the box [{olo:g}, {ohi:g}]")
+    k, fixed, span, at = _line(pl, along, at)
     gf, gi, p0 = pl.packed
-    at = float(at)
-    # Plane.to_internal and from_internal on Python floats (a few values: numpy's per-call cost dominates)
-    fixed = math.log(at / olo) / math.log(ohi / olo) if pl.log[1 - k] else (at - olo) / (ohi - olo)
-    span = abs(math.log(hi / lo)) if pl.log[k] else abs(hi - lo) / max(abs(lo), abs(hi))
     out = np.empty(num)
     found = _bisect_line(k, fixed, int(num), span, float(rtol), gf, gi, p0, out)
+    lo, hi = pl.box[2 * k], pl.box[2 * k + 1]
+    # Plane.from_internal on Python floats (a few values: numpy's per-call cost dominates)
     if pl.log[k]:
         scale = math.log(hi / lo)
         mid = [lo * math.exp(u * scale) for u in out[:found].tolist()]
@@ -2243,15 +2313,31 @@ def seeds_by_bisection(pl: Plane, along: str, at: float, num: int = 241, rtol: f
     return [(v, at) if k == 0 else (at, v) for v in mid]
 
 
+def _line(pl: Plane, along: str, at: float):
+    """The seed line of :func:`seeds_by_bisection`, checked: (k, the other axis's internal coordinate, the
+    span :func:`_bisect_line` scales its brackets by, ``at`` as a float)."""
+    if along not in (pl.x, pl.y):
+        raise ValueError(f"along must be {pl.x!r} or {pl.y!r} (got {along!r})")
+    k = 0 if along == pl.x else 1
+    lo, hi = pl.box[2 * k], pl.box[2 * k + 1]
+    olo, ohi = pl.box[2 * (1 - k)], pl.box[2 * (1 - k) + 1]
+    if not (min(olo, ohi) <= at <= max(olo, ohi)):
+        raise ValueError(f"{pl.y if k == 0 else pl.x}={at:g} lies outside the box [{olo:g}, {ohi:g}]")
+    at = float(at)
+    # Plane.to_internal on a Python float
+    fixed = math.log(at / olo) / math.log(ohi / olo) if pl.log[1 - k] else (at - olo) / (ohi - olo)
+    span = abs(math.log(hi / lo)) if pl.log[k] else abs(hi - lo) / max(abs(lo), abs(hi))
+    return k, fixed, span, at
+
+
 def _buffers(cap: int):
     """cu, ct (2·cap + 2 rows) and fu, ft (cap + 1 rows) for :func:`_trace_seed`, in one allocation."""
     buf = np.empty((6 * cap + 6, 3))
     return buf[:2 * cap + 2], buf[2 * cap + 2:4 * cap + 4], buf[4 * cap + 4:5 * cap + 5], buf[5 * cap + 5:]
 
 
-def _setup(pl: Plane, seeds, options: ContinuationOptions | None):
-    """The checked options, the seeds inside the box in internal coordinates, and the packed plane
-    (gf with ω_ref unset, gi, p0) and options (fo, io) of the compiled driver."""
+def _checked(options: ContinuationOptions | None):
+    """The options (the defaults for None), checked, and packed for the compiled driver as (fo, io)."""
     o = options or DEFAULT_OPTIONS
     known = _CHECKED.get(id(o))
     if known is None or known[0] is not o:
@@ -2261,9 +2347,14 @@ def _setup(pl: Plane, seeds, options: ContinuationOptions | None):
         if len(_CHECKED) > 8:
             _CHECKED.clear()
         known = _CHECKED[id(o)] = (o, fo, io)          # the compiled driver reads them, never writes
-    _, fo, io = known
+    return known
+
+
+def _setup(pl: Plane, seeds, options: ContinuationOptions | None):
+    """The checked options, the seeds inside the box in internal coordinates, and the packed plane
+    (gf with ω_ref unset: the compiled driver sets it in a copy, gi, p0) and options (fo, io)."""
+    o, fo, io = _checked(options)
     gf, gi, p0 = pl.packed
-    gf = gf.copy()                              # ω_ref (0 there): set by the first seed with a complex pair
     # the internal coordinates of the seeds inside the box (Plane.to_internal, on Python floats: a few
     # seeds; ln(x_max/x_min), ln(y_max/y_min) as gf holds them)
     (lx, ly), (x0, x1, y0, y1) = pl.log, pl.box
@@ -2295,36 +2386,117 @@ def continue_hopf(pl: Plane, seeds, options: ContinuationOptions | None = None, 
     Lyapunov coefficient at every point and locates the generalized Hopf points.
 
     One compiled call (:func:`_continue`) does the tracing and the values along the curves; the
-    same numbers as :func:`continue_hopf_reference`, which drives the same kernels from Python."""
+    same numbers as :func:`continue_hopf_reference`, which drives the same kernels from Python. The
+    result's curves and special points are built from its flat arrays when first read."""
     o, n_seeds, XY, gf, gi, p0, fo, io = _setup(pl, seeds, options)
-    fl, it = _continue(np.array(XY), gf, gi, p0, fo, io, bool(l1), min(o.max_points, 2048))
-    if gf[G_WREF] <= 0:
+    XY = np.array(XY)
+    out = np.empty(OUT_FLOATS)
+    h = _continue(XY, n_seeds, gf, gi, p0, fo, io, bool(l1), min(o.max_points, 2048), out)
+    if h < 0:                                   # the buffer was short: again into one that holds it
+        out = np.empty(-h)
+        h = _continue(XY, n_seeds, gf, gi, p0, fo, io, bool(l1), min(o.max_points, 2048), out)
+    return _result(pl, out, out[:h].tolist())
+
+
+def continue_hopf_along(pl: Plane, along: str, at: float, num: int = 241, rtol: float = 1e-3,
+                        options: ContinuationOptions | None = None, *, l1: bool = True) -> HopfResult:
+    """``continue_hopf(pl, seeds_by_bisection(pl, along, at, num, rtol), options, l1=l1)`` in one compiled
+    call (:func:`_continue_along`): the seed line, the seeds' internal coordinates and the continuation.
+    The same numbers to the bit (the seeds take the same way through the plane's coordinates)."""
+    k, fixed, span, at = _line_of(pl, along, at)
+    o, fo, io = _checked(options)
+    gf, gi, p0 = pl.packed
+    out = np.empty(OUT_FLOATS)
+    h = _continue_along(k, fixed, int(num), span, float(rtol), gf, gi, p0, fo, io, bool(l1),
+                        min(o.max_points, 2048), out)
+    if h < 0:                                   # the buffer was short: again into one that holds it
+        out = np.empty(-h)
+        h = _continue_along(k, fixed, int(num), span, float(rtol), gf, gi, p0, fo, io, bool(l1),
+                            min(o.max_points, 2048), out)
+    head = out[:h].tolist()
+    if head[4] <= 0:
+        if head[4] == 0:
+            raise ValueError("no seed given: the stability flag does not change along "
+                             f"{along} at {pl.y if k == 0 else pl.x}={at:g}")
+        raise ValueError(f"no seed inside the box {pl.x} ∈ [{pl.box[0]:g}, {pl.box[1]:g}], "
+                         f"{pl.y} ∈ [{pl.box[2]:g}, {pl.box[3]:g}]")
+    return _result(pl, out, head)
+
+
+#: floats of the output buffer the compiled driver is first given (≈ 800 curve points; a longer output
+#: gets a buffer of its size and the call again, the same numbers)
+OUT_FLOATS = 8192
+
+
+def _line_of(pl: Plane, along: str, at):
+    """:func:`_line`, kept for the last few planes and lines asked (a plane is frozen: the line is a function
+    of its fields, along and at)."""
+    if type(at) is not float:
+        return _line(pl, along, at)
+    key = (id(pl), along, at)
+    known = _LINES.get(key)
+    if known is None or known[0] is not pl:
+        line = _line(pl, along, at)
+        if len(_LINES) > 16:
+            _LINES.clear()
+        known = _LINES[key] = (pl, line)
+    return known[1]
+
+
+#: lines of :func:`_line_of`: (id of the plane, along, at) → (the plane, _line's answer)
+_LINES: dict = {}
+
+
+def _result(pl: Plane, out: np.ndarray, head: list) -> HopfResult:
+    """The :class:`HopfResult` of :func:`_continue`'s output (``out``, its head as floats), its curves and
+    special points built from it when first read (:class:`_FromPacked`)."""
+    wref = head[3]
+    if wref <= 0:
         raise ValueError("no seed converged onto a Hopf curve inside the box")
-    # the arrays _continue packs (U, T, XYW, L1, REST, then the special points; ints: counts, starts, ends,
-    # kinds, curves), taken per curve straight from fl as views (a few numpy calls per curve)
-    nc, total, found = it[:3].tolist()
-    head = 4 + 3 * nc + 2 * found
-    ints = it[:head].tolist()
-    starts, ends = ints[3:4 + nc], ints[4 + nc:4 + 3 * nc]
-    sp_kind, sp_curve = ints[4 + 3 * nc:4 + 3 * nc + found], ints[4 + 3 * nc + found:]
-    sp_xyw = fl[10 * total:].tolist()
-    rest = it.view(np.bool_)[8 * head:8 * head + total]                 # REST's bytes, as flags
-    ox, ot, ow = 3 * total, 6 * total, 9 * total                         # T, XYW, L1
+    result = object.__new__(HopfResult)
+    result.__dict__.update(plane=pl, wref=wref, skipped=int(head[4]) - int(head[0]), _packed=(out, head))
+    return result
+
+
+#: ENDS and KINDS by their codes, looked up with the codes as floats (2.0 finds 2's entry)
+_ENDS_OF, _KINDS_OF = dict(enumerate(ENDS)), dict(enumerate(KINDS))
+
+
+def _unpack(out: np.ndarray, head: list):
+    """The curves and special points of :func:`_continue`'s output (``out``, its head as floats, see
+    :func:`_packed`), the curves' arrays views of it: per curve seven slices, and the objects' instance
+    dicts filled at once: the objects their ``__init__`` makes (frozen dataclasses with no ``__post_init__``,
+    whose ``__init__`` sets each field through ``object.__setattr__``, ≈ 0.3 µs a field)."""
+    h = len(head)
+    nc, total, found = int(head[0]), int(head[1]), int(head[2])
+    o = HEAD + nc + 1                                 # the end codes, then the special points'
+    ok, oc, ov = o + 2 * nc, o + 2 * nc + found, o + 2 * nc + 2 * found
+    ut = out[h + 4 * total:h + 10 * total].reshape(2 * total, 3)                # U, then T
+    rest = out[h + 10 * total:].view(np.bool_)                          # the boundary flags' bytes
+    new = object.__new__
     curves, special = [], []
     for ci in range(nc):
-        a, b = starts[ci], starts[ci + 1]
-        e = (ENDS[ends[2 * ci]], ENDS[ends[2 * ci + 1]])
-        x0, x1 = ot + 3 * a, ot + 3 * b
-        curves.append(_built(Curve, fl[x0:x1:3], fl[x0 + 1:x1:3], fl[x0 + 2:x1:3], fl[ow + a:ow + b],
-                             rest[a:b], e, fl[3 * a:3 * b].reshape(b - a, 3),
-                             fl[ox + 3 * a:ox + 3 * b].reshape(b - a, 3)))
-        pts = [_built(SpecialPoint, "bogdanov_takens", *fl[ot + 3 * k:ot + 3 * k + 3].tolist(), ci)
+        a, b = int(head[HEAD + ci]), int(head[HEAD + ci + 1])
+        e = (_ENDS_OF[head[o + 2 * ci]], _ENDS_OF[head[o + 2 * ci + 1]])
+        c = new(Curve)
+        c.__dict__.update({"x": out[h + a:h + b], "y": out[h + total + a:h + total + b],
+                           "omega": out[h + 2 * total + a:h + 2 * total + b],
+                           "l1": out[h + 3 * total + a:h + 3 * total + b], "boundary": rest[a:b], "ends": e,
+                           "u": ut[a:b], "t": ut[total + a:total + b]})
+        curves.append(c)
+        pts = [("bogdanov_takens", *out[h + k:h + 3 * total:total].tolist())
                for k, end in ((a, e[0]), (b - 1, e[1])) if end == "bogdanov_takens"]
-        pts += [_built(SpecialPoint, KINDS[sp_kind[j]], *sp_xyw[3 * j:3 * j + 3], ci)
-                for j in range(found) if sp_curve[j] == ci]
-        special += [s for s in pts if not any(s.kind == t.kind and _close(s.x, t.x) and _close(s.y, t.y)
-                                              for t in special)]
-    return _built(HopfResult, pl, tuple(curves), tuple(special), float(gf[G_WREF]), n_seeds - len(curves))
+        pts += [(_KINDS_OF[head[ok + j]], *head[ov + 3 * j:ov + 3 * j + 3])
+                for j in range(found) if head[oc + j] == ci]
+        if pts:
+            keep = []
+            for kind, x, y, w in pts:
+                if not any(kind == t.kind and _close(x, t.x) and _close(y, t.y) for t in special):
+                    sp = new(SpecialPoint)
+                    sp.__dict__.update({"kind": kind, "x": x, "y": y, "omega": w, "curve": ci})
+                    keep.append(sp)
+            special += keep
+    return tuple(curves), tuple(special)
 
 
 def continue_hopf_reference(pl: Plane, seeds, options: ContinuationOptions | None = None, *,
@@ -2332,6 +2504,7 @@ def continue_hopf_reference(pl: Plane, seeds, options: ContinuationOptions | Non
     """:func:`continue_hopf` driven from Python, seed after seed and curve after curve (the
     reference its compiled driver is tested against)."""
     o, n_seeds, XY, gf, gi, p0, fo, io = _setup(pl, seeds, options)
+    gf = gf.copy()                              # ω_ref (0 there): set by the first seed with a complex pair
     io = io.copy()                              # its max_points slot is set to the buffers' size below
     others, starts = np.empty((0, 3)), np.zeros(1, np.int64)
     curves_u = []
