@@ -112,17 +112,23 @@ class Shared:
     """One cluster for many figures in one process (``python -m pipeline.figures``): called like
     :func:`client`, it starts a cluster the first time a config asks for one and hands the same client
     to every later figure with that cluster config (the progress setting aside); :meth:`close` (or
-    leaving a ``with`` block) closes them all."""
+    leaving a ``with`` block) closes them all. Figures computed side by side in threads may call it at
+    once: a cluster is started once. ``started_hook(client)`` is called on every cluster it starts."""
 
-    def __init__(self):
+    def __init__(self, started_hook=None):
         self._stack = ExitStack()
         self._clients: dict[str, Client] = {}
+        self._lock = threading.Lock()
+        self._hook = started_hook
 
     @contextmanager
     def __call__(self, cfg: ClusterConfig):
         key = repr({k: v for k, v in dataclasses.asdict(cfg).items() if k != "progress"})
-        if key not in self._clients:
-            self._clients[key] = self._stack.enter_context(client(cfg))
+        with self._lock:
+            if key not in self._clients:
+                self._clients[key] = self._stack.enter_context(client(cfg))
+                if self._hook is not None:
+                    self._hook(self._clients[key])
         yield self._clients[key]
 
     @property

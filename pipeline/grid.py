@@ -11,6 +11,7 @@ This module runs on the workers: it imports NumPy, the physics and the dataset's
 from __future__ import annotations
 
 import ast
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,17 @@ import numpy as np
 from fistage.params import Params, names
 
 from .dataset import CASE
+
+#: ``ast.parse`` is not safe in threads on CPython 3.11: its AST constructor keeps one recursion-depth count per
+#: interpreter, and two threads parsing at once can end one of them in ``SystemError: AST constructor recursion
+#: depth mismatch``. Figures computed side by side (``pipeline.figures``) resolve configs and digest code in threads.
+_PARSING = threading.Lock()
+
+
+def parse(source: str, mode: str = "exec") -> ast.AST:
+    """``ast.parse``, one thread at a time (:data:`_PARSING`; also held to compile an AST object)."""
+    with _PARSING:
+        return ast.parse(source, mode=mode)
 
 PARAM_NAMES = names()
 
@@ -37,7 +49,7 @@ def parse_expression(text: str) -> ast.Expression:
     """Arithmetic on parameter names and numbers only, e.g. ``fC * 6.5 / 5.1``; exponents are
     numeric constants of modest size."""
     try:
-        tree = ast.parse(str(text), mode="eval")
+        tree = parse(str(text), mode="eval")
     except SyntaxError:
         raise ExpressionError(f"not an arithmetic expression: {text!r}") from None
     for node in ast.walk(tree):
@@ -60,7 +72,9 @@ def parse_expression(text: str) -> ast.Expression:
 def evaluate(text: str, values: dict):
     """The value of a derived expression, broadcasting over array-valued parameters."""
     tree = parse_expression(text)
-    return eval(compile(tree, "<derived>", "eval"), {"__builtins__": {}}, dict(values))  # noqa: S307 (checked AST)
+    with _PARSING:                            # compiling an AST object converts it back: the same count
+        code = compile(tree, "<derived>", "eval")
+    return eval(code, {"__builtins__": {}}, dict(values))  # noqa: S307 (checked AST)
 
 
 def point_params(fields: dict, derived: dict[str, str] | None = None) -> Params:

@@ -27,6 +27,7 @@ import numpy as np
 
 from . import conf, dataset
 from .analyses import base
+from .grid import parse
 from .spec import PanelSpec, Resolved, Sweep, resolve
 
 PROJECT = ("fistage", "pipeline")
@@ -35,7 +36,7 @@ PROJECT = ("fistage", "pipeline")
 @functools.lru_cache(maxsize=None)
 def _module_digest(name: str) -> str:
     """sha256 of a module's code without its comments and docstrings."""
-    tree = ast.parse(inspect.getsource(sys.modules[name]))
+    tree = parse(inspect.getsource(sys.modules[name]))
     for node in ast.walk(tree):
         body = getattr(node, "body", None)
         if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body
@@ -50,7 +51,7 @@ def _imports(name: str) -> set[str]:
     module = sys.modules[name]
     is_pkg = hasattr(module, "__path__")
     out = set()
-    for node in ast.parse(inspect.getsource(module)).body:
+    for node in parse(inspect.getsource(module)).body:
         if isinstance(node, ast.Import):
             out |= {a.name for a in node.names if a.name.split(".")[0] in PROJECT}
         elif isinstance(node, ast.ImportFrom):
@@ -142,19 +143,45 @@ def digest(sweep: Sweep) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+#: the shipped configs resolved so far: (figure, stamp of the config files) → Resolved or None; filled by
+#: :func:`shipped`, or handed over by :func:`adopt` (``pipeline.figures`` gives its plotting process those it
+#: resolved, so that no process composes one twice)
+_SHIPPED: dict = {}
+_UNSEEN = object()
+
+
+def _stamp() -> tuple:
+    return tuple((str(p), p.stat().st_mtime_ns) for p in sorted(conf.conf_dir().rglob("*.yaml")))
+
+
 def shipped(figure: str) -> Resolved | None:
-    """The shipped config of a figure, resolved (None if there is no such figure config); cached
-    until a config file changes."""
-    where = conf.conf_dir()
-    stamp = tuple((str(p), p.stat().st_mtime_ns) for p in sorted(where.rglob("*.yaml")))
-    return _shipped(figure, stamp)
+    """The shipped config of a figure, resolved (None if there is no such figure config); kept until a
+    config file changes."""
+    key = (figure, _stamp())
+    found = _SHIPPED.get(key, _UNSEEN)        # one look-up: another thread may clear the dict meanwhile
+    if found is not _UNSEEN:
+        return found
+    found = resolve(conf.compose([f"figure={figure}"])) if figure in conf.figures() else None
+    if len(_SHIPPED) >= 64:
+        _SHIPPED.clear()
+    _SHIPPED[key] = found
+    return found
 
 
-@functools.lru_cache(maxsize=64)
-def _shipped(figure: str, stamp: tuple) -> Resolved | None:
-    if figure not in conf.figures():
-        return None
-    return resolve(conf.compose([f"figure={figure}"]))
+def known(figures) -> dict:
+    """What :func:`shipped` holds for these figures at the config files as they are (for :func:`adopt`)."""
+    stamp = _stamp()
+    found = {(f, stamp): _SHIPPED.get((f, stamp), _UNSEEN) for f in figures}
+    return {k: v for k, v in found.items() if v is not _UNSEEN}
+
+
+def adopt(entries: dict, composed: dict | None = None) -> None:
+    """Take shipped configs resolved elsewhere (:func:`known`), and ``composed`` — figure → the config resolved
+    from ``figure=<name>`` and no other override, which is the shipped one — at the config files as they are."""
+    _SHIPPED.update(entries)
+    if composed:
+        stamp = _stamp()
+        _SHIPPED.update({(f, stamp): r for f, r in composed.items()})
 
 
 def store_stem(resolved: Resolved) -> str:

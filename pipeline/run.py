@@ -7,6 +7,7 @@ the registry (:mod:`pipeline.analyses`), never decided by name.
 
 from __future__ import annotations
 
+import contextvars
 import math
 import queue
 import sys
@@ -272,8 +273,9 @@ class _Derived:
         self.running += 1
         if p.kind.derive is None or not p.plane:
             self.done.put((p, None, None))
-        else:   # a daemon thread: an interrupted run is not held by a derive waiting on the cluster
-            threading.Thread(target=self._derive, args=(p,), daemon=True).start()
+        else:   # a daemon thread: an interrupted run is not held by a derive waiting on the cluster; it runs
+            # in this thread's context (pipeline.figures tells by it which figure its output belongs to)
+            threading.Thread(target=contextvars.copy_context().run, args=(self._derive, p), daemon=True).start()
 
     def _derive(self, p: PanelSpec) -> None:
         def run(fn, tasks, desc):
@@ -291,9 +293,11 @@ class _Derived:
     def write(self, wait: bool = False) -> None:
         """Write what the derives finished (with ``wait``: every derive started, as each finishes)."""
         while self.running:
-            try:
-                p, ds, exc = self.done.get(block=wait)
+            try:   # a wait in short steps: an interrupt raised in this thread (not the main one) gets through
+                p, ds, exc = self.done.get(timeout=0.1) if wait else self.done.get(block=False)
             except queue.Empty:
+                if wait:
+                    continue
                 return
             self.running -= 1
             if exc is not None:

@@ -81,9 +81,15 @@ def test_no_module_imports_in_a_circle():
     assert not cycles, " | ".join(" → ".join(c) for c in cycles)
 
 
+#: the one function-level import kept on purpose: the plotting process's entry imports the plot stage (and
+#: matplotlib with it) there, so that the computing process never does (tests/test_onepass.py checks that)
+DEFERRED = {("pipeline.figures", "pipeline.plot")}
+
+
 def test_no_function_level_import_of_project_code():
     _, inner = graph()
-    assert not inner, inner
+    assert not [i for i in inner if i[:2] not in DEFERRED], inner
+    assert {i[:2] for i in inner} == DEFERRED          # the exception still exists where it is named
 
 
 def test_the_physics_imports_nothing_from_the_pipeline():

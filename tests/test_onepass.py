@@ -1,11 +1,14 @@
 """Several figures in one process (``pipeline.figures``, ``make figures``), and workers writing their own
 blocks: the same stores, byte for byte, as the per-figure Hydra apps writing every block in the client."""
 
+import concurrent.futures
+import dataclasses
 import os
 import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -58,6 +61,12 @@ def test_one_process_gives_the_stores_of_per_figure_runs_that_write_every_block_
     for fig in ("fig03", "fig12"):
         (png,) = (one / "figures").glob(f"{fig}*.png")
         assert png.stat().st_size > 0
+    # the two figures ran side by side (--overlap's default), their lines in the order named
+    lines = [x for x in out.splitlines() if x.startswith(("fig03:", "fig12:")) and " plot " not in x
+             and ": wrote " not in x]
+    assert lines[0].startswith("fig03:") and lines[-1].startswith("fig12:")
+    first = next(i for i, x in enumerate(lines) if x.startswith("fig12:"))
+    assert all(x.startswith("fig12:") for x in lines[first:]), lines
     again = run("pipeline.figures", "fig03", "fig12", f"paths.outputs={one}", *common)
     assert "fig03: cached" in again and "fig12: cached" in again and "dask:" not in again   # no cluster at all
 
@@ -130,3 +139,264 @@ def test_fig23s_two_branches_side_by_side_on_worker_processes_equal_the_in_proce
     (name,) = a
     fa, fb = data_files(a[name]), data_files(b[name])
     assert fa.keys() == fb.keys() and [k for k in fa if fa[k] != fb[k]] == []
+
+
+# -- figures side by side (pipeline.figures --overlap) ------------------------------------------------------------
+
+def _fake(names, whole=()):
+    """Resolved configs as compute_all reads them: a figure's name, and whether a panel is computed whole."""
+    from types import SimpleNamespace as NS
+    return [NS(sweep=NS(figure=n, panels=[NS(kind=NS(whole=object() if n in whole else None))])) for n in names]
+
+
+def test_figures_side_by_side_print_in_the_order_named_start_whole_ones_first_and_never_exceed_the_overlap(
+        monkeypatch, capsys):
+    import threading
+    names = ["f1", "f2", "f3", "f4", "f5"]
+    resolved = _fake(names, whole=("f4",))
+    started, live, most, lock = [], [0], [0], threading.Lock()
+    took = {"f1": 0.6, "f2": 0.05, "f3": 0.3, "f4": 0.4, "f5": 0.05}
+
+    def compute(r, clusters):
+        with lock:
+            started.append(r.sweep.figure)
+            live[0] += 1
+            most[0] = max(most[0], live[0])
+        for k in range(3):
+            print(f"{r.sweep.figure}: line {k}", flush=True)
+            time.sleep(took[r.sweep.figure] / 3)
+        with lock:
+            live[0] -= 1
+
+    monkeypatch.setattr(figures, "_compute_one", compute)
+    done = []
+    figures.compute_all(resolved, None, 2, done.append)
+    out = capsys.readouterr().out.splitlines()
+    assert out == [f"{n}: line {k}" for n in names for k in range(3)]     # the order named, whole figures' lines too
+    assert started[0] == "f4" and sorted(started) == names                 # the figure computed whole first
+    assert most[0] == 2 and sorted(done) == list(range(5))
+    assert figures.start_order(resolved) == [3, 0, 1, 2, 4]
+
+
+def test_a_failing_figure_side_by_side_starts_no_more_lets_the_running_end_and_is_raised(monkeypatch, capsys):
+    resolved = _fake(["f1", "f2", "f3", "f4"])
+    ended = []
+
+    def compute(r, clusters):
+        if r.sweep.figure == "f1":
+            time.sleep(0.05)
+            raise ValueError("f1 broke")
+        time.sleep(0.4)
+        ended.append(r.sweep.figure)
+
+    monkeypatch.setattr(figures, "_compute_one", compute)
+    done = []
+    with pytest.raises(ValueError, match="f1 broke"):
+        figures.compute_all(resolved, None, 2, done.append)
+    assert ended == ["f2"] and done == [1]                 # f2 (running) ended and was drawn; f3, f4 never started
+
+
+def test_ctrl_c_while_figures_run_side_by_side_interrupts_every_running_figure(monkeypatch):
+    import _thread
+    resolved = _fake(["f1", "f2", "f3"])
+    seen = []
+
+    def compute(r, clusters):
+        try:
+            t0, pressed = time.time(), False
+            while time.time() - t0 < 30:        # a figure waiting on the cluster, in short steps
+                time.sleep(0.01)
+                if r.sweep.figure == "f2" and time.time() - t0 > 0.3 and not pressed:
+                    _thread.interrupt_main()     # Ctrl-C: the main thread's KeyboardInterrupt
+                    pressed = True
+        except KeyboardInterrupt:
+            seen.append(r.sweep.figure)
+            raise
+
+    monkeypatch.setattr(figures, "_compute_one", compute)
+    t0 = time.time()
+    with pytest.raises(KeyboardInterrupt):
+        figures.compute_all(resolved, None, 2, lambda i: None)
+    assert sorted(seen) == ["f1", "f2"] and time.time() - t0 < 10      # both running ones, none started after
+
+
+def test_held_lines_come_out_as_last_drawn_and_busy_time_counts_overlaps_once():
+    text = "\r\x1b[Afig05 grid:   0%\rfig05 grid:  50%\rfig05 grid: 100%\n\n\nfig05: done\n"
+    assert figures._final_states(text) == "fig05 grid: 100%\nfig05: done\n"
+    tasks = [("a", 0.0, 2.0), ("a", 1.0, 3.0), ("a", 5.0, 6.0), ("b", 2.0, 8.0)]
+    assert figures.busy(tasks, 0.0, 10.0, ["a", "b"]) == {"a": 4.0, "b": 6.0}
+    assert figures.busy(tasks, 2.5, 5.5, ["a", "b", "c"]) == {"a": 1.0, "b": 3.0, "c": 0.0}
+
+
+def _blocks_of(out: Path, fig: str) -> tuple[int, int]:
+    """(blocks marked done, blocks) of the figure's store, (0, 0) while there is none to read."""
+    try:
+        (path,) = (out / "data").glob(f"{fig}-*.zarr")
+        done = zarr.open_group(str(path), mode="r")["_progress"]
+        marks = [np.asarray(done[k][...]) for k in done.array_keys() if k.startswith("completed_")]
+        return int(sum(m.sum() for m in marks)), int(sum(m.size for m in marks))
+    except Exception:
+        return 0, 0
+
+
+def test_ctrl_c_on_two_figures_side_by_side_keeps_both_and_the_rerun_resumes_to_the_serial_stores(tmp_path):
+    serial, out = tmp_path / "serial", tmp_path / "out"
+    figs = ["fig03", "fig10"]
+    run("pipeline.figures", *figs, "--overlap", "1", f"paths.outputs={serial}", *SERIAL, *LONG)
+    args = [sys.executable, "-m", "pipeline.figures", *figs, f"paths.outputs={out}", "cluster=threads", *LONG]
+    proc = subprocess.Popen(args, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    while (min(_blocks_of(out, f)[0] for f in figs) < 3 and proc.poll() is None and time.time() - t0 < 300):
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweeps ended before they could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    kept = {f: _blocks_of(out, f) for f in figs}
+    assert all(3 <= k < n for k, n in kept.values()), kept             # both were running, both kept their blocks
+    assert err.count("blocks are kept in") == 2, err
+    rerun = run("pipeline.figures", *figs, f"paths.outputs={out}", "cluster=threads", *LONG)
+    for f in figs:
+        assert f"{f}: resuming, {kept[f][0]} of {kept[f][1]} blocks already stored" in rerun
+    a, b = stores(out), stores(serial)
+    assert list(a) == list(b) and len(a) == 2
+    for name in a:
+        fa, fb = data_files(a[name]), data_files(b[name])
+        assert fa.keys() == fb.keys() and [k for k in fa if fa[k] != fb[k]] == []
+
+
+def test_the_output_comparison_finds_a_changed_value_a_missing_array_and_an_unfinished_store(tmp_path, capsys):
+    from pipeline import compare
+
+    def make(out, value=1.5, extra=False, complete=1):
+        g = zarr.open_group(str(out / "data" / "fig03.zarr"), mode="w")
+        g.attrs["complete"] = complete
+        g.create_group("main").create_array("margin", data=np.array([np.nan, 0.5, value]))
+        if extra:
+            g["main"].create_array("extra", data=np.arange(3))
+    a, b = tmp_path / "a", tmp_path / "b"
+    make(a)
+    make(b)
+    assert compare.compare(a, b) == []
+    make(b, value=1.5 + 1e-15)
+    assert compare.compare(a, b) == ["fig03.zarr: 1 of 1 arrays differ: main/margin"]
+    make(b, extra=True)
+    assert compare.compare(a, b) == ["fig03.zarr: 1 of 2 arrays differ: main/extra"]
+    make(b, complete=0)
+    assert compare.compare(a, b)[0].startswith("fig03.zarr: not complete in")
+
+
+def test_the_computing_process_never_imports_matplotlib():
+    proc = subprocess.run([sys.executable, "-c", "import sys, pipeline.figures; "
+                           "print(sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib'))"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120, env=ENV)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]"
+
+
+def test_each_figures_config_is_composed_once_and_its_plot_composes_none(monkeypatch, tmp_path):
+    from pipeline import conf, identity
+    composed = []
+    real = conf.compose
+
+    def counting(overrides):
+        composed.append((tuple(overrides), threading.current_thread()))
+        return real(overrides)
+
+    def compute_one(r, clusters):            # side by side, in threads: what run.compute asks first, the store's name
+        identity.store_path(r)
+        kept.append(r)
+
+    class Pool:                                # the plots: none drawn
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def submit(self, fn, *args):
+            done = concurrent.futures.Future()
+            done.set_result(0)
+            return done
+
+    kept = []
+    monkeypatch.setattr(identity, "_SHIPPED", {})
+    monkeypatch.setattr(conf, "compose", counting)
+    monkeypatch.setattr(figures, "_compute_one", compute_one)
+    monkeypatch.setattr(figures, "ProcessPoolExecutor", Pool)
+    figures.main(["fig03", "fig05"])           # no overrides: each config composed is the shipped one
+    assert sorted(c for c, _ in composed) == [("figure=fig03",), ("figure=fig05",)]
+    assert {t for _, t in composed} == {threading.main_thread()}      # Hydra's compose never in two threads at once
+    composed.clear()
+    monkeypatch.setattr(identity, "_SHIPPED", {})
+    figures.main(["fig03", "fig05", f"paths.outputs={tmp_path}"])      # with one: the shipped ones are composed too
+    assert sorted(c[0] for c, _ in composed) == ["figure=fig03"] * 2 + ["figure=fig05"] * 2
+    assert {t for _, t in composed} == {threading.main_thread()}
+
+    # the plotting process is handed the shipped config resolved here: it composes nothing (a missing store
+    # ends its plot stage with the one line and a non-zero status, after the store's name is known)
+    entries = identity.known(["fig03"])
+    assert list(entries) and next(iter(entries))[0] == "fig03"
+    monkeypatch.setattr(identity, "_SHIPPED", {})
+
+    def refuse(overrides):
+        raise AssertionError(f"composed {overrides} in the plotting process")
+
+    monkeypatch.setattr(conf, "compose", refuse)
+    r = next(x for x in kept if x.sweep.figure == "fig03")
+    r = dataclasses.replace(r, outputs=tmp_path)
+    assert figures._plot(r, entries) != 0
+
+
+def test_no_kernel_runs_in_the_computing_process_even_on_a_cold_cache(monkeypatch, tmp_path):
+    # the workers compile what they need, one process per kernel (fistage.compilelock); nothing is compiled or
+    # run here first, whatever record of a warm cache there is (a new source stamp: a cold one)
+    from fistage import compilelock
+    from pipeline import analyses
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a kernel ran in the computing process")
+
+    monkeypatch.setattr(compilelock, "package_stamp", lambda package: "a stamp no cache was made for")
+    monkeypatch.setattr(analyses, "run_block", refuse)
+    seen = []
+    monkeypatch.setattr(figures, "compute_all", lambda resolved, *a, **k: seen.extend(r.sweep.figure for r in resolved))
+    figures.main(["fig03", "fig12", f"paths.outputs={tmp_path}"])
+    assert seen == ["fig03", "fig12"]
+
+
+def test_code_is_parsed_one_thread_at_a_time(monkeypatch):
+    # CPython 3.11's ast.parse is not thread-safe (SystemError: AST constructor recursion depth mismatch, seen with
+    # figures side by side); figures digest code and resolve derived expressions in threads
+    import ast
+    import threading
+
+    from pipeline import grid, identity
+
+    inside, most, lock = [0], [0], threading.Lock()
+    real = ast.parse
+
+    def slow(*args, **kwargs):
+        with lock:
+            inside[0] += 1
+            most[0] = max(most[0], inside[0])
+        time.sleep(0.05)
+        try:
+            return real(*args, **kwargs)
+        finally:
+            with lock:
+                inside[0] -= 1
+
+    monkeypatch.setattr(ast, "parse", slow)
+    jobs = [lambda: identity._module_digest.__wrapped__("pipeline.grid"),
+            lambda: identity._imports("pipeline.store"),
+            lambda: grid.evaluate("fC * 6.5 / 5.1", {"fC": 2.0})] * 3
+    threads = [threading.Thread(target=j) for j in jobs]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert most[0] == 1
