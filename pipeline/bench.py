@@ -462,7 +462,10 @@ HOPF_REPEATS = 15
 
 def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
     """Hopf curves of Fig. 3's plane (PD, kp–kd): the project's grid + bisection route against a
-    bisection seed along kd at kp = 2e4 and pseudo-arclength continuation, same process.
+    bisection seed along kd at kp = 2e4 and pseudo-arclength continuation, same process
+    (:func:`fistage.hopf.continue_hopf_along`: the seed line and the continuation in one compiled call).
+    Its result builds the curve and special-point objects when they are first read; their time is
+    recorded too (``rate_built``: the result's curves read once each run).
 
     The seed line has ``SEED_SAMPLES`` samples: enough to bracket every crossing a line of the
     n×n grid does there (checked here against an n-sample line: the same seeds, else agreement 0).
@@ -472,7 +475,7 @@ def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
     1e-6 bisecting on the same flag (bisection reads only the sign of what it is given). Its margin
     forms (margin grid and margin bisection, as linear panels do; flag grid with margin bisection)
     are timed beside it, must give the very same vertices, and are recorded. Every time is the best of
-    ``repeats`` runs, the same count for every form of the route and for both continuations, interleaved
+    ``repeats`` runs, the same count for every form of the route and for every continuation, interleaved
     (:func:`_best_times`) so that other load on the machine falls on all of them alike."""
     box = (1e3, 1e7, 1.0, 1e4)
     kp, kd = np.geomspace(box[0], box[1], n_side), np.geomspace(box[2], box[3], n_side)
@@ -492,7 +495,12 @@ def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
             return boundary.refine(m, kp, kd, bisect, log_x=True, log_y=True, rtol=1e-6)
 
         def continuation(l1=True):
-            return hopf.continue_hopf(pl, hopf.seeds_by_bisection(pl, "kd", 2e4, num=SEED_SAMPLES), l1=l1)
+            # the seed line and the continuation in one compiled call: continue_hopf on
+            # seeds_by_bisection(pl, "kd", 2e4, num=SEED_SAMPLES)'s seeds, to the bit (tests/test_hopf.py)
+            return hopf.continue_hopf_along(pl, "kd", 2e4, SEED_SAMPLES, l1=l1)
+
+        def continuation_built(l1=True):
+            return continuation(l1).curves            # the result objects built from its arrays, as a reader does
 
         routes = {"Routh flag grid and bisection": (flag, flag), "Routh flag grid, margin bisection": (flag, margin),
                   "margin grid and bisection": (margin, margin)}
@@ -500,6 +508,7 @@ def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
         continuation()                                # compile (or load the cache) outside the timing
         timed = {name: (lambda g=g, b=b: grid_route(g, b)) for name, (g, b) in routes.items()}
         timed |= {("continuation", l1): (lambda l1=l1: continuation(l1)) for l1 in (False, True)}
+        timed |= {("built", l1): (lambda l1=l1: continuation_built(l1)) for l1 in (False, True)}
         best = _best_times(timed, repeats)
         times = {name: best[name] for name in routes}
         fastest = min(times, key=times.get)
@@ -513,7 +522,7 @@ def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
         same &= seeds.shape == seeds_grid.shape and np.allclose(seeds, seeds_grid, rtol=1e-2)
 
         for l1 in (False, True):
-            ours = best["continuation", l1]
+            ours, built = best["continuation", l1], best["built", l1]
             d = vertex_distance(continuation(l1), bx, by, kp)
             what = "curve (x, y, ω) and special points, no l1" if not l1 else "curve with l1 and every special point"
             results.append({
@@ -522,12 +531,59 @@ def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
                 "baseline": f"{n_side}×{n_side} grid + boundary.refine (rtol 1e-6), fastest form: {fastest}",
                 "baseline_rate": 1.0 / times[fastest], "ratio": times[fastest] / ours,
                 "baseline_forms_s": times, "ratio_by_form": {k: v / ours for k, v in times.items()},
+                "rate_built": 1.0 / built, "ratio_built": times[fastest] / built,
                 "agreement": float(np.mean(d[ok] <= 1e-6)) if same else 0.0,
                 "agreement_of": "refined grid-boundary vertices within 1e-6 relative of the continued curve "
                                 "(and every form of the route giving the same vertices, and the seed line "
                                 f"the same seeds as one of {n_side} samples)",
                 "points": int(ok.sum()), "grid_side": n_side, "repeats": repeats})
     return results
+
+
+def hopf_breakdown(repeats: int = 4000) -> str:
+    """Where :func:`run_hopf`'s continuation spends its time on Fig. 3's plane, µs per curve (the best of
+    ``repeats`` runs of each piece): the whole call with and without l1 and with its curves read, the seed
+    line, the first seed's trace and the values along the curve (each called from Python, its dispatch
+    included), and the building of the result objects from the compiled driver's output."""
+    box, lines = (1e3, 1e7, 1.0, 1e4), [f"load average {_loadavg()}"]
+
+    def best(fn):
+        out = np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            fn()
+            out = min(out, time.perf_counter() - t0)
+        return 1e6 * out
+
+    for system in (systems.ALPHA, systems.BETA):
+        pl = hopf.plane(system, Params(ki=0.0), "kp", "kd", box)
+        result = hopf.continue_hopf_along(pl, "kd", 2e4, SEED_SAMPLES)
+        curve = result.curves[0]
+        gf, gi, p0 = pl.geometry(result.wref)       # a copy with ω_ref set: _trace_seed leaves it as it is
+        cu, ct = np.ascontiguousarray(curve.u), np.ascontiguousarray(curve.t)
+        k, fixed, span, _ = hopf._line(pl, "kd", 2e4)
+        mid = np.empty(SEED_SAMPLES)
+        _, _, XY, _, _, _, fo, io = hopf._setup(pl, hopf.seeds_by_bisection(pl, "kd", 2e4, num=SEED_SAMPLES), None)
+        io = io.copy()
+        io[2] = 2048
+        bufs = hopf._buffers(2048)
+        pieces = {
+            "continue_hopf_along, l1": lambda: hopf.continue_hopf_along(pl, "kd", 2e4, SEED_SAMPLES),
+            "continue_hopf_along, no l1": lambda: hopf.continue_hopf_along(pl, "kd", 2e4, SEED_SAMPLES, l1=False),
+            "continue_hopf_along, l1, curves read": lambda: hopf.continue_hopf_along(pl, "kd", 2e4,
+                                                                                   SEED_SAMPLES).curves,
+            "continue_hopf on seeds_by_bisection, l1": lambda: hopf.continue_hopf(
+                pl, hopf.seeds_by_bisection(pl, "kd", 2e4, num=SEED_SAMPLES)),
+            "seed line (_bisect_line)": lambda: hopf._bisect_line(k, fixed, SEED_SAMPLES, span, 1e-3, *pl.packed, mid),
+            "trace of the first seed (_trace_seed)": lambda: hopf._trace_seed(
+                *XY[0], gf, gi, p0, fo, io, np.empty((0, 3)), np.zeros(1, np.int64), *bufs),
+            "values along the curve, l1 (_finish)": lambda: hopf._finish(cu, ct, gf, gi, p0, True, 1e-10, 8),
+            "values along the curve, no l1 (_finish)": lambda: hopf._finish(cu, ct, gf, gi, p0, False, 1e-10, 8),
+            "result objects from the output (_unpack)": lambda: hopf._unpack(*result._packed),
+        }
+        lines.append(f"{system.name}: {len(curve.x)} points, µs per curve")
+        lines += [f"  {name:<42} {best(fn):8.1f}" for name, fn in pieces.items()]
+    return "\n".join(lines + [f"load average {_loadavg()}"])
 
 
 def _best_times(fns: dict, repeats: int) -> dict:
@@ -771,6 +827,16 @@ def routh_block(record: dict) -> str:
     return text
 
 
+def _goal_hopf(r: dict) -> str:
+    """The Hopf goal, judged on what a reader gets: the rate with the result's curves read where the record has
+    it (a result builds its objects when first read), else the call's own."""
+    if "ratio_built" not in r:
+        return "yes" if r["ratio"] >= GOAL_HOPF else "no"
+    if r["ratio_built"] >= GOAL_HOPF:
+        return "yes"
+    return "no" + (" (yes without reading the curves)" if r["ratio"] >= GOAL_HOPF else "")
+
+
 def hopf_block(record: dict) -> str:
     """The continuation's rows against every form of the grid route, and the goal against the fastest."""
     rows, forms, first = [], None, None
@@ -780,18 +846,22 @@ def hopf_block(record: dict) -> str:
         forms = forms or list(r["ratio_by_form"])
         what = what.replace(" by continuation (Fig. 3 plane, PD)", "")
         fastest = min(r["baseline_forms_s"], key=r["baseline_forms_s"].get)
+        built = (f"{_num(r['rate_built'])} ({_times(r['ratio_built'])})" if "rate_built" in r else "–")
         rows.append([f"{system}: {what}", _num(r["rate"]), f"{fastest}, {_num(r['baseline_rate'])}",
                      *[_times(r["ratio_by_form"][f]) for f in forms],
-                     "yes" if r["ratio"] >= GOAL_HOPF else "no", _share(r["agreement"], r["points"])])
+                     _goal_hopf(r), built, _share(r["agreement"], r["points"])])
     if first is None:
         return ""
     side = first.get("grid_side")
     grid = f"{side} × {side} " if side else ""
     return (f"Curves per second on Fig. 3's plane (PD); the baseline is the {grid}grid route (grid, then "
             f"`boundary.refine` to rtol 1e-6) in each of its forms. Every time is the best of "
-            f"{first.get('repeats', '?')} runs, every form of the route and the continuation interleaved.\n\n"
+            f"{first.get('repeats', '?')} runs, every form of the route and the continuation interleaved. The "
+            f"continuation's result builds its curve and special-point objects when they are first read; the "
+            f"last column times the call with them read, and the goal is judged on it.\n\n"
             + _table(["continuation", "curves/s", "fastest grid route, curves/s",
-                      *[f"× {f}" for f in forms], f"≥ {GOAL_HOPF:g}× the fastest?", "agreement (vertices)"], rows))
+                      *[f"× {f}" for f in forms], f"≥ {GOAL_HOPF:g}× the fastest, curves read?",
+                      "curves/s with the curves read (× the fastest)", "agreement (vertices)"], rows))
 
 
 _SIM_SUFFIX = re.compile(r" \(Fig\. 12 points, t_n = (?P<tn>[^)]*)\)$")
@@ -915,6 +985,8 @@ def main(argv=None) -> None:
     ap.add_argument("--only-scaling", action="store_true", help="only the scaling rows")
     ap.add_argument("--scaling-resolution", type=int, default=None,
                     help="the scaling runs' figure.resolution (points per axis; default: the config's own)")
+    ap.add_argument("--hopf-breakdown", action="store_true",
+                    help="only print where the Hopf continuation's time goes (pieces timed apart), then stop")
     ap.add_argument("--hopf-repeats", type=int, default=HOPF_REPEATS,
                     help="runs of each Hopf route and continuation, interleaved (the fastest kept)")
     ap.add_argument("--lyap-points", type=int, default=0,
@@ -926,6 +998,9 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     if args.hopf_repeats < 1:
         ap.error(f"--hopf-repeats must be at least 1, not {args.hopf_repeats}")
+    if args.hopf_breakdown:
+        print(hopf_breakdown())
+        return
     if args.readme is not None:
         if not args.readme.is_file():
             ap.error(f"--readme {args.readme}: no such file")

@@ -173,7 +173,12 @@ def test_the_tables_numbers_are_the_records_and_follow_a_changed_rate(measured):
         cells = hopf[label(r)]
         assert number(cells[0]) == pytest.approx(r["rate"], rel=5e-3)
         assert [number(c) for c in cells[2:5]] == pytest.approx(list(r["ratio_by_form"].values()), rel=5e-3, abs=0.5)
-        assert cells[5] == ("yes" if r["ratio"] >= bench.GOAL_HOPF else "no")
+        # the goal is judged with the result's curves read (ratio_built), the call's own ratio named beside a "no"
+        built, call = r["ratio_built"] >= bench.GOAL_HOPF, r["ratio"] >= bench.GOAL_HOPF
+        assert cells[5] == ("yes" if built else "no (yes without reading the curves)" if call else "no")
+        rate_built, ratio_built = re.fullmatch(r"(.+?) \((.+)×\)", cells[6]).groups()
+        assert number(rate_built) == pytest.approx(r["rate_built"], rel=5e-3)
+        assert number(ratio_built) == pytest.approx(r["ratio_built"], rel=5e-3, abs=0.5)
     sim = table_rows(block(text, "simulation"))
     for r in (r for r in record["results"] if "ns_per_step" in r):
         cells = sim[label(r)]
@@ -278,3 +283,10 @@ def test_the_lyapunov_row_times_the_tangent_lanes_against_the_per_row_loop_on_th
     assert row["ratio"] == pytest.approx(row["rate"] / row["baseline_rate"])
     p = bench.fig21_points(64 * 64)
     assert np.unique(np.stack([p.kp, p.ki]), axis=1).shape[1] == 64 * 64        # every grid point once
+
+
+def test_the_hopf_goal_is_judged_with_the_results_curves_read():
+    assert bench._goal_hopf({"ratio": 150.0, "ratio_built": 101.0}) == "yes"
+    assert bench._goal_hopf({"ratio": 150.0, "ratio_built": 90.0}) == "no (yes without reading the curves)"
+    assert bench._goal_hopf({"ratio": 95.0, "ratio_built": 60.0}) == "no"
+    assert bench._goal_hopf({"ratio": 101.0}) == "yes"          # a record from before the curves-read rate
