@@ -2,7 +2,8 @@
 
 Every ``*.zarr`` store under ``A/data`` and ``B/data`` (the same names on both sides), every array in it
 (groups walked), compared in dtype, shape and value (NaN equal to NaN, nothing else tolerated); attributes
-(creation times, provenance) are not compared; a store not marked complete on either side is a difference.
+(creation times, provenance) are not compared; a store that is not complete on either side, as
+:func:`pipeline.store.inspect` judges it (every panel's blocks done and its metadata readable), is a difference.
 One line per store; exit status 1 when anything differs.
 """
 
@@ -13,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import zarr
+
+from .store import inspect
 
 
 def arrays(group, prefix: str = "") -> dict:
@@ -41,11 +44,12 @@ def compare(a: Path, b: Path) -> list[str]:
     problems = [f"{n}: only in {a}" for n in sa.keys() - sb.keys()] + \
                [f"{n}: only in {b}" for n in sb.keys() - sa.keys()]
     for name in sorted(sa.keys() & sb.keys()):
-        ga, gb = zarr.open_group(str(sa[name]), mode="r"), zarr.open_group(str(sb[name]), mode="r")
-        unfinished = [str(p) for p, g in ((sa[name], ga), (sb[name], gb)) if g.attrs.get("complete") != 1]
+        states = {p: inspect(p).status for p in (sa[name], sb[name])}
+        unfinished = [f"{p} ({s})" for p, s in states.items() if s != "complete"]
         if unfinished:
             problems.append(f"{name}: not complete in {', '.join(unfinished)}")
             continue
+        ga, gb = (zarr.open_group(str(p), mode="r", use_consolidated=False) for p in (sa[name], sb[name]))
         xa, xb = arrays(ga), arrays(gb)
         bad = sorted(set(xa) ^ set(xb)) + [k for k in sorted(set(xa) & set(xb)) if not same(xa[k], xb[k])]
         if bad:

@@ -265,25 +265,48 @@ def test_ctrl_c_on_two_figures_side_by_side_keeps_both_and_the_rerun_resumes_to_
         assert fa.keys() == fb.keys() and [k for k in fa if fa[k] != fb[k]] == []
 
 
-def test_the_output_comparison_finds_a_changed_value_a_missing_array_and_an_unfinished_store(tmp_path, capsys):
-    from pipeline import compare
+def test_the_output_comparison_finds_a_changed_value_a_missing_array_and_an_unfinished_store(tmp_path):
+    import shutil
 
-    def make(out, value=1.5, extra=False, complete=1):
-        g = zarr.open_group(str(out / "data" / "fig03.zarr"), mode="w")
-        g.attrs["complete"] = complete
-        g.create_group("main").create_array("margin", data=np.array([np.nan, 0.5, value]))
-        if extra:
-            g["main"].create_array("extra", data=np.arange(3))
+    from pipeline import api, compare
+    from pipeline import dataset as D
+    from pipeline import run as run_stage
+
     a, b = tmp_path / "a", tmp_path / "b"
-    make(a)
-    make(b)
+    made = run_stage.compute(api.resolve("fig03", [f"paths.outputs={a}", "cluster=threads", "figure.axes.kp.num=9",
+                                                   "figure.axes.kd.num=7", "figure.chunk_points=20"]))
+    copy = b / made.relative_to(a)
+
+    def fresh():
+        shutil.rmtree(b, ignore_errors=True)
+        shutil.copytree(made, copy)
+        return zarr.open_group(str(copy), mode="r+", use_consolidated=False)
+
+    name, panel = made.name, D.panel_names(zarr.open_group(str(made), mode="r").attrs)[0]
+    group = lambda root: root if D.group_name(panel) is None else root[D.group_name(panel)]   # noqa: E731
+    fresh()
     assert compare.compare(a, b) == []
-    make(b, value=1.5 + 1e-15)
-    assert compare.compare(a, b) == ["fig03.zarr: 1 of 1 arrays differ: main/margin"]
-    make(b, extra=True)
-    assert compare.compare(a, b) == ["fig03.zarr: 1 of 2 arrays differ: main/extra"]
-    make(b, complete=0)
-    assert compare.compare(a, b)[0].startswith("fig03.zarr: not complete in")
+    margin = group(fresh())["margin"]
+    values = margin[...]
+    first = np.flatnonzero(np.isfinite(values))[0]
+    values.flat[first] = np.nextafter(values.flat[first], np.inf)     # one ulp
+    margin[...] = values
+    where = f"{D.group_name(panel)}/margin" if D.group_name(panel) else "margin"
+    assert compare.compare(a, b) == [f"{name}: 1 of {_count(made)} arrays differ: {where}"]
+    group(fresh()).create_array("extra", data=np.arange(3))
+    assert compare.compare(a, b)[0].startswith(f"{name}: 1 of {_count(made) + 1} arrays differ: ")
+    done = fresh()[D.PROGRESS][D.progress_array(panel)]           # one block's completion record cleared
+    record = done[...]
+    record.flat[0] = False
+    done[...] = record
+    assert compare.compare(a, b) == [f"{name}: not complete in {copy} (partial)"]
+    shutil.rmtree(copy / D.PROGRESS)                               # its bookkeeping gone: not a store
+    assert compare.compare(a, b) == [f"{name}: not complete in {copy} (damaged)"]
+
+
+def _count(store) -> int:
+    from pipeline import compare
+    return len(compare.arrays(zarr.open_group(str(store), mode="r", use_consolidated=False)))
 
 
 def test_the_computing_process_never_imports_matplotlib():
