@@ -94,7 +94,7 @@ def _flow_one_column_at_a_time(prob, x0, T, mu, samples):
         if st != integrator.FINISHED:
             return st, None, None, None
         y_end = ws[0].copy()
-        phi[:, j] = np.exp(log_sum) * d
+        phi[:, j] = math.exp(log_sum) * d       # libm's exp, as the compiled code's (not NumPy's SIMD one)
     return st, y_end, phi, out
 
 

@@ -1,6 +1,7 @@
 """Robust stability over an uncertainty set: the sets, the worst-case search against dense sampling, the
 robust analysis and the refusals of bad sets."""
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -25,14 +26,21 @@ def shipped(name):
 # -- the sets -------------------------------------------------------------------------------------
 
 def test_the_identified_set_holds_the_identification_intervals_and_2_to_50_mm_per_s():
+    """The shipped file is what ``python -m pipeline.uncertainty`` writes from the fits, to the last digit or two of
+    its numbers: the fits use NumPy's exp, whose SIMD kernel on AVX-512 is at times an ulp off the AVX2 one (the
+    file was written on an AVX2 machine), and a least-squares fit carries that into its last digits."""
     from pipeline import uncertainty
     fits = uncertainty.identified_fits()
     uset, _ = shipped("identified")
     for fit in fits.values():
         for n, lo, hi in zip(fit.names, fit.ci_low, fit.ci_high):
-            assert uset.interval(n) == (float(lo), float(hi))
+            assert uset.interval(n) == pytest.approx((float(lo), float(hi)), rel=1e-12, abs=0)
     assert uset.interval("vr") == (0.002, 0.05)
-    assert (ROOT / "conf/uncertainty/identified.yaml").read_text() == uncertainty.identified_text(fits)
+    text, written = (ROOT / "conf/uncertainty/identified.yaml").read_text(), uncertainty.identified_text(fits)
+    number = re.compile(r"\d+\.\d+(?:e[-+]?\d+)?")
+    assert number.sub("#", text) == number.sub("#", written)
+    assert [float(v) for v in number.findall(text)] == pytest.approx([float(v) for v in number.findall(written)],
+                                                                   rel=1e-12, abs=0)
 
 
 def test_the_payload_set_is_plus_minus_half_the_table_mass():

@@ -129,14 +129,14 @@ def test_the_controllers_special_cases_are_as_the_scalar_pow():
     left alone (the main path's number, not read)."""
     if not vec4.pow_is_libm():
         pytest.skip("the vectorised pow is not this libm's pow (not used here)")
+    pow_ = _libm_pow()          # not np.power: on AVX-512 NumPy has its own pow, an ulp off libm's at times
     out = np.empty(4)
     for x in ([0.0, np.inf, np.nan, 3.5], [-1.0, 5e-324, 2.0 ** -1060, 1.0 + 2.0 ** -52],
               [1e-300, 1e300, 1.0, 0.5]):
         x = np.array(x)
         for k in range(5):
             _pow_first(x, -0.25, k, out)
-            with np.errstate(divide="ignore", invalid="ignore"):         # 0 and −1 among the arguments
-                want = np.power(x[:k], -0.25)
+            want = np.array([pow_(float(v), -0.25) for v in x[:k]])
             assert np.array_equal(out[:k], want, equal_nan=True)
 
 
