@@ -773,9 +773,10 @@ def _stamp(record: dict, group: str) -> str:
     commit = record.get("commit") or "unknown (not a git checkout)"
     if record.get("uncommitted"):
         commit += " with uncommitted changes"
-    cores = record.get("cpus")
+    cores, cpu = record.get("cpus"), record.get("cpu")
+    about = ", ".join(([f"{cores} cores"] if cores else []) + ([cpu] if cpu else []))
     return (f"Written by `{record['command']}` on {g['started']}, commit {commit}, on {record['machine']}"
-            + (f" ({cores} cores)" if cores else "")
+            + (f" ({about})" if about else "")
             + f"; load average (1, 5, 15 min) {_load(g['load_start'])} when these rows began, "
             f"{_load(g['load_end'])} when they ended.")
 
@@ -1055,7 +1056,7 @@ def main(argv=None) -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     commit, uncommitted = _commit(args.readme)
     record = {"when": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "machine": platform.node(),
-              "python": platform.python_version(), "single_process": True, "cpus": os.cpu_count(),
+              "python": platform.python_version(), "single_process": True, "cpus": os.cpu_count(), "cpu": _cpu(),
               "command": _command(argv), "commit": commit, "uncommitted": uncommitted, "groups": groups,
               "results": results}
     args.out.write_text(json.dumps(record, indent=2))
@@ -1066,6 +1067,22 @@ def main(argv=None) -> None:
         kept = [k for k, v in new.items() if v is None]
         print(f"{args.readme}: rewrote the bench block(s) {', '.join(written) or 'none'}"
               + (f"; left {', '.join(kept)} as they were (not run this time)" if kept else ""))
+
+
+def _cpu(cpuinfo: str | None = None) -> str | None:
+    """The processor's model name and its widest vector extension (AVX-512 or AVX2), from /proc/cpuinfo (or
+    ``cpuinfo``, its text); None where neither is known. The ratios move with it: NumPy, LLVM and OpenBLAS each
+    pick their kernels by it, so a baseline and this code do not speed up alike from one processor to the next."""
+    if cpuinfo is None:
+        try:
+            cpuinfo = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            cpuinfo = ""
+    model = re.search(r"^model name\s*:\s*(.+?)\s*$", cpuinfo, re.M)
+    flags = re.search(r"^flags\s*:\s*(.+)$", cpuinfo, re.M)
+    have = set(flags.group(1).split()) if flags else set()
+    simd = "AVX-512" if "avx512f" in have else ("AVX2" if "avx2" in have else None)
+    return ", ".join(p for p in (model.group(1) if model else None, simd) if p) or None
 
 
 def _loadavg() -> list[float] | None:

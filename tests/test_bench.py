@@ -235,6 +235,11 @@ def test_the_scaling_block_says_whether_the_goal_is_met():
     assert cells["workers write their regions"] == ["100 s", "52 s", "1.92×", "met", "yes"]
     assert cells["blocks written by the client"] == ["90 s", "75 s", "1.2×", "not met", "yes"]
     assert "0.10 / 0.20 / 0.30 when these rows began, unknown when they ended" in text["scaling"]
+    assert "on m (2 cores);" in text["scaling"]
+    record["cpu"] = bench._cpu("processor\t: 0\nmodel name\t: AMD EPYC \nflags\t\t: fpu avx2 fma avx512f\n\n"
+                               "processor\t: 1\nmodel name\t: AMD EPYC\nflags\t\t: fpu avx2 fma avx512f\n")
+    assert "on m (2 cores, AMD EPYC, AVX-512);" in bench.render_blocks(record)["scaling"]
+    assert bench._cpu("flags : fpu avx2 fma\n") == "AVX2" and bench._cpu("") is None
     rows = bench.scaling_rows("fig12", {(1, True): 100.0, (2, True): 80.0, (1, False): 90.0, (2, False): 75.0},
                               False, 2)
     record["results"] = [{**r, "group": "scaling"} for r in rows]
