@@ -189,3 +189,31 @@ def test_a_params_config_in_a_missing_directory_is_refused_before_any_work(tmp_p
     (line,) = proc.stderr.strip().splitlines()
     assert line == f"error: identification.write_params: no such directory: {tmp_path / 'no' / 'such'}", line
     assert not (tmp_path / "data").exists()
+
+
+def test_a_params_config_that_holds_the_fit_to_rounding_is_left_as_it_is_and_any_other_is_rewritten(tmp_path):
+    """Another host's NumPy (its SIMD exp) moves the fits' last digits: a file within 1e-12 of the fit is kept, so the
+    checkout stays clean and the stores made with it keep their identity; a real change, or an edit, is rewritten."""
+    shipped = ROOT / "data" / "measurements" / "steady_state_friction.csv"
+    result = whole(Params(), options(tmp_path, shipped))
+    target = tmp_path / "identified.yaml"
+    assert after(result, Params(), options(tmp_path, shipped, write_params=target)).startswith(
+        f"identified parameters written to {target}")
+    text = target.read_text()
+    fs = float(yaml.safe_load(text)["fS"])
+    line = next(ln for ln in text.splitlines() if ln.startswith("fS: "))
+
+    def with_fs(value):
+        return text.replace(line, line.replace(repr(fs), repr(value), 1))
+
+    for value, kept in ((float(np.nextafter(fs, np.inf)), True), (fs * (1 + 1e-13), True),
+                        (fs * (1 + 1e-9), False)):
+        target.write_text(with_fs(value))
+        assert with_fs(value) != text
+        said = after(result, Params(), options(tmp_path, shipped, write_params=target))
+        assert ("left as it is" in said) is kept, (value, said)
+        assert target.read_text() == (with_fs(value) if kept else text)
+    target.write_text(text.replace("# N, static friction", "# N, static  friction"))
+    assert after(result, Params(), options(tmp_path, shipped, write_params=target)).startswith("identified parameters "
+                                                                                               "written")
+    assert target.read_text() == text

@@ -161,13 +161,32 @@ def whole(prior: Params, o: IdentificationOptions) -> Identified:
     return Identified(groups, {o.steady_state_csv: fit1, o.frf_csv: fit2})
 
 
+#: a params file whose numbers are all within this of the new fit's (and its text otherwise the same) is kept: the
+#: fits' last digits move with the host's NumPy SIMD kernels (AVX-512 against AVX2), and rewriting the file for them
+#: would leave the checkout modified and change the identity of every store made with ``params=identified``
+KEEP_RTOL = 1e-12
+
+
 def after(result: Identified, prior: Params, o: IdentificationOptions) -> str | None:
-    """Write the identified params config (``params=identified``); a line saying what was written.
+    """Write the identified params config (``params=identified``); a line saying what was written, or that the file
+    already holds the fit to :data:`KEEP_RTOL` and is left as it is.
 
     The file is replaced at once or not at all; a failure is an :class:`OptionError` on ``write_params``.
     """
     if o.write_params is None:
         return None
+    try:
+        params, text = identification.params_yaml(result.fits, base=prior)
+    except ValueError as exc:
+        raise OptionError("identification.write_params", f"{o.write_params} not written: {exc}") from None
+    try:
+        old = o.write_params.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        old = None
+    names = [n for fit in result.fits.values() for n in fit.names]
+    if old is not None and identification.same_to_rounding(old, text, KEEP_RTOL):
+        return (f"identified parameters as in {o.write_params} already, to {KEEP_RTOL:g} relative: left as it is "
+                f"(use params={o.write_params.stem}): " + ", ".join(f"{k}={getattr(params, k):.6g}" for k in names))
     try:
         written = identification.write_params_yaml(o.write_params, result.fits, base=prior)
     except OSError as exc:
@@ -175,7 +194,6 @@ def after(result: Identified, prior: Params, o: IdentificationOptions) -> str | 
                           f"cannot write {o.write_params} ({exc.strerror or exc.__class__.__name__})") from None
     except ValueError as exc:
         raise OptionError("identification.write_params", f"{o.write_params} not written: {exc}") from None
-    names = [n for fit in result.fits.values() for n in fit.names]
     return (f"identified parameters written to {o.write_params} (use params={o.write_params.stem}): "
             + ", ".join(f"{k}={getattr(written, k):.6g}" for k in names))
 

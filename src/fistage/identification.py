@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import secrets
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -626,6 +627,27 @@ def write_params_yaml(path, fits: Mapping[str, Fit] | Sequence[Fit], base: Param
     anything; the file is replaced at once (written beside it, then renamed),
     so a failed write leaves the previous one. Returns the set written.
     """
+    params, text = params_yaml(fits, base)
+    _write_atomically(Path(path), text)
+    return params
+
+
+#: a number as :func:`params_yaml` and its comments spell it (the text between is compared exactly)
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def same_to_rounding(old: str, new: str, rtol: float) -> bool:
+    """Whether two texts are the same but for their numbers, each within ``rtol`` relative of the other's (a
+    params file written on another host: the fits' last digits move with NumPy's SIMD kernels, AVX-512 against
+    AVX2)."""
+    a, b = _NUMBER.findall(old), _NUMBER.findall(new)
+    if len(a) != len(b) or _NUMBER.sub("#", old) != _NUMBER.sub("#", new):
+        return False
+    return all(math.isclose(float(x), float(y), rel_tol=rtol, abs_tol=0.0) for x, y in zip(a, b))
+
+
+def params_yaml(fits: Mapping[str, Fit] | Sequence[Fit], base: Params = Params()) -> tuple[Params, str]:
+    """The parameter set :func:`write_params_yaml` writes and its file's text (checked as it says)."""
     if not isinstance(fits, Mapping):
         fits = {f"(fit {i + 1}: data file not given)": fit for i, fit in enumerate(fits)}
     identified: dict[str, tuple[Fit, int]] = {}
@@ -663,8 +685,7 @@ def write_params_yaml(path, fits: Mapping[str, Fit] | Sequence[Fit], base: Param
             comment += (f"; identified ± {fit.stderr[i]:.3g} ({100 * fit.confidence:g} % interval "
                         f"{fit.ci_low[i]:.6g} … {fit.ci_high[i]:.6g})")
         lines.append(f"{n + ': ' + _yaml_float(value):<16} # {comment}")
-    _write_atomically(Path(path), "\n".join(lines) + "\n")
-    return params
+    return params, "\n".join(lines) + "\n"
 
 
 def _write_atomically(path: Path, text: str) -> None:
