@@ -27,6 +27,7 @@ from typing import Callable
 
 import numba
 import numpy as np
+from llvmlite import binding as llvm_binding
 from scipy.integrate import solve_ivp
 
 from fistage import boundary, hopf, integrator, kernels, lyapunov, simulation, stability, systems
@@ -1069,20 +1070,29 @@ def main(argv=None) -> None:
               + (f"; left {', '.join(kept)} as they were (not run this time)" if kept else ""))
 
 
-def _cpu(cpuinfo: str | None = None) -> str | None:
-    """The processor's model name and its widest vector extension (AVX-512 or AVX2), from /proc/cpuinfo (or
-    ``cpuinfo``, its text); None where neither is known. The ratios move with it: NumPy, LLVM and OpenBLAS each
-    pick their kernels by it, so a baseline and this code do not speed up alike from one processor to the next."""
+def _cpu(cpuinfo: str | None = None, llvm: str | None = None) -> str | None:
+    """The processor's model name, the CPU numba compiles for (LLVM's host CPU name, ``llvm``) and its widest vector
+    extension (AVX-512 or AVX2), from /proc/cpuinfo (or ``cpuinfo``, its text); None where none is known. The
+    ratios move with it: NumPy, LLVM and OpenBLAS each pick their kernels by it, so a baseline and this code do not
+    speed up alike from one processor to the next (a VM's model name, "AMD EPYC", may not tell which one it is)."""
     if cpuinfo is None:
         try:
             cpuinfo = Path("/proc/cpuinfo").read_text()
         except OSError:
             cpuinfo = ""
-    model = re.search(r"^model name\s*:\s*(.+?)\s*$", cpuinfo, re.M)
-    flags = re.search(r"^flags\s*:\s*(.+)$", cpuinfo, re.M)
+        llvm = numba.core.config.CPU_NAME or _llvm_host()
+    model = re.search(r"^model name[ \t]*:[ \t]*(.*?)[ \t]*$", cpuinfo, re.M)
+    flags = re.search(r"^flags[ \t]*:[ \t]*(.*)$", cpuinfo, re.M)
     have = set(flags.group(1).split()) if flags else set()
     simd = "AVX-512" if "avx512f" in have else ("AVX2" if "avx2" in have else None)
-    return ", ".join(p for p in (model.group(1) if model else None, simd) if p) or None
+    return ", ".join(p for p in (model.group(1) if model else None, llvm, simd) if p) or None
+
+
+def _llvm_host() -> str | None:
+    try:
+        return llvm_binding.get_host_cpu_name() or None
+    except (AttributeError, RuntimeError):      # an llvmlite without it: the stamp leaves it out
+        return None
 
 
 def _loadavg() -> list[float] | None:

@@ -240,6 +240,8 @@ def test_the_scaling_block_says_whether_the_goal_is_met():
                                "processor\t: 1\nmodel name\t: AMD EPYC\nflags\t\t: fpu avx2 fma avx512f\n")
     assert "on m (2 cores, AMD EPYC, AVX-512);" in bench.render_blocks(record)["scaling"]
     assert bench._cpu("flags : fpu avx2 fma\n") == "AVX2" and bench._cpu("") is None
+    assert bench._cpu("model name\t:\nflags\t\t: fpu avx2\n", "znver3") == "znver3, AVX2"   # no model name
+    assert bench._cpu("model name\t: AMD EPYC\nflags\t\t: fpu avx512f\n", "znver5") == "AMD EPYC, znver5, AVX-512"
     rows = bench.scaling_rows("fig12", {(1, True): 100.0, (2, True): 80.0, (1, False): 90.0, (2, False): 75.0},
                               False, 2)
     record["results"] = [{**r, "group": "scaling"} for r in rows]

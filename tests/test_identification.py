@@ -519,3 +519,15 @@ def test_write_params_yaml_replaces_the_file_at_once_and_a_failed_write_leaves_t
         ident.write_params_yaml(out, list(shipped_fits), base=Params(kp=1.0))
     assert out.read_text() == before                                       # not half-written, not changed
     assert [p.name for p in tmp_path.iterdir()] == ["identified.yaml"]
+
+
+def test_same_to_rounding_asks_the_same_text_numbers_and_spellings():
+    same = ident.same_to_rounding
+    assert same("vs: 0.016163558817785664 # m/s, 95 % interval", "vs: 0.01616355881778566 # m/s, 95 % interval", 1e-12)
+    assert same("a: 1.5              # x", "a: 1.5000000000000002 # x", 1e-12)       # the padding moved
+    assert not same("vs: 0.0161635588 # m/s", "vs: 0.0161635589 # m/s", 1e-12)         # 6e-10 relative
+    assert not same("vs: 1e-05 # m/s", "vs: 1.0e-05 # m/s", 1e-12)                    # YAML reads 1e-05 as a string
+    assert not same("kp: 2 # N/m", "kp: 2.0 # N/m", 1e-12)
+    assert not same("kp: -2.0 # N/m", "kp: 2.0 # N/m", 1e-12)
+    assert not same("vs: 0.0161 # m/s", "vs: 0.0161 # m/s, fitted", 1e-12)             # the text differs
+    assert not same("vs: 0.0161 # m/s", "vs: 0.0161 # m/s 2", 1e-12)                   # a number more

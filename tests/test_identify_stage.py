@@ -207,13 +207,13 @@ def test_a_params_config_that_holds_the_fit_to_rounding_is_left_as_it_is_and_any
         return text.replace(line, line.replace(repr(fs), repr(value), 1))
 
     for value, kept in ((float(np.nextafter(fs, np.inf)), True), (fs * (1 + 1e-13), True),
-                        (fs * (1 + 1e-9), False)):
+                        (fs * (1 + 1e-11), False), (fs * (1 + 1e-9), False)):
         target.write_text(with_fs(value))
         assert with_fs(value) != text
         said = after(result, Params(), options(tmp_path, shipped, write_params=target))
         assert ("left as it is" in said) is kept, (value, said)
         assert target.read_text() == (with_fs(value) if kept else text)
-    target.write_text(text.replace("# N, static friction", "# N, static  friction"))
+    target.write_text(text.replace("# N, static friction", "# N, static friktion"))
     assert after(result, Params(), options(tmp_path, shipped, write_params=target)).startswith("identified parameters "
                                                                                                "written")
     assert target.read_text() == text

@@ -26,9 +26,9 @@ def shipped(name):
 # -- the sets -------------------------------------------------------------------------------------
 
 def test_the_identified_set_holds_the_identification_intervals_and_2_to_50_mm_per_s():
-    """The shipped file is what ``python -m pipeline.uncertainty`` writes from the fits, to the last digit or two of
-    its numbers: the fits use NumPy's exp, whose SIMD kernel on AVX-512 is at times an ulp off the AVX2 one (the
-    file was written on an AVX2 machine), and a least-squares fit carries that into its last digits."""
+    """The shipped file is what ``python -m pipeline.uncertainty`` writes from the fits, its numbers to 1e-12
+    relative: the fits use NumPy's exp, whose SIMD kernel on AVX-512 is at times an ulp off the AVX2 one (the file
+    was written on an AVX2 machine), and a least-squares fit carries that into its last digits."""
     from pipeline import uncertainty
     fits = uncertainty.identified_fits()
     uset, _ = shipped("identified")

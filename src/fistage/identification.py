@@ -637,13 +637,23 @@ _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
 def same_to_rounding(old: str, new: str, rtol: float) -> bool:
-    """Whether two texts are the same but for their numbers, each within ``rtol`` relative of the other's (a
-    params file written on another host: the fits' last digits move with NumPy's SIMD kernels, AVX-512 against
-    AVX2)."""
+    """Whether two texts are the same but for their numbers, each within ``rtol`` relative of the other's and
+    spelled in the same form (sign, point, exponent: ``1e-05`` is not ``1.0e-05``, which YAML reads as a float), and
+    the runs of spaces between them (the value column's padding moves with a value's length). For a params file
+    written on another host: the fits' last digits move with NumPy's SIMD kernels, AVX-512 against AVX2."""
     a, b = _NUMBER.findall(old), _NUMBER.findall(new)
-    if len(a) != len(b) or _NUMBER.sub("#", old) != _NUMBER.sub("#", new):
+    if len(a) != len(b) or _SPACES.sub(" ", _NUMBER.sub("#", old)) != _SPACES.sub(" ", _NUMBER.sub("#", new)):
         return False
-    return all(math.isclose(float(x), float(y), rel_tol=rtol, abs_tol=0.0) for x, y in zip(a, b))
+    return all(_form(x) == _form(y) and math.isclose(float(x), float(y), rel_tol=rtol, abs_tol=0.0)
+               for x, y in zip(a, b))
+
+
+_SPACES = re.compile(r" +")
+
+
+def _form(number: str) -> tuple[bool, ...]:
+    """How a number is spelled: signed, starting with its point, with a point, with an exponent (e or E)."""
+    return number[:1] in "+-", number.startswith("."), "." in number, "e" in number, "E" in number
 
 
 def params_yaml(fits: Mapping[str, Fit] | Sequence[Fit], base: Params = Params()) -> tuple[Params, str]:
