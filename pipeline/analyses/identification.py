@@ -175,27 +175,26 @@ def after(result: Identified, prior: Params, o: IdentificationOptions) -> str | 
     """
     if o.write_params is None:
         return None
+    names = [n for fit in result.fits.values() for n in fit.names]
     try:
         params, text = identification.params_yaml(result.fits, base=prior)
-    except ValueError as exc:
-        raise OptionError("identification.write_params", f"{o.write_params} not written: {exc}") from None
-    try:
-        old = o.write_params.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        old = None
-    names = [n for fit in result.fits.values() for n in fit.names]
-    if old is not None and identification.same_to_rounding(old, text, KEEP_RTOL):
-        return (f"identified parameters as in {o.write_params} already, to {KEEP_RTOL:g} relative: left as it is "
-                f"(use params={o.write_params.stem}): " + ", ".join(f"{k}={getattr(params, k):.6g}" for k in names))
-    try:
-        written = identification.write_params_yaml(o.write_params, result.fits, base=prior)
+        try:
+            old = o.write_params.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
+            old = None
+        kept = old is not None and identification.same_to_rounding(old, text, KEEP_RTOL)
+        if not kept:
+            identification._write_atomically(o.write_params, text)
     except OSError as exc:
         raise OptionError("identification.write_params",
                           f"cannot write {o.write_params} ({exc.strerror or exc.__class__.__name__})") from None
     except ValueError as exc:
         raise OptionError("identification.write_params", f"{o.write_params} not written: {exc}") from None
-    return (f"identified parameters written to {o.write_params} (use params={o.write_params.stem}): "
-            + ", ".join(f"{k}={getattr(written, k):.6g}" for k in names))
+    values = ", ".join(f"{k}={getattr(params, k):.6g}" for k in names)
+    if kept:
+        return (f"identified parameters as in {o.write_params} already, to {KEEP_RTOL:g} relative: left as it is "
+                f"(use params={o.write_params.stem}): {values}")
+    return f"identified parameters written to {o.write_params} (use params={o.write_params.stem}): {values}"
 
 
 IDENTIFICATION = Analysis(

@@ -638,7 +638,7 @@ _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 def same_to_rounding(old: str, new: str, rtol: float) -> bool:
     """Whether two texts are the same but for their numbers, each within ``rtol`` relative of the other's and
-    spelled in the same form (sign, point, exponent: ``1e-05`` is not ``1.0e-05``, which YAML reads as a float), and
+    spelled in the same form (sign, point, exponent: ``1e-05``, which YAML reads as a string, is not ``1.0e-05``), and
     the runs of spaces between them (the value column's padding moves with a value's length). For a params file
     written on another host: the fits' last digits move with NumPy's SIMD kernels, AVX-512 against AVX2."""
     a, b = _NUMBER.findall(old), _NUMBER.findall(new)
