@@ -631,3 +631,26 @@ def test_a_results_curves_are_built_when_first_read_and_equal_the_eager_ones():
         lazy.curve
     with pytest.raises(AttributeError):
         object.__new__(hopf.HopfResult).curves                    # nothing to build from
+
+
+@pytest.mark.parametrize("system,base,x,y,box,bad", [
+    ("alpha", Params(), "kd", "ki", (1.0, 1e4, 1e3, 1e9), (39.810717055349734, 1000.0)),
+    ("beta", Params(ki=0.0), "kd", "uk", (1.0, 1e4, 0.1, 10.0), (100.0, 0.7943282347242815)),
+])
+def test_a_seed_where_the_jacobian_has_no_null_vector_is_skipped_not_an_error(system, base, x, y, box, bad):
+    """Seeds at grid vertices next to the boundary, off the curve, where the two rows of F_u are parallel:
+    the tangent is 0/0 there. The compiled kernels divided by zero as Python does and raised
+    ZeroDivisionError out of continue_hopf; they divide as IEEE (NaN, error_model="numpy"), the corrector
+    fails from there and the seed is skipped, as it is without JIT. The curves are those of the good seeds."""
+    pl = hopf.plane(system, base, x, y, box)
+    good = [s for s in hopf.seeds_by_bisection(pl, x, box[2] * (box[3] / box[2]) ** 0.5, num=61)]
+    good = good or hopf.seeds_by_bisection(pl, y, box[0] * (box[1] / box[0]) ** 0.5, num=61)
+    assert good
+    got = hopf.continue_hopf(pl, good + [bad])
+    want = hopf.continue_hopf(pl, good)
+    assert got.skipped == want.skipped + 1
+    assert len(got.curves) == len(want.curves) > 0
+    for a, b in zip(got.curves, want.curves):
+        for f in ("x", "y", "omega", "l1", "u", "t"):
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+    assert_same_result(hopf.continue_hopf_reference(pl, good + [bad]), got)

@@ -260,7 +260,7 @@ SEED_RESIDUAL = 1e-3   # a seed's ω from the polynomial when its scaled Re p(i�
 # reference counting of their array arguments, which are their callers' (with it, NRT_incref and
 # NRT_decref took ≈ 15 % of a continuation on Fig. 3's β plane, by perf; the numbers are the same).
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _sliding(P):
     """a_z, a_{z,v}, ∂f_f/∂z, ∂f_f/∂v at the slipping equilibrium (Eq. 23–25, 27) and f_k(v_r)."""
     fs, fc, vs, s0, s1, s2, vr = P[kernels.FS], P[kernels.FC], P[kernels.VS], P[kernels.S0], \
@@ -272,7 +272,7 @@ def _sliding(P):
     return az, azv, s0 - s1 * az, s2 + s1 * azv, fk
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def charpoly(system, pid, P, c):
     """Monic characteristic polynomial of the Jacobian at the slipping equilibrium into ``c``
     (highest power first); returns its degree. The transfer-function forms of
@@ -285,7 +285,7 @@ def charpoly(system, pid, P, c):
     return _poly(system, pid, P, c, az, azv, dffdv)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _poly(system, pid, P, c, az, azv, dffdv):
     """:func:`charpoly` given the friction's a_z, a_{z,v} and ∂f_f/∂v at the equilibrium."""
     n0 = P[kernels.S0] * azv + P[kernels.S2] * az
@@ -319,7 +319,7 @@ def _poly(system, pid, P, c, az, azv, dffdv):
     return 5
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def dpoly(system, pid, P, slot, dc):
     """∂c/∂g of :func:`charpoly`'s monic coefficients (highest power first) in the gain g of packed slot
     ``slot`` (k_p, k_d or k_i) into dc[:n + 1]; returns n. c is affine in each gain: the slope depends on
@@ -350,7 +350,7 @@ def dpoly(system, pid, P, slot, dc):
     return n
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _axis(U, k, gf):
     """The plane's coordinate k (0: x, 1: y) at internal value U."""
     if gf[4 + k] > 0.5:
@@ -358,7 +358,7 @@ def _axis(U, k, gf):
     return gf[2 * k] + U * (gf[2 * k + 1] - gf[2 * k])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _set_axes(x, y, gf, gi, P):
     """The plane's two parameters at coordinates (x, y) into the packed P."""
     ix, iy = gi[2], gi[3]
@@ -369,7 +369,7 @@ def _set_axes(x, y, gf, gi, P):
         P[iy] = gf[7] * y
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _params_at(X, Y, gf, gi, p0, P):
     """The packed parameters at internal point (X, Y) into P."""
     for k in range(p0.shape[0]):
@@ -377,7 +377,7 @@ def _params_at(X, Y, gf, gi, p0, P):
     _set_axes(_axis(X, 0, gf), _axis(Y, 1, gf), gf, gi, P)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _poly_at(gf, gi, P, c):
     """The characteristic polynomial at packed parameters P into c; returns its degree. The friction's
     part is taken from the plane (gf[G_FRICTION:]) when neither axis moves it (gi[4])."""
@@ -388,7 +388,7 @@ def _poly_at(gf, gi, P, c):
     return _poly(gi[0], gi[1] != 0, P, c, az, azv, dffdv)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _coeffs(X, Y, gf, gi, p0, P, c):
     """The characteristic polynomial at internal point (X, Y) into c (P: the packed parameters there);
     returns its degree (:func:`_poly_at`)."""
@@ -396,7 +396,7 @@ def _coeffs(X, Y, gf, gi, p0, P, c):
     return _poly_at(gf, gi, P, c)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _sinh_cosh(z):
     """sinh z and cosh z from one exp (|z| ≥ 0.5: no cancellation worse than coth 0.5 < 2.2), np.sinh and
     np.cosh below."""
@@ -407,12 +407,12 @@ def _sinh_cosh(z):
     return 0.5 * (e - ie), 0.5 * (e + ie)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def omega_of(w, gf):
     return gf[G_WREF] * _sinh_cosh(W_SCALE * w)[0]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _scaled(c, n, om, deriv):
     """Scaled (Re p(iω), Im p(iω)/ω) of the coefficients c (degree n) and, with ``deriv``, their
     derivatives in ω (else 0): (F0, F1, dF0/dω, dF1/dω)."""
@@ -446,14 +446,14 @@ def _scaled(c, n, om, deriv):
     return f0, f1, 0.0, 0.0
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _residual(u, gf, gi, p0, P, c, F):
     """Scaled (Re p(iω), Im p(iω)/ω) at u = (X, Y, W) into F[0:2] (``c``: 16 floats of work)."""
     n = _coeffs(u[0], u[1], gf, gi, p0, P, c)
     F[0], F[1], _, _ = _scaled(c, n, omega_of(u[2], gf), False)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _scaled_along(c, cp, n, om, h, f0, f1):
     """The derivatives of the scaled residual (f0, f1 at coefficients c) along the coefficient change
     (cp − c)/h, by the chain rule: ∂F0/∂c_j = ω^j(±1 − F0·sgn c_j)/Σ_even|c_i|ω^i for even j, and
@@ -476,7 +476,7 @@ def _scaled_along(c, cp, n, om, h, f0, f1):
     return g0 / sr, g1 / si
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _jacobian(u, gf, gi, p0, P, c, F, Ju):
     """F at u into F and the 2×3 F_u into Ju (c: 16 floats). ∂/∂W analytic; ∂/∂X and ∂/∂Y by the chain
     rule through the coefficients, their change from forward differences (c depends smoothly on the
@@ -515,7 +515,7 @@ def _jacobian(u, gf, gi, p0, P, c, F, Ju):
     P[ix], P[iy] = keep_x, keep_y
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _slope(U, v, k, gf):
     """f·(v(U + h) − v(U))/h of axis k at internal U (v = v(U)) for :func:`_jacobian_gains`, h its
     forward-difference step."""
@@ -526,7 +526,7 @@ def _slope(U, v, k, gf):
     return gf[6 + k] * (gf[2 * k + 1] - gf[2 * k])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _jacobian_gains(u, gf, gi, p0, P, c, F, Ju):
     """:func:`_jacobian` on a plane of two gains, in scalars (as :func:`_residual_gains`). The general
     path's forward difference of the coefficients along X is (c(X + h) − c(X))/h = ∂c/∂g·f_x·(x(X + h) −
@@ -582,7 +582,7 @@ def _jacobian_gains(u, gf, gi, p0, P, c, F, Ju):
     Ju[0, 1], Ju[1, 1] = (ay0 - f0 * by0) / sr, (ay1 - f1 * by1) / si
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _factor3(A, piv):
     """Gaussian elimination with partial pivoting of the 3×3 A in place: U above the diagonal, the
     multipliers below, the pivot row of each column in piv; False if singular. :func:`_solve_factored`
@@ -606,7 +606,7 @@ def _factor3(A, piv):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _solve_factored(A, piv, b, x):
     """x = A⁻¹b from :func:`_factor3`'s factors (b overwritten)."""
     for col in range(3):
@@ -622,7 +622,7 @@ def _solve_factored(A, piv, b, x):
         x[row] = s / A[row, row]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _cross(Ju, out):
     """Unit null vector of the 2×3 Ju (the cross product of its rows)."""
     out[0] = Ju[0, 1] * Ju[1, 2] - Ju[0, 2] * Ju[1, 1]
@@ -633,7 +633,7 @@ def _cross(Ju, out):
         out[k] /= norm
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _work(n_params):
     """The corrector's work arrays: P (packed parameters), c (16 floats: coefficients and the
     Jacobian's scratch), F (2), Ju (2×3), A (3×3: the Newton matrix, factored, kept for the chord
@@ -642,7 +642,7 @@ def _work(n_params):
             np.empty(3), np.zeros(3, np.int64))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _residual_moved(u, gf, gi, p0, P, c, F):
     """:func:`_residual` when P already holds p0 but for the two axis slots (after :func:`_jacobian`):
     only those are reset."""
@@ -656,12 +656,12 @@ def _residual_moved(u, gf, gi, p0, P, c, F):
     F[0], F[1], _, _ = _scaled(c, n, omega_of(u[2], gf), False)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _degree(gi):
     return (4 if gi[0] == kernels.ALPHA else 6) - (0 if gi[1] else 1)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _residual_gains(X, Y, W, gf, gi):
     """:func:`_scaled`'s (F0, F1) on a plane of two gains, in scalars: c_j = c0_j + f_x·x·∂c_j/∂x +
     f_y·y·∂c_j/∂y (gf[G_C0:], gf[G_DC:]) term by term, no coefficient array."""
@@ -683,7 +683,7 @@ def _residual_gains(X, Y, W, gf, gi):
     return r / sr, im / si
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     """Newton on F(u) = 0, a·u = d from u into ``out``; returns the iterations used, or −1. On
     success wk's Ju holds F_u at the last Newton iterate: the tangent there (within the last step,
@@ -759,7 +759,7 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
 # The corrector then is Newton's method in W alone on a·u(W) = d, with u(W) and du/dW explicit: its points
 # satisfy F = 0 to rounding, its tangent is du/dW.
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _gains_point(W, gf, gi, out, du):
     """u(W) into out and du/dW into du on a plane of two gains; returns 0, or SINGULAR where the 2×2
     system is (near) singular (GAINS_CONDITION), NO_POINT where its solution has a non-positive gain on a
@@ -807,7 +807,7 @@ def _gains_point(W, gf, gi, out, du):
         else NO_POINT
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _correct_gains(u, a, d, gf, gi, tol, max_newton, out, tn):
     """:func:`_correct` on a plane of two gains: the point u(W) of the curve with a·u(W) = d, by Newton's
     method in W from W = u[2] (u(W) explicit, :func:`_gains_point`), into ``out``, and the unit tangent
@@ -842,7 +842,7 @@ def _correct_gains(u, a, d, gf, gi, tol, max_newton, out, tn):
     return -1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _corrector(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     """:func:`_correct_gains` on a plane of two gains, else (or where it is singular) :func:`_correct`."""
     if gi[5]:
@@ -852,7 +852,7 @@ def _corrector(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
     return _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _tangent(u, gf, gi, p0, wk, out):
     """The unit tangent at curve point u, in no particular orientation: du/dW on a plane of two gains
     (:func:`_gains_point` at W = u[2]), else the null vector of F_u."""
@@ -865,13 +865,13 @@ def _tangent(u, gf, gi, p0, wk, out):
     _cross(wk[3], out)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def correct(u, a, d, gf, gi, p0, tol, max_newton, out):
     """Newton on F(u) = 0, a·u = d from u into ``out``; returns the iterations used, or −1."""
     return _correct(u, a, d, gf, gi, p0, tol, max_newton, out, _work(p0.shape[0]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tangent(u, gf, gi, p0, out):
     """Unit null vector of F_u at u."""
     wk = _work(p0.shape[0])
@@ -883,7 +883,7 @@ def tangent(u, gf, gi, p0, out):
 MAX_POINTS, LEFT_BOX, CLOSED, STEP_FAILED, OMEGA_ZERO, JOINS = 0, 1, 2, 3, 4, 5
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk):
     """Pseudo-arclength continuation from u0 along t0 (a second-order predictor, Newton's corrector on
     the hyperplane through it normal to the last tangent; on a plane of two gains the curve's point at
@@ -990,7 +990,7 @@ def _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk):
 
 # -- test functions along a curve ------------------------------------------------------------------
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _hurwitz_det(b, m, order, H):
     """Hurwitz determinant Δ_order of b (degree m, highest first, b[0] = 1); H: (≥ order)² work."""
     if order <= 0:
@@ -1019,7 +1019,7 @@ def _hurwitz_det(b, m, order, H):
     return det
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _hurwitz_last(b, m, H):
     """Δ_{m−1} of b (degree m): in closed form for m ≤ 4 (every q of :func:`_test_at`), Δ_1 = b_1,
     Δ_2 = b_1 b_2 − b_0 b_3, Δ_3 = b_1 b_2 b_3 − b_1² b_4 − b_0 b_3² (the Hurwitz matrix's expansion);
@@ -1033,7 +1033,7 @@ def _hurwitz_last(b, m, H):
     return _hurwitz_det(b, m, m - 1, H)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _routh(b, m, rw):
     """Every root of b (degree m ≤ 8, b[0] > 0) has Re < 0: all coefficients and the first column of
     the Routh array positive (equivalently all Hurwitz determinants; as :func:`fistage.stability.routh_stable`).
@@ -1058,7 +1058,7 @@ def _routh(b, m, rw):
     return True
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _test_point(u, gf, gi, p0, P, c, q, H, out):
     """At curve point u: out[0] = q(0) (zero–Hopf), out[1] = Δ_{m−1}(q) (a second pair with λ1 + λ2 = 0),
     both scaled by the size of q's terms, q = p/(s² + ω²); returns whether every root of q has Re < 0.
@@ -1067,7 +1067,7 @@ def _test_point(u, gf, gi, p0, P, c, q, H, out):
     return _test_at(P, omega_of(u[2], gf), gf, gi, c, q, H, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _test_at(P, om, gf, gi, c, q, H, out):
     """:func:`_test_point` at packed parameters P (the curve point's) and frequency ω."""
     n = _poly_at(gf, gi, P, c)
@@ -1084,7 +1084,7 @@ def _test_at(P, om, gf, gi, c, q, H, out):
     return _routh(q, m, H[7])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tests(us, gf, gi, p0, out, stable_rest):
     """Per point: out[:, 0] = q(0), out[:, 1] = Δ_{m−1}(q) (see :func:`_test_point`); ``stable_rest``:
     every other root of p has Re < 0 (the curve is the stability boundary there)."""
@@ -1096,7 +1096,7 @@ def tests(us, gf, gi, p0, out, stable_rest):
         stable_rest[i] = _test_point(us[i], gf, gi, p0, P, c, q, H, out[i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def stable_at(us, gf, gi, p0, out):
     """Routh–Hurwitz stability flag of p(s) at internal points us[:, :2] (the compiled fast path)."""
     P = np.empty(p0.shape[0])
@@ -1106,7 +1106,7 @@ def stable_at(us, gf, gi, p0, out):
         out[i] = _routh(c, _coeffs(us[i, 0], us[i, 1], gf, gi, p0, P, c), rw)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _stable_on_line(k, v, fixed, pfix, gf, gi, p0, P, c, rw):
     """The Routh–Hurwitz flag at internal coordinate v of axis k, the other at ``fixed`` (on a plane of
     two gains: its parameter times f there, ``pfix``, and c = c0 + f_x·x·∂c/∂x + f_y·y·∂c/∂y)."""
@@ -1121,7 +1121,7 @@ def _stable_on_line(k, v, fixed, pfix, gf, gi, p0, P, c, rw):
     return _routh(c, n, rw)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _bisect_line(k, fixed, num, span, rtol, gf, gi, p0, out):
     """The stability flag's sign changes along internal axis k (the other at ``fixed``): ``num``
     samples on [0, 1], each change bisected until its bracket times ``span`` is ≤ rtol; the bracket
@@ -1150,7 +1150,7 @@ def _bisect_line(k, fixed, num, span, rtol, gf, gi, p0, out):
 
 # -- compiled first Lyapunov coefficient ----------------------------------------------------------------
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _eq_jacobian(system, pid, P, A):
     """The Jacobian at the slipping equilibrium (systems.jacobian: Eq. 22, 26–29) into A (zeroed here; ε_i's
     row and column dropped under PD); returns (n, index of the sliding velocity, index of z, the sliding
@@ -1193,19 +1193,19 @@ def _eq_jacobian(system, pid, P, A):
     return n, 4 - o, 5 - o, mb
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _cabs1(z):
     return abs(z.real) + abs(z.imag)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _cinv(z):
     """1/z by one real division (numba's complex division scales and branches)."""
     d = 1.0 / (z.real * z.real + z.imag * z.imag)
     return complex(z.real * d, -z.imag * d)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _lu(M, n, perm):
     """In-place LU with partial pivoting of the complex M[:n, :n]: row i of the factors is row perm[i]
     of M (LAPACK's getrf with |Re| + |Im| as the pivot size)."""
@@ -1232,7 +1232,7 @@ def _lu(M, n, perm):
                 M[row, k] -= f * M[col, k]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _lu_solve(M, n, perm, b, x):
     """x = M⁻¹b from :func:`_lu`'s factors (x and b may not alias)."""
     for i in range(n):
@@ -1247,7 +1247,7 @@ def _lu_solve(M, n, perm, b, x):
         x[i] = s * _cinv(M[i, i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _lu_solve_adjoint(M, n, perm, b, x, w):
     """x = (Mᴴ)⁻¹b from :func:`_lu`'s factors of M (PM = LU, so Mᴴ = UᴴLᴴP); w: work."""
     for i in range(n):                       # Uᴴ v = b (lower triangular)
@@ -1264,7 +1264,7 @@ def _lu_solve_adjoint(M, n, perm, b, x, w):
         x[perm[i]] = w[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _az_series(P):
     """Taylor coefficients a_1, a_2, a_3 of a_z(v_r + δ) = σ0|v|/f_k(v) in δ (as :func:`az_taylor`):
     exp of the series −(v_r + δ)²/v_s², then the quotient of σ0·sgn(v_r)(v_r + δ) by f_k's series."""
@@ -1283,7 +1283,7 @@ def _az_series(P):
     return a1, a2, a3
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _l1(system, pid, P, om):
     """Kuznetsov's l1 (module docstring) at packed parameters P with Hopf frequency ω, in closed form.
 
@@ -1304,7 +1304,7 @@ def _l1(system, pid, P, om):
     return _l1_with(system, pid, P, om, _l1_friction(P))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _l1_friction(P):
     """What :func:`_l1` needs of the friction at the equilibrium: a_z, a_{z,v}, ∂f_f/∂z, ∂f_f/∂v, z_0 and
     the Taylor coefficients a_1, a_2, a_3 (fixed over a plane whose axes do not move the friction)."""
@@ -1315,12 +1315,12 @@ def _l1_friction(P):
     return az, azv, dffdz, dffdv, z0, a1, a2, a3
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _abs2(z):
     return z.real * z.real + z.imag * z.imag
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _l1_with(system, pid, P, om, fr):
     """:func:`_l1` given :func:`_l1_friction`'s ``fr`` (complex divisions as products with :func:`_cinv`)."""
     if om == 0:
@@ -1384,7 +1384,7 @@ def _l1_with(system, pid, P, om, fr):
     return (wp * g).real / (2 * om)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def l1_points(system, pid, Ps, omega, out):
     """l1 at packed parameter rows Ps[i] with frequencies omega[i] into out (compiled)."""
     for i in range(Ps.shape[0]):
@@ -1602,7 +1602,7 @@ HopfResult.curves, HopfResult.special = _FromPacked(False), _FromPacked(True)
 ZERO_HOPF, DOUBLE_HOPF, GENERALIZED_HOPF, BT_TEST = 1, 2, 3, 4     # test functions of _g (1–3: KINDS)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _xyw(u, gf, out):
     """The plane's (x, y, ω) at internal u, exactly on an edge when u is (as from_internal)."""
     for k in range(2):
@@ -1618,7 +1618,7 @@ def _xyw(u, gf, out):
     out[2] = omega_of(u[2], gf)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _eigenvalues(X, Y, gf, gi, p0):
     P = np.empty(p0.shape[0])
     A = np.empty((6, 6), np.complex128)
@@ -1627,7 +1627,7 @@ def _eigenvalues(X, Y, gf, gi, p0):
     return np.linalg.eigvals(np.ascontiguousarray(A[:n, :n]))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _seed_omega(X, Y, gf, gi, p0):
     """The frequency of the eigenvalue pair nearest the imaginary axis at (X, Y) (rad/s), −1 if none.
 
@@ -1681,7 +1681,7 @@ def _seed_omega(X, Y, gf, gi, p0):
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _pair_nearest_axis(c, n, om0):
     """Im λ of the root λ of p (c, degree n, monic, highest first) that Newton's method reaches from iω0,
     when it is provably the eigenvalue pair nearest the imaginary axis (what :func:`_seed_omega` reads
@@ -1720,7 +1720,7 @@ def _pair_nearest_axis(c, n, om0):
     return s.imag if _routh(q, m, rw) else -1.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _second_pair(u, gf, gi, p0):
     """At a zero of Δ_{m−1}(q) (q = p/(s² + ω²)), q has a root pair λ1 + λ2 = 0, a factor s² + β whose
     β is the ratio of the entries of the Routh array's s² row (its auxiliary polynomial). β > 0: the
@@ -1728,7 +1728,7 @@ def _second_pair(u, gf, gi, p0):
     return _pair_beta(u, gf, gi, p0) > 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _pair_beta(u, gf, gi, p0):
     """β of :func:`_second_pair` at u, NaN where the Routh array breaks down before its s² row. It is
     continuous along the curve, so a sign change of Δ_{m−1}(q) between two points where β < 0 at both
@@ -1759,7 +1759,7 @@ def _pair_beta(u, gf, gi, p0):
     return rw[1] / rw[0] if rw[0] != 0 else np.nan
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _distance(others, starts, X, Y):
     """Distance (in X, Y) from (X, Y) to the nearest segment or first point of the traced curves,
     curve i being others[starts[i]:starts[i + 1]]."""
@@ -1776,7 +1776,7 @@ def _distance(others, starts, X, Y):
     return best
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _g(kind, u, gf, gi, p0, P, c, q, H, tv):
     """Test function ``kind`` at curve point u."""
     if kind == BT_TEST:
@@ -1788,7 +1788,7 @@ def _g(kind, u, gf, gi, p0, P, c, q, H, tv):
     return tv[0] if kind == ZERO_HOPF else tv[1]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _illinois(a, ga, b, gb, s, gs, side):
     """One update of the Illinois regula falsi's bracket [a, b] (values ga, gb) by the new iterate s (value gs):
     (a, ga, b, gb, side), the retained end's value halved when the same side is kept twice."""
@@ -1799,7 +1799,7 @@ def _illinois(a, ga, b, gb, s, gs, side):
     return a, ga, s, gs, -1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
     """The zero of test function ``kind`` between curve points u0 and u1 (regula falsi, Illinois, on the
     arclength s along t0, each point corrected onto the curve) into ``out``; False if none. On a plane of
@@ -1845,7 +1845,7 @@ def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _locate_gains(u0, u1, kind, gf, gi, p0, out, iters):
     """:func:`_locate` on a plane of two gains: regula falsi (Illinois) in W between the curve points u0
     and u1, every iterate the curve's point u(W) itself (:func:`_gains_point`), into ``out``. Returns 1
@@ -1885,7 +1885,7 @@ def _locate_gains(u0, u1, kind, gf, gi, p0, out, iters):
     return 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk):
     """The curve's crossing of the box edge between an inside and an outside point, exactly on it."""
     best_s, best_k, best_e = np.inf, -1, 0.0
@@ -1908,7 +1908,7 @@ def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _bt_point(u, gf, gi, p0, out):
     """The Bogdanov–Takens point where a curve reaching ω → 0 ends: p(0) = p'(0) = 0 (a double zero
     root, c_0 = c_1 = 0), by Newton in (X, Y) from the curve's last point, W = 0. The scaled residual
@@ -1940,7 +1940,7 @@ def _bt_point(u, gf, gi, p0, out):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk):
     """One direction of a curve (:func:`_trace`), ended exactly on the box edge or at ω = 0 (the
     Bogdanov–Takens point, :func:`_bt_point`). Returns (points, end code)."""
@@ -1966,7 +1966,7 @@ def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk):
     return n, end
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
     """A seed (X, Y) to its whole curve in cu, ct (2·io[2] + 2 rows; fu, ft: io[2] + 1 rows of work):
     ω from the eigenvalues there (the first seed sets ω_ref = W_REF·ω in gf), corrected onto the
@@ -2018,7 +2018,7 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
     return nb + nf - 1, eb, ef
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
     """Values along a traced curve: x, y, ω (rows of xyw), l1, the boundary flag, and its special
     points (kinds as KINDS indices, their internal u and (x, y, ω)), each located on its test function."""
@@ -2087,7 +2087,7 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
     return xyw, l1, rest, kinds[:found], spu[:found], spv[:found]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _second_visit(u0, u1, kinds, spu, gf, gi, p0):
     """Whether the step u0 → u1 passes through a double Hopf point already found (kinds, spu) with its
     other frequency: the point (X*, Y*, W(ω2)), ω2 = √β of :func:`_pair_beta` there, within a quarter of
@@ -2116,7 +2116,7 @@ def _second_visit(u0, u1, kinds, spu, gf, gi, p0):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rows(a, need):
     """``a`` (rows × 3) with room for ``need`` rows, its rows kept (doubled, so appends stay linear)."""
     if need <= a.shape[0]:
@@ -2131,7 +2131,7 @@ def _rows(a, need):
 HEAD = 5
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _continue(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out):
     """The whole continuation of :func:`continue_hopf` in one compiled call: every seed (internal
     coordinates, rows of XY; ``n_given`` the seeds given, inside the box or not) to its curve by
@@ -2175,7 +2175,7 @@ def _continue(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out):
     return _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, iw, with_l1, out)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _continue_along(k, fixed, num, span, rtol, gf, gi, p0, fo, io, with_l1, cap, out):
     """:func:`seeds_by_bisection`'s seed line (internal axis k, the other at ``fixed``) and :func:`_continue`
     from its seeds in one compiled call. The seeds take the way they take through Python: the bracket
@@ -2203,7 +2203,7 @@ def _continue_along(k, fixed, num, span, rtol, gf, gi, p0, fo, io, with_l1, cap,
     return _continue(XY[:n], found, gf, gi, p0, fo, io, with_l1, cap, out)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, io, with_l1, out):
     """The traced curves (rows starts[i]:starts[i + 1] of U, T; end codes ends[i]) with their values and
     special points (:func:`_finish`), written into the float array ``out`` (given by the caller: numba
