@@ -654,3 +654,13 @@ def test_a_seed_where_the_jacobian_has_no_null_vector_is_skipped_not_an_error(sy
         for f in ("x", "y", "omega", "l1", "u", "t"):
             np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
     assert_same_result(hopf.continue_hopf_reference(pl, good + [bad]), got)
+
+
+def test_the_loop_kernels_are_compiled_without_reference_counting():
+    """The kernels that loop over a curve's points or steps take their work from the caller and run without
+    numba's reference counting (its atomic increments and decrements cost as much as a point's arithmetic;
+    module docstring). An allocation in one of them would not compile; a change of its flag fails here."""
+    for kernel in (hopf._bisect_line_into, hopf._trace, hopf._values, hopf._special_points, hopf._locate,
+                   hopf._locate_gains, hopf._pair_beta, hopf._second_visit, hopf._correct, hopf._correct_gains,
+                   hopf._test_point, hopf._l1_with):
+        assert kernel.targetoptions.get("_nrt") is False, kernel.__name__

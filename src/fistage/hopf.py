@@ -63,6 +63,14 @@ entering the ż row as −B_N, −C_N and the sliding mass's velocity row (m_α 
 l1 > 0: subcritical (an unstable cycle around the stable equilibrium, which coexists with a
 large attractor). Its value depends on the normalisation ⟨q, q⟩ = 1 in the system's units;
 its sign does not.
+
+Compiled code. Every kernel divides as IEEE does (``error_model="numpy"``: 0/0 is NaN, which fails a
+corrector, rather than a ZeroDivisionError out of the driver). The kernels that loop over points or
+steps (:func:`_bisect_line_into`, :func:`_trace`, :func:`_values`, :func:`_special_points`,
+:func:`_locate`, :func:`_pair_beta`) take their work arrays from their caller and are compiled without
+numba's reference counting (``_nrt=False``). With it, each array an inlined helper takes or a slice makes
+costs an atomic increment and decrement; those cost about as much as a point's arithmetic here (a
+70–100 ns call of five arrays became 35–40 ns without them).
 """
 
 from __future__ import annotations
@@ -883,22 +891,20 @@ def tangent(u, gf, gi, p0, out):
 MAX_POINTS, LEFT_BOX, CLOSED, STEP_FAILED, OMEGA_ZERO, JOINS = 0, 1, 2, 3, 4, 5
 
 
-@njit(cache=True, error_model="numpy")
-def _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk, tw):
     """Pseudo-arclength continuation from u0 along t0 (a second-order predictor, Newton's corrector on
     the hyperplane through it normal to the last tangent; on a plane of two gains the curve's point at
     the predictor's W, :func:`_gains_point`); points into us, tangents into ts.
     fo = [h0, h_min, h_max, grow, tol, max_turn], io = [easy, max_newton, max_points].
     Returns (number of points, end code); on LEFT_BOX the first corrected point outside the
     box is in ``outside``, on OMEGA_ZERO the first point with W < 0 is. A point within half a
-    step of a point of ``others`` (earlier curves) ends it with JOINS."""
+    step of a point of ``others`` (earlier curves) ends it with JOINS. Work: wk (:func:`_work`), tw (4×3:
+    the tangent, the new tangent, the predictor, the new point)."""
     h0, h_min, h_max, grow, tol, max_turn = fo[0], fo[1], fo[2], fo[3], fo[4], fo[5]
     easy, max_newton, max_points = io[0], io[1], io[2]
     Ju = wk[3]
-    t = np.empty(3)
-    tn = np.empty(3)
-    pred = np.empty(3)
-    new = np.empty(3)
+    t, tn, pred, new = tw[0], tw[1], tw[2], tw[3]
     for k in range(3):
         us[0, k] = u0[k]
         ts[0, k] = t0[k]
@@ -1058,6 +1064,13 @@ def _routh(b, m, rw):
     return True
 
 
+@njit(cache=True, error_model="numpy")
+def _test_work(n_params):
+    """The work of the test functions and of their location: P (packed parameters), c, q (8 floats each),
+    H (8×10; its last row also the Routh array's 10 floats), tv (2), v (3×3: three 3-vectors)."""
+    return np.empty(n_params), np.zeros(8), np.zeros(8), np.zeros((8, 10)), np.empty(2), np.empty((3, 3))
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _test_point(u, gf, gi, p0, P, c, q, H, out):
     """At curve point u: out[0] = q(0) (zero–Hopf), out[1] = Δ_{m−1}(q) (a second pair with λ1 + λ2 = 0),
@@ -1125,10 +1138,14 @@ def _stable_on_line(k, v, fixed, pfix, gf, gi, p0, P, c, rw):
 def _bisect_line(k, fixed, num, span, rtol, gf, gi, p0, out):
     """The stability flag's sign changes along internal axis k (the other at ``fixed``): ``num``
     samples on [0, 1], each change bisected until its bracket times ``span`` is ≤ rtol; the bracket
-    midpoints into ``out``, their number returned."""
-    P = np.empty(p0.shape[0])
-    c = np.zeros(8)
-    rw = np.zeros(10)
+    midpoints into ``out``, their number returned (:func:`_bisect_line_into` with its work)."""
+    return _bisect_line_into(k, fixed, num, span, rtol, gf, gi, p0, out, np.empty(p0.shape[0]), np.zeros(8),
+                             np.zeros(10))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _bisect_line_into(k, fixed, num, span, rtol, gf, gi, p0, out, P, c, rw):
+    """:func:`_bisect_line` given its work: P (packed parameters), c (8 floats), rw (10)."""
     found = 0
     pfix = gf[7 - k] * _axis(fixed, 1 - k, gf)
     prev = _stable_on_line(k, 0.0, fixed, pfix, gf, gi, p0, P, c, rw)
@@ -1720,22 +1737,20 @@ def _pair_nearest_axis(c, n, om0):
     return s.imag if _routh(q, m, rw) else -1.0
 
 
-@njit(cache=True, error_model="numpy")
-def _second_pair(u, gf, gi, p0):
+@njit(cache=True, error_model="numpy", inline="always")
+def _second_pair(u, gf, gi, p0, tw):
     """At a zero of Δ_{m−1}(q) (q = p/(s² + ω²)), q has a root pair λ1 + λ2 = 0, a factor s² + β whose
     β is the ratio of the entries of the Routh array's s² row (its auxiliary polynomial). β > 0: the
     pair ±i√β is on the imaginary axis too (a double Hopf point); β < 0: ±√−β, a neutral saddle."""
-    return _pair_beta(u, gf, gi, p0) > 0
+    return _pair_beta(u, gf, gi, p0, tw) > 0
 
 
-@njit(cache=True, error_model="numpy")
-def _pair_beta(u, gf, gi, p0):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _pair_beta(u, gf, gi, p0, tw):
     """β of :func:`_second_pair` at u, NaN where the Routh array breaks down before its s² row. It is
     continuous along the curve, so a sign change of Δ_{m−1}(q) between two points where β < 0 at both
-    is a neutral saddle: no need to locate it."""
-    P = np.empty(p0.shape[0])
-    c = np.zeros(8)
-    q = np.zeros(8)
+    is a neutral saddle: no need to locate it. Work: tw (:func:`_test_work`)."""
+    P, c, q, rw = tw[0], tw[1], tw[2], tw[3][7]
     n = _coeffs(u[0], u[1], gf, gi, p0, P, c)
     om = omega_of(u[2], gf)
     m = n - 2
@@ -1743,7 +1758,6 @@ def _pair_beta(u, gf, gi, p0):
         return np.nan
     for j in range(m + 1):
         q[j] = c[j] - (om * om * q[j - 2] if j >= 2 else 0.0)
-    rw = np.zeros(10)
     nu, nl = m // 2 + 1, (m + 1) // 2
     for j in range(5):
         rw[j] = q[2 * j] if j < nu else 0.0
@@ -1799,22 +1813,18 @@ def _illinois(a, ga, b, gb, s, gs, side):
     return a, ga, s, gs, -1
 
 
-@njit(cache=True, error_model="numpy")
-def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, tw, iters=60):
     """The zero of test function ``kind`` between curve points u0 and u1 (regula falsi, Illinois, on the
     arclength s along t0, each point corrected onto the curve) into ``out``; False if none. On a plane of
-    two gains, regula falsi in W on the curve's explicit points (:func:`_locate_gains`) where it applies."""
+    two gains, regula falsi in W on the curve's explicit points (:func:`_locate_gains`) where it applies.
+    Work: wk (:func:`_work`), tw (:func:`_test_work`)."""
     if gi[5]:
-        found = _locate_gains(u0, u1, kind, gf, gi, p0, out, iters)
+        found = _locate_gains(u0, u1, kind, gf, gi, p0, out, iters, tw)
         if found != -2:
             return found == 1
-    P = np.empty(p0.shape[0])
-    c = np.zeros(8)
-    q = np.zeros(8)
-    H = np.zeros((8, 10))
-    tv = np.empty(2)
-    pred = np.empty(3)
-    u = np.empty(3)
+    P, c, q, H, tv = tw[0], tw[1], tw[2], tw[3], tw[4]
+    pred, u = tw[5][0], tw[5][1]
     s1 = t0[0] * (u1[0] - u0[0]) + t0[1] * (u1[1] - u0[1]) + t0[2] * (u1[2] - u0[2])
     if s1 == 0:
         return False
@@ -1845,19 +1855,14 @@ def _locate(u0, t0, u1, kind, gf, gi, p0, tol, max_newton, out, wk, iters=60):
     return True
 
 
-@njit(cache=True, error_model="numpy")
-def _locate_gains(u0, u1, kind, gf, gi, p0, out, iters):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _locate_gains(u0, u1, kind, gf, gi, p0, out, iters, tw):
     """:func:`_locate` on a plane of two gains: regula falsi (Illinois) in W between the curve points u0
     and u1, every iterate the curve's point u(W) itself (:func:`_gains_point`), into ``out``. Returns 1
     (found), 0 (no sign change, or no point), −2 (the D-decomposition is singular there: :func:`_locate`
-    takes the corrector's way)."""
-    P = np.empty(p0.shape[0])
-    c = np.zeros(8)
-    q = np.zeros(8)
-    H = np.zeros((8, 10))
-    tv = np.empty(2)
-    u = np.empty(3)
-    du = np.empty(3)
+    takes the corrector's way). Work: tw (:func:`_test_work`)."""
+    P, c, q, H, tv = tw[0], tw[1], tw[2], tw[3], tw[4]
+    u, du = tw[5][1], tw[5][2]
     w0, w1 = u0[2], u1[2]
     if w1 == w0:
         return -2
@@ -1945,7 +1950,7 @@ def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk):
     """One direction of a curve (:func:`_trace`), ended exactly on the box edge or at ω = 0 (the
     Bogdanov–Takens point, :func:`_bt_point`). Returns (points, end code)."""
     outside = np.empty(3)
-    n, end = _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk)
+    n, end = _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk, np.empty((4, 3)))
     tol, max_newton = fo[4], io[1]
     if end == LEFT_BOX or end == OMEGA_ZERO:
         ok = _edge(us[n - 1], outside, gf, gi, p0, tol, max_newton, us[n], wk) if end == LEFT_BOX else \
@@ -2021,21 +2026,32 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
 @njit(cache=True, error_model="numpy")
 def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
     """Values along a traced curve: x, y, ω (rows of xyw), l1, the boundary flag, and its special
-    points (kinds as KINDS indices, their internal u and (x, y, ω)), each located on its test function."""
+    points (kinds as KINDS indices, their internal u and (x, y, ω)), each located on its test function
+    (:func:`_values`, then :func:`_special_points`, given their arrays and work here)."""
     n = cu.shape[0]
-    P = np.empty(p0.shape[0])
-    c = np.zeros(8)
-    q = np.zeros(8)
-    H = np.zeros((8, 10))
     xyw = np.empty((n, 3))
     l1 = np.full(n, np.nan)
     rest = np.empty(n, np.bool_)
     tv = np.empty((n, 2))
-    ti = np.empty(2)
+    tw = _test_work(p0.shape[0])
+    _values(cu, gf, gi, p0, with_l1, xyw, l1, rest, tv, tw)
+    kinds = np.empty(3 * n, np.int64)
+    spu = np.empty((3 * n, 3))
+    spv = np.empty((3 * n, 3))
+    found = _special_points(cu, ct, gf, gi, p0, with_l1, tol, max_newton, tv, l1, kinds, spu, spv,
+                            _work(p0.shape[0]), tw, np.empty((2, 3)))
+    return xyw, l1, rest, kinds[:found], spu[:found], spv[:found]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _values(cu, gf, gi, p0, with_l1, xyw, l1, rest, tv, tw):
+    """At every point of the curve cu: its (x, y, ω) into xyw, l1 (with ``with_l1``), the boundary flag
+    into rest and the two test functions of :func:`_test_at` into tv. Work: tw (:func:`_test_work`)."""
+    P, c, q, H, ti = tw[0], tw[1], tw[2], tw[3], tw[4]
     fr = _l1_friction(p0)         # the friction's part of l1, when the plane's axes do not move it (gi[4])
     for k in range(p0.shape[0]):
         P[k] = p0[k]              # only the two axis slots change along the curve (:func:`_set_axes`)
-    for i in range(n):
+    for i in range(cu.shape[0]):
         # the packed parameters at the point (as _params_at), and its (x, y, ω) from the same axis values
         # (as _xyw, which is exactly on the box's edge when the point is)
         X, Y = cu[i, 0], cu[i, 1]
@@ -2049,13 +2065,16 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
         tv[i, 0], tv[i, 1] = ti[0], ti[1]
         if with_l1:
             l1[i] = _l1_with(gi[0], gi[1] != 0, P, om, fr if gi[4] else _l1_friction(P))
-    kinds = np.empty(3 * n, np.int64)
-    spu = np.empty((3 * n, 3))
-    spv = np.empty((3 * n, 3))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _special_points(cu, ct, gf, gi, p0, with_l1, tol, max_newton, tv, l1, kinds, spu, spv, wk, tw, uv):
+    """The special points of a traced curve (cu, ct) from the sign changes of its test functions (tv and
+    l1 of :func:`_values`), each located (:func:`_locate`): kinds, internal u and (x, y, ω) into kinds, spu,
+    spv (3·points rows); returns how many. Work: wk (:func:`_work`), tw (:func:`_test_work`), uv (2×3)."""
+    n = cu.shape[0]
     found = 0
-    wk = _work(p0.shape[0])
-    u = np.empty(3)
-    val = np.empty(3)
+    u, val = uv[0], uv[1]
     for kind in (ZERO_HOPF, DOUBLE_HOPF, GENERALIZED_HOPF):
         if kind == GENERALIZED_HOPF and not with_l1:
             continue
@@ -2064,13 +2083,15 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
             g1 = tv[i + 1, 0] if kind == ZERO_HOPF else (tv[i + 1, 1] if kind == DOUBLE_HOPF else l1[i + 1])
             if not g0 * g1 < 0:
                 continue
-            if kind == DOUBLE_HOPF and _pair_beta(cu[i], gf, gi, p0) < 0 and _pair_beta(cu[i + 1], gf, gi, p0) < 0:
+            if kind == DOUBLE_HOPF and _pair_beta(cu[i], gf, gi, p0, tw) < 0 \
+                    and _pair_beta(cu[i + 1], gf, gi, p0, tw) < 0:
                 continue          # a neutral saddle at both ends (see _pair_beta): not located
-            if kind == DOUBLE_HOPF and _second_visit(cu[i], cu[i + 1], kinds[:found], spu[:found], gf, gi, p0):
+            if kind == DOUBLE_HOPF and _second_visit(cu[i], cu[i + 1], kinds[:found], spu[:found], gf, gi, p0,
+                                                     tw):
                 continue          # the double Hopf point found, with its other frequency: the duplicate below
-            if not _locate(cu[i], ct[i], cu[i + 1], kind, gf, gi, p0, tol, max_newton, u, wk):
+            if not _locate(cu[i], ct[i], cu[i + 1], kind, gf, gi, p0, tol, max_newton, u, wk, tw):
                 continue
-            if kind == DOUBLE_HOPF and not _second_pair(u, gf, gi, p0):
+            if kind == DOUBLE_HOPF and not _second_pair(u, gf, gi, p0, tw):
                 continue          # λ1 + λ2 = 0 with a real pair ±a: a neutral saddle, not a bifurcation
             _xyw(u, gf, val)
             dup = False           # a curve through a double Hopf point twice (with the two frequencies)
@@ -2081,22 +2102,24 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
             if dup:
                 continue
             kinds[found] = kind
-            spu[found] = u
-            spv[found] = val
+            for k in range(3):
+                spu[found, k] = u[k]
+                spv[found, k] = val[k]
             found += 1
-    return xyw, l1, rest, kinds[:found], spu[:found], spv[:found]
+    return found
 
 
-@njit(cache=True, error_model="numpy")
-def _second_visit(u0, u1, kinds, spu, gf, gi, p0):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _second_visit(u0, u1, kinds, spu, gf, gi, p0, tw):
     """Whether the step u0 → u1 passes through a double Hopf point already found (kinds, spu) with its
     other frequency: the point (X*, Y*, W(ω2)), ω2 = √β of :func:`_pair_beta` there, within a quarter of
     the step of the chord, between its ends. The curve runs through (x*, y*) once per frequency of the
-    two pairs; locating it again would give the same (x*, y*), dropped as a duplicate by :func:`_finish`."""
+    two pairs; locating it again would give the same (x*, y*), dropped as a duplicate by
+    :func:`_special_points`. Work: tw (:func:`_test_work`)."""
     for j in range(kinds.shape[0]):
         if kinds[j] != DOUBLE_HOPF:
             continue
-        beta = _pair_beta(spu[j], gf, gi, p0)
+        beta = _pair_beta(spu[j], gf, gi, p0, tw)
         if not beta > 0:
             continue
         w2 = np.arcsinh(np.sqrt(beta) / gf[G_WREF]) / W_SCALE
