@@ -2494,31 +2494,33 @@ def _unpack(out: np.ndarray, head: list):
     nc, total, found = int(head[0]), int(head[1]), int(head[2])
     o = HEAD + nc + 1                                 # the end codes, then the special points'
     ok, oc, ov = o + 2 * nc, o + 2 * nc + found, o + 2 * nc + 2 * found
+    x0, y0, w0, l0 = h, h + total, h + 2 * total, h + 3 * total
     ut = out[h + 4 * total:h + 10 * total].reshape(2 * total, 3)                # U, then T
-    rest = out[h + 10 * total:].view(np.bool_)                          # the boundary flags' bytes
+    rest = np.frombuffer(out, np.bool_, total, 8 * (h + 10 * total))          # the boundary flags' bytes
     new = object.__new__
     curves, special = [], []
     for ci in range(nc):
         a, b = int(head[HEAD + ci]), int(head[HEAD + ci + 1])
         e = (_ENDS_OF[head[o + 2 * ci]], _ENDS_OF[head[o + 2 * ci + 1]])
         c = new(Curve)
-        c.__dict__.update({"x": out[h + a:h + b], "y": out[h + total + a:h + total + b],
-                           "omega": out[h + 2 * total + a:h + 2 * total + b],
-                           "l1": out[h + 3 * total + a:h + 3 * total + b], "boundary": rest[a:b], "ends": e,
-                           "u": ut[a:b], "t": ut[total + a:total + b]})
+        c.__dict__.update(x=out[x0 + a:x0 + b], y=out[y0 + a:y0 + b], omega=out[w0 + a:w0 + b],
+                          l1=out[l0 + a:l0 + b], boundary=rest[a:b], ends=e, u=ut[a:b], t=ut[total + a:total + b])
         curves.append(c)
-        pts = [("bogdanov_takens", *out[h + k:h + 3 * total:total].tolist())
-               for k, end in ((a, e[0]), (b - 1, e[1])) if end == "bogdanov_takens"]
-        pts += [(_KINDS_OF[head[ok + j]], *head[ov + 3 * j:ov + 3 * j + 3])
-                for j in range(found) if head[oc + j] == ci]
-        if pts:
-            keep = []
-            for kind, x, y, w in pts:
-                if not any(kind == t.kind and _close(x, t.x) and _close(y, t.y) for t in special):
-                    sp = new(SpecialPoint)
-                    sp.__dict__.update({"kind": kind, "x": x, "y": y, "omega": w, "curve": ci})
-                    keep.append(sp)
-            special += keep
+        pts = []
+        if e[0] == "bogdanov_takens":
+            pts.append(("bogdanov_takens", *out[h + a:h + 3 * total:total].tolist()))
+        if e[1] == "bogdanov_takens":
+            pts.append(("bogdanov_takens", *out[h + b - 1:h + 3 * total:total].tolist()))
+        for j in range(found):
+            if head[oc + j] == ci:
+                pts.append((_KINDS_OF[head[ok + j]], *head[ov + 3 * j:ov + 3 * j + 3]))
+        earlier = len(special)
+        for kind, x, y, w in pts:
+            if earlier and any(kind == t.kind and _close(x, t.x) and _close(y, t.y) for t in special[:earlier]):
+                continue              # found on an earlier curve
+            sp = new(SpecialPoint)
+            sp.__dict__.update(kind=kind, x=x, y=y, omega=w, curve=ci)
+            special.append(sp)
     return tuple(curves), tuple(special)
 
 
