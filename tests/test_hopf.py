@@ -637,17 +637,32 @@ def test_a_results_curves_are_built_when_first_read_and_equal_the_eager_ones():
     ("alpha", Params(), "kd", "ki", (1.0, 1e4, 1e3, 1e9), (39.810717055349734, 1000.0)),
     ("beta", Params(ki=0.0), "kd", "uk", (1.0, 1e4, 0.1, 10.0), (100.0, 0.7943282347242815)),
 ])
-def test_a_seed_where_the_jacobian_has_no_null_vector_is_skipped_not_an_error(system, base, x, y, box, bad):
+def test_a_seed_where_the_rows_of_f_u_are_parallel_is_skipped_not_an_error(system, base, x, y, box, bad):
     """Seeds at grid vertices next to the boundary, off the curve, where the two rows of F_u are parallel:
-    the tangent is 0/0 there. The compiled kernels divided by zero as Python does and raised
-    ZeroDivisionError out of continue_hopf; they divide as IEEE (NaN, error_model="numpy"), the corrector
-    fails from there and the seed is skipped, as it is without JIT. The curves are those of the good seeds."""
+    their cross product is 0 and the tangent 0/0 there. The compiled kernels divided by zero as Python does
+    and raised ZeroDivisionError out of continue_hopf; they divide as IEEE (NaN, error_model="numpy"), and
+    a seed whose tangent is not finite is skipped, as it is without JIT. The curves are those of the good
+    seeds."""
     pl = hopf.plane(system, base, x, y, box)
     good = [s for s in hopf.seeds_by_bisection(pl, x, box[2] * (box[3] / box[2]) ** 0.5, num=61)]
     good = good or hopf.seeds_by_bisection(pl, y, box[0] * (box[1] / box[0]) ** 0.5, num=61)
     assert good
     got = hopf.continue_hopf(pl, good + [bad])
     want = hopf.continue_hopf(pl, good)
+    # the bad seed is not skipped for nearness to the traced curves, has a complex pair, and its tangent
+    # is NaN (α) or the corrector along it ends in NaN (β): where the ZeroDivisionError was raised
+    X, Y = map(float, pl.to_internal(*bad))
+    others = np.ascontiguousarray(np.vstack([c.u for c in want.curves]))
+    starts = np.cumsum([0] + [len(c.u) for c in want.curves]).astype(np.int64)
+    assert hopf._distance(others, starts, X, Y) > hopf.DEFAULT_OPTIONS.seed_distance
+    gf, gi, p0 = pl.geometry(want.wref)
+    u = np.array([X, Y, np.arcsinh(hopf.seed_omega(pl, *bad) / want.wref) / hopf.W_SCALE])
+    t, v = np.empty(3), np.empty(3)
+    hopf.tangent(u, gf, gi, p0, t)
+    if np.isfinite(t).all():
+        assert hopf.correct(u, t, float(t @ u), gf, gi, p0, 1e-10, 8, v) == -1 and np.isnan(v).any()
+    else:
+        assert np.isnan(t).all()
     assert got.skipped == want.skipped + 1
     assert len(got.curves) == len(want.curves) > 0
     for a, b in zip(got.curves, want.curves):

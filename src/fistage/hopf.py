@@ -64,13 +64,15 @@ l1 > 0: subcritical (an unstable cycle around the stable equilibrium, which coex
 large attractor). Its value depends on the normalisation ⟨q, q⟩ = 1 in the system's units;
 its sign does not.
 
-Compiled code. Every kernel divides as IEEE does (``error_model="numpy"``: 0/0 is NaN, which fails a
-corrector, rather than a ZeroDivisionError out of the driver). The kernels that loop over points or
-steps (:func:`_bisect_line_into`, :func:`_trace`, :func:`_values`, :func:`_special_points`,
-:func:`_locate`, :func:`_pair_beta`) take their work arrays from their caller and are compiled without
-numba's reference counting (``_nrt=False``). With it, each array an inlined helper takes or a slice makes
-costs an atomic increment and decrement; those cost about as much as a point's arithmetic here (a
-70–100 ns call of five arrays became 35–40 ns without them).
+Compiled code. Every real division is IEEE's (``error_model="numpy"``: 0/0 is NaN, rather than a
+ZeroDivisionError out of the driver; a seed whose tangent is not finite is skipped). numba's complex
+division still raises on a zero divisor (l1 divides by a_z, 0 only at v_r = 0). The kernels that loop
+over points or steps (:func:`_bisect_line_into`, :func:`_trace`, :func:`_values`,
+:func:`_special_points`, :func:`_locate`, :func:`_locate_gains`, :func:`_pair_beta`,
+:func:`_second_visit`) take their work arrays from their caller and are compiled without numba's
+reference counting (``_nrt=False``). With it, each array an inlined helper takes or a slice makes costs
+an atomic increment and decrement, about as much as a point's arithmetic here: per point, a call that
+took five arrays cost 100–140 ns with them and 35–41 ns without.
 """
 
 from __future__ import annotations
@@ -264,9 +266,10 @@ SEED_RESIDUAL = 1e-3   # a seed's ω from the polynomial when its scaled Re p(i�
 # central differences of the coefficients), the corrector, the stepping, the test functions, l1
 # and the location of the special points. Python only sets up a plane and wraps the results.
 # Those called once or more per point that allocate nothing (the corrector, the Jacobian, the residual,
-# the test functions, l1, _xyw, _distance) are compiled without numba's runtime (``_nrt=False``): no
-# reference counting of their array arguments, which are their callers' (with it, NRT_incref and
-# NRT_decref took ≈ 15 % of a continuation on Fig. 3's β plane, by perf; the numbers are the same).
+# the test functions, l1, _xyw, _distance), and the loops over points and steps that call them (module
+# docstring), are compiled without numba's runtime (``_nrt=False``): no reference counting of their array
+# arguments, which are their callers' (with it, NRT_incref and NRT_decref took ≈ 15 % of a continuation on
+# Fig. 3's β plane, by perf, before the loops went without it; the numbers are the same).
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _sliding(P):
@@ -631,8 +634,13 @@ def _solve_factored(A, piv, b, x):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _finite3(v):
+    return np.isfinite(v[0]) and np.isfinite(v[1]) and np.isfinite(v[2])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _cross(Ju, out):
-    """Unit null vector of the 2×3 Ju (the cross product of its rows)."""
+    """Unit null vector of the 2×3 Ju (the cross product of its rows); NaN where the rows are parallel."""
     out[0] = Ju[0, 1] * Ju[1, 2] - Ju[0, 2] * Ju[1, 1]
     out[1] = Ju[0, 2] * Ju[1, 0] - Ju[0, 0] * Ju[1, 2]
     out[2] = Ju[0, 0] * Ju[1, 1] - Ju[0, 1] * Ju[1, 0]
@@ -726,8 +734,8 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
         for k in range(3):
             out[k] += du[k]
             step = max(step, abs(du[k]))
-        if not np.isfinite(step):
-            return -1
+        if not (np.isfinite(step) and _finite3(du)):
+            return -1                               # (max(0.0, nan) is 0.0: the NaN is du's)
         g0 = np.sqrt(Ju[0, 0] ** 2 + Ju[0, 1] ** 2 + Ju[0, 2] ** 2)
         g1 = np.sqrt(Ju[1, 0] ** 2 + Ju[1, 1] ** 2 + Ju[1, 2] ** 2)
         _residual_moved(out, gf, gi, p0, P, c, F)
@@ -1991,6 +1999,8 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
     t = np.empty(3)
     _jacobian(u, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
     _cross(wk[3], t)
+    if not _finite3(t):
+        return 0, -1, -1                 # F_u's rows parallel (their cross product 0): no tangent to correct along
     v = np.empty(3)
     if _corrector(u, t, t[0] * u[0] + t[1] * u[1] + t[2] * u[2], gf, gi, p0, tol, max_newton, v, wk) < 0:
         return 0, -1, -1
@@ -2000,6 +2010,8 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
         return 0, -1, -1
     _jacobian(v, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
     _cross(wk[3], t)
+    if not _finite3(t):
+        return 0, -1, -1
     if gi[5]:                            # du/dW there, oriented as the null vector of F_u
         tg = np.empty(3)
         _tangent(v, gf, gi, p0, wk, tg)
