@@ -605,6 +605,16 @@ def test_the_one_call_seed_line_rejects_what_the_seed_line_rejects():
         hopf.continue_hopf_along(pl, "kd", 1e9)
     with pytest.raises(ValueError, match="h0"):
         hopf.continue_hopf_along(pl, "kd", 2e4, options=hopf.ContinuationOptions(h0=1.0))
+    for bad in (dict(num=1), dict(num=61.0), dict(num=True), dict(rtol=0.0), dict(rtol=-1e-3), dict(rtol=np.nan),
+                dict(rtol=np.inf)):
+        what = next(iter(bad))
+        with pytest.raises(ValueError, match=what):
+            hopf.continue_hopf_along(pl, "kd", 2e4, **bad)
+        with pytest.raises(ValueError, match=what):
+            hopf.seeds_by_bisection(pl, "kd", 2e4, **bad)
+    # a tolerance below the axis's resolution ends each bracket at adjacent floats (it used to loop forever)
+    np.testing.assert_allclose(hopf.seeds_by_bisection(pl, "kd", 2e4, num=61, rtol=1e-300),
+                               hopf.seeds_by_bisection(pl, "kd", 2e4, num=61, rtol=1e-14), rtol=1e-13)
     # a line with no change of the stability flag: no seed
     small = hopf.plane("beta", Params(ki=0.0), "kp", "kd", (1e3, 1.1e3, 100.0, 200.0))
     assert not hopf.seeds_by_bisection(small, "kd", 1.05e3, num=61)

@@ -1163,6 +1163,8 @@ def _bisect_line_into(k, fixed, num, span, rtol, gf, gi, p0, out, P, c, rw):
         if s != prev:
             while (b - a) * span > rtol:
                 m = 0.5 * (a + b)
+                if not a < m < b:
+                    break                # a and b adjacent floats: rtol below the axis's resolution
                 if _stable_on_line(k, m, fixed, pfix, gf, gi, p0, P, c, rw) == prev:
                     a = m
                 else:
@@ -2334,6 +2336,7 @@ def seeds_by_bisection(pl: Plane, along: str, at: float, num: int = 241, rtol: f
     """Points (x, y) where the stability flag changes along the axis ``along`` (x or y) of the box,
     the other parameter fixed at ``at``: ``num`` samples (spaced as the axis), each sign change
     bisected on the Routh–Hurwitz flag to ``rtol`` (the corrector takes it from there)."""
+    _check_line(num, rtol)
     k, fixed, span, at = _line(pl, along, at)
     gf, gi, p0 = pl.packed
     out = np.empty(num)
@@ -2346,6 +2349,14 @@ def seeds_by_bisection(pl: Plane, along: str, at: float, num: int = 241, rtol: f
     else:
         mid = [lo + u * (hi - lo) for u in out[:found].tolist()]
     return [(v, at) if k == 0 else (at, v) for v in mid]
+
+
+def _check_line(num, rtol) -> None:
+    """ValueError unless ``num`` (the seed line's samples) is an integer ≥ 2 and ``rtol`` a positive number."""
+    if not (type(num) is int or (isinstance(num, np.integer) and not isinstance(num, bool))) or num < 2:
+        raise ValueError(f"num: the seed line needs an integer number of samples ≥ 2 (got {num!r})")
+    if not 0 < rtol < math.inf:
+        raise ValueError(f"rtol: must be a positive number (got {rtol!r})")
 
 
 def _line(pl: Plane, along: str, at: float):
@@ -2438,6 +2449,7 @@ def continue_hopf_along(pl: Plane, along: str, at: float, num: int = 241, rtol: 
     """``continue_hopf(pl, seeds_by_bisection(pl, along, at, num, rtol), options, l1=l1)`` in one compiled
     call (:func:`_continue_along`): the seed line, the seeds' internal coordinates and the continuation.
     The same numbers to the bit (the seeds take the same way through the plane's coordinates)."""
+    _check_line(num, rtol)
     k, fixed, span, at = _line_of(pl, along, at)
     o, fo, io = _checked(options)
     gf, gi, p0 = pl.packed
