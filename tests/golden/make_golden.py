@@ -33,6 +33,9 @@ CASES = {
     "poincare": ("fig20", ["figure.solver.horizon_tn=800", "figure.solver.samples=80001",
                            "+figure.solver.poincare_points=50"]),
     "identification": ("fig18", []),
+    # added later (2026-12-25): written by the code of 2f53556, and equal to the bit to what 9527b65 (before
+    # the Hopf kernels lost their reference counting) computes for it
+    "hopf": ("fig22", ["figure.resolution=21"]),
 }
 
 #: Not results, left out of the comparison: bookkeeping (now in the ``_progress`` group) and the
