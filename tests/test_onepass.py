@@ -10,6 +10,7 @@ import subprocess
 import sys
 import threading
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -229,11 +230,15 @@ def test_held_lines_come_out_as_last_drawn_and_busy_time_counts_overlaps_once():
 
 
 def _blocks_of(out: Path, fig: str) -> tuple[int, int]:
-    """(blocks marked done, blocks) of the figure's store, (0, 0) while there is none to read."""
+    """(blocks marked done, blocks) of the figure's store, (0, 0) while there is none to read. The store is
+    being written: zarr warns of the temporary file of a write in flight (``<key>.<uuid>.partial``) that it
+    lists, which is no concern of this poll."""
     try:
-        (path,) = (out / "data").glob(f"{fig}-*.zarr")
-        done = zarr.open_group(str(path), mode="r")["_progress"]
-        marks = [np.asarray(done[k][...]) for k in done.array_keys() if k.startswith("completed_")]
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=r"Object at .*\.partial is not recognized")
+            (path,) = (out / "data").glob(f"{fig}-*.zarr")
+            done = zarr.open_group(str(path), mode="r")["_progress"]
+            marks = [np.asarray(done[k][...]) for k in done.array_keys() if k.startswith("completed_")]
         return int(sum(m.sum() for m in marks)), int(sum(m.size for m in marks))
     except Exception:
         return 0, 0
