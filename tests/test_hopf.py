@@ -654,7 +654,7 @@ def test_a_seed_where_the_rows_of_f_u_are_parallel_is_skipped_not_an_error(syste
     a seed whose tangent is not finite is skipped, as it is without JIT. The curves are those of the good
     seeds."""
     pl = hopf.plane(system, base, x, y, box)
-    good = [s for s in hopf.seeds_by_bisection(pl, x, box[2] * (box[3] / box[2]) ** 0.5, num=61)]
+    good = hopf.seeds_by_bisection(pl, x, box[2] * (box[3] / box[2]) ** 0.5, num=61)
     good = good or hopf.seeds_by_bisection(pl, y, box[0] * (box[1] / box[0]) ** 0.5, num=61)
     assert good
     got = hopf.continue_hopf(pl, good + [bad])

@@ -734,8 +734,8 @@ def _correct(u, a, d, gf, gi, p0, tol, max_newton, out, wk):
         for k in range(3):
             out[k] += du[k]
             step = max(step, abs(du[k]))
-        if not (np.isfinite(step) and _finite3(du)):
-            return -1                               # (max(0.0, nan) is 0.0: the NaN is du's)
+        if not _finite3(du):
+            return -1                               # (not on step: max(0.0, nan) is 0.0)
         g0 = np.sqrt(Ju[0, 0] ** 2 + Ju[0, 1] ** 2 + Ju[0, 2] ** 2)
         g1 = np.sqrt(Ju[1, 0] ** 2 + Ju[1, 1] ** 2 + Ju[1, 2] ** 2)
         _residual_moved(out, gf, gi, p0, P, c, F)
@@ -2353,7 +2353,7 @@ def seeds_by_bisection(pl: Plane, along: str, at: float, num: int = 241, rtol: f
 
 def _check_line(num, rtol) -> None:
     """ValueError unless ``num`` (the seed line's samples) is an integer ≥ 2 and ``rtol`` a positive number."""
-    if not (type(num) is int or (isinstance(num, np.integer) and not isinstance(num, bool))) or num < 2:
+    if not (type(num) is int or isinstance(num, np.integer)) or num < 2:
         raise ValueError(f"num: the seed line needs an integer number of samples ≥ 2 (got {num!r})")
     if not 0 < rtol < math.inf:
         raise ValueError(f"rtol: must be a positive number (got {rtol!r})")
@@ -2531,10 +2531,9 @@ def _unpack(out: np.ndarray, head: list):
                           l1=out[l0 + a:l0 + b], boundary=rest[a:b], ends=e, u=ut[a:b], t=ut[total + a:total + b])
         curves.append(c)
         pts = []
-        if e[0] == "bogdanov_takens":
-            pts.append(("bogdanov_takens", *out[h + a:h + 3 * total:total].tolist()))
-        if e[1] == "bogdanov_takens":
-            pts.append(("bogdanov_takens", *out[h + b - 1:h + 3 * total:total].tolist()))
+        for k, end in ((a, e[0]), (b - 1, e[1])):
+            if end == "bogdanov_takens":
+                pts.append(("bogdanov_takens", *out[h + k:h + 3 * total:total].tolist()))
         for j in range(found):
             if head[oc + j] == ci:
                 pts.append((_KINDS_OF[head[ok + j]], *head[ov + 3 * j:ov + 3 * j + 3]))

@@ -634,6 +634,7 @@ def write_params_yaml(path, fits: Mapping[str, Fit] | Sequence[Fit], base: Param
 
 #: a number as :func:`params_yaml` and its comments spell it (the text between is compared exactly)
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+_SPACES = re.compile(r" +")
 
 
 def same_to_rounding(old: str, new: str, rtol: float) -> bool:
@@ -646,9 +647,6 @@ def same_to_rounding(old: str, new: str, rtol: float) -> bool:
         return False
     return all(_form(x) == _form(y) and math.isclose(float(x), float(y), rel_tol=rtol, abs_tol=0.0)
                for x, y in zip(a, b))
-
-
-_SPACES = re.compile(r" +")
 
 
 def _form(number: str) -> tuple[bool, ...]:
