@@ -568,6 +568,7 @@ def hopf_breakdown(repeats: int = 4000) -> str:
         io = io.copy()
         io[2] = 2048
         bufs = hopf._buffers(2048)
+        wk, sv = hopf._work(p0.shape[0]), np.empty((hopf.SEED_ROWS, 3))
         pieces = {
             "continue_hopf_along, l1": lambda: hopf.continue_hopf_along(pl, "kd", 2e4, SEED_SAMPLES),
             "continue_hopf_along, no l1": lambda: hopf.continue_hopf_along(pl, "kd", 2e4, SEED_SAMPLES, l1=False),
@@ -577,7 +578,7 @@ def hopf_breakdown(repeats: int = 4000) -> str:
                 pl, hopf.seeds_by_bisection(pl, "kd", 2e4, num=SEED_SAMPLES)),
             "seed line (_bisect_line)": lambda: hopf._bisect_line(k, fixed, SEED_SAMPLES, span, 1e-3, *pl.packed, mid),
             "trace of the first seed (_trace_seed)": lambda: hopf._trace_seed(
-                *XY[0], gf, gi, p0, fo, io, np.empty((0, 3)), np.zeros(1, np.int64), *bufs),
+                *XY[0], gf, gi, p0, fo, io, np.empty((0, 3)), np.zeros(1, np.int64), *bufs, wk, sv),
             "values along the curve, l1 (_finish)": lambda: hopf._finish(cu, ct, gf, gi, p0, True, 1e-10, 8),
             "values along the curve, no l1 (_finish)": lambda: hopf._finish(cu, ct, gf, gi, p0, False, 1e-10, 8),
             "result objects from the output (_unpack)": lambda: hopf._unpack(*result._packed),

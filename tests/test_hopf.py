@@ -111,6 +111,57 @@ def test_the_objects_a_result_builds_equal_those_its_init_builds():
         assert [type(v) for v in vars(s).values()] == [str, float, float, float, int]
 
 
+def _special_reference(starts, ends, xyw, kinds, curves, values):
+    """The result's special points as the Python side listed them before the compiled driver did
+    (commit bc572f1's hopf._unpack): per curve its Bogdanov–Takens ends, then the points located on it,
+    each dropped when an earlier curve's point has its kind and (x, y) within hopf._close."""
+    special = []
+    for ci in range(len(starts) - 1):
+        pts = [("bogdanov_takens", *xyw[k].tolist())
+               for k, e in ((starts[ci], ends[ci, 0]), (starts[ci + 1] - 1, ends[ci, 1])) if e == hopf.OMEGA_ZERO]
+        pts += [(hopf.KINDS[kinds[j]], *values[j].tolist()) for j in range(len(kinds)) if curves[j] == ci]
+        earlier = len(special)
+        for kind, x, y, w in pts:
+            if not any(kind == t[0] and hopf._close(x, t[1]) and hopf._close(y, t[2]) for t in special[:earlier]):
+                special.append((kind, x, y, w, ci))
+    return special
+
+
+def test_the_special_point_table_drops_the_points_of_earlier_curves_as_python_did():
+    """hopf._special_table (compiled: which special points a result lists) against the Python it replaced, on
+    random curves whose ends and located points repeat earlier curves' points exactly, within the
+    tolerance (1e-7 relative), just outside it (1e-5) and with another kind, and repeat points of their
+    own curve (kept: only earlier curves' points are dropped)."""
+    rng = np.random.default_rng(5)
+    dropped = kept = 0
+    for _ in range(300):
+        nc = int(rng.integers(1, 5))
+        lengths = rng.integers(2, 6, nc)
+        starts = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+        total = int(starts[-1])
+        pool = rng.uniform(-2.0, 2.0, (4, 3)) * 10.0 ** rng.integers(-3, 4, (4, 1))
+        def near(v):                                  # an earlier point, or a near copy of one, or a new one
+            r = rng.integers(4)
+            return v * (1.0, 1.0 + 1e-7, 1.0 + 1e-5, 1.0)[r] if r < 3 else rng.uniform(-2.0, 2.0, 3)
+        xyw = np.array([near(pool[rng.integers(4)]) for _ in range(total)])
+        ends = rng.choice([hopf.LEFT_BOX, hopf.OMEGA_ZERO, hopf.CLOSED], (nc, 2)).astype(np.int64)
+        counts = rng.integers(0, 4, nc)
+        curves = np.repeat(np.arange(nc), counts).astype(np.int64)
+        found = len(curves)
+        kinds = rng.integers(0, 4, found).astype(np.int64)
+        values = np.array([near(pool[rng.integers(4)]) for _ in range(found)]).reshape(-1, 3)
+        rows = found + 2 * nc
+        fk, fc, fv = np.empty(rows, np.int64), np.empty(rows, np.int64), np.empty((rows, 3))
+        ns = hopf._special_table(starts, ends, nc, xyw, kinds, curves, values, found, fk, fc, fv)
+        got = [(hopf.KINDS[fk[j]], *fv[j].tolist(), int(fc[j])) for j in range(ns)]
+        ref = _special_reference(starts, ends, xyw, kinds, curves, values)
+        assert got == ref
+        candidates = found + int(np.sum(ends == hopf.OMEGA_ZERO))
+        dropped += candidates - ns
+        kept += ns
+    assert dropped > 30 and kept > 300              # both ways taken, often (65 and 1445 times)
+
+
 @pytest.mark.parametrize("system", [systems.ALPHA, systems.BETA])
 def test_gain_plane_jacobian_equals_the_general_paths_forward_differences(system):
     """The closed-form F_u of a plane of two gains against the general path (coefficients evaluated at

@@ -167,6 +167,8 @@ class Plane:
     #: ω_ref, ln(x_max/x_min), ln(y_max/y_min), a_z, a_{z,v}, ∂f_f/∂z, ∂f_f/∂v, ∂c/∂x (8), ∂c/∂y (8)], ints
     #: [system, pid, slot_x, slot_y, friction fixed over the plane, both axes gains], the packed parameters
     packed: tuple = field(init=False, repr=False, compare=False)
+    #: the seed lines asked of this plane (:func:`_line_of`): (along, at) → :func:`_line`'s answer
+    lines: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         p0 = kernels.pack(self.params).astype(float)
@@ -198,6 +200,7 @@ class Plane:
                        *zr, *zi])
         gi = np.array([sid, int(self.pid), ix, iy, int(fixed), int(gains)], dtype=np.int64)
         object.__setattr__(self, "packed", (gf, gi, p0))
+        object.__setattr__(self, "lines", {})
 
     def geometry(self, wref: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(gf, gi, p0) for the compiled kernels, with ω_ref = ``wref``."""
@@ -653,9 +656,12 @@ def _cross(Ju, out):
 def _work(n_params):
     """The corrector's work arrays: P (packed parameters), c (16 floats: coefficients and the
     Jacobian's scratch), F (2), Ju (2×3), A (3×3: the Newton matrix, factored, kept for the chord
-    steps), b, du (3), piv (3 ints: A's pivots)."""
-    return (np.empty(n_params), np.zeros(16), np.empty(2), np.empty((2, 3)), np.empty((3, 3)), np.empty(3),
-            np.empty(3), np.zeros(3, np.int64))
+    steps), b, du (3), piv (3 ints: A's pivots). The floats are views of one zeroed buffer: two
+    allocations, not eight (each costs about as much as a curve point's arithmetic)."""
+    n = n_params
+    w = np.zeros(n + 39)
+    return (w[:n], w[n:n + 16], w[n + 16:n + 18], w[n + 18:n + 24].reshape((2, 3)),
+            w[n + 24:n + 33].reshape((3, 3)), w[n + 33:n + 36], w[n + 36:n + 39], np.zeros(3, np.int64))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -1075,8 +1081,12 @@ def _routh(b, m, rw):
 @njit(cache=True, error_model="numpy")
 def _test_work(n_params):
     """The work of the test functions and of their location: P (packed parameters), c, q (8 floats each),
-    H (8×10; its last row also the Routh array's 10 floats), tv (2), v (3×3: three 3-vectors)."""
-    return np.empty(n_params), np.zeros(8), np.zeros(8), np.zeros((8, 10)), np.empty(2), np.empty((3, 3))
+    H (8×10; its last row also the Routh array's 10 floats), tv (2), v (3×3: three 3-vectors); views of
+    one zeroed buffer."""
+    n = n_params
+    w = np.zeros(n + 107)
+    return (w[:n], w[n:n + 8], w[n + 8:n + 16], w[n + 16:n + 96].reshape((8, 10)), w[n + 96:n + 98],
+            w[n + 98:n + 107].reshape((3, 3)))
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -1103,28 +1113,6 @@ def _test_at(P, om, gf, gi, c, q, H, out):
     # Δ_{m−1} has weight ω^{m(m−1)/2} in the scaled variable s/ω
     out[1] = _hurwitz_last(q, m, H) / max(om, 1e-300) ** ((m * (m - 1)) // 2) if m >= 2 else 1.0
     return _routh(q, m, H[7])
-
-
-@njit(cache=True, error_model="numpy")
-def tests(us, gf, gi, p0, out, stable_rest):
-    """Per point: out[:, 0] = q(0), out[:, 1] = Δ_{m−1}(q) (see :func:`_test_point`); ``stable_rest``:
-    every other root of p has Re < 0 (the curve is the stability boundary there)."""
-    P = np.empty(p0.shape[0])
-    c = np.zeros(8)
-    q = np.zeros(8)
-    H = np.zeros((8, 10))
-    for i in range(us.shape[0]):
-        stable_rest[i] = _test_point(us[i], gf, gi, p0, P, c, q, H, out[i])
-
-
-@njit(cache=True, error_model="numpy")
-def stable_at(us, gf, gi, p0, out):
-    """Routh–Hurwitz stability flag of p(s) at internal points us[:, :2] (the compiled fast path)."""
-    P = np.empty(p0.shape[0])
-    c = np.zeros(8)
-    rw = np.zeros(10)
-    for i in range(us.shape[0]):
-        out[i] = _routh(c, _coeffs(us[i, 0], us[i, 1], gf, gi, p0, P, c), rw)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -1655,37 +1643,37 @@ def _eigenvalues(X, Y, gf, gi, p0):
 
 
 @njit(cache=True, error_model="numpy")
-def _seed_omega(X, Y, gf, gi, p0):
+def _seed_omega(X, Y, gf, gi, p0, P, c):
     """The frequency of the eigenvalue pair nearest the imaginary axis at (X, Y) (rad/s), −1 if none.
 
     At a seed on (or very near) the curve it is a positive zero z = ω² of the odd part
     Im p(iω)/ω = c_1 − c_3 z + c_5 z² (degree ≤ 6: at most quadratic in z) at which the even part
     Re p(iω) nearly vanishes too (scaled by its terms, below SEED_RESIDUAL; of two such zeros, near a
-    double Hopf point, the one nearer to it): no eigenvalue call. Otherwise from the eigenvalues."""
-    P = np.empty(p0.shape[0])
-    c = np.zeros(8)
+    double Hopf point, the one nearer to it): no eigenvalue call. Otherwise from the eigenvalues.
+    Work: P (packed parameters), c (≥ 8 floats)."""
     n = _coeffs(X, Y, gf, gi, p0, P, c)
     a0 = c[n - 1]
     a1 = -c[n - 3] if n >= 3 else 0.0
     a2 = c[n - 5] if n >= 5 else 0.0
-    zs = np.empty(2)
+    z0, z1 = 0.0, 0.0
     nz = 0
     if a2 == 0.0:
         if a1 != 0.0:
-            zs[0] = -a0 / a1
+            z0 = -a0 / a1
             nz = 1
     else:
         disc = a1 * a1 - 4.0 * a2 * a0
         if disc >= 0.0:
             qq = -0.5 * (a1 + (np.sqrt(disc) if a1 >= 0 else -np.sqrt(disc)))
             if qq != 0.0:
-                zs[0], zs[1] = qq / a2, a0 / qq
+                z0, z1 = qq / a2, a0 / qq
                 nz = 2
     best, res = -1.0, SEED_RESIDUAL
     start, start_res = -1.0, np.inf
     for i in range(nz):
-        if zs[i] > 0:
-            om = np.sqrt(zs[i])
+        zi = z0 if i == 0 else z1
+        if zi > 0:
+            om = np.sqrt(zi)
             r, sr = 0.0, 0.0
             for j in range(0, n + 1, 2):
                 term = c[n - j] * om ** j
@@ -1901,8 +1889,9 @@ def _locate_gains(u0, u1, kind, gf, gi, p0, out, iters, tw):
 
 
 @njit(cache=True, error_model="numpy")
-def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk):
-    """The curve's crossing of the box edge between an inside and an outside point, exactly on it."""
+def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk, a, pred):
+    """The curve's crossing of the box edge between an inside and an outside point, exactly on it.
+    Work: wk (:func:`_work`), a and pred (3 floats each)."""
     best_s, best_k, best_e = np.inf, -1, 0.0
     for k in range(2):
         for edge in (0.0, 1.0):
@@ -1912,10 +1901,8 @@ def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk):
                     best_s, best_k, best_e = s, k, edge
     if best_k < 0:
         return False
-    a = np.zeros(3)
-    a[best_k] = 1.0
-    pred = np.empty(3)
     for k in range(3):
+        a[k] = 1.0 if k == best_k else 0.0
         pred[k] = inside[k] + best_s * (outside[k] - inside[k])
     if _corrector(pred, a, best_e, gf, gi, p0, tol, max_newton, out, wk) < 0:
         return False
@@ -1931,11 +1918,11 @@ def _bt_point(u, gf, gi, p0, out):
     P = np.empty(p0.shape[0])
     c = np.zeros(8)
     cp = np.zeros(8)
+    J = np.empty((2, 2))
     X, Y = u[0], u[1]
     for _ in range(30):
         n = _coeffs(X, Y, gf, gi, p0, P, c)
         f0, f1 = c[n], c[n - 1]
-        J = np.empty((2, 2))
         for k in range(2):
             h = 1e-7 * min(max(abs(X if k == 0 else Y), 1e-3), 1.0)
             if k == 0:
@@ -1956,14 +1943,16 @@ def _bt_point(u, gf, gi, p0, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk):
+def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk, sv):
     """One direction of a curve (:func:`_trace`), ended exactly on the box edge or at ω = 0 (the
-    Bogdanov–Takens point, :func:`_bt_point`). Returns (points, end code)."""
-    outside = np.empty(3)
-    n, end = _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk, np.empty((4, 3)))
+    Bogdanov–Takens point, :func:`_bt_point`). Returns (points, end code). Work: wk (:func:`_work`),
+    rows 4–10 of sv (:func:`_trace_seed`'s)."""
+    outside = sv[4]
+    n, end = _trace(u0, t0, gf, gi, p0, fo, io, others, us, ts, outside, wk, sv[5:9])
     tol, max_newton = fo[4], io[1]
     if end == LEFT_BOX or end == OMEGA_ZERO:
-        ok = _edge(us[n - 1], outside, gf, gi, p0, tol, max_newton, us[n], wk) if end == LEFT_BOX else \
+        ok = _edge(us[n - 1], outside, gf, gi, p0, tol, max_newton, us[n], wk, sv[9], sv[10]) \
+            if end == LEFT_BOX else \
             _bt_point(us[n - 1], gf, gi, p0, us[n])
         if ok and end == OMEGA_ZERO:
             for k in range(3):                       # the tangent there: along the last step
@@ -1982,28 +1971,28 @@ def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk):
 
 
 @njit(cache=True, error_model="numpy")
-def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
+def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft, wk, sv):
     """A seed (X, Y) to its whole curve in cu, ct (2·io[2] + 2 rows; fu, ft: io[2] + 1 rows of work):
     ω from the eigenvalues there (the first seed sets ω_ref = W_REF·ω in gf), corrected onto the
     curve, traced both ways. Returns (points, start end, last end); points 0 when the seed is
-    skipped (near a traced curve, no complex pair, no convergence)."""
+    skipped (near a traced curve, no complex pair, no convergence). Work: wk (:func:`_work`), sv
+    (SEED_ROWS × 3: the seed, its tangent, the corrected seed, du/dW there; :func:`_run`'s rows 4–10;
+    the backward tangent)."""
     seed_distance = fo[6]
     tol, max_newton, max_points = fo[4], io[1], io[2]
     if starts.shape[0] > 1 and _distance(others, starts, X, Y) < seed_distance:
         return 0, -1, -1
-    om = _seed_omega(X, Y, gf, gi, p0)
+    om = _seed_omega(X, Y, gf, gi, p0, wk[0], wk[1])
     if om <= 0:
         return 0, -1, -1
     if gf[G_WREF] <= 0:
         gf[G_WREF] = W_REF * om
-    wk = _work(p0.shape[0])
-    u = np.array([X, Y, np.arcsinh(om / gf[G_WREF]) / W_SCALE])
-    t = np.empty(3)
+    u, t, v, tg, back = sv[0], sv[1], sv[2], sv[3], sv[11]
+    u[0], u[1], u[2] = X, Y, np.arcsinh(om / gf[G_WREF]) / W_SCALE
     _jacobian(u, gf, gi, p0, wk[0], wk[1], wk[2], wk[3])
     _cross(wk[3], t)
     if not _finite3(t):
         return 0, -1, -1                 # F_u's rows parallel (their cross product 0): no tangent to correct along
-    v = np.empty(3)
     if _corrector(u, t, t[0] * u[0] + t[1] * u[1] + t[2] * u[2], gf, gi, p0, tol, max_newton, v, wk) < 0:
         return 0, -1, -1
     if not (0 <= v[0] <= 1 and 0 <= v[1] <= 1) or v[2] <= 0:
@@ -2015,17 +2004,18 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
     if not _finite3(t):
         return 0, -1, -1
     if gi[5]:                            # du/dW there, oriented as the null vector of F_u
-        tg = np.empty(3)
         _tangent(v, gf, gi, p0, wk, tg)
         sgn = 1.0 if tg[0] * t[0] + tg[1] * t[1] + tg[2] * t[2] >= 0 else -1.0
         for k in range(3):
             t[k] = sgn * tg[k]
-    nf, ef = _run(v, t, gf, gi, p0, fo, io, others, fu, ft, wk)
+    nf, ef = _run(v, t, gf, gi, p0, fo, io, others, fu, ft, wk, sv)
     if ef == CLOSED:
         cu[:nf] = fu[:nf]
         ct[:nf] = ft[:nf]
         return nf, CLOSED, CLOSED
-    nb, eb = _run(v, -t, gf, gi, p0, fo, io, others, cu[max_points + 1:], ct[max_points + 1:], wk)
+    for k in range(3):
+        back[k] = -t[k]
+    nb, eb = _run(v, back, gf, gi, p0, fo, io, others, cu[max_points + 1:], ct[max_points + 1:], wk, sv)
     for i in range(nb):                      # backward half reversed, its tangents turned
         for k in range(3):
             cu[i, k] = cu[max_points + nb - i, k]
@@ -2041,20 +2031,29 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft):
 def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
     """Values along a traced curve: x, y, ω (rows of xyw), l1, the boundary flag, and its special
     points (kinds as KINDS indices, their internal u and (x, y, ω)), each located on its test function
-    (:func:`_values`, then :func:`_special_points`, given their arrays and work here)."""
+    (:func:`_finish_into`, given its arrays and work here)."""
     n = cu.shape[0]
     xyw = np.empty((n, 3))
-    l1 = np.full(n, np.nan)
+    l1 = np.empty(n)
     rest = np.empty(n, np.bool_)
-    tv = np.empty((n, 2))
-    tw = _test_work(p0.shape[0])
-    _values(cu, gf, gi, p0, with_l1, xyw, l1, rest, tv, tw)
     kinds = np.empty(3 * n, np.int64)
     spu = np.empty((3 * n, 3))
     spv = np.empty((3 * n, 3))
-    found = _special_points(cu, ct, gf, gi, p0, with_l1, tol, max_newton, tv, l1, kinds, spu, spv,
-                            _work(p0.shape[0]), tw, np.empty((2, 3)))
+    found = _finish_into(cu, ct, gf, gi, p0, with_l1, tol, max_newton, xyw, l1, rest, kinds, spu, spv,
+                         np.empty((n, 2)), _work(p0.shape[0]), _test_work(p0.shape[0]), np.empty((2, 3)))
     return xyw, l1, rest, kinds[:found], spu[:found], spv[:found]
+
+
+@njit(cache=True, error_model="numpy")
+def _finish_into(cu, ct, gf, gi, p0, with_l1, tol, max_newton, xyw, l1, rest, kinds, spu, spv, tv, wk, tw, uv):
+    """:func:`_finish` into the caller's arrays (xyw, l1, rest: a row per point; kinds, spu, spv: 3 per
+    point), l1 NaN without ``with_l1``; returns the special points found. Work: tv (a row of 2 per point),
+    wk (:func:`_work`), tw (:func:`_test_work`), uv (2×3)."""
+    if not with_l1:
+        for i in range(cu.shape[0]):
+            l1[i] = np.nan
+    _values(cu, gf, gi, p0, with_l1, xyw, l1, rest, tv, tw)
+    return _special_points(cu, ct, gf, gi, p0, with_l1, tol, max_newton, tv, l1, kinds, spu, spv, wk, tw, uv)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -2168,8 +2167,19 @@ def _rows(a, need):
 HEAD = 5
 
 
+#: rows of :func:`_trace_seed`'s work sv (3 floats each)
+SEED_ROWS = 12
+
+
 @njit(cache=True, error_model="numpy")
 def _continue(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out):
+    """:func:`_continue_with` given its work here."""
+    return _continue_with(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out, _work(p0.shape[0]),
+                          _test_work(p0.shape[0]))
+
+
+@njit(cache=True, error_model="numpy")
+def _continue_with(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out, wk, tw):
     """The whole continuation of :func:`continue_hopf` in one compiled call: every seed (internal
     coordinates, rows of XY; ``n_given`` the seeds given, inside the box or not) to its curve by
     :func:`_trace_seed` (skipped near a curve already traced), then every curve's values and special
@@ -2178,7 +2188,8 @@ def _continue(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out):
 
     io[2] is max_points; the trace buffers hold ``cap`` points per direction and grow (×8, up to
     max_points, kept for the later seeds) when they, not max_points, end a curve: the curve is traced
-    again. Writes one float array into ``out`` (:func:`_packed`: its return value)."""
+    again. Writes one float array into ``out`` (:func:`_packed`: its return value). Work: wk
+    (:func:`_work`), tw (:func:`_test_work`)."""
     gf = gf.copy()
     max_points = io[2]
     iw = io.copy()
@@ -2188,18 +2199,17 @@ def _continue(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out):
     starts = np.zeros(n_seeds + 1, np.int64)
     ends = np.empty((n_seeds, 2), np.int64)
     nc, total = 0, 0
-    cu, ct = np.empty((2 * cap + 2, 3)), np.empty((2 * cap + 2, 3))
-    fu, ft = np.empty((cap + 1, 3)), np.empty((cap + 1, 3))
+    sv = np.empty((SEED_ROWS, 3))
+    cu, ct, fu, ft = _buffers(cap)
     for s in range(n_seeds):
         while True:
             iw[2] = cap
             n, e0, e1 = _trace_seed(XY[s, 0], XY[s, 1], gf, gi, p0, fo, iw, U[:total], starts[:nc + 1],
-                                    cu, ct, fu, ft)
+                                    cu, ct, fu, ft, wk, sv)
             if not ((e0 == MAX_POINTS or e1 == MAX_POINTS) and n > 0 and cap < max_points):
                 break
             cap = min(8 * cap, max_points)       # the buffers, not max_points, ended it: grow, trace again
-            cu, ct = np.empty((2 * cap + 2, 3)), np.empty((2 * cap + 2, 3))
-            fu, ft = np.empty((cap + 1, 3)), np.empty((cap + 1, 3))
+            cu, ct, fu, ft = _buffers(cap)
         if n > 0:
             U = _rows(U, total + n)
             T = _rows(T, total + n)
@@ -2209,7 +2219,14 @@ def _continue(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out):
             ends[nc, 0], ends[nc, 1] = e0, e1
             nc += 1
             starts[nc] = total
-    return _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, iw, with_l1, out)
+    return _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, iw, with_l1, out, wk, tw)
+
+
+@njit(cache=True, error_model="numpy")
+def _buffers(cap):
+    """cu, ct (2·cap + 2 rows) and fu, ft (cap + 1 rows) for :func:`_trace_seed`, in one allocation."""
+    buf = np.empty((6 * cap + 6, 3))
+    return buf[:2 * cap + 2], buf[2 * cap + 2:4 * cap + 4], buf[4 * cap + 4:5 * cap + 5], buf[5 * cap + 5:]
 
 
 @njit(cache=True, error_model="numpy")
@@ -2220,8 +2237,9 @@ def _continue_along(k, fixed, num, span, rtol, gf, gi, p0, fo, io, with_l1, cap,
     coordinates (as _setup), by the same operations. Writes _continue's output into ``out`` and returns what
     it returns; when there is no seed, or none inside the box, only the HEAD floats (the seeds given, out[4],
     0 or −1) and HEAD."""
+    wk, tw = _work(p0.shape[0]), _test_work(p0.shape[0])
     mid = np.empty(num)
-    found = _bisect_line(k, fixed, num, span, rtol, gf, gi, p0, mid)
+    found = _bisect_line_into(k, fixed, num, span, rtol, gf, gi, p0, mid, tw[0], tw[1], tw[3][7])
     lo, hi = gf[2 * k], gf[2 * k + 1]
     log = gf[4 + k] > 0.5
     scale = gf[G_LX + k]                         # ln(hi/lo), as math.log(hi / lo)
@@ -2237,44 +2255,50 @@ def _continue_along(k, fixed, num, span, rtol, gf, gi, p0, fo, io, with_l1, cap,
         out[:HEAD] = 0.0
         out[4] = 0 if found == 0 else -1
         return HEAD
-    return _continue(XY[:n], found, gf, gi, p0, fo, io, with_l1, cap, out)
+    return _continue_with(XY[:n], found, gf, gi, p0, fo, io, with_l1, cap, out, wk, tw)
 
 
 @njit(cache=True, error_model="numpy")
-def _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, io, with_l1, out):
+def _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, io, with_l1, out, wk, tw):
     """The traced curves (rows starts[i]:starts[i + 1] of U, T; end codes ends[i]) with their values and
-    special points (:func:`_finish`), written into the float array ``out`` (given by the caller: numba
+    special points (:func:`_finish_into`), written into the float array ``out`` (given by the caller: numba
     unpickles a dtype for every array it returns). First its head, h floats that Python reads as one list:
-    the HEAD floats nc, total, found (the special points _finish located), ω_ref, n_given; the curves'
-    starts (nc + 1) and end codes (2 per curve), the special points' kinds (KINDS indices), curves and
-    (x, y, ω) (3 each), integers as floats (exact). Then the points' arrays, total floats each: x, y, ω, l1;
-    then U and T (3 per point: internal u, unit tangents); then the boundary flags as bytes (total of
-    them, in (total + 7) // 8 floats: a bool view of them is the flag). Returns h, or minus the length
-    ``out`` needs when it is shorter (nothing written)."""
-    rest_all = np.zeros(total, np.uint8)
+    the HEAD floats nc, total, ns (the result's special points), ω_ref, n_given; the curves' starts
+    (nc + 1) and end codes (2 per curve), the special points' kinds (KINDS indices), curves and (x, y, ω)
+    (3 each), integers as floats (exact). Then the points' arrays, total floats each: x, y, ω, l1; then
+    U and T (3 per point: internal u, unit tangents); then the boundary flags as bytes (total of them, in
+    (total + 7) // 8 floats: a bool view of them is the flag). Returns h, or minus the length ``out``
+    needs when it is shorter (nothing written).
+
+    The special points are the result's (:func:`_special_table`). Work: wk (:func:`_work`), tw
+    (:func:`_test_work`)."""
+    rest_all = np.empty(total, np.bool_)
     xyw_all = np.empty((total, 3))
     l1_all = np.empty(total)
     sp_kind = np.empty(3 * total, np.int64)
     sp_curve = np.empty(3 * total, np.int64)
+    sp_u = np.empty((3 * total, 3))
     sp_xyw = np.empty((3 * total, 3))
+    tv = np.empty((total, 2))
+    uv = np.empty((2, 3))
     found = 0
     for ci in range(nc):
         a, b = starts[ci], starts[ci + 1]
-        xyw, l1, rest, kinds, _, spv = _finish(U[a:b], T[a:b], gf, gi, p0, with_l1, fo[4], io[1])
-        xyw_all[a:b] = xyw
-        l1_all[a:b] = l1
-        for i in range(b - a):
-            rest_all[a + i] = 1 if rest[i] else 0
-        for j in range(kinds.shape[0]):
-            sp_kind[found], sp_curve[found] = kinds[j], ci
-            sp_xyw[found] = spv[j]
-            found += 1
-    h = HEAD + 3 * nc + 1 + 5 * found
+        nf = _finish_into(U[a:b], T[a:b], gf, gi, p0, with_l1, fo[4], io[1], xyw_all[a:b], l1_all[a:b],
+                          rest_all[a:b], sp_kind[found:], sp_u[found:], sp_xyw[found:], tv[a:b], wk, tw, uv)
+        for j in range(found, found + nf):
+            sp_curve[j] = ci
+        found += nf
+    fk = np.empty(found + 2 * nc, np.int64)
+    fc = np.empty(found + 2 * nc, np.int64)
+    fv = np.empty((found + 2 * nc, 3))
+    ns = _special_table(starts, ends, nc, xyw_all, sp_kind, sp_curve, sp_xyw, found, fk, fc, fv)
+    h = HEAD + 3 * nc + 1 + 5 * ns
     nb = (total + 7) // 8
     need = h + 10 * total + nb
     if need > out.shape[0]:
         return -need
-    out[0], out[1], out[2], out[3], out[4] = nc, total, found, gf[G_WREF], n_given
+    out[0], out[1], out[2], out[3], out[4] = nc, total, ns, gf[G_WREF], n_given
     o = HEAD
     for i in range(nc + 1):
         out[o + i] = starts[i]
@@ -2282,11 +2306,11 @@ def _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, io, with_l1,
     for i in range(nc):
         out[o + 2 * i], out[o + 2 * i + 1] = ends[i, 0], ends[i, 1]
     o += 2 * nc
-    for j in range(found):
-        out[o + j] = sp_kind[j]
-        out[o + found + j] = sp_curve[j]
+    for j in range(ns):
+        out[o + j] = fk[j]
+        out[o + ns + j] = fc[j]
         for k in range(3):
-            out[o + 2 * found + 3 * j + k] = sp_xyw[j, k]
+            out[o + 2 * ns + 3 * j + k] = fv[j, k]
     o = h
     for i in range(total):
         out[o + i] = xyw_all[i, 0]
@@ -2298,8 +2322,43 @@ def _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, io, with_l1,
             out[o + 7 * total + 3 * i + k] = T[i, k]
     o += 10 * total
     out[o:o + nb] = 0.0
-    out[o:o + nb].view(np.uint8)[:total] = rest_all
+    flags = out[o:o + nb].view(np.uint8)
+    for i in range(total):
+        flags[i] = 1 if rest_all[i] else 0
     return h
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _special_table(starts, ends, nc, xyw, sp_kind, sp_curve, sp_xyw, found, fk, fc, fv):
+    """The result's special points into fk (KINDS indices), fc (curves), fv ((x, y, ω) rows); returns
+    how many. Per curve, in order: its Bogdanov–Takens ends (start, then end: the end point's (x, y, ω),
+    xyw's rows), then the points located on it (sp_*: ``found`` rows, in curve order), each dropped
+    when a point of an earlier curve has its kind and (x, y) (:func:`_close`: |a − b| ≤ 1e-8 + 1e-6·|b|,
+    b the earlier point's)."""
+    ns, j = 0, 0
+    for ci in range(nc):
+        earlier = ns
+        for side in range(2):
+            if ends[ci, side] == OMEGA_ZERO:
+                r = starts[ci] if side == 0 else starts[ci + 1] - 1
+                ns = _keep(0, ci, xyw[r, 0], xyw[r, 1], xyw[r, 2], earlier, ns, fk, fc, fv)
+        while j < found and sp_curve[j] == ci:
+            ns = _keep(sp_kind[j], ci, sp_xyw[j, 0], sp_xyw[j, 1], sp_xyw[j, 2], earlier, ns, fk, fc, fv)
+            j += 1
+    return ns
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _keep(kind, ci, x, y, w, earlier, ns, fk, fc, fv):
+    """Row ns of the special-point table (:func:`_special_table`) unless one of its first ``earlier``
+    rows has this kind and (x, y); returns the rows then."""
+    for i in range(earlier):
+        if fk[i] == kind and abs(x - fv[i, 0]) <= 1e-8 + 1e-6 * abs(fv[i, 0]) \
+                and abs(y - fv[i, 1]) <= 1e-8 + 1e-6 * abs(fv[i, 1]):
+            return ns
+    fk[ns], fc[ns] = kind, ci
+    fv[ns, 0], fv[ns, 1], fv[ns, 2] = x, y, w
+    return ns + 1
 
 
 # -- the Python side --------------------------------------------------------------------------------------
@@ -2374,12 +2433,6 @@ def _line(pl: Plane, along: str, at: float):
     fixed = math.log(at / olo) / math.log(ohi / olo) if pl.log[1 - k] else (at - olo) / (ohi - olo)
     span = abs(math.log(hi / lo)) if pl.log[k] else abs(hi - lo) / max(abs(lo), abs(hi))
     return k, fixed, span, at
-
-
-def _buffers(cap: int):
-    """cu, ct (2·cap + 2 rows) and fu, ft (cap + 1 rows) for :func:`_trace_seed`, in one allocation."""
-    buf = np.empty((6 * cap + 6, 3))
-    return buf[:2 * cap + 2], buf[2 * cap + 2:4 * cap + 4], buf[4 * cap + 4:5 * cap + 5], buf[5 * cap + 5:]
 
 
 def _checked(options: ContinuationOptions | None):
@@ -2476,22 +2529,18 @@ OUT_FLOATS = 8192
 
 
 def _line_of(pl: Plane, along: str, at):
-    """:func:`_line`, kept for the last few planes and lines asked (a plane is frozen: the line is a function
-    of its fields, along and at)."""
+    """:func:`_line`, kept in the plane for the last few lines asked of it (a plane is frozen: the line is a
+    function of its fields, along and at)."""
     if type(at) is not float:
         return _line(pl, along, at)
-    key = (id(pl), along, at)
-    known = _LINES.get(key)
-    if known is None or known[0] is not pl:
-        line = _line(pl, along, at)
-        if len(_LINES) > 16:
-            _LINES.clear()
-        known = _LINES[key] = (pl, line)
-    return known[1]
-
-
-#: lines of :func:`_line_of`: (id of the plane, along, at) → (the plane, _line's answer)
-_LINES: dict = {}
+    lines = pl.lines
+    known = lines.get((along, at))
+    if known is None:
+        known = _line(pl, along, at)
+        if len(lines) >= 16:
+            lines.clear()
+        lines[along, at] = known
+    return known
 
 
 def _result(pl: Plane, out: np.ndarray, head: list) -> HopfResult:
@@ -2513,37 +2562,33 @@ def _unpack(out: np.ndarray, head: list):
     """The curves and special points of :func:`_continue`'s output (``out``, its head as floats, see
     :func:`_packed`), the curves' arrays views of it: per curve seven slices, and the objects' instance
     dicts filled at once: the objects their ``__init__`` makes (frozen dataclasses with no ``__post_init__``,
-    whose ``__init__`` sets each field through ``object.__setattr__``, ≈ 0.3 µs a field)."""
+    whose ``__init__`` sets each field through ``object.__setattr__``, ≈ 0.3 µs a field). The special
+    points come as the result lists them (:func:`_special_table`)."""
     h = len(head)
-    nc, total, found = int(head[0]), int(head[1]), int(head[2])
+    nc, total, ns = int(head[0]), int(head[1]), int(head[2])
     o = HEAD + nc + 1                                 # the end codes, then the special points'
-    ok, oc, ov = o + 2 * nc, o + 2 * nc + found, o + 2 * nc + 2 * found
-    x0, y0, w0, l0 = h, h + total, h + 2 * total, h + 3 * total
+    ok = o + 2 * nc
+    y0, w0, l0 = h + total, h + 2 * total, h + 3 * total
     ut = out[h + 4 * total:h + 10 * total].reshape(2 * total, 3)                # U, then T
     rest = np.frombuffer(out, np.bool_, total, 8 * (h + 10 * total))          # the boundary flags' bytes
     new = object.__new__
     curves, special = [], []
+    a = 0
     for ci in range(nc):
-        a, b = int(head[HEAD + ci]), int(head[HEAD + ci + 1])
-        e = (_ENDS_OF[head[o + 2 * ci]], _ENDS_OF[head[o + 2 * ci + 1]])
+        b = int(head[HEAD + ci + 1])
         c = new(Curve)
-        c.__dict__.update(x=out[x0 + a:x0 + b], y=out[y0 + a:y0 + b], omega=out[w0 + a:w0 + b],
-                          l1=out[l0 + a:l0 + b], boundary=rest[a:b], ends=e, u=ut[a:b], t=ut[total + a:total + b])
+        c.__dict__.update(x=out[h + a:h + b], y=out[y0 + a:y0 + b], omega=out[w0 + a:w0 + b],
+                          l1=out[l0 + a:l0 + b], boundary=rest[a:b],
+                          ends=(_ENDS_OF[head[o + 2 * ci]], _ENDS_OF[head[o + 2 * ci + 1]]),
+                          u=ut[a:b], t=ut[total + a:total + b])
         curves.append(c)
-        pts = []
-        for k, end in ((a, e[0]), (b - 1, e[1])):
-            if end == "bogdanov_takens":
-                pts.append(("bogdanov_takens", *out[h + k:h + 3 * total:total].tolist()))
-        for j in range(found):
-            if head[oc + j] == ci:
-                pts.append((_KINDS_OF[head[ok + j]], *head[ov + 3 * j:ov + 3 * j + 3]))
-        earlier = len(special)
-        for kind, x, y, w in pts:
-            if earlier and any(kind == t.kind and _close(x, t.x) and _close(y, t.y) for t in special[:earlier]):
-                continue              # found on an earlier curve
-            sp = new(SpecialPoint)
-            sp.__dict__.update(kind=kind, x=x, y=y, omega=w, curve=ci)
-            special.append(sp)
+        a = b
+    for j in range(ns):
+        v = ok + 2 * ns + 3 * j
+        sp = new(SpecialPoint)
+        sp.__dict__.update(kind=_KINDS_OF[head[ok + j]], x=head[v], y=head[v + 1], omega=head[v + 2],
+                           curve=int(head[ok + ns + j]))
+        special.append(sp)
     return tuple(curves), tuple(special)
 
 
@@ -2558,10 +2603,11 @@ def continue_hopf_reference(pl: Plane, seeds, options: ContinuationOptions | Non
     curves_u = []
     cap = min(o.max_points, 2048)               # points per direction the buffers hold (grown on demand)
     bufs = _buffers(cap)
+    wk, sv = _work(p0.shape[0]), np.empty((SEED_ROWS, 3))
     for Xs, Ys in XY:
         while True:
             io[2] = cap
-            n, e0, e1 = _trace_seed(Xs, Ys, gf, gi, p0, fo, io, others, starts, *bufs)
+            n, e0, e1 = _trace_seed(Xs, Ys, gf, gi, p0, fo, io, others, starts, *bufs, wk, sv)
             if not (MAX_POINTS in (e0, e1) and n > 0 and cap < o.max_points):
                 break
             cap = min(8 * cap, o.max_points)    # the buffers, not max_points, ended it: grow, trace again
