@@ -399,9 +399,16 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
         # between them hold; the baseline gets its best run as every engine does
         timed = {"scipy": scipy_loop}
         opts_of = {method: simulation.SolverOptions(method=method, rtol=rtol, atol=atol) for method in methods}
+        longest = {}
         for method, opts in opts_of.items():
             simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)  # compile outside the timing
             timed[method] = (lambda o=opts: simulation.simulate(system, base, tn, horizon_tn, o))
+            # the points' longest trajectory (steps, accepted and rejected) alone: its steps follow one another,
+            # so the points' run takes at least its time, however many lanes run beside it
+            per_point = simulation.simulate(system, base, tn, horizon_tn, opts)["steps"].sum(axis=1)
+            longest[method] = int(np.argmax(per_point)), int(per_point.max())
+            lone = _take(base, slice(longest[method][0], longest[method][0] + 1))
+            timed["alone", method] = (lambda o=opts, q=lone: simulation.simulate(system, q, tn, horizon_tn, o))
         if numbalsoda is not None:
             nbl = Numbalsoda(system)
             nbl.run(_take(base, slice(0, 1)), tn, horizon_tn, rtol, atol)      # compile outside the timing
@@ -441,8 +448,10 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
                     k.i_deps, k.eps_bound, k.deps_bound, *k.tableau)
             integrator.integrate_each(*args)
             rate_each = _best_rate(lambda: integrator.integrate_each(*args), baseline_points, repeats=5)
+            alone = best["alone", method]
             extra = {"rate_all_points": rate_all, "all_points": points, "steps": steps,
-                     "steps_longest": int(ours["steps"].max()),
+                     "steps_longest": longest[method][1], "longest_alone_s": alone,
+                     "ratio_bound": baseline_points / alone / base_rate,
                      "ns_per_step": 1e9 * baseline_points / rate / steps, "rate_one_by_one": rate_each,
                      "ns_per_step_one_by_one": 1e9 * baseline_points / rate_each / steps,
                      "ratio_to_one_by_one": rate / rate_each}
@@ -718,6 +727,7 @@ def scaling_rows(figure: str, times: dict[tuple[int, bool], float], same: bool, 
 #: the goals the README's Speed section names, each checked in its block
 GOAL_NUMBALSODA = 4.0        # the ensemble kernel against numbalsoda, same points
 GOAL_HOPF = 100.0            # the continuation against the fastest form of the grid route
+GOAL_SCIPY = 400.0           # the ensemble kernel against the plain scipy loop, same points
 GOAL_SCALING = 1.8           # Fig. 12's task stage on 2 workers against 1
 #: the size of the dask run "On a dask cluster at 1e10 points" (README, Design atlas) is estimated for
 ATLAS_ESTIMATE_POINTS = 1e10
@@ -886,6 +896,7 @@ def simulation_block(record: dict) -> str:
                 f"{system}: {what}", _num(r["ns_per_step"]), _num(r["ns_per_step_one_by_one"]),
                 _times(r["ratio_to_one_by_one"]), _count(r["steps"]),
                 _count(r["steps_longest"]) if "steps_longest" in r else "—",
+                _bound(r),
                 f"{_num(r['rate_all_points'])} on {r['all_points']}",
                 "not installed" if nbl is None
                 else f"{_times(nbl)} ({'met' if nbl >= GOAL_NUMBALSODA else 'not met'})"])
@@ -910,8 +921,16 @@ def simulation_block(record: dict) -> str:
             f"LSODA at rtol = atol = {REFERENCE_TOL:g} (same status, tail amplitude of ε within 1 %).{nbl_note}\n\n"
             + _table(head, rows) + "\n\n"
             + _table(["ensemble kernel", "ns/step, lanes", "ns/step, one by one", "lanes × one by one", "steps",
-                      "longest trajectory's steps", "trajectories/s on all points",
+                      "longest trajectory's steps", f"it alone, ms: the points at most (goal ≥ {GOAL_SCIPY:g}×)",
+                      "trajectories/s on all points",
                       f"× numbalsoda (goal ≥ {GOAL_NUMBALSODA:g}×)"], kernels_rows))
+
+
+def _bound(r: dict) -> str:
+    """The longest trajectory's time alone and the ratio to the scipy loop it bounds the points' run to."""
+    if "longest_alone_s" not in r:
+        return "—"
+    return f"{_num(1e3 * r['longest_alone_s'])}: ≤ {_times(r['ratio_bound'])}"
 
 
 def scaling_block(record: dict) -> str:
