@@ -921,7 +921,7 @@ def simulation_block(record: dict) -> str:
             f"LSODA at rtol = atol = {REFERENCE_TOL:g} (same status, tail amplitude of ε within 1 %).{nbl_note}\n\n"
             + _table(head, rows) + "\n\n"
             + _table(["ensemble kernel", "ns/step, lanes", "ns/step, one by one", "lanes × one by one", "steps",
-                      "longest trajectory's steps", f"it alone, ms: the points at most (goal ≥ {GOAL_SCIPY:g}×)",
+                      "longest trajectory's steps", f"longest alone, ms: ≤ × scipy loop (goal ≥ {GOAL_SCIPY:g}×)",
                       "trajectories/s on all points",
                       f"× numbalsoda (goal ≥ {GOAL_NUMBALSODA:g}×)"], kernels_rows))
 
