@@ -896,7 +896,7 @@ def simulation_block(record: dict) -> str:
                 f"{system}: {what}", _num(r["ns_per_step"]), _num(r["ns_per_step_one_by_one"]),
                 _times(r["ratio_to_one_by_one"]), _count(r["steps"]),
                 _count(r["steps_longest"]) if "steps_longest" in r else "—",
-                _bound(r),
+                _bound(r), f"{_times(r['ratio'])} ({'met' if r['ratio'] >= GOAL_SCIPY else 'not met'})",
                 f"{_num(r['rate_all_points'])} on {r['all_points']}",
                 "not installed" if nbl is None
                 else f"{_times(nbl)} ({'met' if nbl >= GOAL_NUMBALSODA else 'not met'})"])
@@ -921,8 +921,8 @@ def simulation_block(record: dict) -> str:
             f"LSODA at rtol = atol = {REFERENCE_TOL:g} (same status, tail amplitude of ε within 1 %).{nbl_note}\n\n"
             + _table(head, rows) + "\n\n"
             + _table(["ensemble kernel", "ns/step, lanes", "ns/step, one by one", "lanes × one by one", "steps",
-                      "longest trajectory's steps", f"longest alone, ms: ≤ × scipy loop (goal ≥ {GOAL_SCIPY:g}×)",
-                      "trajectories/s on all points",
+                      "longest trajectory's steps", "longest alone, ms: ≤ × scipy loop",
+                      f"× scipy loop (goal ≥ {GOAL_SCIPY:g}×)", "trajectories/s on all points",
                       f"× numbalsoda (goal ≥ {GOAL_NUMBALSODA:g}×)"], kernels_rows))
 
 

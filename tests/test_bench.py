@@ -187,14 +187,16 @@ def test_the_tables_numbers_are_the_records_and_follow_a_changed_rate(measured):
         assert number(cells[3]) == r["steps"] and number(cells[4]) == r["steps_longest"]
         # the longest trajectory alone bounds the points' run: its steps (accepted and rejected) are at most all
         # the points' steps, and the rate it allows is the points' over its time alone
-        assert 0 < r["steps_longest"] <= r["steps"]
+        assert r["steps"] / r["points"] <= r["steps_longest"] <= r["steps"]      # at least the mean, at most all
         assert r["ratio_bound"] == pytest.approx(r["points"] / r["longest_alone_s"] / r["baseline_rate"], rel=1e-12)
         alone, bound = re.fullmatch(r"(.+?): ≤ (.+)×", cells[5]).groups()
         assert number(alone) == pytest.approx(1e3 * r["longest_alone_s"], rel=5e-3)
         assert number(bound) == pytest.approx(r["ratio_bound"], rel=5e-3, abs=0.5)
+        goal = "(met)" if r["ratio"] >= bench.GOAL_SCIPY else "(not met)"
+        assert number(cells[6]) == pytest.approx(r["ratio"], rel=5e-3, abs=0.5) and cells[6].endswith(goal)
         if bench.numbalsoda is not None:
             goal = "(met)" if r["ratio_to_numbalsoda"] >= bench.GOAL_NUMBALSODA else "(not met)"
-            assert number(cells[7]) == pytest.approx(r["ratio_to_numbalsoda"], rel=5e-3) and cells[7].endswith(goal)
+            assert number(cells[8]) == pytest.approx(r["ratio_to_numbalsoda"], rel=5e-3) and cells[8].endswith(goal)
 
     before = bench.render_blocks(record)
     changed = copy.deepcopy(record)
