@@ -516,10 +516,19 @@ def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
                   "margin grid and bisection": (margin, margin)}
         vertices = {name: grid_route(g, b) for name, (g, b) in routes.items()}
         continuation()                                # compile (or load the cache) outside the timing
+        # the continuation in batches of calls about as long as one run of the route's Routh flag form (its
+        # fastest), so that a burst of other load falls on a sample of either alike: one call of tens of µs
+        # finds a quiet moment far more easily than a route of milliseconds, and the best of single calls
+        # against the best of single routes inflated the ratio under load
+        batch = max(1, round(min(_once(lambda: grid_route()) for _ in range(3))
+                             / min(_once(lambda: continuation_built(True)) for _ in range(3))))
         timed = {name: (lambda g=g, b=b: grid_route(g, b)) for name, (g, b) in routes.items()}
-        timed |= {("continuation", l1): (lambda l1=l1: continuation(l1)) for l1 in (False, True)}
-        timed |= {("built", l1): (lambda l1=l1: continuation_built(l1)) for l1 in (False, True)}
+        timed |= {("continuation", l1): (lambda l1=l1: [continuation(l1) for _ in range(batch)])
+                  for l1 in (False, True)}
+        timed |= {("built", l1): (lambda l1=l1: [continuation_built(l1) for _ in range(batch)])
+                  for l1 in (False, True)}
         best = _best_times(timed, repeats)
+        best |= {key: best[key] / batch for key in best if key not in routes}     # per call
         times = {name: best[name] for name in routes}
         fastest = min(times, key=times.get)
         bx, by = vertices[fastest]
@@ -546,8 +555,15 @@ def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
                 "agreement_of": "refined grid-boundary vertices within 1e-6 relative of the continued curve "
                                 "(and every form of the route giving the same vertices, and the seed line "
                                 f"the same seeds as one of {n_side} samples)",
-                "points": int(ok.sum()), "grid_side": n_side, "repeats": repeats})
+                "points": int(ok.sum()), "grid_side": n_side, "repeats": repeats, "batch": batch})
     return results
+
+
+def _once(fn) -> float:
+    """One run of ``fn``, seconds."""
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
 
 
 def hopf_breakdown(repeats: int = 4000) -> str:
@@ -867,9 +883,12 @@ def hopf_block(record: dict) -> str:
         return ""
     side = first.get("grid_side")
     grid = f"{side} × {side} " if side else ""
+    batches = {_system(r["name"])[0]: r["batch"] for r in _rows(record, "hopf") if "batch" in r}
+    batch = (" (the continuation's in batches of calls about as long as one run of the route's Routh flag form, "
+             + ", ".join(f"{b} for {system}" for system, b in batches.items()) + ", per call)") if batches else ""
     return (f"Curves per second on Fig. 3's plane (PD); the baseline is the {grid}grid route (grid, then "
             f"`boundary.refine` to rtol 1e-6) in each of its forms. Every time is the best of "
-            f"{first.get('repeats', '?')} runs, every form of the route and the continuation interleaved. The "
+            f"{first.get('repeats', '?')} runs{batch}, every form of the route and the continuation interleaved. The "
             f"continuation's result builds its curve and special-point objects when they are first read; the "
             f"last column times the call with them read, and the goal is judged on it.\n\n"
             + _table(["continuation", "curves/s", "fastest grid route, curves/s",

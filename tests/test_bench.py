@@ -83,7 +83,13 @@ def test_bench_records_rate_baseline_ratio_and_agreement_per_benchmark(measured)
                 assert r["ns_per_step"] > 0 and r["steps"] > 0
         else:
             assert r["agreement"] == 1.0      # both paths classify every point as the loop does
-    assert [r["repeats"] for r in record["results"] if "Hopf" in r["name"]] == [3] * 4   # --hopf-repeats
+    hopf = [r for r in record["results"] if "Hopf" in r["name"]]
+    assert [r["repeats"] for r in hopf] == [3] * 4   # --hopf-repeats
+    # the continuation timed in batches of calls about one run of the route's fastest form long (per call);
+    # the same batch for a system's two rows, named in the table's text
+    assert all(isinstance(r["batch"], int) and r["batch"] >= 1 for r in hopf)
+    assert hopf[0]["batch"] == hopf[1]["batch"] and hopf[2]["batch"] == hopf[3]["batch"]
+    assert f"{hopf[0]['batch']} for α, {hopf[2]['batch']} for β, per call" in bench.hopf_block(record)
     assert "ratio" in printed
 
 
