@@ -1,7 +1,6 @@
 """Robust stability over an uncertainty set: the sets, the worst-case search against dense sampling, the
 robust analysis and the refusals of bad sets."""
 
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -10,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from fistage import robust, stability, systems
+from fistage import identification, robust, stability, systems
 from fistage.params import Params
 from pipeline import dataset as D
 from pipeline.analyses.base import OptionError
@@ -37,10 +36,7 @@ def test_the_identified_set_holds_the_identification_intervals_and_2_to_50_mm_pe
             assert uset.interval(n) == pytest.approx((float(lo), float(hi)), rel=1e-12, abs=0)
     assert uset.interval("vr") == (0.002, 0.05)
     text, written = (ROOT / "conf/uncertainty/identified.yaml").read_text(), uncertainty.identified_text(fits)
-    number = re.compile(r"\d+\.\d+(?:e[-+]?\d+)?")
-    assert number.sub("#", text) == number.sub("#", written)
-    assert [float(v) for v in number.findall(text)] == pytest.approx([float(v) for v in number.findall(written)],
-                                                                   rel=1e-12, abs=0)
+    assert identification.same_to_rounding(text, written, rtol=1e-12), (text, written)
 
 
 def test_the_payload_set_is_plus_minus_half_the_table_mass():
