@@ -4,6 +4,7 @@ import os
 import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -128,8 +129,16 @@ def test_an_installed_package_finds_its_configs_outside_the_checkout_or_says_whe
     wheels, target, source = tmp_path / "wheels", tmp_path / "site", tmp_path / "source"
     shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(".venv", "outputs", "build", ".git", "*.egg-info",
                                                                "__pycache__", ".pytest_cache", ".hypothesis"))
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(source), "-w", str(wheels)],
-                   check=True, capture_output=True, timeout=300)      # built from a copy: the checkout stays clean
+    built = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(source), "-w", str(wheels)],
+                           check=True, capture_output=True, text=True, timeout=300)   # from a copy: the checkout clean
+    # every config travels in the wheel, and setuptools finds no config folder missing from the packages
+    # (a new group's folder must be listed in pyproject.toml: it warns that it would be ignored)
+    assert "is absent from the `packages` configuration" not in built.stderr + built.stdout
+    (wheel,) = wheels.glob("*.whl")
+    with zipfile.ZipFile(wheel) as z:
+        shipped = {n.removeprefix("pipeline/shipped_conf/") for n in z.namelist()
+                   if n.startswith("pipeline/shipped_conf/") and n.endswith(".yaml")}
+    assert shipped == {str(f.relative_to(ROOT / "conf")) for f in (ROOT / "conf").rglob("*.yaml")}
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target),
                     *map(str, wheels.glob("*.whl"))], check=True, capture_output=True, timeout=300)
     elsewhere = tmp_path / "work"
