@@ -399,13 +399,14 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
         # between them hold; the baseline gets its best run as every engine does
         timed = {"scipy": scipy_loop}
         opts_of = {method: simulation.SolverOptions(method=method, rtol=rtol, atol=atol) for method in methods}
-        longest = {}
+        longest, ours_of = {}, {}
         for method, opts in opts_of.items():
             simulation.simulate(system, _take(p, slice(0, 1)), tn, horizon_tn, opts)  # compile outside the timing
             timed[method] = (lambda o=opts: simulation.simulate(system, base, tn, horizon_tn, o))
             # the points' longest trajectory (steps, accepted and rejected) alone: its steps follow one another,
             # so the points' run takes at least its time, however many lanes run beside it
-            per_point = simulation.simulate(system, base, tn, horizon_tn, opts)["steps"].sum(axis=1)
+            ours_of[method] = simulation.simulate(system, base, tn, horizon_tn, opts)
+            per_point = ours_of[method]["steps"].sum(axis=1)
             longest[method] = int(np.argmax(per_point)), int(per_point.max())
             lone = _take(base, slice(longest[method][0], longest[method][0] + 1))
             timed["alone", method] = (lambda o=opts, q=lone: simulation.simulate(system, q, tn, horizon_tn, o))
@@ -438,7 +439,7 @@ def run_simulation(points: int, baseline_points: int, horizon_tn: float = 300.0,
             opts = opts_of[method]
             rate_all = _best_rate(lambda: simulation.simulate(system, p, tn, horizon_tn, opts), points, repeats=2)
             rate = baseline_points / best[method]
-            ours = simulation.simulate(system, base, tn, horizon_tn, opts)
+            ours = ours_of[method]
             steps = int(ours["steps"].sum())
             # the same kernel one trajectory after the other (integrator.integrate_each, the loop before
             # the lanes; bit for bit the same numbers)
@@ -520,8 +521,8 @@ def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
         # fastest), so that a burst of other load falls on a sample of either alike: one call of tens of µs
         # finds a quiet moment far more easily than a route of milliseconds, and the best of single calls
         # against the best of single routes inflated the ratio under load
-        batch = max(1, round(min(_once(lambda: grid_route()) for _ in range(3))
-                             / min(_once(lambda: continuation_built(True)) for _ in range(3))))
+        once = _best_times({"route": grid_route, "call": lambda: continuation_built(True)}, 3)
+        batch = max(1, round(once["route"] / once["call"]))
         timed = {name: (lambda g=g, b=b: grid_route(g, b)) for name, (g, b) in routes.items()}
         timed |= {("continuation", l1): (lambda l1=l1: [continuation(l1) for _ in range(batch)])
                   for l1 in (False, True)}
@@ -557,13 +558,6 @@ def run_hopf(n_side: int = 241, repeats: int = HOPF_REPEATS) -> list[dict]:
                                 f"the same seeds as one of {n_side} samples)",
                 "points": int(ok.sum()), "grid_side": n_side, "repeats": repeats, "batch": batch})
     return results
-
-
-def _once(fn) -> float:
-    """One run of ``fn``, seconds."""
-    t0 = time.perf_counter()
-    fn()
-    return time.perf_counter() - t0
 
 
 def hopf_breakdown(repeats: int = 4000) -> str:

@@ -2080,6 +2080,12 @@ def _values(cu, gf, gi, p0, with_l1, xyw, l1, rest, tv, tw):
             l1[i] = _l1_with(gi[0], gi[1] != 0, P, om, fr if gi[4] else _l1_friction(P))
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _near(a, b):
+    """numpy.isclose(a, b, rtol=1e-6): |a − b| ≤ 1e-8 + 1e-6·|b| (:func:`_close` on Python's floats)."""
+    return abs(a - b) <= 1e-8 + 1e-6 * abs(b)
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _special_points(cu, ct, gf, gi, p0, with_l1, tol, max_newton, tv, l1, kinds, spu, spv, wk, tw, uv):
     """The special points of a traced curve (cu, ct) from the sign changes of its test functions (tv and
@@ -2109,8 +2115,7 @@ def _special_points(cu, ct, gf, gi, p0, with_l1, tol, max_newton, tv, l1, kinds,
             _xyw(u, gf, val)
             dup = False           # a curve through a double Hopf point twice (with the two frequencies)
             for j in range(found):
-                if kinds[j] == kind and abs(spv[j, 0] - val[0]) <= 1e-8 + 1e-6 * abs(val[0]) \
-                        and abs(spv[j, 1] - val[1]) <= 1e-8 + 1e-6 * abs(val[1]):
+                if kinds[j] == kind and _near(spv[j, 0], val[0]) and _near(spv[j, 1], val[1]):
                     dup = True
             if dup:
                 continue
@@ -2333,8 +2338,7 @@ def _special_table(starts, ends, nc, xyw, sp_kind, sp_curve, sp_xyw, found, fk, 
     """The result's special points into fk (KINDS indices), fc (curves), fv ((x, y, ω) rows); returns
     how many. Per curve, in order: its Bogdanov–Takens ends (start, then end: the end point's (x, y, ω),
     xyw's rows), then the points located on it (sp_*: ``found`` rows, in curve order), each dropped
-    when a point of an earlier curve has its kind and (x, y) (:func:`_close`: |a − b| ≤ 1e-8 + 1e-6·|b|,
-    b the earlier point's)."""
+    when a point of an earlier curve has its kind and (x, y) (:func:`_near`, b the earlier point's)."""
     ns, j = 0, 0
     for ci in range(nc):
         earlier = ns
@@ -2353,8 +2357,7 @@ def _keep(kind, ci, x, y, w, earlier, ns, fk, fc, fv):
     """Row ns of the special-point table (:func:`_special_table`) unless one of its first ``earlier``
     rows has this kind and (x, y); returns the rows then."""
     for i in range(earlier):
-        if fk[i] == kind and abs(x - fv[i, 0]) <= 1e-8 + 1e-6 * abs(fv[i, 0]) \
-                and abs(y - fv[i, 1]) <= 1e-8 + 1e-6 * abs(fv[i, 1]):
+        if fk[i] == kind and _near(x, fv[i, 0]) and _near(y, fv[i, 1]):
             return ns
     fk[ns], fc[ns] = kind, ci
     fv[ns, 0], fv[ns, 1], fv[ns, 2] = x, y, w
