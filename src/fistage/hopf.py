@@ -1888,7 +1888,7 @@ def _locate_gains(u0, u1, kind, gf, gi, p0, out, iters, tw):
     return 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk, a, pred):
     """The curve's crossing of the box edge between an inside and an outside point, exactly on it.
     Work: wk (:func:`_work`), a and pred (3 floats each)."""
@@ -1910,15 +1910,14 @@ def _edge(inside, outside, gf, gi, p0, tol, max_newton, out, wk, a, pred):
     return True
 
 
-@njit(cache=True, error_model="numpy")
-def _bt_point(u, gf, gi, p0, out):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _bt_point(u, gf, gi, p0, out, wk):
     """The Bogdanov–Takens point where a curve reaching ω → 0 ends: p(0) = p'(0) = 0 (a double zero
     root, c_0 = c_1 = 0), by Newton in (X, Y) from the curve's last point, W = 0. The scaled residual
-    is 0/0 there, the coefficients are not: they are smooth in the parameters."""
-    P = np.empty(p0.shape[0])
-    c = np.zeros(8)
-    cp = np.zeros(8)
-    J = np.empty((2, 2))
+    is 0/0 there, the coefficients are not: they are smooth in the parameters. Work: wk (:func:`_work`:
+    its P, and its c as the coefficients and their shifted copy)."""
+    P, c, cp = wk[0], wk[1][:8], wk[1][8:]
+    J = wk[4]
     X, Y = u[0], u[1]
     for _ in range(30):
         n = _coeffs(X, Y, gf, gi, p0, P, c)
@@ -1942,7 +1941,7 @@ def _bt_point(u, gf, gi, p0, out):
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk, sv):
     """One direction of a curve (:func:`_trace`), ended exactly on the box edge or at ω = 0 (the
     Bogdanov–Takens point, :func:`_bt_point`). Returns (points, end code). Work: wk (:func:`_work`),
@@ -1953,7 +1952,7 @@ def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk, sv):
     if end == LEFT_BOX or end == OMEGA_ZERO:
         ok = _edge(us[n - 1], outside, gf, gi, p0, tol, max_newton, us[n], wk, sv[9], sv[10]) \
             if end == LEFT_BOX else \
-            _bt_point(us[n - 1], gf, gi, p0, us[n])
+            _bt_point(us[n - 1], gf, gi, p0, us[n], wk)
         if ok and end == OMEGA_ZERO:
             for k in range(3):                       # the tangent there: along the last step
                 ts[n, k] = us[n, k] - us[n - 1, k]
@@ -1978,13 +1977,22 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft, wk, sv
     skipped (near a traced curve, no complex pair, no convergence). Work: wk (:func:`_work`), sv
     (SEED_ROWS × 3: the seed, its tangent, the corrected seed, du/dW there; :func:`_run`'s rows 4–10;
     the backward tangent)."""
-    seed_distance = fo[6]
-    tol, max_newton, max_points = fo[4], io[1], io[2]
-    if starts.shape[0] > 1 and _distance(others, starts, X, Y) < seed_distance:
+    if starts.shape[0] > 1 and _distance(others, starts, X, Y) < fo[6]:
         return 0, -1, -1
     om = _seed_omega(X, Y, gf, gi, p0, wk[0], wk[1])
     if om <= 0:
         return 0, -1, -1
+    return _trace_from(X, Y, om, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft, wk, sv)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _trace_from(X, Y, om, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft, wk, sv):
+    """:func:`_trace_seed` from the seed (X, Y) on, given the frequency ω > 0 of its pair there, without
+    numba's reference counting (its rows and slices of the work are views: each would cost an atomic
+    increment and decrement; :func:`_seed_omega`, which may ask LAPACK for the eigenvalues, allocates,
+    and so stays in :func:`_trace_seed`)."""
+    seed_distance = fo[6]
+    tol, max_newton, max_points = fo[4], io[1], io[2]
     if gf[G_WREF] <= 0:
         gf[G_WREF] = W_REF * om
     u, t, v, tg, back = sv[0], sv[1], sv[2], sv[3], sv[11]
@@ -2010,8 +2018,10 @@ def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft, wk, sv
             t[k] = sgn * tg[k]
     nf, ef = _run(v, t, gf, gi, p0, fo, io, others, fu, ft, wk, sv)
     if ef == CLOSED:
-        cu[:nf] = fu[:nf]
-        ct[:nf] = ft[:nf]
+        for i in range(nf):
+            for k in range(3):
+                cu[i, k] = fu[i, k]
+                ct[i, k] = ft[i, k]
         return nf, CLOSED, CLOSED
     for k in range(3):
         back[k] = -t[k]
@@ -2044,7 +2054,7 @@ def _finish(cu, ct, gf, gi, p0, with_l1, tol, max_newton):
     return xyw, l1, rest, kinds[:found], spu[:found], spv[:found]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _finish_into(cu, ct, gf, gi, p0, with_l1, tol, max_newton, xyw, l1, rest, kinds, spu, spv, tv, wk, tw, uv):
     """:func:`_finish` into the caller's arrays (xyw, l1, rest: a row per point; kinds, spu, spv: 3 per
     point), l1 NaN without ``with_l1``; returns the special points found. Work: tv (a row of 2 per point),
@@ -2284,8 +2294,22 @@ def _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, io, with_l1,
     sp_curve = np.empty(3 * total, np.int64)
     sp_u = np.empty((3 * total, 3))
     sp_xyw = np.empty((3 * total, 3))
-    tv = np.empty((total, 2))
-    uv = np.empty((2, 3))
+    found = _finish_curves(U, T, starts, nc, gf, gi, p0, fo, io, with_l1, xyw_all, l1_all, rest_all, sp_kind,
+                           sp_curve, sp_u, sp_xyw, np.empty((total, 2)), wk, tw, np.empty((2, 3)))
+    fk = np.empty(found + 2 * nc, np.int64)
+    fc = np.empty(found + 2 * nc, np.int64)
+    fv = np.empty((found + 2 * nc, 3))
+    ns = _special_table(starts, ends, nc, xyw_all, sp_kind, sp_curve, sp_xyw, found, fk, fc, fv)
+    return _write_packed(U, T, starts, ends, nc, total, n_given, gf, xyw_all, l1_all, rest_all, ns, fk, fc, fv,
+                         out)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _finish_curves(U, T, starts, nc, gf, gi, p0, fo, io, with_l1, xyw_all, l1_all, rest_all, sp_kind, sp_curve,
+                   sp_u, sp_xyw, tv, wk, tw, uv):
+    """:func:`_finish_into` on every curve of :func:`_packed` (rows starts[i]:starts[i + 1]), into its
+    arrays; the special points' curves into sp_curve; returns how many special points (no reference
+    counting: the slices are views)."""
     found = 0
     for ci in range(nc):
         a, b = starts[ci], starts[ci + 1]
@@ -2294,10 +2318,12 @@ def _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, io, with_l1,
         for j in range(found, found + nf):
             sp_curve[j] = ci
         found += nf
-    fk = np.empty(found + 2 * nc, np.int64)
-    fc = np.empty(found + 2 * nc, np.int64)
-    fv = np.empty((found + 2 * nc, 3))
-    ns = _special_table(starts, ends, nc, xyw_all, sp_kind, sp_curve, sp_xyw, found, fk, fc, fv)
+    return found
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _write_packed(U, T, starts, ends, nc, total, n_given, gf, xyw_all, l1_all, rest_all, ns, fk, fc, fv, out):
+    """:func:`_packed`'s output written into ``out``: returns h, or minus the length it needs."""
     h = HEAD + 3 * nc + 1 + 5 * ns
     nb = (total + 7) // 8
     need = h + 10 * total + nb
@@ -2326,7 +2352,8 @@ def _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, io, with_l1,
             out[o + 4 * total + 3 * i + k] = U[i, k]
             out[o + 7 * total + 3 * i + k] = T[i, k]
     o += 10 * total
-    out[o:o + nb] = 0.0
+    for i in range(nb):
+        out[o + i] = 0.0
     flags = out[o:o + nb].view(np.uint8)
     for i in range(total):
         flags[i] = 1 if rest_all[i] else 0
