@@ -1335,9 +1335,19 @@ def _abs2(z):
     return z.real * z.real + z.imag * z.imag
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", inline="always")
+def _cdivr(z, b):
+    """z/b for a real b ≠ 0, to the bit as numba divides a complex by a complex (CPython's algorithm: for
+    |Re b| ≥ |Im b|, ratio = Im b/Re b, then (Re z + Im z·ratio, Im z − Re z·ratio)/(Re b + Im b·ratio)),
+    with Im b = 0: the ratio is 0/b = ±0 without its division, the denominator b + 0·(±0) = b."""
+    ratio = math.copysign(0.0, b)
+    return complex((z.real + z.imag * ratio) / b, (z.imag - z.real * ratio) / b)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _l1_with(system, pid, P, om, fr):
-    """:func:`_l1` given :func:`_l1_friction`'s ``fr`` (complex divisions as products with :func:`_cinv`)."""
+    """:func:`_l1` given :func:`_l1_friction`'s ``fr`` (complex divisions as products with :func:`_cinv`,
+    by a real as :func:`_cdivr`); inlined, so that what is fixed along a curve is computed once."""
     if om == 0:
         return np.nan                               # a Bogdanov–Takens end: no pair to normalise on
     az, azv, dffdz, dffdv, z0, a1, a2, a3 = fr
@@ -1375,10 +1385,10 @@ def _l1_with(system, pid, P, om, fr):
         # w with w_ε̇ = 1: columns ε_i, e (for w_ε̇b), ε̇, ε_b, z of wA = λw
         wd = 1.0 + 0j
         wi = -1.0 / mt * ilam
-        wv = mb * (lam * lam + lam * (c + kd) / mt + (k + kp) / mt + ki / mt * ilam) * ikc
-        we = lam + (c + kd) / mt - c * wv / mb
-        wb = (k / mt - k * wv / mb) * ilam
-        wz = -dffdz * wv / mb * iz1
+        wv = mb * (lam * lam + _cdivr(lam * (c + kd), mt) + (k + kp) / mt + ki / mt * ilam) * ikc
+        we = lam + (c + kd) / mt - _cdivr(c * wv, mb)
+        wb = (k / mt - _cdivr(k * wv, mb)) * ilam
+        wz = _cdivr(-dffdz * wv, mb) * iz1
         wq = we * qe + wb * qb + wd * qd + wv * qv + wz * qz + (wi * qi if pid else 0.0)
         mass = mb
         dt = mt * s2 * s2 + (c + kd) * s2 + k + kp + ki * is2
@@ -1391,11 +1401,11 @@ def _l1_with(system, pid, P, om, fr):
     xz = (azv * xv - 1.0) * iz2
     b11 = 2 * a2 * z0 * qv * qbv + a1 * (qv * qbz + qz * qbv)
     b20 = 2 * a2 * z0 * qv * qv + a1 * (qv * qz + qz * qv)
-    hz = b11 / az                                   # h11 = (0, …, 0, b11/a_z): its v component is 0
+    hz = _cdivr(b11, az)                                # h11 = (0, …, 0, b11/a_z): its v component is 0
     gv, gz = b20 * xv, b20 * xz                     # h20
     cn = 6 * a3 * z0 * qv * qv * qbv + 2 * a2 * (qv * qv * qbz + qv * qz * qbv + qz * qv * qbv)
     g = cn - 2 * (a1 * qv * hz) + (2 * a2 * z0 * qbv * gv + a1 * (qbv * gz + qbz * gv))
-    wp = (wv * s1 / mass - wz) * _cinv(wq)          # ⟨p, B⟩ = B_N·(p̄_v σ1/m − p̄_z), p̄ = w/(w·q)
+    wp = (_cdivr(wv * s1, mass) - wz) * _cinv(wq)          # ⟨p, B⟩ = B_N·(p̄_v σ1/m − p̄_z), p̄ = w/(w·q)
     return (wp * g).real / (2 * om)
 
 
