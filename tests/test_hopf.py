@@ -733,10 +733,13 @@ def test_a_seed_where_the_rows_of_f_u_are_parallel_is_skipped_not_an_error(syste
 
 
 def test_the_loop_kernels_are_compiled_without_reference_counting():
-    """The kernels that loop over a curve's points or steps take their work from the caller and run without
-    numba's reference counting (its atomic increments and decrements cost as much as a point's arithmetic;
-    module docstring). An allocation in one of them would not compile; a change of its flag fails here."""
+    """The kernels that loop over a curve's points or steps, and the drivers around them that allocate
+    nothing, take their work from the caller and run without numba's reference counting (its atomic
+    increments and decrements cost as much as a point's arithmetic; module docstring). An allocation in one
+    of them would not compile; a change of its flag fails here. l1 is inlined into its callers."""
     for kernel in (hopf._bisect_line_into, hopf._trace, hopf._values, hopf._special_points, hopf._locate,
                    hopf._locate_gains, hopf._pair_beta, hopf._second_visit, hopf._correct, hopf._correct_gains,
-                   hopf._test_point, hopf._l1_with):
+                   hopf._test_point, hopf._l1, hopf._run, hopf._edge, hopf._bt_point, hopf._trace_from,
+                   hopf._finish_into, hopf._finish_curves, hopf._write_packed):
         assert kernel.targetoptions.get("_nrt") is False, kernel.__name__
+    assert hopf._l1_with.targetoptions.get("inline") == "always"

@@ -65,14 +65,18 @@ large attractor). Its value depends on the normalisation ⟨q, q⟩ = 1 in the s
 its sign does not.
 
 Compiled code. Every real division is IEEE's (``error_model="numpy"``: 0/0 is NaN, rather than a
-ZeroDivisionError out of the driver; a seed whose tangent is not finite is skipped). numba's complex
-division still raises on a zero divisor (l1 divides by a_z, 0 only at v_r = 0). The kernels that loop
-over points or steps (:func:`_bisect_line_into`, :func:`_trace`, :func:`_values`,
+ZeroDivisionError out of the driver; a seed whose tangent is not finite is skipped). l1 has no complex
+division (numba's raises on a zero divisor): reciprocals by one real division (:func:`_cinv`), a
+complex over a real as numba's division computes it (:func:`_cdivr`). The kernels that loop over
+points or steps (:func:`_bisect_line_into`, :func:`_trace`, :func:`_values`,
 :func:`_special_points`, :func:`_locate`, :func:`_locate_gains`, :func:`_pair_beta`,
-:func:`_second_visit`) take their work arrays from their caller and are compiled without numba's
-reference counting (``_nrt=False``). With it, each array an inlined helper takes or a slice makes costs
-an atomic increment and decrement, about as much as a point's arithmetic here: per point, a call that
-took five arrays cost 100–140 ns with them and 35–41 ns without.
+:func:`_second_visit`), and the drivers around them that allocate nothing (:func:`_trace_from`,
+:func:`_run`, :func:`_edge`, :func:`_bt_point`, :func:`_finish_into`, :func:`_finish_curves`,
+:func:`_write_packed`), take their work arrays from their caller and are compiled without numba's
+reference counting (``_nrt=False``; their callees are compiled so too, so nothing that allocates can
+be called from them). With it, each array an inlined helper takes or a slice makes costs an atomic
+increment and decrement, about as much as a point's arithmetic here: per point, a call that took five
+arrays cost 100–140 ns with them and 35–41 ns without.
 """
 
 from __future__ import annotations
@@ -1925,7 +1929,7 @@ def _bt_point(u, gf, gi, p0, out, wk):
     """The Bogdanov–Takens point where a curve reaching ω → 0 ends: p(0) = p'(0) = 0 (a double zero
     root, c_0 = c_1 = 0), by Newton in (X, Y) from the curve's last point, W = 0. The scaled residual
     is 0/0 there, the coefficients are not: they are smooth in the parameters. Work: wk (:func:`_work`:
-    its P, and its c as the coefficients and their shifted copy)."""
+    its P, its c as the coefficients and their shifted copy, the corner of its A as the 2×2 Jacobian)."""
     P, c, cp = wk[0], wk[1][:8], wk[1][8:]
     J = wk[4]
     X, Y = u[0], u[1]
