@@ -656,7 +656,7 @@ def _cross(Ju, out):
         out[k] /= norm
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _work(n_params):
     """The corrector's work arrays: P (packed parameters), c (16 floats: coefficients and the
     Jacobian's scratch), F (2), Ju (2×3), A (3×3: the Newton matrix, factored, kept for the chord
@@ -1082,7 +1082,7 @@ def _routh(b, m, rw):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _test_work(n_params):
     """The work of the test functions and of their location: P (packed parameters), c, q (8 floats each),
     H (8×10; its last row also the Routh array's 10 floats), tv (2), v (3×3: three 3-vectors); views of
@@ -1656,7 +1656,7 @@ def _eigenvalues(X, Y, gf, gi, p0):
     return np.linalg.eigvals(np.ascontiguousarray(A[:n, :n]))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _seed_omega(X, Y, gf, gi, p0, P, c):
     """The frequency of the eigenvalue pair nearest the imaginary axis at (X, Y) (rad/s), −1 if none.
 
@@ -1983,7 +1983,7 @@ def _run(u0, t0, gf, gi, p0, fo, io, others, us, ts, wk, sv):
     return n, end
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _trace_seed(X, Y, gf, gi, p0, fo, io, others, starts, cu, ct, fu, ft, wk, sv):
     """A seed (X, Y) to its whole curve in cu, ct (2·io[2] + 2 rows; fu, ft: io[2] + 1 rows of work):
     ω from the eigenvalues there (the first seed sets ω_ref = W_REF·ω in gf), corrected onto the
@@ -2181,7 +2181,7 @@ def _second_visit(u0, u1, kinds, spu, gf, gi, p0, tw):
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _rows(a, need):
     """``a`` (rows × 3) with room for ``need`` rows, its rows kept (doubled, so appends stay linear)."""
     if need <= a.shape[0]:
@@ -2207,7 +2207,7 @@ def _continue(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out):
                           _test_work(p0.shape[0]))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _continue_with(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out, wk, tw):
     """The whole continuation of :func:`continue_hopf` in one compiled call: every seed (internal
     coordinates, rows of XY; ``n_given`` the seeds given, inside the box or not) to its curve by
@@ -2251,7 +2251,7 @@ def _continue_with(XY, n_given, gf, gi, p0, fo, io, with_l1, cap, out, wk, tw):
     return _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, iw, with_l1, out, wk, tw)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _buffers(cap):
     """cu, ct (2·cap + 2 rows) and fu, ft (cap + 1 rows) for :func:`_trace_seed`, in one allocation."""
     buf = np.empty((6 * cap + 6, 3))
@@ -2287,7 +2287,7 @@ def _continue_along(k, fixed, num, span, rtol, gf, gi, p0, fo, io, with_l1, cap,
     return _continue_with(XY[:n], found, gf, gi, p0, fo, io, with_l1, cap, out, wk, tw)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _packed(U, T, starts, ends, nc, total, n_given, gf, gi, p0, fo, io, with_l1, out, wk, tw):
     """The traced curves (rows starts[i]:starts[i + 1] of U, T; end codes ends[i]) with their values and
     special points (:func:`_finish_into`), written into the float array ``out`` (given by the caller: numba
