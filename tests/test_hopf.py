@@ -424,6 +424,51 @@ def independent_l1(system, p, omega, pid):
     return g.real / (2 * omega)
 
 
+@pytest.mark.parametrize("system", [kernels.ALPHA, kernels.BETA])
+@pytest.mark.parametrize("pid", [True, False])
+def test_l1_on_four_lanes_is_the_scalar_l1_to_the_bit(system, pid):
+    """hopf._l1_lanes (four points in one F4, what the values along a curve run) against the scalar hopf._l1
+    at random parameters and frequencies, a zero ω among them (NaN), a count that is not a multiple of 4:
+    byte for byte."""
+    rng = np.random.default_rng(3 + system + 2 * pid)
+    base = kernels.pack(Params())
+    n = 4003
+    Ps = base * np.exp(rng.uniform(-2.0, 2.0, (n, base.size)))
+    Ps[:, kernels.VR] *= rng.choice([-1.0, 1.0], n)
+    om = np.exp(rng.uniform(-3.0, 8.0, n))
+    om[::89] = 0.0
+    want, got = np.empty(n), np.empty(n)
+    hopf.l1_points(system, pid, Ps, om, want)
+    hopf.l1_points_lanes(system, pid, Ps, om, got)
+    assert np.isfinite(want).sum() > n // 2
+    np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
+
+
+@pytest.mark.parametrize("system,base,x,y,box,along,at", [
+    ("alpha", Params(), "kp", "ki", (1e3, 1e7, 1e3, 1e9), "ki", 2e4),
+    ("beta", Params(ki=0.0, vr=0.005), "kp", "kd", (1e4, 2e5, 20.0, 2e3), "kd", 5e4),
+    ("beta", Params(), "vr", "kp", (1e-3, 0.1, 1e3, 1e7), "kp", 0.01)])      # the axis moves the friction
+def test_l1_along_a_curve_is_the_scalar_l1_at_its_points_to_the_bit(system, base, x, y, box, along, at):
+    """The l1 the values along a curve give (in lanes of four, the last lanes padded) is hopf._l1 at each
+    point's packed parameters (hopf._params_at of its u) and ω, byte for byte."""
+    pl = hopf.plane(system, base, x, y, box)
+    result = hopf.continue_hopf_along(pl, along, at, 61)
+    gf, gi, p0 = pl.geometry(result.wref)
+    lengths = set()
+    for c in result.curves:
+        n = len(c.l1)
+        lengths.add(n % 4)
+        Ps, P = np.empty((n, p0.size)), np.empty(p0.size)
+        for i in range(n):
+            hopf._params_at(c.u[i, 0], c.u[i, 1], gf, gi, p0, P)
+            Ps[i] = P
+        om = np.array([hopf.omega_of(w, gf) for w in c.u[:, 2]])
+        want = np.empty(n)
+        hopf.l1_points(gi[0], bool(gi[1]), Ps, om, want)
+        np.testing.assert_array_equal(c.l1.view(np.int64), want.view(np.int64))
+    assert lengths != {0}
+
+
 @pytest.mark.parametrize("system,x,y,box,ki", [PLANES[1], PLANES[3], PLANES[5]])
 def test_l1_equals_an_independent_finite_difference_l1(system, x, y, box, ki):
     base = Params() if ki is None else Params(ki=ki)
@@ -740,6 +785,6 @@ def test_the_loop_kernels_are_compiled_without_reference_counting():
     for kernel in (hopf._bisect_line_into, hopf._trace, hopf._values, hopf._special_points, hopf._locate,
                    hopf._locate_gains, hopf._pair_beta, hopf._second_visit, hopf._correct, hopf._correct_gains,
                    hopf._test_point, hopf._l1, hopf._run, hopf._edge, hopf._bt_point, hopf._trace_from,
-                   hopf._finish_into, hopf._finish_curves, hopf._write_packed):
+                   hopf._finish_into, hopf._finish_curves, hopf._write_packed, hopf._l1_lanes):
         assert kernel.targetoptions.get("_nrt") is False, kernel.__name__
     assert hopf._l1_with.targetoptions.get("inline") == "always"

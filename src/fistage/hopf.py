@@ -76,7 +76,9 @@ points or steps (:func:`_bisect_line_into`, :func:`_trace`, :func:`_values`,
 reference counting (``_nrt=False``; their callees are compiled so too, so nothing that allocates can
 be called from them). With it, each array an inlined helper takes or a slice makes costs an atomic
 increment and decrement, about as much as a point's arithmetic here: per point, a call that took five
-arrays cost 100–140 ns with them and 35–41 ns without.
+arrays cost 100–140 ns with them and 35–41 ns without. Along a curve, l1 runs on four points at once
+(:func:`_l1_lanes`, on :data:`fistage.vec4.F4`): the scalar :func:`_l1_with`'s operations in its order,
+so the same numbers to the bit.
 """
 
 from __future__ import annotations
@@ -87,7 +89,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from . import friction, kernels, systems
+from . import friction, kernels, systems, vec4
 from .params import Params, names
 
 # -- packed parameters of a plane -----------------------------------------------------------------
@@ -1085,12 +1087,14 @@ def _routh(b, m, rw):
 @njit(cache=True, error_model="numpy", inline="always")
 def _test_work(n_params):
     """The work of the test functions and of their location: P (packed parameters), c, q (8 floats each),
-    H (8×10; its last row also the Routh array's 10 floats), tv (2), v (3×3: three 3-vectors); views of
-    one zeroed buffer."""
+    H (8×10; its last row also the Routh array's 10 floats), tv (2), v (3×3: three 3-vectors), and l1's
+    lanes along a curve (:func:`_values`): their staging block (L1_ROWS × 4) and 4 results; views of one
+    zeroed buffer."""
     n = n_params
-    w = np.zeros(n + 107)
+    w = np.zeros(n + 111 + 4 * L1_ROWS)
     return (w[:n], w[n:n + 8], w[n + 8:n + 16], w[n + 16:n + 96].reshape((8, 10)), w[n + 96:n + 98],
-            w[n + 98:n + 107].reshape((3, 3)))
+            w[n + 98:n + 107].reshape((3, 3)), w[n + 107:n + 107 + 4 * L1_ROWS],
+            w[n + 107 + 4 * L1_ROWS:n + 111 + 4 * L1_ROWS])
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -1418,6 +1422,214 @@ def l1_points(system, pid, Ps, omega, out):
     """l1 at packed parameter rows Ps[i] with frequencies omega[i] into out (compiled)."""
     for i in range(Ps.shape[0]):
         out[i] = _l1(system, pid, Ps[i], omega[i])
+
+
+# --- l1 on four points at once ---------------------------------------------------------------------------------
+#
+# :func:`_l1_with` on the four lanes of :data:`fistage.vec4.F4`, for :func:`_values`: a complex number is a pair
+# (re, im) of F4, and every operation is the one numba compiles for the scalar code, in its order, so that a lane
+# is the scalar l1 to the bit: a real in a complex operation is the complex (r, 0) (numba casts it so), a product
+# (a + ib)(c + id) = (ac − bd, ad + bc) (CPython's, as numba's), a sum componentwise, a negation −0 − x, and the
+# reciprocals and divisions by a real as :func:`_cinv` and :func:`_cdivr`. tests/test_hopf.py holds the lanes to
+# :func:`_l1` byte for byte on random parameters, α and β, PD and PID.
+
+#: rows of the lanes' staging block (4 floats each): ω, the parameters l1 reads, then :func:`_l1_friction`'s
+L1_OM, L1_S1, L1_KP, L1_KD, L1_KI, L1_MT, L1_MB, L1_K, L1_C, L1_FR = range(10)
+L1_ROWS = L1_FR + 8
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _stage_l1(st, j, P, om, pid, fr):
+    """Lane j of the staging block st (L1_ROWS × 4 floats): ω and P's slots l1 reads (k_i 0 without ``pid``,
+    as :func:`_l1_with`), then the friction's ``fr`` (:func:`_l1_friction`)."""
+    st[4 * L1_OM + j] = om
+    st[4 * L1_S1 + j] = P[kernels.S1]
+    st[4 * L1_KP + j] = P[kernels.KP]
+    st[4 * L1_KD + j] = P[kernels.KD]
+    st[4 * L1_KI + j] = P[kernels.KI] if pid else 0.0
+    st[4 * L1_MT + j] = P[kernels.MT]
+    st[4 * L1_MB + j] = P[kernels.MB]
+    st[4 * L1_K + j] = P[kernels.KFI]
+    st[4 * L1_C + j] = P[kernels.CFI]
+    for r in range(8):
+        st[4 * (L1_FR + r) + j] = fr[r]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cm(x, y):
+    """x·y: (ac − bd, ad + bc)."""
+    return x[0] * y[0] - x[1] * y[1], x[0] * y[1] + x[1] * y[0]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cmr(x, r):
+    """x·r for a real r, as numba computes x·(r, 0): (a·r − b·0, a·0 + b·r)."""
+    return x[0] * r - x[1] * 0.0, x[0] * 0.0 + x[1] * r
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _ca(x, y):
+    return x[0] + y[0], x[1] + y[1]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cs(x, y):
+    return x[0] - y[0], x[1] - y[1]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _car(x, r):
+    """x + r for a real r: x + (r, 0)."""
+    return x[0] + r, x[1] + 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _csr(x, r):
+    """x − r for a real r: x − (r, 0)."""
+    return x[0] - r, x[1] - 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rsc(r, x):
+    """r − x for a real r: (r, 0) − x."""
+    return r - x[0], 0.0 - x[1]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _neg(a):
+    """numba's −a of a float: −0 − a."""
+    return -0.0 - a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cinv4(z):
+    """:func:`_cinv` per lane."""
+    d = 1.0 / (z[0] * z[0] + z[1] * z[1])
+    return z[0] * d, _neg(z[1]) * d
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cdivr4(z, b):
+    """:func:`_cdivr` per lane."""
+    ratio = vec4.vcopysign(vec4.splat(0.0), b)
+    return (z[0] + z[1] * ratio) / b, (z[1] - z[0] * ratio) / b
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _abs24(z):
+    return z[0] * z[0] + z[1] * z[1]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _conj4(z):
+    return z[0], _neg(z[1])
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _l1_lanes(system, pid, st, out):
+    """:func:`_l1_with` at the four lanes of the staging block st (:func:`_stage_l1`) into out[0:4], to the
+    bit; a lane with ω = 0 (a Bogdanov–Takens end) gives NaN, as there."""
+    ld = vec4.load
+    om, s1 = ld(st, 4 * L1_OM), ld(st, 4 * L1_S1)
+    kp, kd, ki = ld(st, 4 * L1_KP), ld(st, 4 * L1_KD), ld(st, 4 * L1_KI)
+    az, azv, dffdz = ld(st, 4 * L1_FR), ld(st, 4 * (L1_FR + 1)), ld(st, 4 * (L1_FR + 2))
+    dffdv, z0 = ld(st, 4 * (L1_FR + 3)), ld(st, 4 * (L1_FR + 4))
+    a1, a2, a3 = ld(st, 4 * (L1_FR + 5)), ld(st, 4 * (L1_FR + 6)), ld(st, 4 * (L1_FR + 7))
+    zero, one = vec4.splat(0.0), vec4.splat(1.0)
+    lam = _cm((zero, one), (om, zero))                      # 1j·ω
+    ilam = (zero, -1.0 / om)                                # complex(0, −1/ω)
+    s2 = _cmr(lam, 2.0)
+    is2 = _cmr(ilam, 0.5)
+    iz1 = _cinv4(_car(lam, az))
+    iz2 = _cinv4(_car(s2, az))
+    qe = (one, zero)
+    if system == kernels.ALPHA:
+        m = ld(st, 4 * L1_MT) + ld(st, 4 * L1_MB)
+        qi, qv = _cmr(ilam, ki), lam
+        qz = _cm(_cmr(qv, azv), iz1)
+        sq = _abs24(qe) + _abs24(qv) + _abs24(qz)
+        nrm = vec4.vsqrt(sq + _abs24(qi) if pid else sq + 0.0)
+        wv = (one, zero)
+        wz = _cmr(iz1, _neg(dffdz) / m)
+        wi = _cmr(ilam, -1.0 / m)
+        we = _cm(_csr(_cmr(wi, ki), kp / m), ilam)
+        wq = _ca(_ca(_cm(we, qe), _cm(wv, qv)), _cm(wz, qz))
+        wq = _ca(wq, _cm(wi, qi)) if pid else _ca(wq, (zero, zero))
+        mass = m
+        d = _car(_ca(_cm(_cmr(s2, m), s2), _cmr(s2, kd + dffdv)), kp)
+        d = _ca(_ca(d, _cmr(is2, ki)), _cm(_cmr(s2, dffdz * azv), iz2))
+    else:
+        mt, mb, k, c = ld(st, 4 * L1_MT), ld(st, 4 * L1_MB), ld(st, 4 * L1_K), ld(st, 4 * L1_C)
+        qi = _cmr(ilam, ki)
+        kcl = _cmr(lam, c)
+        ikc = _cinv4((k + kcl[0], 0.0 + kcl[1]))            # 1/(k + c·λ)
+        t = _car(_car(_ca(_cm(_cmr(lam, mt), lam), _cmr(lam, c + kd)), k), kp)
+        qb = _cm(_ca(t, _cmr(ilam, ki)), ikc)
+        qd, qv = lam, _cm(lam, qb)
+        qz = _cm(_cmr(qv, azv), iz1)
+        sq = _abs24(qe) + _abs24(qb) + _abs24(qd) + _abs24(qv) + _abs24(qz)
+        nrm = vec4.vsqrt(sq + _abs24(qi) if pid else sq + 0.0)
+        wd = (one, zero)
+        wi = _cmr(ilam, -1.0 / mt)
+        t = _car(_ca(_cm(lam, lam), _cdivr4(_cmr(lam, c + kd), mt)), (k + kp) / mt)
+        wv = _cm(_cmr(_ca(t, _cmr(ilam, ki / mt)), mb), ikc)
+        we = _cs(_car(lam, (c + kd) / mt), _cdivr4(_cmr(wv, c), mb))
+        wb = _cm(_rsc(k / mt, _cdivr4(_cmr(wv, k), mb)), ilam)
+        wz = _cm(_cdivr4(_cmr(wv, _neg(dffdz)), mb), iz1)
+        wq = _ca(_ca(_ca(_ca(_cm(we, qe), _cm(wb, qb)), _cm(wd, qd)), _cm(wv, qv)), _cm(wz, qz))
+        wq = _ca(wq, _cm(wi, qi)) if pid else _ca(wq, (zero, zero))
+        mass = mb
+        dt = _car(_car(_ca(_cm(_cmr(s2, mt), s2), _cmr(s2, c + kd)), k), kp)
+        dt = _ca(dt, _cmr(is2, ki))
+        kcs = _cmr(s2, c)
+        kc2 = (k + kcs[0], 0.0 + kcs[1])
+        d = _car(_ca(_cm(_cmr(s2, mb), s2), _cmr(s2, c + dffdv)), k)
+        d = _ca(_cs(d, _cm(_cm(kc2, kc2), _cinv4(dt))), _cm(_cmr(s2, dffdz * azv), iz2))
+    inrm = 1.0 / nrm
+    qv, qz, wq = _cmr(qv, inrm), _cmr(qz, inrm), _cmr(wq, inrm)
+    qbv, qbz = _conj4(qv), _conj4(qz)
+    t = _cmr(iz2, dffdz)
+    xv = _cm(_cm(s2, (s1 + t[0], 0.0 + t[1])), _cinv4(d))   # s2·(σ1 + ∂f_f/∂z/(2λ + a_z))/d
+    xz = _cm(_csr(_cmr(xv, azv), 1.0), iz2)
+    b11 = _ca(_cm(_cmr(qv, 2.0 * a2 * z0), qbv), _cmr(_ca(_cm(qv, qbz), _cm(qz, qbv)), a1))
+    b20 = _ca(_cm(_cmr(qv, 2.0 * a2 * z0), qv), _cmr(_ca(_cm(qv, qz), _cm(qz, qv)), a1))
+    hz = _cdivr4(b11, az)
+    gv, gz = _cm(b20, xv), _cm(b20, xz)
+    t = _ca(_ca(_cm(_cm(qv, qv), qbz), _cm(_cm(qv, qz), qbv)), _cm(_cm(qz, qv), qbv))
+    cn = _ca(_cm(_cm(_cmr(qv, 6.0 * a3 * z0), qv), qbv), _cmr(t, 2.0 * a2))
+    g = _cs(cn, _cmr(_cm(_cmr(qv, a1), hz), 2.0))
+    g = _ca(g, _ca(_cm(_cmr(qbv, 2.0 * a2 * z0), gv), _cmr(_ca(_cm(qbv, gz), _cm(qbz, gv)), a1)))
+    wp = _cm(_cs(_cdivr4(_cmr(wv, s1), mass), wz), _cinv4(wq))
+    vec4.store(out, 0, (wp[0] * g[0] - wp[1] * g[1]) / (2.0 * om))
+    for j in range(4):
+        if st[4 * L1_OM + j] == 0:
+            out[j] = np.nan
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _flush_l1(system, pid, st, k, out, i0, r):
+    """l1 of the first k (1…4) lanes staged in st into out[i0:i0 + k] (:func:`_l1_lanes`; lanes k… copy lane
+    0, so that every lane computes a staged point's l1). r: 4 floats of work."""
+    for j in range(k, 4):
+        for row in range(L1_ROWS):
+            st[4 * row + j] = st[4 * row]
+    _l1_lanes(system, pid, st, r)
+    for j in range(k):
+        out[i0 + j] = r[j]
+
+
+@njit(cache=True, error_model="numpy")
+def l1_points_lanes(system, pid, Ps, omega, out):
+    """:func:`l1_points` four points at a time (:func:`_l1_lanes`): the same numbers to the bit."""
+    st, r = np.empty(4 * L1_ROWS), np.empty(4)
+    n, k = Ps.shape[0], 0
+    for i in range(n):
+        P = Ps[i]
+        _stage_l1(st, k, P, omega[i], pid, _l1_friction(P))
+        k += 1
+        if k == 4 or i == n - 1:
+            _flush_l1(system, pid, st, k, out, i + 1 - k, r)
+            k = 0
 # -- the first Lyapunov coefficient -------------------------------------------------------------------
 
 def _series_exp(u):
@@ -2084,11 +2296,13 @@ def _finish_into(cu, ct, gf, gi, p0, with_l1, tol, max_newton, xyw, l1, rest, ki
 def _values(cu, gf, gi, p0, with_l1, xyw, l1, rest, tv, tw):
     """At every point of the curve cu: its (x, y, ω) into xyw, l1 (with ``with_l1``), the boundary flag
     into rest and the two test functions of :func:`_test_at` into tv. Work: tw (:func:`_test_work`)."""
-    P, c, q, H, ti = tw[0], tw[1], tw[2], tw[3], tw[4]
+    P, c, q, H, ti, st, r = tw[0], tw[1], tw[2], tw[3], tw[4], tw[6], tw[7]
     fr = _l1_friction(p0)         # the friction's part of l1, when the plane's axes do not move it (gi[4])
+    system, pid = gi[0], gi[1] != 0
     for k in range(p0.shape[0]):
         P[k] = p0[k]              # only the two axis slots change along the curve (:func:`_set_axes`)
-    for i in range(cu.shape[0]):
+    n, staged = cu.shape[0], 0
+    for i in range(n):
         # the packed parameters at the point (as _params_at), and its (x, y, ω) from the same axis values
         # (as _xyw, which is exactly on the box's edge when the point is)
         X, Y = cu[i, 0], cu[i, 1]
@@ -2100,8 +2314,12 @@ def _values(cu, gf, gi, p0, with_l1, xyw, l1, rest, tv, tw):
         xyw[i, 1] = gf[2] if Y == 0.0 else (gf[3] if Y == 1.0 else y)
         xyw[i, 2] = om
         tv[i, 0], tv[i, 1] = ti[0], ti[1]
-        if with_l1:
-            l1[i] = _l1_with(gi[0], gi[1] != 0, P, om, fr if gi[4] else _l1_friction(P))
+        if with_l1:               # l1 four points at a time (:func:`_l1_lanes`, _l1_with's numbers to the bit)
+            _stage_l1(st, staged, P, om, pid, fr if gi[4] else _l1_friction(P))
+            staged += 1
+            if staged == 4 or i == n - 1:
+                _flush_l1(system, pid, st, staged, l1, i + 1 - staged, r)
+                staged = 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")

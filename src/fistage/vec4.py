@@ -7,7 +7,7 @@ still. :data:`F4` is a numba type whose values are LLVM vectors, so straight-lin
 code. Every operation is the element-wise IEEE operation of the scalar code, rounded the same way
 (no reassociation, no fused multiply–add), so a lane computes bit for bit what the scalar expression
 does: ``+ − × ÷`` with F4 or float operands (a float is broadcast), unary −, ``abs``, :func:`vmax`
-(Python's ``max(a, b)``: b if b > a else a), :func:`sign` (1, −1 or 0, 0 for NaN), :func:`vexp`
+(Python's ``max(a, b)``: b if b > a else a), :func:`sign` (1, −1 or 0, 0 for NaN), :func:`vcopysign`, :func:`vexp`
 (the same libm ``exp`` per element), :func:`vsqrt`, :func:`load` / :func:`store` of four consecutive
 array elements, :func:`gather` of four at a stride. Besides, glibc's exp and pow computed on the four
 lanes at once (:func:`vexp_fma`, :func:`vpow_fma`: the same numbers where :func:`exp_is_libm`,
@@ -115,6 +115,18 @@ def _unary_intrinsic(name):
 
 _fabs = _unary_intrinsic("llvm.fabs")
 _sqrt = _unary_intrinsic("llvm.sqrt")
+
+
+@intrinsic
+def _copysign(typingctx, a, b):
+    if not (isinstance(a, F4Type) and isinstance(b, F4Type)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_VEC, [_VEC, _VEC]),
+                                            "llvm.copysign.v4f64")
+        return builder.call(fn, list(args))
+    return F4(a, b), codegen
 
 
 @overload(abs)
@@ -251,6 +263,12 @@ def vexp(a, k=4):
 @njit(inline="always")
 def vsqrt(a):
     return _sqrt(a)
+
+
+@njit(inline="always")
+def vcopysign(a, b):
+    """math.copysign(a, b) per lane: a's magnitude with b's sign bit."""
+    return _copysign(a, b)
 
 
 
