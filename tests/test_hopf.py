@@ -444,13 +444,39 @@ def test_l1_on_four_lanes_is_the_scalar_l1_to_the_bit(system, pid):
     np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
 
 
+@pytest.mark.parametrize("system", ["alpha", "beta"])
+@pytest.mark.parametrize("pid", [True, False])
+@pytest.mark.parametrize("x", ["kp", "vr"])           # vr: the friction's part computed at every point
+def test_the_test_functions_on_four_lanes_are_the_scalar_ones_to_the_bit(system, pid, x):
+    """hopf._test_lanes (the two test functions and the Routh flag of four points at once, what the values
+    along a curve run) against the scalar hopf._test_at at random parameters and frequencies (ω = 0
+    among them, a count that is not a multiple of 4): the flags equal, the test functions byte for byte,
+    stable and unstable points both present."""
+    pl = hopf.plane(system, Params() if pid else Params(ki=0.0), x, "kd", (1e-3, 1e5, 1.0, 1e4))
+    gf, gi, p0 = pl.geometry(10.0)
+    rng = np.random.default_rng(7 + 2 * pid + (x == "vr"))
+    n = 4003
+    Ps = p0 * np.exp(rng.uniform(-3.0, 3.0, (n, p0.size)))
+    om = np.exp(rng.uniform(-4.0, 9.0, n))
+    om[::50] = 0.0
+    want_rest, got_rest = np.empty(n, np.bool_), np.empty(n, np.bool_)
+    want, got = np.empty((n, 2)), np.empty((n, 2))
+    hopf.tests_at(gf, gi, Ps, om, want_rest, want)
+    hopf.tests_at_lanes(gf, gi, Ps, om, got_rest, got)
+    assert np.isfinite(want).mean() > 0.9 and want_rest.any()
+    assert (~want_rest).any() or (system == "alpha" and not pid)          # α under PD: stable at every draw
+    np.testing.assert_array_equal(got_rest, want_rest)
+    np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
+
+
 @pytest.mark.parametrize("system,base,x,y,box,along,at", [
     ("alpha", Params(), "kp", "ki", (1e3, 1e7, 1e3, 1e9), "ki", 2e4),
     ("beta", Params(ki=0.0, vr=0.005), "kp", "kd", (1e4, 2e5, 20.0, 2e3), "kd", 5e4),
     ("beta", Params(), "vr", "kp", (1e-3, 0.1, 1e3, 1e7), "kp", 0.01)])      # the axis moves the friction
-def test_l1_along_a_curve_is_the_scalar_l1_at_its_points_to_the_bit(system, base, x, y, box, along, at):
+def test_l1_and_flags_along_a_curve_are_the_scalar_ones_at_its_points_to_the_bit(system, base, x, y, box, along, at):
     """The l1 the values along a curve give (in lanes of four, the last lanes padded) is hopf._l1 at each
-    point's packed parameters (hopf._params_at of its u) and ω, byte for byte."""
+    point's packed parameters (hopf._params_at of its u) and ω, byte for byte, and its boundary flags
+    are hopf._test_at's there."""
     pl = hopf.plane(system, base, x, y, box)
     result = hopf.continue_hopf_along(pl, along, at, 61)
     gf, gi, p0 = pl.geometry(result.wref)
@@ -463,9 +489,11 @@ def test_l1_along_a_curve_is_the_scalar_l1_at_its_points_to_the_bit(system, base
             hopf._params_at(c.u[i, 0], c.u[i, 1], gf, gi, p0, P)
             Ps[i] = P
         om = np.array([hopf.omega_of(w, gf) for w in c.u[:, 2]])
-        want = np.empty(n)
+        want, rest, tv = np.empty(n), np.empty(n, np.bool_), np.empty((n, 2))
         hopf.l1_points(gi[0], bool(gi[1]), Ps, om, want)
         np.testing.assert_array_equal(c.l1.view(np.int64), want.view(np.int64))
+        hopf.tests_at(gf, gi, Ps, om, rest, tv)
+        np.testing.assert_array_equal(c.boundary, rest)
     assert lengths != {0}
 
 
@@ -785,6 +813,7 @@ def test_the_loop_kernels_are_compiled_without_reference_counting():
     for kernel in (hopf._bisect_line_into, hopf._trace, hopf._values, hopf._special_points, hopf._locate,
                    hopf._locate_gains, hopf._pair_beta, hopf._second_visit, hopf._correct, hopf._correct_gains,
                    hopf._test_point, hopf._l1, hopf._run, hopf._edge, hopf._bt_point, hopf._trace_from,
-                   hopf._finish_into, hopf._finish_curves, hopf._write_packed, hopf._l1_lanes):
+                   hopf._finish_into, hopf._finish_curves, hopf._write_packed, hopf._l1_lanes,
+                   hopf._test_lanes):
         assert kernel.targetoptions.get("_nrt") is False, kernel.__name__
     assert hopf._l1_with.targetoptions.get("inline") == "always"

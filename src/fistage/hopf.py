@@ -1087,14 +1087,14 @@ def _routh(b, m, rw):
 @njit(cache=True, error_model="numpy", inline="always")
 def _test_work(n_params):
     """The work of the test functions and of their location: P (packed parameters), c, q (8 floats each),
-    H (8×10; its last row also the Routh array's 10 floats), tv (2), v (3×3: three 3-vectors), and l1's
-    lanes along a curve (:func:`_values`): their staging block (L1_ROWS × 4) and 4 results; views of one
-    zeroed buffer."""
+    H (8×10; its last row also the Routh array's 10 floats), tv (2), v (3×3: three 3-vectors), and the
+    lanes along a curve (:func:`_values`): l1's staging block (L1_ROWS × 4) and 4 results, the test
+    functions' staging block (TL_ROWS × 4); views of one zeroed buffer."""
     n = n_params
-    w = np.zeros(n + 111 + 4 * L1_ROWS)
+    a = n + 111 + 4 * L1_ROWS             # the end of l1's results, then the test functions' staging block
+    w = np.zeros(a + 4 * TL_ROWS)
     return (w[:n], w[n:n + 8], w[n + 8:n + 16], w[n + 16:n + 96].reshape((8, 10)), w[n + 96:n + 98],
-            w[n + 98:n + 107].reshape((3, 3)), w[n + 107:n + 107 + 4 * L1_ROWS],
-            w[n + 107 + 4 * L1_ROWS:n + 111 + 4 * L1_ROWS])
+            w[n + 98:n + 107].reshape((3, 3)), w[n + 107:n + 107 + 4 * L1_ROWS], w[a - 4:a], w[a:])
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
@@ -1121,6 +1121,122 @@ def _test_at(P, om, gf, gi, c, q, H, out):
     # Δ_{m−1} has weight ω^{m(m−1)/2} in the scaled variable s/ω
     out[1] = _hurwitz_last(q, m, H) / max(om, 1e-300) ** ((m * (m - 1)) // 2) if m >= 2 else 1.0
     return _routh(q, m, H[7])
+
+
+#: rows of the test functions' lanes' staging block (4 floats each): the coefficients c_0…c_7, ω, q_0…q_4,
+#: the Routh array's two rows (10), the results (the two test functions and the stability flag as 1/0)
+TL_C, TL_OM, TL_Q, TL_RW, TL_OUT = 0, 8, 9, 14, 24
+TL_ROWS = TL_OUT + 3
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _ipow4(a, e):
+    """a ** e per lane for an integer e ≥ 0, as numba computes a float to an integer power (repeated
+    squaring: r = 1; while e: if e & 1: r *= a; e >>= 1; a *= a)."""
+    r = vec4.splat(1.0)
+    while e != 0:
+        if e & 1:
+            r = r * a
+        e >>= 1
+        a = a * a
+    return r
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _test_lanes(n, st):
+    """:func:`_test_at` on the four lanes of st (TL_ROWS × 4 floats: the coefficients of degree n ≤ 6 and ω
+    staged per lane) into its TL_OUT rows, to the bit: q by synthetic division, the two scaled test
+    functions, and the Routh flag as 1.0 or 0.0. Every step of the scalar code is done on every lane; the
+    scalar's early returns from the Routh array are its failed checks, so the flag is their conjunction."""
+    ld, sv = vec4.load, vec4.store
+    om = ld(st, 4 * TL_OM)
+    k = om * om
+    m = n - 2
+    zero, one = vec4.splat(0.0), vec4.splat(1.0)
+    for j in range(m + 1):
+        cj = ld(st, 4 * (TL_C + j))
+        sv(st, 4 * (TL_Q + j), cj - k * ld(st, 4 * (TL_Q + j - 2)) if j >= 2 else cj - 0.0)
+    scale = zero
+    for j in range(m + 1):
+        scale = scale + abs(ld(st, 4 * (TL_Q + j))) * _ipow4(om, m - j)
+    q0, q1, qm = ld(st, 4 * TL_Q), ld(st, 4 * (TL_Q + 1)), ld(st, 4 * (TL_Q + m))
+    sv(st, 4 * TL_OUT, qm / scale)
+    if m >= 2:
+        q2 = ld(st, 4 * (TL_Q + 2))
+        if m == 2:
+            hl = q1
+        elif m == 3:
+            hl = q1 * q2 - q0 * ld(st, 4 * (TL_Q + 3))
+        else:
+            q3, q4 = ld(st, 4 * (TL_Q + 3)), ld(st, 4 * (TL_Q + 4))
+            hl = q1 * q2 * q3 - q1 * q1 * q4 - q0 * q3 * q3
+        sv(st, 4 * (TL_OUT + 1), hl / _ipow4(vec4.vmax(om, vec4.splat(1e-300)), (m * (m - 1)) // 2))
+    else:
+        sv(st, 4 * (TL_OUT + 1), one)
+    # the Routh array (:func:`_routh`): a failed check sets the lane's flag to 0
+    flag = one
+    for j in range(1, m + 1):
+        flag = vec4.where_ge(zero, ld(st, 4 * (TL_Q + j)), zero, flag)         # b_k <= 0
+    nu, nl = m // 2 + 1, (m + 1) // 2
+    for j in range(5):
+        sv(st, 4 * (TL_RW + j), ld(st, 4 * (TL_Q + 2 * j)) if j < nu else zero)
+        sv(st, 4 * (TL_RW + 5 + j), ld(st, 4 * (TL_Q + 2 * j + 1)) if j < nl else zero)
+    for _ in range(m):
+        pivot = ld(st, 4 * (TL_RW + 5))
+        flag = vec4.where_gt(pivot, zero, flag, zero)                         # not pivot > 0
+        ratio = ld(st, 4 * TL_RW) / pivot
+        for j in range(5):
+            nxt = ld(st, 4 * (TL_RW + j + 1)) - ratio * ld(st, 4 * (TL_RW + 6 + j)) if j < 4 else zero
+            sv(st, 4 * (TL_RW + j), ld(st, 4 * (TL_RW + 5 + j)))
+            sv(st, 4 * (TL_RW + 5 + j), nxt)
+    sv(st, 4 * (TL_OUT + 2), flag)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _stage_test(ts, j, c, n, om):
+    """Lane j of the test functions' staging block ts: the coefficients c[0:n + 1] and ω."""
+    for r in range(n + 1):
+        ts[4 * (TL_C + r) + j] = c[r]
+    ts[4 * TL_OM + j] = om
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _flush_tests(ts, n, k, rest, tv, i0):
+    """The test functions of the first k (1…4) lanes staged in ts into rest[i0:i0 + k], tv[i0:i0 + k]
+    (:func:`_test_lanes`; lanes k… copy lane 0)."""
+    for j in range(k, 4):
+        for r in range(n + 1):
+            ts[4 * (TL_C + r) + j] = ts[4 * (TL_C + r)]
+        ts[4 * TL_OM + j] = ts[4 * TL_OM]
+    _test_lanes(n, ts)
+    for j in range(k):
+        tv[i0 + j, 0] = ts[4 * TL_OUT + j]
+        tv[i0 + j, 1] = ts[4 * (TL_OUT + 1) + j]
+        rest[i0 + j] = ts[4 * (TL_OUT + 2) + j] != 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def tests_at(gf, gi, Ps, omega, rest, tv):
+    """:func:`_test_at` at packed parameter rows Ps[i] and frequencies omega[i] of the plane (gf, gi): the
+    flags into rest, the two test functions into tv's rows (compiled)."""
+    c, q, H, ti = np.zeros(8), np.zeros(8), np.zeros((8, 10)), np.zeros(2)
+    for i in range(Ps.shape[0]):
+        rest[i] = _test_at(Ps[i], omega[i], gf, gi, c, q, H, ti)
+        tv[i, 0], tv[i, 1] = ti[0], ti[1]
+
+
+@njit(cache=True, error_model="numpy")
+def tests_at_lanes(gf, gi, Ps, omega, rest, tv):
+    """:func:`tests_at` four points at a time (:func:`_test_lanes`): the same numbers to the bit."""
+    c, ts = np.zeros(8), np.zeros(4 * TL_ROWS)
+    n_pts, k, n = Ps.shape[0], 0, 0
+    for i in range(n_pts):
+        n = _poly_at(gf, gi, Ps[i], c)
+        _stage_test(ts, k, c, n, omega[i])
+        k += 1
+        if k == 4 or i == n_pts - 1:
+            _flush_tests(ts, n, k, rest, tv, i + 1 - k)
+            k = 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -2295,13 +2411,15 @@ def _finish_into(cu, ct, gf, gi, p0, with_l1, tol, max_newton, xyw, l1, rest, ki
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _values(cu, gf, gi, p0, with_l1, xyw, l1, rest, tv, tw):
     """At every point of the curve cu: its (x, y, ω) into xyw, l1 (with ``with_l1``), the boundary flag
-    into rest and the two test functions of :func:`_test_at` into tv. Work: tw (:func:`_test_work`)."""
-    P, c, q, H, ti, st, r = tw[0], tw[1], tw[2], tw[3], tw[4], tw[6], tw[7]
+    into rest and the two test functions of :func:`_test_at` into tv. The test functions and l1 four
+    points at a time (:func:`_test_lanes`, :func:`_l1_lanes`: the scalar code's numbers to the bit).
+    Work: tw (:func:`_test_work`)."""
+    P, c, st, r, ts = tw[0], tw[1], tw[6], tw[7], tw[8]
     fr = _l1_friction(p0)         # the friction's part of l1, when the plane's axes do not move it (gi[4])
     system, pid = gi[0], gi[1] != 0
     for k in range(p0.shape[0]):
         P[k] = p0[k]              # only the two axis slots change along the curve (:func:`_set_axes`)
-    n, staged = cu.shape[0], 0
+    n, staged, deg = cu.shape[0], 0, 0
     for i in range(n):
         # the packed parameters at the point (as _params_at), and its (x, y, ω) from the same axis values
         # (as _xyw, which is exactly on the box's edge when the point is)
@@ -2309,17 +2427,19 @@ def _values(cu, gf, gi, p0, with_l1, xyw, l1, rest, tv, tw):
         x, y = _axis(X, 0, gf), _axis(Y, 1, gf)
         om = omega_of(cu[i, 2], gf)
         _set_axes(x, y, gf, gi, P)
-        rest[i] = _test_at(P, om, gf, gi, c, q, H, ti)
         xyw[i, 0] = gf[0] if X == 0.0 else (gf[1] if X == 1.0 else x)
         xyw[i, 1] = gf[2] if Y == 0.0 else (gf[3] if Y == 1.0 else y)
         xyw[i, 2] = om
-        tv[i, 0], tv[i, 1] = ti[0], ti[1]
-        if with_l1:               # l1 four points at a time (:func:`_l1_lanes`, _l1_with's numbers to the bit)
+        deg = _poly_at(gf, gi, P, c)
+        _stage_test(ts, staged, c, deg, om)
+        if with_l1:
             _stage_l1(st, staged, P, om, pid, fr if gi[4] else _l1_friction(P))
-            staged += 1
-            if staged == 4 or i == n - 1:
+        staged += 1
+        if staged == 4 or i == n - 1:
+            _flush_tests(ts, deg, staged, rest, tv, i + 1 - staged)
+            if with_l1:
                 _flush_l1(system, pid, st, staged, l1, i + 1 - staged, r)
-                staged = 0
+            staged = 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -7,7 +7,8 @@ still. :data:`F4` is a numba type whose values are LLVM vectors, so straight-lin
 code. Every operation is the element-wise IEEE operation of the scalar code, rounded the same way
 (no reassociation, no fused multiply–add), so a lane computes bit for bit what the scalar expression
 does: ``+ − × ÷`` with F4 or float operands (a float is broadcast), unary −, ``abs``, :func:`vmax`
-(Python's ``max(a, b)``: b if b > a else a), :func:`sign` (1, −1 or 0, 0 for NaN), :func:`vcopysign`, :func:`vexp`
+(Python's ``max(a, b)``: b if b > a else a), :func:`where_gt` and :func:`where_ge` (ordered selects), :func:`sign`
+(1, −1 or 0, 0 for NaN), :func:`vcopysign`, :func:`vexp`
 (the same libm ``exp`` per element), :func:`vsqrt`, :func:`load` / :func:`store` of four consecutive
 array elements, :func:`gather` of four at a stride. Besides, glibc's exp and pow computed on the four
 lanes at once (:func:`vexp_fma`, :func:`vpow_fma`: the same numbers where :func:`exp_is_libm`,
@@ -167,6 +168,18 @@ def _select_gt(typingctx, a, b, x, y):
 
 
 @intrinsic
+def _select_ge(typingctx, a, b, x, y):
+    """Per lane: x if a >= b (ordered: false for NaN) else y."""
+    if not all(isinstance(t, F4Type) for t in (a, b, x, y)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        pa, pb, px, py = args
+        return builder.select(builder.fcmp_ordered(">=", pa, pb), px, py)
+    return F4(a, b, x, y), codegen
+
+
+@intrinsic
 def splat(typingctx, x):
     """A number in all four lanes."""
     if not isinstance(x, (types.Float, types.Integer)):
@@ -245,6 +258,12 @@ def vmax(a, b):
 def where_gt(a, b, x, y):
     """Per lane: x if a > b else y (false where a or b is NaN), the scalar ``x if a > b else y``."""
     return _select_gt(a, b, x, y)
+
+
+@njit(inline="always")
+def where_ge(a, b, x, y):
+    """Per lane: x if a >= b else y (false where a or b is NaN), the scalar ``x if a >= b else y``."""
+    return _select_ge(a, b, x, y)
 
 
 @njit(inline="always")
@@ -825,5 +844,5 @@ def pow_is_libm(exponents: tuple[float, ...] = POW_EXPONENTS, samples: int = 1 <
     return ok
 
 
-__all__ = ["F4", "load", "store", "gather", "splat", "lane", "vmax", "where_gt", "sign", "vexp", "vexp_fma",
-           "exp_is_libm", "vpow_fma", "pow_is_libm", "vsqrt"]
+__all__ = ["F4", "load", "store", "gather", "splat", "lane", "vmax", "where_gt", "where_ge", "sign", "vcopysign",
+           "vexp", "vexp_fma", "exp_is_libm", "vpow_fma", "pow_is_libm", "vsqrt"]
