@@ -155,28 +155,21 @@ def _exp_lanes(typingctx, a, k):
     return F4(a, k), codegen
 
 
-@intrinsic
-def _select_gt(typingctx, a, b, x, y):
-    """Per lane: x if a > b (ordered: false for NaN) else y."""
-    if not all(isinstance(t, F4Type) for t in (a, b, x, y)):
-        return None
+def _select(cmp):
+    """The intrinsic (a, b, x, y) → per lane x if a ``cmp`` b (ordered: false for NaN) else y."""
+    @intrinsic
+    def impl(typingctx, a, b, x, y):
+        if not all(isinstance(t, F4Type) for t in (a, b, x, y)):
+            return None
 
-    def codegen(context, builder, signature, args):
-        pa, pb, px, py = args
-        return builder.select(builder.fcmp_ordered(">", pa, pb), px, py)
-    return F4(a, b, x, y), codegen
+        def codegen(context, builder, signature, args):
+            pa, pb, px, py = args
+            return builder.select(builder.fcmp_ordered(cmp, pa, pb), px, py)
+        return F4(a, b, x, y), codegen
+    return impl
 
 
-@intrinsic
-def _select_ge(typingctx, a, b, x, y):
-    """Per lane: x if a >= b (ordered: false for NaN) else y."""
-    if not all(isinstance(t, F4Type) for t in (a, b, x, y)):
-        return None
-
-    def codegen(context, builder, signature, args):
-        pa, pb, px, py = args
-        return builder.select(builder.fcmp_ordered(">=", pa, pb), px, py)
-    return F4(a, b, x, y), codegen
+_select_gt, _select_ge = _select(">"), _select(">=")
 
 
 @intrinsic
