@@ -469,6 +469,32 @@ def test_the_test_functions_on_four_lanes_are_the_scalar_ones_to_the_bit(system,
     np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64))
 
 
+@pytest.mark.parametrize("with_l1", [True, False])
+def test_the_values_of_every_short_curve_are_the_scalar_ones_to_the_bit(with_l1):
+    """hopf._values on the first 1…9 points of a β curve (every count of lanes in the last group): the test
+    functions, flags and l1 are hopf._test_at's and hopf._l1's at each point, byte for byte; without l1
+    its array is left as it was."""
+    pl = hopf.plane("beta", Params(ki=0.0, vr=0.005), "kp", "kd", (1e4, 2e5, 20.0, 2e3))
+    result = hopf.continue_hopf_along(pl, "kd", 5e4, 61)
+    gf, gi, p0 = pl.geometry(result.wref)
+    c = result.curves[0]
+    tw = hopf._test_work(p0.size)
+    for n in range(1, 10):
+        cu = np.ascontiguousarray(c.u[:n])
+        xyw, l1, rest, tv = np.empty((n, 3)), np.full(n, 7.0), np.empty(n, np.bool_), np.empty((n, 2))
+        hopf._values(cu, gf, gi, p0, with_l1, xyw, l1, rest, tv, tw)
+        Ps, P = np.empty((n, p0.size)), np.empty(p0.size)
+        for i in range(n):
+            hopf._params_at(cu[i, 0], cu[i, 1], gf, gi, p0, P)
+            Ps[i] = P
+        want_rest, want_tv, want_l1 = np.empty(n, np.bool_), np.empty((n, 2)), np.empty(n)
+        hopf.tests_at(gf, gi, Ps, xyw[:, 2].copy(), want_rest, want_tv)
+        hopf.l1_points(gi[0], bool(gi[1]), Ps, xyw[:, 2].copy(), want_l1)
+        np.testing.assert_array_equal(rest, want_rest)
+        np.testing.assert_array_equal(tv.view(np.int64), want_tv.view(np.int64))
+        np.testing.assert_array_equal(l1.view(np.int64), (want_l1 if with_l1 else np.full(n, 7.0)).view(np.int64))
+
+
 @pytest.mark.parametrize("system,base,x,y,box,along,at", [
     ("alpha", Params(), "kp", "ki", (1e3, 1e7, 1e3, 1e9), "ki", 2e4),
     ("beta", Params(ki=0.0, vr=0.005), "kp", "kd", (1e4, 2e5, 20.0, 2e3), "kd", 5e4),

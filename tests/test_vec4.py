@@ -1,11 +1,13 @@
 """fistage.vec4: four float64 lanes in one AVX2 vector, each lane bit for bit the scalar operation."""
 
+import math
+
 import numpy as np
 import pytest
 from numba import njit
 
 from fistage import vec4
-from fistage.vec4 import load, sign, splat, store, vexp, vexp_fma, vmax, vsqrt, where_gt
+from fistage.vec4 import load, sign, splat, store, vcopysign, vexp, vexp_fma, vmax, vsqrt, where_ge, where_gt
 
 
 @njit(error_model="numpy")
@@ -15,7 +17,7 @@ def _vector(X, m, out):
         r = (a + b) * c - a / b + 2.0 * a - abs(c) / 3 - (-b) * 0.5
         r = r + vmax(abs(a), abs(b)) * sign(c) - (1.0 - a) * (a / 7.0)
         r = r + vexp(-(a / b) * (a / b)) + vsqrt(abs(c)) + splat(0.25) * a
-        r = r + where_gt(a, b, c, -a)
+        r = r + where_gt(a, b, c, -a) + where_ge(b, c, a, -c) + vcopysign(splat(1.5), b)
         store(out, o, r)
 
 
@@ -27,7 +29,7 @@ def _scalar(X, m, out):
         s = 1.0 if c > 0 else (-1.0 if c < 0 else 0.0)
         r = r + max(abs(a), abs(b)) * s - (1.0 - a) * (a / 7.0)
         r = r + np.exp(-((a / b) ** 2)) + np.sqrt(abs(c)) + 0.25 * a
-        r = r + (c if a > b else -a)
+        r = r + (c if a > b else -a) + (a if b >= c else -c) + math.copysign(1.5, b)
         out[o] = r
 
 
@@ -42,6 +44,7 @@ def _arguments(m, seed=0):
 def test_every_lane_is_the_scalar_expression_bit_for_bit_with_zeros_nans_and_infinities():
     m = 1 << 16
     X = _arguments(m)
+    X[2 * m::13] = X[m:2 * m:13]          # c = b there: where_ge's ties
     a, b = np.empty(m), np.empty(m)
     _vector(X, m, a)
     _scalar(X, m, b)

@@ -76,9 +76,10 @@ points or steps (:func:`_bisect_line_into`, :func:`_trace`, :func:`_values`,
 reference counting (``_nrt=False``; their callees are compiled so too, so nothing that allocates can
 be called from them). With it, each array an inlined helper takes or a slice makes costs an atomic
 increment and decrement, about as much as a point's arithmetic here: per point, a call that took five
-arrays cost 100–140 ns with them and 35–41 ns without. Along a curve, l1 runs on four points at once
-(:func:`_l1_lanes`, on :data:`fistage.vec4.F4`): the scalar :func:`_l1_with`'s operations in its order,
-so the same numbers to the bit.
+arrays cost 100–140 ns with them and 35–41 ns without (:func:`_l1_lanes` and :func:`_test_lanes` below
+are compiled so too). Along a curve, l1 and the test functions run on four points at once
+(:func:`_l1_lanes`, :func:`_test_lanes`, on :data:`fistage.vec4.F4`): the scalar :func:`_l1_with`'s and
+:func:`_test_at`'s operations in their order, so the same numbers to the bit.
 """
 
 from __future__ import annotations
@@ -1547,9 +1548,12 @@ def l1_points(system, pid, Ps, omega, out):
 # is the scalar l1 to the bit: a real in a complex operation is the complex (r, 0) (numba casts it so), a product
 # (a + ib)(c + id) = (ac − bd, ad + bc) (CPython's, as numba's), a sum componentwise, a negation −0 − x, and the
 # reciprocals and divisions by a real as :func:`_cinv` and :func:`_cdivr`. tests/test_hopf.py holds the lanes to
-# :func:`_l1` byte for byte on random parameters, α and β, PD and PID.
+# :func:`_l1` byte for byte on random parameters, α and β, PD and PID. One difference is possible: the sign of a
+# NaN result where a NaN is among the inputs (x86 returns the first NaN operand, and LLVM may order a commutative
+# operation's operands either way); finite and infinite inputs give the same bits.
 
 #: rows of the lanes' staging block (4 floats each): ω, the parameters l1 reads, then :func:`_l1_friction`'s
+#: eight values
 L1_OM, L1_S1, L1_KP, L1_KD, L1_KI, L1_MT, L1_MB, L1_K, L1_C, L1_FR = range(10)
 L1_ROWS = L1_FR + 8
 
@@ -1579,7 +1583,8 @@ def _cm(x, y):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _cmr(x, r):
-    """x·r for a real r, as numba computes x·(r, 0): (a·r − b·0, a·0 + b·r)."""
+    """x·r (or r·x) for a real r, as numba computes x·(r, 0): (a·r − b·0, a·0 + b·r); (r, 0)·x differs only in
+    the order of each product's and sum's operands, which IEEE arithmetic does not see."""
     return x[0] * r - x[1] * 0.0, x[0] * 0.0 + x[1] * r
 
 
@@ -1746,6 +1751,8 @@ def l1_points_lanes(system, pid, Ps, omega, out):
         if k == 4 or i == n - 1:
             _flush_l1(system, pid, st, k, out, i + 1 - k, r)
             k = 0
+
+
 # -- the first Lyapunov coefficient -------------------------------------------------------------------
 
 def _series_exp(u):
