@@ -1605,6 +1605,12 @@ def _car(x, r):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _rca(r, x):
+    """r + x for a real r: (r, 0) + x."""
+    return r + x[0], 0.0 + x[1]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _csr(x, r):
     """x − r for a real r: x − (r, 0)."""
     return x[0] - r, x[1] - 0.0
@@ -1682,8 +1688,7 @@ def _l1_lanes(system, pid, st, out):
     else:
         mt, mb, k, c = ld(st, 4 * L1_MT), ld(st, 4 * L1_MB), ld(st, 4 * L1_K), ld(st, 4 * L1_C)
         qi = _cmr(ilam, ki)
-        kcl = _cmr(lam, c)
-        ikc = _cinv4((k + kcl[0], 0.0 + kcl[1]))            # 1/(k + c·λ)
+        ikc = _cinv4(_rca(k, _cmr(lam, c)))                 # 1/(k + c·λ)
         t = _car(_car(_ca(_cm(_cmr(lam, mt), lam), _cmr(lam, c + kd)), k), kp)
         qb = _cm(_ca(t, _cmr(ilam, ki)), ikc)
         qd, qv = lam, _cm(lam, qb)
@@ -1702,15 +1707,13 @@ def _l1_lanes(system, pid, st, out):
         mass = mb
         dt = _car(_car(_ca(_cm(_cmr(s2, mt), s2), _cmr(s2, c + kd)), k), kp)
         dt = _ca(dt, _cmr(is2, ki))
-        kcs = _cmr(s2, c)
-        kc2 = (k + kcs[0], 0.0 + kcs[1])
+        kc2 = _rca(k, _cmr(s2, c))
         d = _car(_ca(_cm(_cmr(s2, mb), s2), _cmr(s2, c + dffdv)), k)
         d = _ca(_cs(d, _cm(_cm(kc2, kc2), _cinv4(dt))), _cm(_cmr(s2, dffdz * azv), iz2))
     inrm = 1.0 / nrm
     qv, qz, wq = _cmr(qv, inrm), _cmr(qz, inrm), _cmr(wq, inrm)
     qbv, qbz = _conj4(qv), _conj4(qz)
-    t = _cmr(iz2, dffdz)
-    xv = _cm(_cm(s2, (s1 + t[0], 0.0 + t[1])), _cinv4(d))   # s2·(σ1 + ∂f_f/∂z/(2λ + a_z))/d
+    xv = _cm(_cm(s2, _rca(s1, _cmr(iz2, dffdz))), _cinv4(d))   # s2·(σ1 + ∂f_f/∂z/(2λ + a_z))/d
     xz = _cm(_csr(_cmr(xv, azv), 1.0), iz2)
     b11 = _ca(_cm(_cmr(qv, 2.0 * a2 * z0), qbv), _cmr(_ca(_cm(qv, qbz), _cm(qz, qbv)), a1))
     b20 = _ca(_cm(_cmr(qv, 2.0 * a2 * z0), qv), _cmr(_ca(_cm(qv, qz), _cm(qz, qv)), a1))

@@ -101,33 +101,31 @@ def _ov_neg(a):
         return lambda a: _neg(a)
 
 
-def _unary_intrinsic(name):
-    @intrinsic
-    def impl(typingctx, a):
-        if not isinstance(a, F4Type):
+def _llvm_intrinsic(name, arity=1):
+    """The LLVM vector intrinsic ``name`` (llvm.sqrt, llvm.copysign, …) of ``arity`` F4 arguments, as an F4
+    function."""
+    def typed(vals):
+        if not all(isinstance(v, F4Type) for v in vals):
             return None
 
         def codegen(context, builder, signature, args):
-            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_VEC, [_VEC]), name + ".v4f64")
-            return builder.call(fn, [args[0]])
-        return F4(a), codegen
-    return impl
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_VEC, [_VEC] * arity),
+                                                name + ".v4f64")
+            return builder.call(fn, list(args))
+        return F4(*vals), codegen
+
+    if arity == 1:
+        def impl(typingctx, a):
+            return typed((a,))
+    else:
+        def impl(typingctx, a, b):
+            return typed((a, b))
+    return intrinsic(impl)
 
 
-_fabs = _unary_intrinsic("llvm.fabs")
-_sqrt = _unary_intrinsic("llvm.sqrt")
-
-
-@intrinsic
-def _copysign(typingctx, a, b):
-    if not (isinstance(a, F4Type) and isinstance(b, F4Type)):
-        return None
-
-    def codegen(context, builder, signature, args):
-        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(_VEC, [_VEC, _VEC]),
-                                            "llvm.copysign.v4f64")
-        return builder.call(fn, list(args))
-    return F4(a, b), codegen
+_fabs = _llvm_intrinsic("llvm.fabs")
+_sqrt = _llvm_intrinsic("llvm.sqrt")
+_copysign = _llvm_intrinsic("llvm.copysign", 2)
 
 
 @overload(abs)
